@@ -1,0 +1,42 @@
+# Helpers shared by every module's CMakeLists.txt.
+
+# Adds every direct sub-folder of the current folder that has a CMakeLists.txt, in sorted order.
+function(strata_add_modules)
+  file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  list(SORT children)
+  foreach(child IN LISTS children)
+    if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+      add_subdirectory(${child})
+    endif()
+  endforeach()
+endfunction()
+
+# strata_library(NAME SOURCES a.cc b.cc DEPS lib1 lib2)
+function(strata_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+endfunction()
+
+# strata_tool(STAGE SOURCES main.cc DEPS lib): builds the executable strata-STAGE.
+function(strata_tool stage)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(strata-${stage} ${ARG_SOURCES})
+  target_link_libraries(strata-${stage} PRIVATE ${ARG_DEPS})
+endfunction()
+
+# strata_test(NAME SOURCES x_test.cc DEPS lib LABELS unit format)
+# Tests read real data through STRATA_DATA (default ../shared/data beside the checkout) and find
+# the tools in STRATA_BIN.
+function(strata_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} strata_testing GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name}
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin;STRATA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()

@@ -1,0 +1,84 @@
+#include "common/cli.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <iostream>
+#include <thread>
+
+#include "common/error.h"
+#include "common/manifest.h"
+#include "common/version.h"
+
+namespace strata::cli {
+
+Tool::Tool(std::string name, std::string description)
+    : name_(std::move(name)), app_(std::move(description), name_) {
+  app_.set_version_flag("--version", name_ + " " + kVersion);
+  app_.option_defaults()->always_capture_default();
+}
+
+void Tool::AddOutOption(std::filesystem::path* out) {
+  out_ = out;
+  app_.add_option("--out", *out, "Folder to write (created if missing); its manifest is written last")
+      ->required();
+}
+
+void Tool::AddThreadsOption(int* threads) {
+  app_.add_option("--threads", *threads,
+                  "Worker threads (0 = all cores); outputs are identical for any value")
+      ->check(CLI::NonNegativeNumber);
+}
+
+int DefaultThreads() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+namespace {
+
+void WriteResources(const std::string& tool, const std::filesystem::path& out, double wall_s) {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  Json json = {{"format", "strata.resources"},
+               {"version", 1},
+               {"tool", tool},
+               {"wall_s", wall_s},
+               {"cpu_s", usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+                             1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec)},
+               {"peak_rss_mib", usage.ru_maxrss / 1024.0}};
+  WriteJsonFile(out / "resources.json", json);
+}
+
+}  // namespace
+
+int Tool::Run(int argc, char** argv, const std::function<void()>& body) {
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    app_.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app_.exit(e);  // prints help, version or the error
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  try {
+    body();
+    if (out_ != nullptr && !out_->empty()) {
+      const double wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      WriteResources(name_, *out_, wall_s);
+    }
+    return kExitOk;
+  } catch (const UsageError& e) {
+    std::cerr << name_ << ": usage error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const Error& e) {
+    std::cerr << name_ << ": error: " << e.what() << "\n";
+    return kExitFailed;
+  } catch (const std::exception& e) {
+    // Last resort for exceptions from PCL, OpenCV, Ceres and the standard library.
+    std::cerr << name_ << ": error: " << e.what() << "\n";
+    return kExitFailed;
+  }
+}
+
+}  // namespace strata::cli

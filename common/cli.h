@@ -1,0 +1,53 @@
+#pragma once
+// The one command-line convention of every strata tool:
+//   strata-<stage> INPUT... --out DIR [--long-flags]
+// `--help` and `--version` work everywhere; exit 0 done, 1 failed (bad data, unusable result),
+// 2 usage or configuration error. Options are registered once, with their help text, through
+// CLI11, so the usage text cannot drift from the options.
+//
+// A main() is only:
+//   int main(int argc, char** argv) {
+//     strata::cli::Tool tool("strata-optimize", "Optimises a pose graph.");
+//     strata::optimize::Options options;
+//     tool.app().add_option("graph", options.graph, "…")->required();
+//     tool.AddOutOption(&options.out);
+//     return tool.Run(argc, argv, [&] { strata::optimize::Run(options, tool.progress()); });
+//   }
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace strata::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;
+inline constexpr int kExitUsage = 2;
+
+class Tool {
+ public:
+  Tool(std::string name, std::string description);
+  CLI::App& app() { return app_; }
+  const std::string& name() const { return name_; }
+
+  // Registers the required `--out DIR` option. The tool's wall time and peak memory are
+  // written to DIR/resources.json after a successful run (outside the manifest, which stays
+  // deterministic).
+  void AddOutOption(std::filesystem::path* out);
+  // Registers `--threads N` (default: all cores). Outputs never depend on it.
+  void AddThreadsOption(int* threads);
+
+  // Parses argv and runs `body`, mapping exceptions to messages and exit codes.
+  int Run(int argc, char** argv, const std::function<void()>& body);
+
+ private:
+  std::string name_;
+  CLI::App app_;
+  std::filesystem::path* out_ = nullptr;
+};
+
+// Number of worker threads for `--threads 0` (all cores).
+int DefaultThreads();
+
+}  // namespace strata::cli

@@ -1,0 +1,43 @@
+#pragma once
+// Shared test helpers: real data through STRATA_DATA, the built tools through STRATA_BIN,
+// scratch folders, and running a tool as a user would.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+namespace strata::testing {
+
+// The data root: $STRATA_DATA, else ../shared/data beside the source tree. Empty if missing.
+std::filesystem::path DataRoot();
+// DataRoot()/relative if it exists, else empty.
+std::filesystem::path DataPath(const std::string& relative);
+// True when a missing data file must fail the test rather than skip it (CI sets
+// STRATA_REQUIRE_DATA=1).
+bool DataRequired();
+
+// The built executable strata-<stage>.
+std::filesystem::path ToolPath(const std::string& stage);
+// A fresh, empty folder for this test (under the build tree), removed at the next run.
+std::filesystem::path ScratchDir();
+std::filesystem::path SourceDir();
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+// Runs a shell command line and captures its exit code and output.
+CommandResult RunCommand(const std::string& command);
+
+}  // namespace strata::testing
+
+// Declares `var` as the path of `relative` under the data root, or skips the test with a message
+// (fails instead when STRATA_REQUIRE_DATA=1, as in CI).
+#define STRATA_DATA_OR_SKIP(var, relative)                                                  \
+  const std::filesystem::path var = ::strata::testing::DataPath(relative);                  \
+  if (var.empty()) {                                                                        \
+    if (::strata::testing::DataRequired()) {                                                \
+      FAIL() << "data " << (relative) << " missing under STRATA_DATA (required in CI)";     \
+    }                                                                                       \
+    GTEST_SKIP() << "data " << (relative) << " not found: set STRATA_DATA to ../shared/data"; \
+  }
