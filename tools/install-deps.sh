@@ -7,6 +7,10 @@ packages=(
   libopenexr-dev nlohmann-json3-dev libcli11-dev libssl-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
+  # voice destinations (strata-route) and the spoken test commands
+  libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox
+  # checking exports with the tools their users use
+  python3-open3d nodejs npm chromium
 )
 missing=()
 for p in "${packages[@]}"; do
