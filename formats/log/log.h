@@ -2,8 +2,8 @@
 // Strata log v1: the input of the pipeline. A folder (spec: formats/log/README.md):
 //
 //   manifest.json    format "strata.log", version 1: sensors present, calibration, time base
-//   odometry.txt     "# strata.odometry 1" then "stamp x y yaw" per line (cumulative wheel odometry,
-//                    odom_from_base), stamps strictly increasing
+//   odometry.txt     "# strata.odometry 1" then "stamp x y yaw" per line (cumulative
+//                    wheel odometry, odom_from_base), stamps strictly increasing
 //   scans.bin        binary file kind "SCAN" major 1: every laser scan (stamp + ranges)
 //   rgbd.txt         "# strata.rgbd_index 1" then "stamp color_path depth_path" per line
 //   rgbd/…           colour PNG/JPEG images and 16-bit depth PNGs (paths relative to the folder)
@@ -50,13 +50,16 @@ struct CameraCalibration {
 };
 
 struct LogInfo {
-  std::string name;                        // human name of the recording
-  std::string source;                      // e.g. "carmen", "tum", "icl", "strata-sim"
-  std::optional<LaserCalibration> laser;   // present when the log has laser scans
-  std::optional<CameraCalibration> camera; // present when the log has RGB-D frames
+  std::string name;                         // human name of the recording
+  std::string source;                       // e.g. "carmen", "tum", "icl", "strata-sim"
+  std::optional<LaserCalibration> laser;    // present when the log has laser scans
+  std::optional<CameraCalibration> camera;  // present when the log has RGB-D frames
   bool has_odometry = false;
   bool has_ground_truth = false;
-  std::string object_database;             // relative path of an object database, or empty
+  std::string object_database;  // relative path of an object database, or empty
+  // Added after the v1 contract (optional in the manifest, empty when absent):
+  std::string time_base;        // what the stamps count, e.g. "unix" or "carmen ipc_timestamp"
+  std::string odometry_source;  // where odometry comes from, e.g. "wheel encoders (ODOM)"
 };
 
 struct OdometrySample {
@@ -118,6 +121,8 @@ class LogWriter {
   void SetGroundTruthFile(const std::filesystem::path& tum_file);
   // The producer and options to record in the manifest.
   void SetProvenance(const std::string& tool, const nlohmann::ordered_json& options);
+  // Records an input file (role, path relative to the log folder, SHA-256) in the manifest.
+  void AddInput(const std::filesystem::path& input, const std::string& role);
   void Finish();
 
  private:
@@ -128,6 +133,12 @@ class LogWriter {
   std::vector<RgbdFrame> frames_;
   std::string tool_;
   nlohmann::ordered_json options_;
+  struct Input {
+    std::string role, path, sha256;
+  };
+  std::vector<Input> inputs_;
+  bool has_ground_truth_file_ = false;
+  bool finished_ = false;
 };
 
 }  // namespace strata::log
