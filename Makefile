@@ -48,4 +48,4 @@ format:
 clean:
 	rm -rf $(BUILD) build-asan
 
--include pipelines/*.mk
+include pipelines/map.mk

@@ -1,0 +1,30 @@
+# `make map [DATA=…] [OUT=…] [PIPELINE=auto|laser|rgbd|full]` — included by the top Makefile.
+#
+# Two phases: first the log (simulated, imported or given), then the pipeline chosen from the
+# sensors the log holds. Both run pipelines/run.mk, whose rules are keyed on the stages'
+# manifests, so a second run with nothing changed does nothing.
+OUT ?= out
+DATA ?=
+PIPELINE ?= auto
+WORLD ?= examples/ward.json
+SEED ?= 1
+
+RUN_MK = $(MAKE) --no-print-directory -f pipelines/run.mk BIN=$(BIN) OUT=$(OUT) DATA=$(DATA) \
+         WORLD=$(WORLD) SEED=$(SEED)
+
+.PHONY: map
+map: build
+	@$(RUN_MK) log
+	@log=$$($(RUN_MK) -s print-log); \
+	 pipeline=$(PIPELINE); \
+	 if [ "$$pipeline" = auto ]; then \
+	   laser=$$(grep -c '"laser": true' "$$log/manifest.json" || true); \
+	   rgbd=$$(grep -c '"rgbd": true' "$$log/manifest.json" || true); \
+	   if [ "$$laser" -gt 0 ] && [ "$$rgbd" -gt 0 ]; then pipeline=full; \
+	   elif [ "$$laser" -gt 0 ]; then pipeline=laser; \
+	   elif [ "$$rgbd" -gt 0 ]; then pipeline=rgbd; \
+	   else echo "map: $$log/manifest.json has neither laser nor RGB-D data" >&2; exit 1; fi; \
+	 fi; \
+	 echo "map: $$log -> $(OUT) with the $$pipeline pipeline"; \
+	 $(RUN_MK) PIPELINE=$$pipeline bundle
+	@echo "map: bundle ready in $(OUT)/ (open $(OUT)/report.html, $(OUT)/map.glb)"
