@@ -1,0 +1,165 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/visual/matching.h"
+#include "core/visual/rigid.h"
+#include "core/visual/vocabulary.h"
+
+namespace strata::visual {
+namespace {
+
+Eigen::Isometry3d MakePose(double rx, double ry, double rz, double tx, double ty, double tz) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = (Eigen::AngleAxisd(rz, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(rx, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  t.translation() << tx, ty, tz;
+  return t;
+}
+
+double Uniform(SplitMix64& rng) { return static_cast<double>(rng.Next() >> 11) * 0x1.0p-53; }
+
+TEST(FitRigid, RecoversExactTransform) {
+  const Eigen::Isometry3d truth = MakePose(0.3, -0.2, 1.1, 0.5, -1.0, 2.0);
+  SplitMix64 rng(7);
+  std::vector<Eigen::Vector3d> b, a;
+  for (int i = 0; i < 20; ++i) {
+    b.emplace_back(Uniform(rng) * 4 - 2, Uniform(rng) * 4 - 2, Uniform(rng) * 4 + 0.5);
+    a.push_back(truth * b.back());
+  }
+  const auto fit = FitRigid(b, a);
+  ASSERT_TRUE(fit);
+  EXPECT_LT((fit->matrix() - truth.matrix()).norm(), 1e-9);
+}
+
+TEST(FitRigid, RefusesDegenerateInput) {
+  std::vector<Eigen::Vector3d> b = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  EXPECT_FALSE(FitRigid(b, b));  // collinear
+  EXPECT_FALSE(FitRigid({{0, 0, 0}, {1, 0, 0}}, {{0, 0, 0}, {1, 0, 0}}));
+}
+
+TEST(FitRigid, NeverReturnsAReflection) {
+  // Planar points mirrored: the best rotation must still have determinant +1.
+  std::vector<Eigen::Vector3d> b = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+  std::vector<Eigen::Vector3d> a = {{0, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {-1, 1, 0}};
+  const auto fit = FitRigid(b, a);
+  ASSERT_TRUE(fit);
+  EXPECT_NEAR(fit->linear().determinant(), 1.0, 1e-12);
+}
+
+TEST(RansacRigid, FindsTransformAmongOutliers) {
+  const Eigen::Isometry3d truth = MakePose(0.05, 0.1, -0.2, 0.1, 0.02, -0.05);
+  SplitMix64 rng(3);
+  std::vector<Eigen::Vector3d> b, a;
+  for (int i = 0; i < 200; ++i) {
+    b.emplace_back(Uniform(rng) * 4 - 2, Uniform(rng) * 3 - 1.5, Uniform(rng) * 3 + 0.5);
+    if (i % 5 < 2) {  // 40 % outliers
+      a.emplace_back(Uniform(rng) * 4 - 2, Uniform(rng) * 3 - 1.5, Uniform(rng) * 3 + 0.5);
+    } else {
+      const Eigen::Vector3d noise(Uniform(rng) - 0.5, Uniform(rng) - 0.5, Uniform(rng) - 0.5);
+      a.push_back(truth * b.back() + 0.01 * noise);
+    }
+  }
+  RansacOptions options;
+  const RansacResult r = RansacRigid(b, a, options);
+  ASSERT_TRUE(r.success);
+  EXPECT_GE(r.inliers.size(), 118u);
+  EXPECT_LE(r.inliers.size(), 125u);
+  EXPECT_LT((r.a_from_b.translation() - truth.translation()).norm(), 0.005);
+  EXPECT_LT(Eigen::AngleAxisd(r.a_from_b.linear().transpose() * truth.linear()).angle(), 0.005);
+  EXPECT_LT(r.rmse_m, 0.01);
+  // Same seed, same answer, bit for bit.
+  const RansacResult again = RansacRigid(b, a, options);
+  EXPECT_EQ(again.inliers, r.inliers);
+  EXPECT_EQ(again.a_from_b.matrix(), r.a_from_b.matrix());
+}
+
+TEST(RansacRigid, FailsBelowMinimumInliers) {
+  SplitMix64 rng(5);
+  std::vector<Eigen::Vector3d> b, a;
+  for (int i = 0; i < 50; ++i) {
+    b.emplace_back(Uniform(rng), Uniform(rng), Uniform(rng));
+    a.emplace_back(Uniform(rng) * 5, Uniform(rng) * 5, Uniform(rng) * 5);
+  }
+  RansacOptions options;
+  options.min_inliers = 20;
+  EXPECT_FALSE(RansacRigid(b, a, options).success);
+}
+
+Descriptor RandomDescriptor(SplitMix64& rng) {
+  Descriptor d;
+  for (auto& byte : d) byte = static_cast<uint8_t>(rng.Next());
+  return d;
+}
+
+Descriptor Flip(Descriptor d, int bits, SplitMix64& rng) {
+  for (int i = 0; i < bits; ++i) {
+    const int bit = static_cast<int>(rng.Below(256));
+    d[bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
+  }
+  return d;
+}
+
+TEST(Hamming, CountsBits) {
+  Descriptor a{}, b{};
+  b[0] = 0xff;
+  b[31] = 0x01;
+  EXPECT_EQ(Hamming(a, b), 9);
+  EXPECT_EQ(Hamming(b, b), 0);
+}
+
+TEST(MatchDescriptors, RatioAndCrossCheck) {
+  SplitMix64 rng(11);
+  std::vector<Descriptor> train;
+  for (int i = 0; i < 50; ++i) train.push_back(RandomDescriptor(rng));
+  std::vector<Descriptor> query;
+  for (int i = 0; i < 50; ++i) query.push_back(Flip(train[(i * 7) % 50], 10, rng));
+  query.push_back(train[3]);  // a second query for train 3: cross check drops the farther one
+  MatchOptions options;
+  const auto matches = MatchDescriptors(query, train, options);
+  int correct = 0;
+  for (const Match& m : matches) {
+    if (m.query < 50 && m.train == (m.query * 7) % 50) ++correct;
+    EXPECT_NE(m.query, 29);  // query 29 maps to train 3 but query 50 is nearer (distance 0)
+  }
+  EXPECT_EQ(correct, 49);
+  EXPECT_EQ(matches.size(), 50u);
+  // A duplicate train entry makes the ratio test reject the match.
+  std::vector<Descriptor> dup = {train[0], train[0]};
+  EXPECT_TRUE(MatchDescriptors({train[0]}, dup, options).empty());
+}
+
+TEST(Vocabulary, CreatesWordsAndScores) {
+  SplitMix64 rng(21);
+  std::vector<Descriptor> scene_a, scene_b;
+  for (int i = 0; i < 100; ++i) scene_a.push_back(RandomDescriptor(rng));
+  for (int i = 0; i < 100; ++i) scene_b.push_back(RandomDescriptor(rng));
+  Vocabulary vocabulary;
+  const auto wa = vocabulary.Quantize(scene_a, true);
+  EXPECT_EQ(vocabulary.word_count(), 100u);  // random descriptors are ~128 bits apart
+  vocabulary.AddImage(0, wa);
+  const auto wb = vocabulary.Quantize(scene_b, true);
+  EXPECT_EQ(vocabulary.word_count(), 200u);
+  vocabulary.AddImage(1, wb);
+  // A noisy revisit of scene a (15 of 256 bits flipped) reuses a's words.
+  std::vector<Descriptor> revisit;
+  for (int i = 0; i < 80; ++i) revisit.push_back(Flip(scene_a[i], 15, rng));
+  const auto wr = vocabulary.Quantize(revisit, false);
+  int same = 0;
+  for (int i = 0; i < 80; ++i) same += wr[i] == wa[i];
+  EXPECT_EQ(same, 80);
+  EXPECT_EQ(vocabulary.word_count(), 200u);
+  const auto scores = vocabulary.Score(wr);
+  ASSERT_EQ(scores.size(), 2u);
+  EXPECT_EQ(scores[0].first, 0);
+  // Query words are a subset of image 0's: L1 score = 80 / 100 of the mass shared.
+  EXPECT_NEAR(scores[0].second, 0.8, 1e-9);
+  EXPECT_NEAR(scores[1].second, 0.0, 1e-12);
+  EXPECT_NEAR(vocabulary.Score(wa)[0].second, 1.0, 1e-12);
+  EXPECT_THROW(vocabulary.AddImage(0, wa), std::exception);
+}
+
+}  // namespace
+}  // namespace strata::visual

@@ -1,0 +1,108 @@
+#include "core/visual/vocabulary.h"
+
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+
+namespace strata::visual {
+
+std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors, bool create) {
+  std::vector<int> words;
+  words.reserve(descriptors.size());
+  for (const Descriptor& d : descriptors) {
+    int best = -1, best_d = std::numeric_limits<int>::max(),
+        second_d = std::numeric_limits<int>::max();
+    for (int w = 0; w < static_cast<int>(centres_.size()); ++w) {
+      const int dist = Hamming(d, centres_[w]);
+      if (dist < best_d) {
+        second_d = best_d;
+        best_d = dist;
+        best = w;
+      } else if (dist < second_d) {
+        second_d = dist;
+      }
+    }
+    const bool distinct = second_d == std::numeric_limits<int>::max() ||
+                          static_cast<double>(best_d) < options_.ratio * second_d;
+    if (best >= 0 && best_d <= options_.radius_bits && distinct) {
+      words.push_back(best);
+    } else if (create) {
+      centres_.push_back(d);
+      inverted_.emplace_back();
+      words.push_back(static_cast<int>(centres_.size()) - 1);
+    } else {
+      words.push_back(-1);
+    }
+  }
+  return words;
+}
+
+void Vocabulary::AddImage(int id, const std::vector<int>& words) {
+  if (image_sizes_.count(id))
+    throw Error("vocabulary: image " + std::to_string(id) + " added twice");
+  std::map<int, int> counts;
+  int total = 0;
+  for (int w : words) {
+    if (w < 0) continue;
+    if (w >= static_cast<int>(centres_.size())) {
+      throw Error("vocabulary: word " + std::to_string(w) + " does not exist");
+    }
+    ++counts[w];
+    ++total;
+  }
+  for (const auto& [w, c] : counts) inverted_[w][id] = c;
+  image_sizes_[id] = total;
+  image_counts_[id] = std::move(counts);
+}
+
+std::map<int, double> Vocabulary::Weights(const std::map<int, int>& counts, int total) const {
+  std::map<int, double> weights;
+  if (total == 0) return weights;
+  const double n = static_cast<double>(image_sizes_.size());
+  double norm = 0.0;
+  for (const auto& [w, c] : counts) {
+    const double df = static_cast<double>(inverted_[w].size());
+    if (df <= 0.0) continue;
+    const double value = (static_cast<double>(c) / total) * std::log(n / df);
+    if (value <= 0.0) continue;
+    weights[w] = value;
+    norm += value;
+  }
+  if (norm > 0.0) {
+    for (auto& [w, v] : weights) v /= norm;
+  }
+  return weights;
+}
+
+std::vector<std::pair<int, double>> Vocabulary::Score(const std::vector<int>& words) const {
+  std::map<int, int> counts;
+  int total = 0;
+  for (int w : words) {
+    if (w < 0 || w >= static_cast<int>(centres_.size())) continue;
+    ++counts[w];
+    ++total;
+  }
+  const std::map<int, double> q = Weights(counts, total);
+  std::map<int, double> sums;
+  for (const auto& [id, size] : image_sizes_) sums[id] = 0.0;
+  // Image weights depend on the current N and N_w; compute them for images sharing a word.
+  std::map<int, std::map<int, double>> image_weights;
+  for (const auto& [w, qw] : q) {
+    for (const auto& [id, c] : inverted_[w]) {
+      auto it = image_weights.find(id);
+      if (it == image_weights.end()) {
+        it = image_weights.emplace(id, Weights(image_counts_.at(id), image_sizes_.at(id))).first;
+      }
+      const auto jw = it->second.find(w);
+      if (jw == it->second.end()) continue;
+      sums[id] += std::abs(qw) + std::abs(jw->second) - std::abs(qw - jw->second);
+    }
+  }
+  std::vector<std::pair<int, double>> scores;
+  scores.reserve(sums.size());
+  for (const auto& [id, s] : sums) scores.emplace_back(id, 0.5 * s);
+  return scores;
+}
+
+}  // namespace strata::visual

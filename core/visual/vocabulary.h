@@ -1,0 +1,57 @@
+#pragma once
+// An incremental vocabulary of binary visual words with an inverted index and TF-IDF scoring,
+// after RTAB-Map's incremental dictionary (Labbé & Michaud 2013) with DBoW2's L1 score
+// (Gálvez-López & Tardós 2012). No offline training: words are created as images arrive.
+//
+// Quantisation: a descriptor joins its nearest word when the Hamming distance is at most
+// `radius_bits` and, if there is a second nearest word, the nearest is clearly better
+// (distance < ratio * second); otherwise it becomes a new word whose centre is that descriptor.
+// Word centres never move, so the assignment of a stored image never changes afterwards.
+//
+// Scoring: image j is the vector v_j[w] = tf * idf with tf = n_wj / n_j (occurrences of word w
+// over the words of j) and idf = log(N / N_w) (N images, N_w of them contain w), normalised to
+// unit L1 norm. s(q, j) = 1 - 0.5 * |v_q - v_j|_1, in [0, 1]; computed through the inverted index
+// as 0.5 * sum_w (|q_w| + |j_w| - |q_w - j_w|) over shared words.
+#include <cstdint>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "core/visual/matching.h"
+
+namespace strata::visual {
+
+struct VocabularyOptions {
+  int radius_bits = 40;  // a descriptor joins a word within this Hamming distance (of 256)
+  double ratio = 0.9;    // and only when nearest < ratio * second nearest
+};
+
+class Vocabulary {
+ public:
+  explicit Vocabulary(VocabularyOptions options = {}) : options_(options) {}
+
+  // The word of each descriptor. With `create`, descriptors far from every word become new
+  // words (in input order); without, they get -1.
+  std::vector<int> Quantize(const std::vector<Descriptor>& descriptors, bool create);
+  // Adds image `id` (ids unique, any order) with its words to the inverted index.
+  void AddImage(int id, const std::vector<int>& words);
+  // TF-IDF L1 scores of the query words against every stored image (ids increasing); images
+  // sharing no word score 0. The query is not added.
+  std::vector<std::pair<int, double>> Score(const std::vector<int>& words) const;
+
+  size_t word_count() const { return centres_.size(); }
+  size_t image_count() const { return image_sizes_.size(); }
+  const Descriptor& centre(int word) const { return centres_[word]; }
+
+ private:
+  // L1-normalised TF-IDF vector of a bag of words (word -> weight).
+  std::map<int, double> Weights(const std::map<int, int>& counts, int total) const;
+  VocabularyOptions options_;
+  std::vector<Descriptor> centres_;
+  // word -> (image id -> occurrences)
+  std::vector<std::map<int, int>> inverted_;
+  std::map<int, int> image_sizes_;                  // image id -> number of words
+  std::map<int, std::map<int, int>> image_counts_;  // image id -> (word -> occurrences)
+};
+
+}  // namespace strata::visual
