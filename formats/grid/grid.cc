@@ -1,0 +1,487 @@
+#include "formats/grid/grid.h"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfDoubleAttribute.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "common/error.h"
+#include "common/file_io.h"
+
+namespace strata::grid {
+namespace fs = std::filesystem;
+
+void CheckGeometry(const GridGeometry& g, const fs::path& name) {
+  if (g.width <= 0 || g.height <= 0 || g.width > kMaxSide || g.height > kMaxSide ||
+      int64_t{g.width} * g.height > kMaxCells) {
+    throw ErrorInFile(name, "grid size " + std::to_string(g.width) + " x " +
+                                std::to_string(g.height) + " is outside 1.." +
+                                std::to_string(kMaxSide) + " per side");
+  }
+  if (!(g.resolution_m > 0.0) || !std::isfinite(g.resolution_m)) {
+    throw ErrorInFile(name, "resolution must be a positive number of metres");
+  }
+  if (!g.origin_m.allFinite()) throw ErrorInFile(name, "origin must be finite");
+}
+
+// ---------------------------------------------------------------- PGM
+
+std::string EncodePgm(const PgmImage& image) {
+  std::string out = "P5\n";
+  for (const std::string& c : image.comments) out += "# " + c + "\n";
+  out += std::to_string(image.width) + " " + std::to_string(image.height) + "\n255\n";
+  out.append(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size());
+  return out;
+}
+
+namespace {
+
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+// Header tokens of a netpbm file with '#' comments between them.
+class PgmHeaderParser {
+ public:
+  PgmHeaderParser(std::string_view bytes, const fs::path& name) : b_(bytes), name_(name) {}
+  // Skips whitespace and comments, collecting comment text.
+  void SkipSpace(std::vector<std::string>* comments) {
+    while (pos_ < b_.size()) {
+      if (IsSpace(b_[pos_])) {
+        ++pos_;
+      } else if (b_[pos_] == '#') {
+        size_t end = b_.find('\n', pos_);
+        if (end == std::string_view::npos) end = b_.size();
+        std::string text(b_.substr(pos_ + 1, end - pos_ - 1));
+        while (!text.empty() && (text.back() == '\r')) text.pop_back();
+        if (!text.empty() && text.front() == ' ') text.erase(0, 1);
+        comments->push_back(text);
+        pos_ = end;
+      } else {
+        break;
+      }
+    }
+  }
+  int64_t Number(const char* what, std::vector<std::string>* comments) {
+    SkipSpace(comments);
+    const size_t start = pos_;
+    int64_t value = 0;
+    while (pos_ < b_.size() && b_[pos_] >= '0' && b_[pos_] <= '9') {
+      value = value * 10 + (b_[pos_] - '0');
+      if (value > (int64_t{1} << 40))
+        throw ErrorAtOffset(name_, start, std::string(what) + " is absurdly large");
+      ++pos_;
+    }
+    if (pos_ == start)
+      throw ErrorAtOffset(name_, start, std::string("expected ") + what + " (a decimal number)");
+    return value;
+  }
+  size_t pos_ = 0;
+  std::string_view b_;
+  const fs::path& name_;
+};
+
+}  // namespace
+
+PgmImage DecodePgm(std::string_view bytes, const fs::path& name) {
+  if (bytes.size() < 2 || bytes[0] != 'P' || bytes[1] != '5') {
+    throw ErrorAtOffset(name, 0, "expected the PGM magic 'P5' (binary greymap)");
+  }
+  PgmImage image;
+  PgmHeaderParser p(bytes, name);
+  p.pos_ = 2;
+  const int64_t width = p.Number("width", &image.comments);
+  const int64_t height = p.Number("height", &image.comments);
+  const size_t maxval_offset = p.pos_;
+  const int64_t maxval = p.Number("maxval", &image.comments);
+  if (maxval != 255)
+    throw ErrorAtOffset(name, maxval_offset,
+                        "expected maxval 255, found " + std::to_string(maxval));
+  if (p.pos_ >= bytes.size() || !IsSpace(bytes[p.pos_])) {
+    throw ErrorAtOffset(name, p.pos_, "expected one whitespace byte before the pixels");
+  }
+  ++p.pos_;
+  if (width <= 0 || height <= 0 || width > kMaxSide || height > kMaxSide ||
+      width * height > kMaxCells) {
+    throw ErrorAtOffset(name, 3,
+                        "image size " + std::to_string(width) + " x " + std::to_string(height) +
+                            " is outside 1.." + std::to_string(kMaxSide) + " per side");
+  }
+  const uint64_t need = static_cast<uint64_t>(width * height);
+  const uint64_t have = bytes.size() - p.pos_;
+  if (have < need) {
+    throw ErrorAtOffset(name, bytes.size(),
+                        "truncated pixels: expected " + std::to_string(need) +
+                            " bytes after offset " + std::to_string(p.pos_) + ", found " +
+                            std::to_string(have));
+  }
+  if (have > need) throw ErrorAtOffset(name, p.pos_ + need, "unexpected bytes after the pixels");
+  image.width = static_cast<int>(width);
+  image.height = static_cast<int>(height);
+  image.pixels.assign(bytes.begin() + p.pos_, bytes.end());
+  return image;
+}
+
+PgmImage ReadPgm(const fs::path& path) {
+  const std::string bytes = ReadFileText(path, uint64_t{kMaxCells} + 4096);
+  return DecodePgm(bytes, path);
+}
+
+// ---------------------------------------------------------------- YAML
+
+namespace {
+
+std::string FormatDouble(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  std::string s = buf;
+  if (s.find_first_of(".eE") == std::string::npos && s.find("inf") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string Trim(std::string_view s) {
+  size_t a = 0, b = s.size();
+  while (a < b && IsSpace(s[a])) ++a;
+  while (b > a && IsSpace(s[b - 1])) --b;
+  return std::string(s.substr(a, b - a));
+}
+
+std::string Unquote(const std::string& s) {
+  if (s.size() >= 2 &&
+      ((s.front() == '"' && s.back() == '"') || (s.front() == '\'' && s.back() == '\''))) {
+    return s.substr(1, s.size() - 2);
+  }
+  return s;
+}
+
+double ParseDouble(const std::string& text, const fs::path& name, int line,
+                   const std::string& key) {
+  double v = 0;
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(begin, end, v);
+  if (ec != std::errc() || ptr != end || !std::isfinite(v)) {
+    throw ErrorAtLine(name, line, "expected a number for '" + key + "', found '" + text + "'");
+  }
+  return v;
+}
+
+}  // namespace
+
+std::string EncodeMapYaml(const MapYaml& y) {
+  std::ostringstream out;
+  out << "# " << (y.format.empty() ? kFormat : y.format) << " "
+      << (y.version ? y.version : kVersion) << "\n";
+  out << "image: " << y.image << "\n";
+  out << "mode: " << y.mode << "\n";
+  out << "resolution: " << FormatDouble(y.resolution) << "\n";
+  out << "origin: [" << FormatDouble(y.origin[0]) << ", " << FormatDouble(y.origin[1]) << ", "
+      << FormatDouble(y.origin[2]) << "]\n";
+  out << "negate: " << y.negate << "\n";
+  out << "occupied_thresh: " << FormatDouble(y.occupied_thresh) << "\n";
+  out << "free_thresh: " << FormatDouble(y.free_thresh) << "\n";
+  return out.str();
+}
+
+MapYaml DecodeMapYaml(std::string_view text, const fs::path& name) {
+  MapYaml y;
+  bool have_image = false, have_resolution = false, have_origin = false;
+  int line_no = 0;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string line(text.substr(pos, end - pos));
+    pos = end + 1;
+    ++line_no;
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty()) {
+      if (end == text.size()) break;
+      continue;
+    }
+    if (trimmed[0] == '#') {
+      if (line_no == 1) {
+        std::istringstream in(trimmed.substr(1));
+        std::string format;
+        int version = 0;
+        if (in >> format >> version) {
+          y.format = format;
+          y.version = version;
+        }
+      }
+      continue;
+    }
+    // Comments after values.
+    std::string body = trimmed;
+    const size_t hash = body.find(" #");
+    if (hash != std::string::npos) body = Trim(body.substr(0, hash));
+    const size_t colon = body.find(':');
+    if (colon == std::string::npos) throw ErrorAtLine(name, line_no, "expected 'key: value'");
+    const std::string key = Trim(body.substr(0, colon));
+    const std::string value = Trim(body.substr(colon + 1));
+    if (key == "image") {
+      y.image = Unquote(value);
+      if (y.image.empty()) throw ErrorAtLine(name, line_no, "expected an image path");
+      have_image = true;
+    } else if (key == "mode") {
+      y.mode = Unquote(value);
+      if (y.mode != "trinary" && y.mode != "scale" && y.mode != "raw") {
+        throw ErrorAtLine(name, line_no,
+                          "expected mode trinary, scale or raw, found '" + y.mode + "'");
+      }
+    } else if (key == "resolution") {
+      y.resolution = ParseDouble(value, name, line_no, key);
+      if (y.resolution <= 0) throw ErrorAtLine(name, line_no, "resolution must be positive");
+      have_resolution = true;
+    } else if (key == "origin") {
+      if (value.size() < 2 || value.front() != '[' || value.back() != ']') {
+        throw ErrorAtLine(name, line_no, "expected origin as [x, y, yaw]");
+      }
+      std::vector<std::string> parts;
+      std::string inner = value.substr(1, value.size() - 2);
+      size_t a = 0;
+      while (true) {
+        const size_t comma = inner.find(',', a);
+        parts.push_back(
+            Trim(inner.substr(a, comma == std::string::npos ? std::string::npos : comma - a)));
+        if (comma == std::string::npos) break;
+        a = comma + 1;
+      }
+      if (parts.size() != 3) {
+        throw ErrorAtLine(name, line_no,
+                          "expected exactly three origin values [x, y, yaw], found " +
+                              std::to_string(parts.size()));
+      }
+      for (int i = 0; i < 3; ++i) y.origin[i] = ParseDouble(parts[i], name, line_no, "origin");
+      have_origin = true;
+    } else if (key == "negate") {
+      const double v = ParseDouble(value, name, line_no, key);
+      if (v != 0 && v != 1) throw ErrorAtLine(name, line_no, "expected negate 0 or 1");
+      y.negate = static_cast<int>(v);
+    } else if (key == "occupied_thresh") {
+      y.occupied_thresh = ParseDouble(value, name, line_no, key);
+    } else if (key == "free_thresh") {
+      y.free_thresh = ParseDouble(value, name, line_no, key);
+    }
+    if (end == text.size()) break;
+  }
+  if (!have_image) throw ErrorInFile(name, "missing key 'image'");
+  if (!have_resolution) throw ErrorInFile(name, "missing key 'resolution'");
+  if (!have_origin) throw ErrorInFile(name, "missing key 'origin'");
+  return y;
+}
+
+// ---------------------------------------------------------------- occupancy maps
+
+uint8_t TrinaryPixel(int8_t cell) {
+  // map_saver: cell < 0 or > 100 unknown; cell <= free*100 free; cell >= occ*100 occupied.
+  if (cell < 0 || cell > 100) return kPixelUnknown;
+  if (cell <= kSaveFreeCell) return kPixelFree;
+  if (cell >= kSaveOccupiedCell) return kPixelOccupied;
+  return kPixelUnknown;
+}
+
+int8_t LoadPixel(uint8_t pixel, const MapYaml& yaml) {
+  if (yaml.mode == "raw") return static_cast<int8_t>(pixel);
+  const double shade = pixel / 255.0;
+  const double p = yaml.negate ? shade : 1.0 - shade;
+  if (p > yaml.occupied_thresh) return kOccupied;
+  if (p < yaml.free_thresh) return kFree;
+  if (yaml.mode == "trinary") return kUnknown;
+  // scale
+  return static_cast<int8_t>(
+      std::rint(99.0 * (p - yaml.free_thresh) / (yaml.occupied_thresh - yaml.free_thresh)));
+}
+
+namespace {
+
+PgmImage FlipToImage(const GridGeometry& g, const std::vector<uint8_t>& bottom_up,
+                     std::vector<std::string> comments) {
+  PgmImage image;
+  image.width = g.width;
+  image.height = g.height;
+  image.comments = std::move(comments);
+  image.pixels.resize(bottom_up.size());
+  for (int row = 0; row < g.height; ++row) {
+    std::copy_n(bottom_up.begin() + static_cast<size_t>(row) * g.width, g.width,
+                image.pixels.begin() + static_cast<size_t>(g.height - 1 - row) * g.width);
+  }
+  return image;
+}
+
+std::string StemPgm(const std::string& stem) { return stem + ".pgm"; }
+
+void WriteMapFiles(const GridGeometry& g, const std::vector<uint8_t>& bottom_up_pixels,
+                   const std::string& format, const std::string& mode, const fs::path& dir,
+                   const std::string& stem) {
+  CheckGeometry(g, dir / (stem + ".yaml"));
+  const PgmImage image = FlipToImage(
+      g, bottom_up_pixels,
+      {format + " " + std::to_string(kVersion), "resolution_m " + FormatDouble(g.resolution_m)});
+  WriteFileAtomic(dir / StemPgm(stem), EncodePgm(image));
+  MapYaml y;
+  y.image = StemPgm(stem);
+  y.mode = mode;
+  y.resolution = g.resolution_m;
+  y.origin[0] = g.origin_m.x();
+  y.origin[1] = g.origin_m.y();
+  y.origin[2] = 0.0;
+  y.format = format;
+  y.version = kVersion;
+  WriteFileAtomic(dir / (stem + ".yaml"), EncodeMapYaml(y));
+}
+
+struct LoadedMap {
+  MapYaml yaml;
+  GridGeometry geometry;
+  std::vector<uint8_t> bottom_up;  // pixels, row 0 = lowest y
+};
+
+LoadedMap LoadMapFiles(const fs::path& yaml_path) {
+  LoadedMap m;
+  m.yaml = DecodeMapYaml(ReadFileText(yaml_path, 1 << 20), yaml_path);
+  if (m.yaml.origin[2] != 0.0)
+    throw ErrorInFile(yaml_path, "only origins with yaw 0 are supported");
+  const fs::path image_path = fs::path(m.yaml.image).is_absolute()
+                                  ? fs::path(m.yaml.image)
+                                  : yaml_path.parent_path() / m.yaml.image;
+  const PgmImage image = ReadPgm(image_path);
+  m.geometry = {m.yaml.resolution, {m.yaml.origin[0], m.yaml.origin[1]}, image.width, image.height};
+  m.bottom_up.resize(image.pixels.size());
+  for (int row = 0; row < image.height; ++row) {
+    std::copy_n(image.pixels.begin() + static_cast<size_t>(image.height - 1 - row) * image.width,
+                image.width, m.bottom_up.begin() + static_cast<size_t>(row) * image.width);
+  }
+  return m;
+}
+
+}  // namespace
+
+void WriteMap(const OccupancyGrid& grid, const fs::path& dir, const std::string& stem) {
+  if (grid.cells.size() != static_cast<size_t>(grid.width) * std::max(grid.height, 0)) {
+    throw Error("grid: " + std::to_string(grid.cells.size()) + " cells for " +
+                std::to_string(grid.width) + " x " + std::to_string(grid.height));
+  }
+  std::vector<uint8_t> pixels(grid.cells.size());
+  for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = TrinaryPixel(grid.cells[i]);
+  WriteMapFiles(grid.geometry(), pixels, kFormat, "trinary", dir, stem);
+}
+
+OccupancyGrid ReadMap(const fs::path& yaml_path) {
+  const LoadedMap m = LoadMapFiles(yaml_path);
+  OccupancyGrid grid;
+  grid.resolution_m = m.geometry.resolution_m;
+  grid.origin_m = m.geometry.origin_m;
+  grid.width = m.geometry.width;
+  grid.height = m.geometry.height;
+  grid.cells.resize(m.bottom_up.size());
+  for (size_t i = 0; i < grid.cells.size(); ++i) grid.cells[i] = LoadPixel(m.bottom_up[i], m.yaml);
+  return grid;
+}
+
+void WriteCostmap(const Costmap& costmap, const fs::path& dir, const std::string& stem) {
+  const GridGeometry& g = costmap.geometry;
+  if (costmap.costs.size() != static_cast<size_t>(g.width) * std::max(g.height, 0)) {
+    throw Error("costmap: cell count does not match its size");
+  }
+  WriteMapFiles(g, costmap.costs, kCostmapFormat, "raw", dir, stem);
+}
+
+Costmap ReadCostmap(const fs::path& yaml_path) {
+  LoadedMap m = LoadMapFiles(yaml_path);
+  if (m.yaml.mode != "raw") throw ErrorInFile(yaml_path, "expected a costmap in mode raw");
+  return {m.geometry, std::move(m.bottom_up)};
+}
+
+// ---------------------------------------------------------------- EXR
+
+void WriteLayerExr(const FloatLayer& layer, const fs::path& path) {
+  const GridGeometry& g = layer.geometry;
+  CheckGeometry(g, path);
+  if (layer.values.size() != static_cast<size_t>(g.width) * g.height) {
+    throw Error("grid layer: value count does not match its size");
+  }
+  // Top row first, as the image is viewed.
+  std::vector<float> top_down(layer.values.size());
+  for (int row = 0; row < g.height; ++row) {
+    std::copy_n(layer.values.begin() + static_cast<size_t>(row) * g.width, g.width,
+                top_down.begin() + static_cast<size_t>(g.height - 1 - row) * g.width);
+  }
+  WriteFileAtomicVia(path, [&](const fs::path& temp) {
+    Imf::Header header(g.width, g.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    header.channels().insert(layer.channel, Imf::Channel(Imf::FLOAT));
+    header.insert("strata.format", Imf::StringAttribute(kLayerFormat));
+    header.insert("strata.version", Imf::IntAttribute(kVersion));
+    header.insert("strata.resolution_m", Imf::DoubleAttribute(g.resolution_m));
+    header.insert("strata.origin_x_m", Imf::DoubleAttribute(g.origin_m.x()));
+    header.insert("strata.origin_y_m", Imf::DoubleAttribute(g.origin_m.y()));
+    Imf::OutputFile file(temp.c_str(), header, /*numThreads=*/0);
+    Imf::FrameBuffer fb;
+    fb.insert(layer.channel, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(top_down.data()),
+                                        sizeof(float), sizeof(float) * g.width));
+    file.setFrameBuffer(fb);
+    file.writePixels(g.height);
+  });
+}
+
+FloatLayer ReadLayerExr(const fs::path& path) {
+  FloatLayer layer;
+  try {
+    Imf::InputFile file(path.c_str(), /*numThreads=*/0);
+    const Imf::Header& h = file.header();
+    const auto* format = h.findTypedAttribute<Imf::StringAttribute>("strata.format");
+    const auto* version = h.findTypedAttribute<Imf::IntAttribute>("strata.version");
+    if (format == nullptr || format->value() != kLayerFormat) {
+      throw ErrorInFile(path, std::string("expected attribute strata.format = ") + kLayerFormat);
+    }
+    if (version == nullptr || version->value() != kVersion) {
+      throw ErrorInFile(
+          path, "unsupported strata.version (this build reads " + std::to_string(kVersion) + ")");
+    }
+    auto number = [&](const char* key) {
+      const auto* a = h.findTypedAttribute<Imf::DoubleAttribute>(key);
+      if (a == nullptr) throw ErrorInFile(path, std::string("missing attribute ") + key);
+      return a->value();
+    };
+    const Imath::Box2i dw = h.dataWindow();
+    GridGeometry& g = layer.geometry;
+    g.width = dw.max.x - dw.min.x + 1;
+    g.height = dw.max.y - dw.min.y + 1;
+    g.resolution_m = number("strata.resolution_m");
+    g.origin_m = {number("strata.origin_x_m"), number("strata.origin_y_m")};
+    CheckGeometry(g, path);
+    auto it = h.channels().begin();
+    if (it == h.channels().end()) throw ErrorInFile(path, "no channel");
+    layer.channel = it.name();
+    std::vector<float> top_down(static_cast<size_t>(g.width) * g.height);
+    Imf::FrameBuffer fb;
+    char* base = reinterpret_cast<char*>(top_down.data()) -
+                 (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * g.width) *
+                     static_cast<ptrdiff_t>(sizeof(float));
+    fb.insert(layer.channel, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * g.width));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    layer.values.resize(top_down.size());
+    for (int row = 0; row < g.height; ++row) {
+      std::copy_n(top_down.begin() + static_cast<size_t>(g.height - 1 - row) * g.width, g.width,
+                  layer.values.begin() + static_cast<size_t>(row) * g.width);
+    }
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ErrorInFile(path, std::string("not a readable OpenEXR layer: ") + e.what());
+  }
+  return layer;
+}
+
+}  // namespace strata::grid

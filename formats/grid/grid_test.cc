@@ -1,0 +1,175 @@
+#include "formats/grid/grid.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "tests/support/testing.h"
+
+namespace strata::grid {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+OccupancyGrid SmallGrid() {
+  OccupancyGrid g;
+  g.resolution_m = 0.05;
+  g.origin_m = {-1.25, 2.5};
+  g.width = 3;
+  g.height = 2;
+  // Row 0 (lowest y): unknown, free, occupied; row 1: 25 (free), 26 (unknown), 65 (occupied).
+  g.cells = {-1, 0, 100, 25, 26, 65};
+  return g;
+}
+
+// nav2 map_server (map_io.cpp, loadMapFromFile), trinary mode, reimplemented from its rules:
+// shade = v / 255; occ = negate ? shade : 1 - shade; occ > occupied_thresh -> 100,
+// occ < free_thresh -> 0, otherwise -1. Image row 0 is the top of the map.
+std::vector<int8_t> Nav2Load(const PgmImage& image, double occupied, double free_t, int negate) {
+  std::vector<int8_t> cells(image.pixels.size());
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const double shade = image.pixels[static_cast<size_t>(y) * image.width + x] / 255.0;
+      const double occ = negate ? shade : 1.0 - shade;
+      int8_t v = -1;
+      if (occupied < occ) {
+        v = 100;
+      } else if (occ < free_t) {
+        v = 0;
+      }
+      // map_server fills the message bottom row first: index = width * (height - y - 1) + x.
+      cells[static_cast<size_t>(image.width) * (image.height - y - 1) + x] = v;
+    }
+  }
+  return cells;
+}
+
+TEST(GridPgm, ExactBytesAndNav2Decoding) {
+  const auto dir = testing::ScratchDir();
+  WriteMap(SmallGrid(), dir, "grid");
+  const std::string pgm = ReadFileText(dir / "grid.pgm");
+  const std::string header = "P5\n# strata.grid 1\n# resolution_m 0.05\n3 2\n255\n";
+  ASSERT_EQ(pgm.substr(0, header.size()), header);
+  // Top image row = grid row 1 (25 -> free, 26 -> unknown, 65 -> occupied); then row 0.
+  const std::string pixels = pgm.substr(header.size());
+  EXPECT_EQ(pixels, std::string({char(254), char(205), char(0), char(205), char(254), char(0)}));
+
+  const std::string yaml = ReadFileText(dir / "grid.yaml");
+  EXPECT_EQ(yaml,
+            "# strata.grid 1\nimage: grid.pgm\nmode: trinary\nresolution: 0.05\n"
+            "origin: [-1.25, 2.5, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+
+  // map_server's rules on the bytes we wrote give back the intended trinary occupancy.
+  const MapYaml parsed = DecodeMapYaml(yaml, "grid.yaml");
+  const PgmImage image = DecodePgm(pgm, "grid.pgm");
+  const std::vector<int8_t> nav2 =
+      Nav2Load(image, parsed.occupied_thresh, parsed.free_thresh, parsed.negate);
+  EXPECT_EQ(nav2, (std::vector<int8_t>{-1, 0, 100, 0, -1, 100}));
+  EXPECT_EQ(ReadMap(dir / "grid.yaml").cells, nav2);
+  const OccupancyGrid back = ReadMap(dir / "grid.yaml");
+  EXPECT_EQ(back.width, 3);
+  EXPECT_EQ(back.height, 2);
+  EXPECT_EQ(back.origin_m, Eigen::Vector2d(-1.25, 2.5));
+  EXPECT_DOUBLE_EQ(back.resolution_m, 0.05);
+}
+
+TEST(GridPgm, WhyFreeThreshIsNot025) {
+  // With nav2's default free_thresh 0.25, the unknown pixel 205 (occ = 0.196) loads as free: a
+  // planner would drive into unmapped space. Our YAML writes 0.196 so it stays unknown.
+  PgmImage image{1, 1, {}, {kPixelUnknown}};
+  EXPECT_EQ(Nav2Load(image, 0.65, 0.25, 0)[0], 0);
+  EXPECT_EQ(Nav2Load(image, kOccupiedThresh, kFreeThresh, 0)[0], -1);
+  MapYaml y;
+  for (int v = 0; v < 256; ++v) {
+    PgmImage one{1, 1, {}, {static_cast<uint8_t>(v)}};
+    EXPECT_EQ(LoadPixel(static_cast<uint8_t>(v), y),
+              Nav2Load(one, y.occupied_thresh, y.free_thresh, 0)[0])
+        << v;
+  }
+}
+
+TEST(GridPgm, RefusesBadFiles) {
+  EXPECT_NE(ErrorOf([] {
+              DecodePgm("P2\n1 1\n255\n0", "a.pgm");
+            }).find("a.pgm: offset 0: expected the PGM magic"),
+            std::string::npos);
+  // A 10^6 x 10^6 header is refused before any allocation.
+  EXPECT_NE(ErrorOf([] {
+              DecodePgm("P5\n1000000 1000000\n255\n\x01", "big.pgm");
+            }).find("outside 1..65536"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              DecodePgm("P5\n4 4\n255\n0123456789", "t.pgm");
+            }).find("truncated pixels: expected 16 bytes"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { DecodePgm("P5\n1 1\n65535\n00", "m.pgm"); }).find("expected maxval 255"),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([] { DecodePgm("P5\n# c\nx 1\n255\n0", "w.pgm"); }).find("offset 7: expected width"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf([] { DecodePgm("P5\n1 1\n255\n01", "x.pgm"); }).find("unexpected bytes after"),
+            std::string::npos);
+}
+
+TEST(GridYaml, RefusesBadYaml) {
+  EXPECT_NE(ErrorOf([] {
+              DecodeMapYaml("image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n", "m.yaml");
+            }).find("m.yaml:3: expected exactly three origin values"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              DecodeMapYaml("image: a.pgm\nresolution: fast\norigin: [0, 0, 0]\n", "m.yaml");
+            }).find("m.yaml:2: expected a number for 'resolution'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              DecodeMapYaml("image: a.pgm\norigin: [0, 0, 0]\n", "m.yaml");
+            }).find("missing key 'resolution'"),
+            std::string::npos);
+  const MapYaml y = DecodeMapYaml(
+      "image: \"m.pgm\"  # quoted\nresolution: 0.1\norigin: [1.5, -2, 0]\nnegate: 1\nfoo: bar\n",
+      "m.yaml");
+  EXPECT_EQ(y.image, "m.pgm");
+  EXPECT_EQ(y.negate, 1);
+  EXPECT_EQ(y.origin[1], -2.0);
+}
+
+TEST(GridCostmap, RoundTripRawMode) {
+  const auto dir = testing::ScratchDir();
+  Costmap c{{0.1, {0.5, -0.5}, 2, 2}, {kCostLethal, 10, kCostUnknown, kCostFree}};
+  WriteCostmap(c, dir, "costmap");
+  const std::string yaml = ReadFileText(dir / "costmap.yaml");
+  EXPECT_NE(yaml.find("# strata.costmap 1\n"), std::string::npos);
+  EXPECT_NE(yaml.find("mode: raw\n"), std::string::npos);
+  const Costmap back = ReadCostmap(dir / "costmap.yaml");
+  EXPECT_EQ(back.costs, c.costs);
+  EXPECT_EQ(back.geometry, c.geometry);
+  const std::string pgm = ReadFileText(dir / "costmap.pgm");
+  EXPECT_EQ(pgm.substr(pgm.size() - 4), std::string({char(255), char(0), char(254), char(10)}));
+}
+
+TEST(GridExr, RoundTripWithAttributesAndIsDeterministic) {
+  const auto dir = testing::ScratchDir();
+  FloatLayer layer{
+      {0.05, {-3.0, 4.25}, 3, 2}, "probability", {0.5f, 0.1f, 0.9f, 0.25f, 1.0f, 0.0f}};
+  WriteLayerExr(layer, dir / "a.exr");
+  WriteLayerExr(layer, dir / "b.exr");
+  EXPECT_EQ(Sha256OfFile(dir / "a.exr"), Sha256OfFile(dir / "b.exr"));
+  const FloatLayer back = ReadLayerExr(dir / "a.exr");
+  EXPECT_EQ(back.values, layer.values);
+  EXPECT_EQ(back.geometry, layer.geometry);
+  EXPECT_EQ(back.channel, "probability");
+  WriteFileAtomic(dir / "bad.exr", std::string("v/1\x01 not exr"));
+  EXPECT_NE(ErrorOf([&] { ReadLayerExr(dir / "bad.exr"); }).find("not a readable OpenEXR layer"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace strata::grid
