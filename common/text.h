@@ -76,8 +76,11 @@ inline bool ParseInt64(std::string_view token, int64_t* value) {
 // Quotes a token for an error message, shortened if long.
 inline std::string Quote(std::string_view token) {
   constexpr size_t kMax = 40;
-  if (token.size() > kMax) return "'" + std::string(token.substr(0, kMax)) + "…'";
-  return "'" + std::string(token) + "'";
+  std::string quoted = "'";
+  quoted.append(token.substr(0, kMax));
+  if (token.size() > kMax) quoted.append("…");
+  quoted.push_back('\'');
+  return quoted;
 }
 
 }  // namespace strata::text
