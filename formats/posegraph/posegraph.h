@@ -19,7 +19,11 @@
 //  - SE(3) information (6×6) is over the g2o error (dx, dy, dz, qx, qy, qz): translation first,
 //    then the vector part of the unit quaternion measurement⁻¹ · (from⁻¹ · to) taken with w ≥ 0.
 //    That is exactly g2o's EdgeSE3 χ² (note: the rotation part is half-angle, as in g2o).
-//  - Information matrices are symmetric positive definite (checked by every reader).
+//  - Information matrices are symmetric and their translation and rotation diagonal blocks are
+//    positive definite (checked by every reader). The full matrix may be indefinite through its
+//    cross terms: published benchmark files have such edges (cubicle.g2o), and SE-Sync's objective
+//    only uses the blocks. The optimiser's χ² then drops the cross terms of that edge
+//    (core/posegraph_solver documents it).
 #include <cstdint>
 #include <filesystem>
 #include <istream>
@@ -91,6 +95,12 @@ struct Graph {
   int64_t IndexOf(int64_t id) const;
 };
 
+// The reader's test for an information matrix (3×3 or 6×6): finite, symmetric, translation and
+// rotation diagonal blocks positive definite.
+bool InformationIsUsable(const Eigen::MatrixXd& information);
+// True when the whole matrix is positive definite (Cholesky succeeds).
+bool InformationIsPositiveDefinite(const Eigen::MatrixXd& information);
+
 // Checks the invariants above (unique ids, edges to existing nodes, from != to, finite values,
 // symmetric positive-definite information, unit rotations). `source` names the file in errors.
 void Validate(const Graph& graph, const std::filesystem::path& source);
@@ -134,8 +144,9 @@ void WriteToro(std::ostream& out, const Graph& graph);
 Graph ReadAnyGraph(const std::filesystem::path& path);
 
 // Spanning-tree initialisation used for files without VERTEX lines: sets every node's pose by
-// chaining measurements breadth-first from the first node (by smallest id), preferring odometry
-// edges; nodes not reachable keep their pose. Exposed for the optimiser's "tree" initialisation.
+// chaining measurements from the node with the smallest id, through as few loop closures as
+// possible (0-1 breadth-first search); the root of every connected component keeps its pose.
+// Exposed for the optimiser's "tree" initialisation.
 void InitializeBySpanningTree(Graph& graph);
 
 }  // namespace strata::posegraph
