@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "common/error.h"
 
@@ -125,6 +126,7 @@ Costmap BuildCostmap(const GridFrame& frame, const std::vector<int8_t>& occupanc
   CostmapStats local;
   std::vector<uint8_t> lethal(frame.size(), 0);
   std::vector<uint8_t> unknown(frame.size(), 0);
+  std::vector<uint8_t> obstacle(frame.size(), 0);
   for (size_t i = 0; i < occupancy.size(); ++i) {
     const int8_t v = occupancy[i];
     if (v < 0) {
@@ -132,6 +134,7 @@ Costmap BuildCostmap(const GridFrame& frame, const std::vector<int8_t>& occupanc
       if (options.unknown == UnknownSpace::kLethal) lethal[i] = 1;
     } else if (v >= options.occupied_threshold) {
       lethal[i] = 1;
+      obstacle[i] = 1;
     }
     local.grid_lethal_cells += lethal[i];
   }
@@ -141,6 +144,7 @@ Costmap BuildCostmap(const GridFrame& frame, const std::vector<int8_t>& occupanc
     if (!frame.Contains(c)) continue;
     ++local.cloud_points_in_band;
     uint8_t& l = lethal[frame.Index(c)];
+    obstacle[frame.Index(c)] = 1;
     if (!l) {
       l = 1;
       ++local.cloud_lethal_cells;
@@ -150,7 +154,7 @@ Costmap BuildCostmap(const GridFrame& frame, const std::vector<int8_t>& occupanc
   const std::vector<double> sq = SquaredCellDistances(frame, lethal);
   const double res = frame.resolution_m;
   const double inscribed = options.InscribedRadius(res);
-  Costmap costmap{frame, std::vector<uint8_t>(frame.size(), kCostFree)};
+  Costmap costmap{frame, std::vector<uint8_t>(frame.size(), kCostFree), std::move(obstacle)};
   for (size_t i = 0; i < sq.size(); ++i) {
     uint8_t cost;
     if (sq[i] == 0.0) {

@@ -85,7 +85,9 @@ struct CostmapOptions {
 
 struct Costmap {
   GridFrame frame;
-  std::vector<uint8_t> costs;  // row-major, row 0 = lowest y
+  std::vector<uint8_t> costs;     // row-major, row 0 = lowest y
+  std::vector<uint8_t> obstacle;  // 1 where an obstacle is (occupied or cloud), 0 elsewhere and
+                                  // in unknown space; empty: every lethal cell is an obstacle
   uint8_t at(const Cell& c) const { return costs[frame.Index(c)]; }
 };
 

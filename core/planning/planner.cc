@@ -147,7 +147,10 @@ std::optional<GoalCell> FindGoalCell(const Costmap& costmap, const Eigen::Vector
     throw Error("planner: target (" + std::to_string(target.x()) + ", " +
                 std::to_string(target.y()) + ") is outside the grid");
   }
-  if (reachable.size() != frame.size()) throw Error("planner: reachable mask of the wrong size");
+  if (reachable.size() != frame.size() ||
+      (!costmap.obstacle.empty() && costmap.obstacle.size() != frame.size())) {
+    throw Error("planner: reachable or obstacle mask of the wrong size");
+  }
   // A window around the target bounds the search.
   const double res = frame.resolution_m;
   const int r = static_cast<int>(std::ceil(options.max_distance_m / res)) + 1;
@@ -155,7 +158,10 @@ std::optional<GoalCell> FindGoalCell(const Costmap& costmap, const Eigen::Vector
   const int y0 = std::max(0, t.y - r), y1 = std::min(frame.height - 1, t.y + r);
   const int w = x1 - x0 + 1, h = y1 - y0 + 1;
   auto local = [&](const Cell& c) { return static_cast<uint32_t>((c.y - y0) * w + (c.x - x0)); };
-  auto lethal = [&](const Cell& c) { return costmap.at(c) == kCostLethal; };
+  auto lethal = [&](const Cell& c) {
+    return costmap.obstacle.empty() ? costmap.at(c) == kCostLethal
+                                    : costmap.obstacle[frame.Index(c)] != 0;
+  };
   // State = local index * 2 + phase; phase 0: still inside the target's own obstacle.
   std::vector<double> dist(static_cast<size_t>(w) * h * 2, kInf);
   std::vector<uint8_t> done(dist.size(), 0);
@@ -189,6 +195,7 @@ std::optional<GoalCell> FindGoalCell(const Costmap& costmap, const Eigen::Vector
       int next_phase;
       if (phase == 0) {
         next_phase = lethal(n) ? 0 : 1;
+        if (next_phase == 0 && d >= options.max_object_depth_m) continue;
       } else {
         if (lethal(n)) continue;
         if (k >= 4 && (lethal({n.x, c.y}) || lethal({c.x, n.y}))) continue;

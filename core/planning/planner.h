@@ -48,9 +48,11 @@ std::optional<GridPath> PlanPath(const Costmap& costmap, const Cell& start, cons
 std::vector<uint8_t> ReachableFrom(const Costmap& costmap, const Cell& start, uint8_t max_cost);
 
 struct GoalSearchOptions {
-  double max_distance_m = 2.0;  // how far from the target a goal cell may be (path distance)
-  double slack_m = 0.35;        // accept a reachable cell up to this much farther than the
-                                // nearest traversable one (which may lie in a closed pocket)
+  double max_distance_m = 2.0;      // how far from the target a goal cell may be (path distance)
+  double slack_m = 0.35;            // accept a reachable cell up to this much farther than the
+                                    // nearest traversable one (which may lie in a closed pocket)
+  double max_object_depth_m = 1.0;  // how far the search may travel inside the target's own
+                                    // obstacle before it reaches open space
 };
 
 struct GoalCell {
@@ -60,8 +62,10 @@ struct GoalCell {
 
 // The goal cell for a target point (a marker, which may sit on its object): the nearest
 // traversable cell by path distance from the target, where that path may leave the target's
-// own obstacle (the lethal cells it starts in) but then may not enter any lethal cell again, so
-// it never crosses a wall. Among the traversable cells, the nearest reachable one (reachable[i]
+// own obstacle (the obstacle cells it starts in, at most max_object_depth_m deep) but then may
+// not enter any obstacle cell again, so it never crosses a wall. Unknown space is open space
+// for this search (it is not an obstacle), so a marker in a closed, unmapped room stays in it.
+// Among the traversable cells, the nearest reachable one (reachable[i]
 // != 0) within `slack_m` of the nearest overall is taken; nullopt if there is none (a goal
 // behind a closed wall). Throws Error if target is outside the grid.
 std::optional<GoalCell> FindGoalCell(const Costmap& costmap, const Eigen::Vector2d& target,

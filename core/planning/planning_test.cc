@@ -261,6 +261,32 @@ TEST(FindGoalCell, NearestFreeCellBesideObjectAndNeverThroughWalls) {
   EXPECT_EQ(goal->cell, (Cell{11, 5}));
 }
 
+TEST(FindGoalCell, MarkerInClosedUnmappedRoomIsUnreachable) {
+  // The true grid of a simulated building marks a closed room as unknown: with unknown space
+  // lethal, the search must not walk through the unknown room and its wall to the outside.
+  const GridFrame frame = Frame(80, 60, 0.05);
+  std::vector<int8_t> occ(frame.size(), 0);
+  for (int y = 20; y <= 40; ++y) {
+    for (int x = 40; x <= 60; ++x) {
+      const bool wall = x == 40 || x == 60 || y == 20 || y == 40;
+      occ[frame.Index({x, y})] = wall ? 100 : -1;
+    }
+  }
+  for (const UnknownSpace policy : {UnknownSpace::kLethal, UnknownSpace::kFree}) {
+    CostmapOptions co;
+    co.unknown = policy;
+    const Costmap m = BuildCostmap(frame, occ, {}, co);
+    const auto reach = ReachableFrom(m, {5, 5}, kCostMaxNonLethal);
+    GoalSearchOptions o;
+    // Marker in the room 0.3 m from its wall: outside cells are only ~0.75 m away.
+    EXPECT_FALSE(FindGoalCell(m, frame.Center({46, 30}), reach, kCostMaxNonLethal, o));
+    // The same distance outside the wall: found, on the near side.
+    const auto outside = FindGoalCell(m, frame.Center({34, 30}), reach, kCostMaxNonLethal, o);
+    ASSERT_TRUE(outside);
+    EXPECT_LT(outside->cell.x, 40);
+  }
+}
+
 TEST(SmoothPath, ShortcutsStayClearAndShorten) {
   const GridFrame frame = Frame(120, 80, 0.05);
   std::vector<int8_t> occ(frame.size(), 0);
