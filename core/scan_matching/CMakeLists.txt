@@ -1,0 +1,3 @@
+strata_library(strata_scan_matching SOURCES scan_matching.cc
+  DEPS strata_common strata_geometry Eigen3::Eigen Ceres::ceres)
+strata_test(scan_matching_test SOURCES scan_matching_test.cc DEPS strata_scan_matching LABELS unit)
