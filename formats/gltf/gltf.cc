@@ -35,6 +35,8 @@ constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;
 // Largest texture side every WebGL 2 implementation we target accepts.
 constexpr int kMaxTextureSide = 16384;
+// Bisection steps of the decimation voxel size (ratio of the final bracket: 2^(1/2^12)).
+constexpr int kBisections = 12;
 
 // sRGB 8-bit -> linear [0, 1] (glTF colours and COLOR_0 are linear).
 double LinearFromSrgb(uint8_t v) {
@@ -440,27 +442,40 @@ std::vector<size_t> DecimatePoints(const std::vector<ScenePoint>& points, size_t
     hi = hi.cwiseMax(q.p.cast<double>());
   }
   const Eigen::Vector3d extent = (hi - lo).cwiseMax(1e-6);
-  const double longest = extent.maxCoeff();
-  // Start where the bounding box would hold max_points voxels; never so small that a voxel
-  // index needs more than 20 bits per axis.
-  double voxel = std::cbrt(extent.prod() / static_cast<double>(max_points));
-  voxel = std::max(voxel, longest / double(1 << 20));
+  // Never so small a voxel that an index needs more than 20 bits per axis.
+  const double smallest = extent.maxCoeff() / double(1 << 20);
   std::unordered_map<uint64_t, size_t> first;
-  while (true) {
+  // Fills `first` with the first point of each voxel of size `voxel`; false as soon as more
+  // than max_points voxels are occupied.
+  auto fits = [&](double voxel) {
     first.clear();
-    first.reserve(std::min(points.size(), 4 * max_points));
-    bool over = false;
-    for (size_t i = 0; i < points.size() && !over; ++i) {
+    for (size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector3d rel = (points[i].p.cast<double>() - lo) / voxel;
       const uint64_t ix = static_cast<uint64_t>(std::floor(rel.x()));
       const uint64_t iy = static_cast<uint64_t>(std::floor(rel.y()));
       const uint64_t iz = static_cast<uint64_t>(std::floor(rel.z()));
       first.try_emplace((ix << 42) | (iy << 21) | iz, i);
-      over = first.size() > max_points;
+      if (first.size() > max_points) return false;
     }
-    if (!over) break;
-    voxel *= 1.2;
+    return true;
+  };
+  // Bracket [small, large] with fits(large) and !fits(small), starting where the bounding box
+  // would hold max_points voxels, then bisect the size geometrically.
+  double large = std::max(std::cbrt(extent.prod() / static_cast<double>(max_points)), smallest);
+  while (!fits(large)) large *= 2.0;
+  double small = large / 2.0;
+  while (small > smallest && fits(small)) {
+    large = small;
+    small /= 2.0;
   }
+  if (small > smallest) {  // else even the smallest size tried fits (many equal points)
+    for (int i = 0; i < kBisections; ++i) {
+      const double mid = std::sqrt(small * large);
+      (fits(mid) ? large : small) = mid;
+    }
+  }
+  fits(large);  // refill `first` for the chosen size (true by construction)
+  const double voxel = large;
   kept.reserve(first.size());
   for (const auto& [key, index] : first) kept.push_back(index);
   std::sort(kept.begin(), kept.end());

@@ -104,10 +104,10 @@ inline Eigen::Vector3f GltfFromMap(const Eigen::Vector3f& p) { return {p.x(), p.
 
 // Indices of the points the scene keeps, ascending: all of them if there are at most
 // `max_points` (or max_points is 0), else the first point (in input order) of each occupied
-// voxel of the smallest voxel size in a geometric sequence (factor 1.2, starting from the size
-// that would give `max_points` voxels over the bounding box) that gives at most `max_points`.
-// Deterministic: depends only on the points' order and coordinates. `voxel_m` receives the voxel
-// size used (0 when nothing was dropped).
+// voxel, for the smallest voxel size that keeps at most `max_points` (found by doubling/halving
+// from the size that would give `max_points` voxels over the bounding box, then 12 geometric
+// bisections). Deterministic: depends only on the points' order and coordinates. `voxel_m`
+// receives the voxel size used (0 when nothing was dropped).
 std::vector<size_t> DecimatePoints(const std::vector<ScenePoint>& points, size_t max_points,
                                    double* voxel_m = nullptr);
 

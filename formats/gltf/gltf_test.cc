@@ -249,8 +249,8 @@ TEST(Gltf, DecimationKeepsAtMostTheLimitDeterministicallyAndFirstPointPerVoxel) 
   double voxel = 0.0;
   const std::vector<size_t> kept = DecimatePoints(points, 5000, &voxel);
   EXPECT_LE(kept.size(), 5000u);
-  // The sequence stops at the first voxel size under the limit, so it keeps most of the budget.
-  EXPECT_GT(kept.size(), 5000u * 0.5);
+  // The bisection ends next to the limit, so the scene uses nearly all of its budget.
+  EXPECT_GT(kept.size(), 5000u * 0.97);
   EXPECT_GT(voxel, 0.0);
   EXPECT_TRUE(std::is_sorted(kept.begin(), kept.end()));
   EXPECT_EQ(kept.front(), 0u);  // the first point is always the first of its voxel
@@ -285,7 +285,12 @@ TEST(Gltf, PlanarCloudDecimatesToo) {
   for (ScenePoint& p : points) p.p.z() = 0.0f;
   const std::vector<size_t> kept = DecimatePoints(points, 1000);
   EXPECT_LE(kept.size(), 1000u);
-  EXPECT_GT(kept.size(), 500u);
+  EXPECT_GT(kept.size(), 970u);
+  // Many copies of a few points: fewer distinct positions than the limit, so a tiny voxel
+  // keeps one point per distinct position.
+  std::vector<ScenePoint> copies(5000);
+  for (size_t i = 0; i < copies.size(); ++i) copies[i].p = {float(i % 7), 0.0f, 0.0f};
+  EXPECT_EQ(DecimatePoints(copies, 100), (std::vector<size_t>{0, 1, 2, 3, 4, 5, 6}));
 }
 
 void ExpectError(const Scene& scene, const std::string& needle) {
