@@ -9,8 +9,8 @@ import { CSS2DRenderer, CSS2DObject } from 'three/addons/renderers/CSS2DRenderer
 // Layer nodes in the order the panel lists them, with their panel names and swatches (sRGB).
 const LAYERS = [
   { node: 'grid', title: 'Occupancy grid', swatch: '#cdcdcd', visible: true },
-  { node: 'cloud_rgb', title: 'Point cloud (colour)', swatch: '#a08060', visible: true },
-  { node: 'cloud_labels', title: 'Point cloud (ground / obstacle)', swatch: '#33cc33', visible: false },
+  { node: 'cloud_rgb', title: 'Point cloud', swatch: '#a08060', visible: true },
+  { node: 'cloud_labels', title: 'Ground / obstacle', swatch: '#33cc33', visible: false },
   { node: 'markers', title: 'Markers', swatch: '#ff00c8', visible: true },
   { node: 'labels', title: 'Marker names', swatch: '#ffffff', visible: true },
   { node: 'trajectory', title: 'Trajectory', swatch: '#1565ff', visible: true },
@@ -114,6 +114,13 @@ function onLoad(gltf) {
   });
   const markers = layerObjects.get('markers');
   if (markers) {
+    // Markers are drawn over everything: one placed inside an obstacle's points stays visible.
+    markers.traverse((o) => {
+      if (o.isMesh) {
+        o.material.depthTest = false;
+        o.renderOrder = 10;
+      }
+    });
     const labels = new THREE.Group();
     labels.name = 'labels';
     markers.updateMatrixWorld(true);
