@@ -1,0 +1,335 @@
+#include "stages/extract/extract.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <thread>
+#include <tuple>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/cli.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+#include "formats/log/log.h"
+
+namespace strata::extract {
+namespace fs = std::filesystem;
+
+bool BackProject(const cv::Mat& depth, float u, float v, const features::Intrinsics& intrinsics,
+                 double depth_scale, double min_m, double max_m, Eigen::Vector3f* point) {
+  const int cu = static_cast<int>(std::lround(u)), cv_ = static_cast<int>(std::lround(v));
+  if (cu < 0 || cv_ < 0 || cu >= depth.cols || cv_ >= depth.rows) return false;
+  auto valid = [&](int x, int y, double* z) {
+    if (x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) return false;
+    const uint16_t raw = depth.at<uint16_t>(y, x);
+    if (raw == 0) return false;
+    *z = raw / depth_scale;
+    return *z >= min_m && *z <= max_m;
+  };
+  double z = 0.0;
+  if (!valid(cu, cv_, &z)) {
+    double best = 0.0;
+    bool found = false;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        double zz;
+        if (valid(cu + dx, cv_ + dy, &zz) && (!found || zz < best)) {
+          best = zz;
+          found = true;
+        }
+      }
+    }
+    if (!found) return false;
+    z = best;
+  }
+  *point = Eigen::Vector3f(static_cast<float>((u - intrinsics.cx) * z / intrinsics.fx),
+                           static_cast<float>((v - intrinsics.cy) * z / intrinsics.fy),
+                           static_cast<float>(z));
+  return true;
+}
+
+namespace {
+
+// Averages points per voxel; voxels are output in increasing (x, y, z) key order.
+features::NodeCloud VoxelCloud(const cv::Mat& color_bgr, const cv::Mat& depth,
+                               const features::Intrinsics& in, double depth_scale,
+                               const Options& options) {
+  struct Cell {
+    std::tuple<int, int, int> key;
+    double x, y, z;
+    int r, g, b, n;
+  };
+  std::vector<std::pair<std::tuple<int, int, int>, int>> order;  // key -> pixel sample index
+  std::vector<std::array<float, 3>> samples;
+  std::vector<std::array<uint8_t, 3>> sample_colors;
+  const int stride = std::max(1, options.cloud_stride);
+  const double voxel = options.cloud_voxel_m;
+  for (int v = 0; v < depth.rows; v += stride) {
+    const uint16_t* drow = depth.ptr<uint16_t>(v);
+    const cv::Vec3b* crow = color_bgr.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < depth.cols; u += stride) {
+      if (drow[u] == 0) continue;
+      const double z = drow[u] / depth_scale;
+      if (z < options.depth_min_m || z > options.depth_max_m) continue;
+      const float x = static_cast<float>((u - in.cx) * z / in.fx);
+      const float y = static_cast<float>((v - in.cy) * z / in.fy);
+      const float zf = static_cast<float>(z);
+      std::tuple<int, int, int> key{0, 0, 0};
+      if (voxel > 0) {
+        key = {static_cast<int>(std::floor(x / voxel)), static_cast<int>(std::floor(y / voxel)),
+               static_cast<int>(std::floor(zf / voxel))};
+      } else {
+        key = {static_cast<int>(samples.size()), 0, 0};
+      }
+      order.emplace_back(key, static_cast<int>(samples.size()));
+      samples.push_back({x, y, zf});
+      sample_colors.push_back({crow[u][2], crow[u][1], crow[u][0]});
+    }
+  }
+  std::sort(order.begin(), order.end());
+  features::NodeCloud cloud;
+  cloud.voxel_m = static_cast<float>(voxel);
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    double sx = 0, sy = 0, sz = 0;
+    int sr = 0, sg = 0, sb = 0;
+    for (; j < order.size() && order[j].first == order[i].first; ++j) {
+      const auto& p = samples[order[j].second];
+      const auto& c = sample_colors[order[j].second];
+      sx += p[0];
+      sy += p[1];
+      sz += p[2];
+      sr += c[0];
+      sg += c[1];
+      sb += c[2];
+    }
+    const double n = static_cast<double>(j - i);
+    cloud.points.emplace_back(static_cast<float>(sx / n), static_cast<float>(sy / n),
+                              static_cast<float>(sz / n));
+    const int ni = static_cast<int>(j - i);
+    cloud.colors.push_back({static_cast<uint8_t>((sr + ni / 2) / ni),
+                            static_cast<uint8_t>((sg + ni / 2) / ni),
+                            static_cast<uint8_t>((sb + ni / 2) / ni)});
+    i = j;
+  }
+  return cloud;
+}
+
+void CheckOptions(const Options& o) {
+  if (o.every_n < 1) throw UsageError("--every-n must be at least 1");
+  if (o.orb_features < 1) throw UsageError("--orb-features must be at least 1");
+  if (o.orb_levels < 1 || o.orb_levels > 16) throw UsageError("--orb-levels must be in 1..16");
+  if (!(o.orb_scale > 1.0) || o.orb_scale > 2.0) throw UsageError("--orb-scale must be in (1, 2]");
+  if (o.orb_fast_threshold < 1) throw UsageError("--orb-fast-threshold must be at least 1");
+  if (!(o.depth_min_m >= 0.0) || !(o.depth_max_m > o.depth_min_m)) {
+    throw UsageError("depth limits must satisfy 0 <= --depth-min-m < --depth-max-m");
+  }
+  if (!(o.cloud_voxel_m >= 0.0)) throw UsageError("--cloud-voxel-m must be >= 0");
+  if (o.cloud_stride < 1) throw UsageError("--cloud-stride must be at least 1");
+  if (!(o.keyframe_translation_m >= 0.0) || !(o.keyframe_rotation_rad >= 0.0)) {
+    throw UsageError("keyframe motion thresholds must be >= 0");
+  }
+}
+
+// Odometry pose at `stamp`, linearly interpolated (yaw along the shorter arc); clamped at ends.
+Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp) {
+  auto it = std::lower_bound(odometry.begin(), odometry.end(), stamp,
+                             [](const log::OdometrySample& s, double t) { return s.stamp < t; });
+  if (it == odometry.begin()) return odometry.front().odom_from_base;
+  if (it == odometry.end()) return odometry.back().odom_from_base;
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  const double f = (stamp - a.stamp) / (b.stamp - a.stamp);
+  const Pose2& pa = a.odom_from_base;
+  const Pose2& pb = b.odom_from_base;
+  return {pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y),
+          NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
+}
+
+}  // namespace
+
+FrameResult ExtractFrame(const cv::Mat& color_bgr, const cv::Mat& depth,
+                         const features::Intrinsics& intrinsics, double depth_scale,
+                         const Options& options) {
+  FrameResult result;
+  cv::Mat gray;
+  cv::cvtColor(color_bgr, gray, cv::COLOR_BGR2GRAY);
+  auto orb = cv::ORB::create(options.orb_features, static_cast<float>(options.orb_scale),
+                             options.orb_levels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31,
+                             options.orb_fast_threshold);
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  orb->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+  // A canonical order (position, then octave) so the file does not depend on OpenCV internals.
+  std::vector<int> order(keypoints.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const auto& ka = keypoints[a];
+    const auto& kb = keypoints[b];
+    return std::tie(ka.pt.y, ka.pt.x, ka.octave, ka.angle, a) <
+           std::tie(kb.pt.y, kb.pt.x, kb.octave, kb.angle, b);
+  });
+  features::Keyframe& k = result.keyframe;
+  for (int i : order) {
+    const cv::KeyPoint& kp = keypoints[i];
+    k.keypoints.push_back({kp.pt.x, kp.pt.y, kp.size, kp.angle, kp.response, kp.octave});
+    visual::Descriptor d;
+    std::memcpy(d.data(), descriptors.ptr<uint8_t>(i), visual::kDescriptorBytes);
+    k.descriptors.push_back(d);
+    Eigen::Vector3f p = Eigen::Vector3f::Zero();
+    const bool ok = BackProject(depth, kp.pt.x, kp.pt.y, intrinsics, depth_scale,
+                                options.depth_min_m, options.depth_max_m, &p);
+    k.valid.push_back(ok ? 1 : 0);
+    k.points.push_back(ok ? p : Eigen::Vector3f::Zero());
+  }
+  result.cloud = VoxelCloud(color_bgr, depth, intrinsics, depth_scale, options);
+  return result;
+}
+
+Summary Run(const Options& input_options) {
+  Options options = input_options;
+  CheckOptions(options);
+  const log::LogReader reader(options.log);
+  if (!reader.info().camera) {
+    throw ErrorInFile(reader.manifest_path(), "the log has no RGB-D camera: nothing to extract");
+  }
+  const log::CameraCalibration& camera = *reader.info().camera;
+  if (camera.depth_max_m > 0.0)
+    options.depth_max_m = std::min(options.depth_max_m, camera.depth_max_m);
+  if (!(options.depth_max_m > options.depth_min_m)) {
+    throw UsageError("the log's depth limit is below --depth-min-m");
+  }
+  const features::Intrinsics intrinsics{camera.width, camera.height, camera.fx,
+                                        camera.fy,    camera.cx,     camera.cy};
+  const std::vector<log::RgbdFrame> frames = reader.ReadRgbdIndex();
+  // Keyframe selection.
+  std::vector<int> selected;
+  const bool use_motion = options.by_motion && reader.info().has_odometry;
+  if (use_motion) {
+    const auto odometry = reader.ReadOdometry();
+    if (odometry.empty()) throw ErrorInFile(reader.manifest_path(), "odometry stream is empty");
+    Pose2 last;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const Pose2 now = OdometryAt(odometry, frames[i].stamp);
+      const Pose2 delta = Between(last, now);
+      if (selected.empty() || delta.translation().norm() >= options.keyframe_translation_m ||
+          std::abs(delta.yaw) >= options.keyframe_rotation_rad) {
+        selected.push_back(static_cast<int>(i));
+        last = now;
+      }
+    }
+  } else {
+    for (size_t i = 0; i < frames.size(); i += options.every_n)
+      selected.push_back(static_cast<int>(i));
+  }
+  EnsureWritableDirectory(options.out);
+  EnsureWritableDirectory(options.out / features::kCloudFolder);
+
+  const int threads =
+      std::max(1, std::min<int>(options.threads > 0 ? options.threads : cli::DefaultThreads(),
+                                static_cast<int>(selected.size())));
+  if (threads > 1) cv::setNumThreads(1);  // parallel over frames instead
+  features::FeatureFile file;
+  file.intrinsics = intrinsics;
+  file.keyframes.resize(selected.size());
+  std::vector<std::string> cloud_paths(selected.size());
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex mutex;
+  std::exception_ptr failure;
+  Progress progress = options.progress ? Progress("strata-extract", "keyframes", selected.size())
+                                       : Progress::Silent();
+  auto worker = [&] {
+    for (;;) {
+      const size_t n = next.fetch_add(1);
+      if (n >= selected.size()) return;
+      try {
+        const log::RgbdFrame& frame = frames[selected[n]];
+        const cv::Mat color = reader.LoadColor(frame);
+        const cv::Mat depth = reader.LoadDepth(frame);
+        FrameResult r = ExtractFrame(color, depth, intrinsics, camera.depth_scale, options);
+        r.keyframe.node_id = static_cast<int64_t>(n);
+        r.keyframe.stamp = frame.stamp;
+        r.keyframe.frame_index = selected[n];
+        r.cloud.node_id = static_cast<int64_t>(n);
+        r.cloud.stamp = frame.stamp;
+        cloud_paths[n] = features::NodeCloudPath(static_cast<int64_t>(n));
+        features::WriteNodeCloud(options.out / cloud_paths[n], r.cloud);
+        file.keyframes[n] = std::move(r.keyframe);
+        const size_t d = done.fetch_add(1) + 1;
+        std::lock_guard<std::mutex> lock(mutex);
+        progress.Update(d);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+        next = selected.size();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  progress.Finish();
+
+  features::WriteFeatures(options.out / features::kFileName, file);
+  Manifest m;
+  m.format = features::kManifestFormat;
+  m.version = features::kManifestVersion;
+  m.tool = "strata-extract";
+  m.tool_version = kVersion;
+  m.AddInput(options.out, reader.manifest_path(), "log");
+  m.options = {{"every_n", options.every_n},
+               {"by_motion", options.by_motion},
+               {"keyframe_translation_m", options.keyframe_translation_m},
+               {"keyframe_rotation_rad", options.keyframe_rotation_rad},
+               {"orb_features", options.orb_features},
+               {"orb_levels", options.orb_levels},
+               {"orb_scale", options.orb_scale},
+               {"orb_fast_threshold", options.orb_fast_threshold},
+               {"depth_min_m", options.depth_min_m},
+               {"depth_max_m", options.depth_max_m},
+               {"cloud_voxel_m", options.cloud_voxel_m},
+               {"cloud_stride", options.cloud_stride}};
+  m.units = {{"length", "m"}, {"time", "s"}, {"pixel", "px (centres at integers)"}};
+  m.frames = Json::object({{"camera", "optical: z forward, x right, y down"}});
+  m.AddFile(options.out, "features", features::kFileName);
+  for (const std::string& p : cloud_paths) m.AddFile(options.out, "cloud", p);
+  Summary summary;
+  summary.frames = static_cast<int>(frames.size());
+  summary.keyframes = static_cast<int>(selected.size());
+  size_t total = 0, valid = 0;
+  for (const auto& k : file.keyframes) {
+    total += k.keypoints.size();
+    for (uint8_t v : k.valid) valid += v;
+  }
+  if (!file.keyframes.empty()) {
+    summary.mean_keypoints = static_cast<double>(total) / file.keyframes.size();
+    summary.mean_valid_keypoints = static_cast<double>(valid) / file.keyframes.size();
+  }
+  m.extra = {
+      {"keyframe_selection", use_motion ? "odometry motion" : "every n-th frame"},
+      {"log_frames", summary.frames},
+      {"keyframes", summary.keyframes},
+      {"keypoints", total},
+      {"valid_keypoints", valid},
+      {"depth_scale", camera.depth_scale},
+      {"base_from_camera",
+       {{"translation",
+         {camera.base_from_camera.translation().x(), camera.base_from_camera.translation().y(),
+          camera.base_from_camera.translation().z()}},
+        {"rotation_xyzw", [&] {
+           const Eigen::Quaterniond q(camera.base_from_camera.linear());
+           return Json::array({q.x(), q.y(), q.z(), q.w()});
+         }()}}}};
+  WriteManifest(options.out, m);
+  return summary;
+}
+
+}  // namespace strata::extract

@@ -1,0 +1,124 @@
+#include "stages/extract/extract.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <tuple>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "formats/features/features.h"
+#include "stages/extract/rgbd_testing.h"
+#include "tests/support/testing.h"
+
+namespace strata::extract {
+namespace {
+namespace fs = std::filesystem;
+
+const features::Intrinsics kTum{640, 480, 535.4, 539.2, 320.1, 247.6};
+
+TEST(BackProject, UsesPixelThenNeighbourhood) {
+  cv::Mat depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  depth.at<uint16_t>(100, 200) = 10000;  // 2 m at 5000 / m
+  depth.at<uint16_t>(301, 401) = 7500;   // 1.5 m, a neighbour of (400, 300)
+  depth.at<uint16_t>(50, 50) = 30000;    // 6 m: beyond the limit
+  Eigen::Vector3f p;
+  ASSERT_TRUE(BackProject(depth, 200.2f, 99.8f, kTum, 5000.0, 0.3, 4.0, &p));
+  EXPECT_FLOAT_EQ(p.z(), 2.0f);
+  EXPECT_NEAR(p.x(), (200.2 - 320.1) * 2.0 / 535.4, 1e-6);
+  EXPECT_NEAR(p.y(), (99.8 - 247.6) * 2.0 / 539.2, 1e-6);
+  ASSERT_TRUE(BackProject(depth, 400.0f, 300.0f, kTum, 5000.0, 0.3, 4.0, &p));
+  EXPECT_FLOAT_EQ(p.z(), 1.5f);
+  EXPECT_FALSE(BackProject(depth, 50.0f, 50.0f, kTum, 5000.0, 0.3, 4.0, &p));
+  EXPECT_FALSE(BackProject(depth, 10.0f, 10.0f, kTum, 5000.0, 0.3, 4.0, &p));
+  EXPECT_FALSE(BackProject(depth, -3.0f, 10.0f, kTum, 5000.0, 0.3, 4.0, &p));
+}
+
+TEST(ExtractFrame, RealCabinetFrame) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const cv::Mat color = cv::imread((data / "rgb/0005_rgb_raw.jpg").string(), cv::IMREAD_COLOR);
+  const cv::Mat depth =
+      cv::imread((data / "depth/0005_depth_raw.png").string(), cv::IMREAD_UNCHANGED);
+  Options options;
+  const FrameResult r = ExtractFrame(color, depth, kTum, 5000.0, options);
+  const auto& k = r.keyframe;
+  ASSERT_GE(k.keypoints.size(), 100u);
+  EXPECT_LE(k.keypoints.size(), 1000u);
+  size_t valid = 0;
+  for (size_t i = 0; i < k.keypoints.size(); ++i) {
+    if (!k.valid[i]) continue;
+    ++valid;
+    const Eigen::Vector3f& p = k.points[i];
+    EXPECT_GE(p.z(), 0.3f);
+    EXPECT_LE(p.z(), 4.0f);
+    // The point projects back within a pixel and a half of its keypoint (3×3 fallback).
+    const double u = kTum.fx * p.x() / p.z() + kTum.cx, v = kTum.fy * p.y() / p.z() + kTum.cy;
+    EXPECT_LT(std::hypot(u - k.keypoints[i].x, v - k.keypoints[i].y), 1.5);
+  }
+  EXPECT_GT(valid, k.keypoints.size() * 7 / 10);
+  // The cloud: one point per voxel, all within the depth limits.
+  ASSERT_GT(r.cloud.points.size(), 2000u);
+  std::set<std::tuple<int, int, int>> voxels;
+  for (const auto& p : r.cloud.points) {
+    EXPECT_GE(p.z(), 0.29f);
+    EXPECT_LE(p.z(), 4.01f);
+    voxels.insert({int(std::floor(p.x() / 0.02)), int(std::floor(p.y() / 0.02)),
+                   int(std::floor(p.z() / 0.02))});
+  }
+  EXPECT_EQ(voxels.size(), r.cloud.points.size());
+  // Deterministic.
+  const FrameResult again = ExtractFrame(color, depth, kTum, 5000.0, options);
+  EXPECT_EQ(features::EncodeFeatures({kTum, {again.keyframe}}),
+            features::EncodeFeatures({kTum, {k}}));
+}
+
+TEST(ExtractRun, CabinetLogIsDeterministicAcrossThreads) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "groundtruth.txt", 10);
+  Options options;
+  options.log = dir / "log";
+  options.progress = false;
+  options.threads = 1;
+  options.out = dir / "one";
+  const Summary s = extract::Run(options);
+  EXPECT_EQ(s.frames, 10);
+  EXPECT_EQ(s.keyframes, 10);
+  EXPECT_GT(s.mean_valid_keypoints, 100.0);
+  options.threads = 2;
+  options.out = dir / "two";
+  extract::Run(options);
+  for (const char* f : {"features.feat", "manifest.json", "clouds/000009.ncl"}) {
+    EXPECT_EQ(ReadFileBytes(dir / "one" / f), ReadFileBytes(dir / "two" / f)) << f;
+  }
+  const auto file = features::ReadFeatures(dir / "one/features.feat");
+  ASSERT_EQ(file.keyframes.size(), 10u);
+  EXPECT_EQ(file.keyframes[9].node_id, 9);
+  EXPECT_NEAR(file.keyframes[9].stamp, 1341841284.9067, 1e-6);
+  const Manifest m = ReadManifest(dir / "one", features::kManifestFormat, {1});
+  EXPECT_EQ(m.files.size(), 11u);
+  // Every-2nd-frame selection.
+  options.every_n = 2;
+  options.out = dir / "half";
+  EXPECT_EQ(extract::Run(options).keyframes, 5);
+}
+
+TEST(ExtractTool, BadLogFailsWithoutOutput) {
+  const fs::path dir = testing::ScratchDir();
+  fs::create_directories(dir / "log");
+  WriteFileAtomic(dir / "log/manifest.json", std::string("{\"format\": \"strata.log\", "));
+  const auto r = testing::RunCommand(testing::ToolPath("extract").string() + " " +
+                                     (dir / "log").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("manifest.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out/manifest.json"));
+  const auto usage =
+      testing::RunCommand(testing::ToolPath("extract").string() + " " + (dir / "log").string() +
+                          " --out " + (dir / "out").string() + " --every-n 0");
+  EXPECT_EQ(usage.exit_code, 2) << usage.output;
+}
+
+}  // namespace
+}  // namespace strata::extract
