@@ -35,8 +35,13 @@ function(strata_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} strata_testing GTest::gtest GTest::gtest_main)
+  # CMake 3.25's gtest_discover_tests flattens list-valued PROPERTIES, so a second label or a
+  # second ENVIRONMENT entry shifted every later property (TIMEOUT, ENVIRONMENT were lost and data
+  # tests skipped silently). Single-valued properties first; the labels last, where extra items
+  # only add ignored names; the paths are also compiled into strata_testing (tests/CMakeLists.txt).
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
-    ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin;STRATA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT}
+    ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin"
+    LABELS "${ARG_LABELS}")
 endfunction()

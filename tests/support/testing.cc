@@ -11,6 +11,9 @@ namespace fs = std::filesystem;
 
 fs::path SourceDir() {
   const char* env = std::getenv("STRATA_SOURCE_DIR");
+#ifdef STRATA_DEFAULT_SOURCE_DIR
+  if (env == nullptr) return fs::path(STRATA_DEFAULT_SOURCE_DIR);
+#endif
   return env != nullptr ? fs::path(env) : fs::current_path();
 }
 
@@ -35,6 +38,9 @@ bool DataRequired() {
 
 fs::path ToolPath(const std::string& stage) {
   const char* env = std::getenv("STRATA_BIN");
+#ifdef STRATA_DEFAULT_BIN
+  if (env == nullptr) env = STRATA_DEFAULT_BIN;
+#endif
   const fs::path bin = env != nullptr ? fs::path(env) : fs::current_path();
   return bin / ("strata-" + stage);
 }
@@ -57,7 +63,8 @@ CommandResult RunCommand(const std::string& command) {
   if (pipe == nullptr) return result;
   std::array<char, 4096> buffer{};
   size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.output.append(buffer.data(), n);
   const int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;
