@@ -4,6 +4,7 @@
 // full (a token with trailing garbage is not a number). Header-only.
 #include <charconv>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -81,6 +82,22 @@ inline std::string Quote(std::string_view token) {
   if (token.size() > kMax) quoted.append("…");
   quoted.push_back('\'');
   return quoted;
+}
+
+// A stamp in seconds as the shortest fixed-point text that reads back as exactly the same
+// double, with at least 6 decimals ("1305031449.799600", "976052857.337000").
+inline std::string FormatStamp(double stamp) {
+  char buffer[400];
+  const auto [end, ec] =
+      std::to_chars(buffer, buffer + sizeof buffer, stamp, std::chars_format::fixed);
+  std::string s(buffer, ec == std::errc() ? end : buffer);
+  const size_t dot = s.find('.');
+  const size_t decimals = dot == std::string::npos ? 0 : s.size() - dot - 1;
+  if (ec != std::errc() || decimals < 6) {
+    std::snprintf(buffer, sizeof buffer, "%.6f", stamp);
+    s = buffer;
+  }
+  return s;
 }
 
 }  // namespace strata::text

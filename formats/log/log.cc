@@ -561,6 +561,8 @@ void LogWriter::AddInput(const fs::path& input, const std::string& role) {
   inputs_.push_back({f.role, f.path, f.sha256});
 }
 
+void LogWriter::SetReport(const nlohmann::ordered_json& report) { report_ = report; }
+
 void LogWriter::Finish() {
   if (finished_) throw Error("LogWriter: Finish() called twice");
   Manifest m;
@@ -584,9 +586,9 @@ void LogWriter::Finish() {
       out << "# stamp_s x_m y_m yaw_rad (odom_from_base)\n";
       char line[160];
       for (const OdometrySample& s : odometry_) {
-        std::snprintf(line, sizeof line, "%.9f %.9f %.9f %.12f\n", s.stamp, s.odom_from_base.x,
+        std::snprintf(line, sizeof line, " %.9f %.9f %.12f\n", s.odom_from_base.x,
                       s.odom_from_base.y, s.odom_from_base.yaw);
-        out << line;
+        out << text::FormatStamp(s.stamp) << line;
       }
     });
     m.AddFile(dir_, "odometry", kOdometryFile);
@@ -607,10 +609,8 @@ void LogWriter::Finish() {
   if (info_.camera) {
     WriteFileAtomic(dir_ / kRgbdIndexFile, [&](std::ostream& out) {
       out << kRgbdHeader << " " << kRgbdIndexVersion << "\n";
-      char stamp[64];
       for (const RgbdFrame& f : frames_) {
-        std::snprintf(stamp, sizeof stamp, "%.9f", f.stamp);
-        out << stamp << " " << f.color_path << " " << f.depth_path << "\n";
+        out << text::FormatStamp(f.stamp) << " " << f.color_path << " " << f.depth_path << "\n";
       }
     });
     m.AddFile(dir_, "rgbd_index", kRgbdIndexFile);
@@ -636,6 +636,7 @@ void LogWriter::Finish() {
   x["calibration"] = calibration;
   x["counts"] = {
       {"odometry", odometry_.size()}, {"scans", scans_.size()}, {"rgbd_frames", frames_.size()}};
+  if (!report_.is_null()) x["report"] = report_;
   if (!info_.object_database.empty()) {
     ResolveInside(dir_, info_.object_database, dir_ / "manifest.json");
     x["object_database"] = info_.object_database;

@@ -123,6 +123,9 @@ class LogWriter {
   void SetProvenance(const std::string& tool, const nlohmann::ordered_json& options);
   // Records an input file (role, path relative to the log folder, SHA-256) in the manifest.
   void AddInput(const std::filesystem::path& input, const std::string& role);
+  // Free-form facts about how the log was made (counts, dropped readings), stored in the
+  // manifest as "report". Must be deterministic.
+  void SetReport(const nlohmann::ordered_json& report);
   void Finish();
 
  private:
@@ -137,6 +140,7 @@ class LogWriter {
     std::string role, path, sha256;
   };
   std::vector<Input> inputs_;
+  nlohmann::ordered_json report_;
   bool has_ground_truth_file_ = false;
   bool finished_ = false;
 };

@@ -307,7 +307,7 @@ TEST_F(LogTest, WrongBeamCount) {
 }
 
 TEST_F(LogTest, StampsGoingBackwards) {
-  Replace(dir_ / "odometry.txt", "10.200000000", "10.050000000");
+  Replace(dir_ / "odometry.txt", "10.200000 ", "10.050000 ");
   EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:5: stamp 10.050000000 is not after the previous stamp "
                   "10.100000000");
@@ -318,7 +318,7 @@ TEST_F(LogTest, StampsGoingBackwards) {
                   "scans.bin: offset " + std::to_string(scan2) +
                       ": scan 2 stamp 10.000000000 is "
                       "not after");
-  Replace(dir_ / "rgbd.txt", "10.170000000", "10.070000000");
+  Replace(dir_ / "rgbd.txt", "10.170000 ", "10.070000 ");
   EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadRgbdIndex(); }), "rgbd.txt:3: stamp");
 }
 

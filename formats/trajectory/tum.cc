@@ -1,6 +1,5 @@
 #include "formats/trajectory/tum.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -39,21 +38,6 @@ void CheckFormatLine(std::string_view line, const fs::path& name, int64_t number
                           " is not supported (this build reads version " +
                           std::to_string(kVersion) + ")");
   }
-}
-
-// The shortest fixed-point text that reads back as exactly `stamp`, with at least 6 decimals.
-std::string StampText(double stamp) {
-  char buffer[400];
-  const auto [end, ec] =
-      std::to_chars(buffer, buffer + sizeof buffer, stamp, std::chars_format::fixed);
-  std::string s(buffer, ec == std::errc() ? end : buffer);
-  const size_t dot = s.find('.');
-  const size_t decimals = dot == std::string::npos ? 0 : s.size() - dot - 1;
-  if (decimals < 6) {
-    std::snprintf(buffer, sizeof buffer, "%.6f", stamp);
-    s = buffer;
-  }
-  return s;
 }
 
 }  // namespace
@@ -138,7 +122,7 @@ std::string FormatTum(const Trajectory& trajectory) {
     auto z = [](double x) { return std::abs(x) < 5e-10 ? 0.0 : x; };
     std::snprintf(line, sizeof line, " %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", z(t.x()), z(t.y()),
                   z(t.z()), z(q.x()), z(q.y()), z(q.z()), z(q.w()));
-    out += StampText(p.stamp);
+    out += text::FormatStamp(p.stamp);
     out += line;
   }
   return out;
