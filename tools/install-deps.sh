@@ -14,12 +14,13 @@ packages=(
 )
 missing=()
 for p in "${packages[@]}"; do
+  # A nodejs build that ships its own npm (nodesource's) conflicts with Debian's npm package.
+  [ "$p" = npm ] && command -v npm >/dev/null && continue
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#packages[@]} packages present"
-  exit 0
-fi
+else
 echo "deps: installing ${missing[*]}"
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then
@@ -29,3 +30,18 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq "${missing[@]}"
+fi
+
+# npm packages of the viewer page and of the glTF/viewer tests (three, esbuild, gltf-validator,
+# playwright-core; viewer/package-lock.json): `npm ci` when viewer/node_modules is missing or was
+# installed from another lock file. No browser is downloaded (Debian's chromium is used).
+viewer="$(cd "$(dirname "$0")/../viewer" && pwd)"
+lock_sum="$(sha256sum "$viewer/package-lock.json" | cut -d' ' -f1)"
+stamp="$viewer/node_modules/.strata-lock.sha256"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$lock_sum" ]; then
+  echo "deps: viewer/node_modules up to date"
+else
+  echo "deps: npm ci in viewer/"
+  (cd "$viewer" && npm ci --no-audit --no-fund)
+  echo "$lock_sum" > "$stamp"
+fi
