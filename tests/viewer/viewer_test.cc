@@ -69,8 +69,12 @@ int Differing(const cv::Mat& a, const cv::Mat& b, cv::Rect* where = nullptr) {
   return n;
 }
 
-// The viewer's panel covers the top-left corner; pictures are compared right of it.
-cv::Mat View(const cv::Mat& shot) { return shot(cv::Rect(240, 0, shot.cols - 240, shot.rows)); }
+// The viewer's panel (8 + 236 px wide, src/viewer.css) covers the top-left corner; pictures are
+// compared right of it.
+constexpr int kPanelRight = 250;
+cv::Mat View(const cv::Mat& shot) {
+  return shot(cv::Rect(kPanelRight, 0, shot.cols - kPanelRight, shot.rows));
+}
 
 class ViewerTest : public ::testing::Test {
  protected:
@@ -171,7 +175,7 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
   std::vector<std::string> names;
   for (const auto& m : report["markers"]) {
     names.push_back(m["name"]);
-    const double sx = m["screen"][0].get<double>() - 240, sy = m["screen"][1].get<double>();
+    const double sx = m["screen"][0].get<double>() - kPanelRight, sy = m["screen"][1].get<double>();
     const cv::Rect around(int(sx) - 12, int(sy) - 12, 25, 25);
     const int here = Count(all, kMarkerColour, 8, around);
     EXPECT_GT(here, 15) << m.dump();
@@ -182,8 +186,8 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
     const double above = m["screen"][1].get<double>() - m["label"]["y"].get<double>();
     EXPECT_GT(above, 5.0) << m.dump();
     EXPECT_LT(above, 60.0) << m.dump();
-    std::cout << "marker " << m["name"] << " at (" << sx + 240 << ", " << sy << "): " << here
-              << " magenta pixels around, label " << above << " px above\n";
+    std::cout << "marker " << m["name"] << " at (" << sx + kPanelRight << ", " << sy
+              << "): " << here << " magenta pixels around, label " << above << " px above\n";
   }
   EXPECT_EQ(names, (std::vector<std::string>{"start", "end", "cabinet"}));
 
@@ -200,8 +204,8 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
   // Toggling back restores the picture: rendering is deterministic.
   cv::Rect where;
   EXPECT_EQ(Differing(all, all_again, &where), 0)
-      << "at x " << where.x + 240 << ".." << where.x + 240 + where.width << ", y " << where.y
-      << ".." << where.y + where.height;
+      << "at x " << where.x + kPanelRight << ".." << where.x + kPanelRight + where.width << ", y "
+      << where.y << ".." << where.y + where.height;
 }
 
 TEST(ViewerBuild, SameSourcesGiveTheSameBytes) {
