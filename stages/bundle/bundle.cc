@@ -1,0 +1,181 @@
+#include "stages/bundle/bundle.h"
+
+#include <algorithm>
+#include <map>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/version.h"
+#include "stages/bundle/layers_view.h"
+
+namespace strata::bundle {
+namespace fs = std::filesystem;
+
+const std::vector<LayerSpec>& Layers() {
+  static const std::vector<LayerSpec> kLayers = {
+      {"grid.pgm", "grid", "PGM (P5), nav2 map_server", "2D occupancy grid image"},
+      {"grid.yaml", "grid", "YAML, nav2 map_server", "2D occupancy grid metadata"},
+      {"grid.exr", "grid_probability", "OpenEXR float", "occupancy probability per cell"},
+      {"costmap.pgm", "costmap", "PGM (P5), nav2 costmap values", "inflated costmap image"},
+      {"costmap.yaml", "costmap", "YAML, nav2 map_server", "costmap metadata"},
+      {"cloud.pcd", "cloud", "PCD binary_compressed (PCL)", "coloured 3D point cloud with labels"},
+      {"octomap.bt", "octomap", "OctoMap binary tree", "3D occupancy"},
+      {"octomap.ot", "octomap_color", "OctoMap ColorOcTree", "3D coloured occupancy"},
+      {"markers.json", "markers", "strata.markers JSON", "semantic markers: name + 3D centroid"},
+      {"trajectory.tum", "trajectory", "TUM trajectory", "optimised trajectory, log stamps"},
+      {"graph.g2o", "graph", "g2o", "optimised pose graph"},
+      {"loops.json", "loop_audit", "strata.loop_audit JSON", "every loop-closure candidate"},
+  };
+  return kLayers;
+}
+
+namespace {
+
+const LayerSpec* FindLayer(const std::string& file) {
+  for (const LayerSpec& spec : Layers()) {
+    if (file == spec.file) return &spec;
+  }
+  return nullptr;
+}
+
+// A stage folder's manifest, checked: every listed file exists with the SHA-256 the manifest
+// records, so a half-written output is never taken for a complete one.
+struct StageOutput {
+  fs::path dir;
+  fs::path manifest_path;
+  Json manifest;
+};
+
+StageOutput ReadStage(const fs::path& dir) {
+  StageOutput stage;
+  stage.dir = ManifestDir(dir);
+  stage.manifest_path = stage.dir / "manifest.json";
+  if (!fs::exists(stage.manifest_path)) {
+    throw ErrorInFile(stage.dir, "no manifest.json: the stage did not complete");
+  }
+  stage.manifest = ReadJsonFile(stage.manifest_path);
+  JsonString(stage.manifest, "format", stage.manifest_path);
+  JsonInteger(stage.manifest, "version", stage.manifest_path);
+  if (stage.manifest.contains("files")) {
+    const Json& files = JsonArray(stage.manifest, "files", stage.manifest_path);
+    for (size_t i = 0; i < files.size(); ++i) {
+      const std::string where = "/files/" + std::to_string(i);
+      const std::string rel = JsonString(files[i], "path", stage.manifest_path, where);
+      const fs::path path = ResolveInside(stage.dir, rel, stage.manifest_path);
+      if (!fs::is_regular_file(path)) throw ErrorInFile(path, "listed in the manifest but missing");
+      const std::string expected = JsonString(files[i], "sha256", stage.manifest_path, where);
+      if (Sha256OfFile(path) != expected) {
+        throw ErrorInFile(path, "SHA-256 differs from " + stage.manifest_path.string() +
+                                    ": the file changed after the stage wrote it");
+      }
+    }
+  }
+  return stage;
+}
+
+Json Provenance(const StageOutput& stage, const fs::path& out) {
+  Json p = Json::object();
+  p["folder"] = fs::weakly_canonical(fs::absolute(stage.dir))
+                    .lexically_relative(fs::weakly_canonical(fs::absolute(out)))
+                    .generic_string();
+  p["format"] = stage.manifest["format"];
+  p["version"] = stage.manifest["version"];
+  p["manifest_sha256"] = Sha256OfFile(stage.manifest_path);
+  for (const char* key : {"producer", "inputs", "options"}) {
+    if (stage.manifest.contains(key)) p[key] = stage.manifest[key];
+  }
+  return p;
+}
+
+}  // namespace
+
+void Run(const Options& options) {
+  if (options.stages.empty()) throw UsageError("no stage folders given");
+  EnsureWritableDirectory(options.out);
+  // A bundle being rebuilt is incomplete until its new manifest is written.
+  std::error_code ec;
+  fs::remove(options.out / "manifest.json", ec);
+
+  std::vector<StageOutput> stages;
+  for (const fs::path& dir : options.stages) stages.push_back(ReadStage(dir));
+
+  // Which stage provides each bundle file: the last one listing it.
+  std::map<std::string, fs::path> sources;
+  Json metrics = Json::object();
+  for (const StageOutput& stage : stages) {
+    if (stage.manifest.contains("files")) {
+      for (const Json& f : stage.manifest["files"]) {
+        const std::string rel = f["path"].get<std::string>();
+        const std::string name = fs::path(rel).filename().string();
+        if (FindLayer(name) != nullptr) sources[name] = stage.dir / rel;
+      }
+    }
+    if (stage.manifest.contains("metrics") && stage.manifest["metrics"].is_object()) {
+      for (const auto& [key, value] : stage.manifest["metrics"].items()) metrics[key] = value;
+    }
+  }
+  if (sources.empty()) throw Error("the stage folders hold no bundle layer");
+
+  Manifest manifest;
+  manifest.format = kFormat;
+  manifest.version = kVersion;
+  manifest.tool = "strata-bundle";
+  manifest.tool_version = strata::kVersion;
+  manifest.options = {{"max_scene_points", options.max_scene_points}};
+  manifest.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
+  manifest.frames = {{"map", "right-handed, z up, metres; the optimised trajectory's frame"},
+                     {"gltf", "map.glb is y up: glTF (x, y, z) = map (x, z, -y)"}};
+  for (const StageOutput& stage : stages) {
+    manifest.AddInput(options.out, stage.manifest_path,
+                      stage.manifest["format"].get<std::string>());
+  }
+
+  Json layers = Json::array();
+  for (const LayerSpec& spec : Layers()) {
+    const auto it = sources.find(spec.file);
+    if (it == sources.end()) continue;
+    WriteFileAtomic(options.out / spec.file, ReadFileText(it->second));
+    manifest.AddFile(options.out, spec.layer, spec.file);
+    layers.push_back({{"layer", spec.layer},
+                      {"file", spec.file},
+                      {"format", spec.format},
+                      {"description", spec.description},
+                      {"frame", "map"},
+                      {"units", "m"},
+                      {"sha256", manifest.files.back().sha256}});
+  }
+
+  // Derived views: the glTF scene, the previews and the report.
+  const LayersView view = LoadLayersView(options.out);
+  for (const DerivedFile& derived : WriteDerivedFiles(view, options, metrics)) {
+    manifest.AddFile(options.out, derived.role, derived.file);
+    layers.push_back({{"layer", derived.role},
+                      {"file", derived.file},
+                      {"format", derived.format},
+                      {"description", derived.description},
+                      {"frame", derived.frame},
+                      {"units", "m"},
+                      {"sha256", manifest.files.back().sha256}});
+  }
+
+  Json provenance = Json::array();
+  for (const StageOutput& stage : stages) provenance.push_back(Provenance(stage, options.out));
+  manifest.extra["name"] = options.name;
+  manifest.extra["layers"] = layers;
+  manifest.extra["stages"] = provenance;
+  manifest.extra["metrics"] = metrics;
+
+  // resources.json and report.html are the only files outside the byte-identical promise.
+  Json resources = Json::array();
+  for (const StageOutput& stage : stages) {
+    const fs::path r = stage.dir / "resources.json";
+    if (fs::exists(r)) resources.push_back(ReadJsonFile(r));
+  }
+  WriteJsonFile(
+      options.out / "resources.json",
+      Json{{"format", "strata.resources_summary"}, {"version", 1}, {"stages", resources}});
+  WriteReport(view, options, metrics, resources);
+  WriteManifest(options.out, manifest);
+}
+
+}  // namespace strata::bundle

@@ -1,0 +1,38 @@
+#pragma once
+// strata-bundle: gathers the outputs of the pipeline's stages into one map bundle folder
+// (spec: stages/bundle/README.md): the layers under their bundle names, map.glb, previews,
+// report.html, resources.json, and manifest.json (format "strata.bundle") written last.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/manifest.h"
+
+namespace strata::bundle {
+
+inline constexpr const char* kFormat = "strata.bundle";
+inline constexpr int kVersion = 1;
+
+struct Options {
+  // Stage output folders in pipeline order. Each must hold a complete manifest.json whose files'
+  // SHA-256 match. When two stages provide a layer of the same name (e.g. the keyframe
+  // trajectory of optimize and the dense trajectory of rasterize), the later folder wins.
+  std::vector<std::filesystem::path> stages;
+  std::filesystem::path out;         // the bundle folder
+  size_t max_scene_points = 400000;  // map.glb decimates the cloud to this many points
+  std::string name = "map";          // the name of the map, shown in the report
+};
+
+// One layer of the bundle: a file under its bundle name and what it is.
+struct LayerSpec {
+  const char* file;         // bundle file name, e.g. "grid.pgm"
+  const char* layer;        // layer name in the manifest, e.g. "grid"
+  const char* format;       // standard format, e.g. "PGM (P5)"
+  const char* description;  // one line for people
+};
+// Every file a bundle can hold, in the order they are listed in the manifest.
+const std::vector<LayerSpec>& Layers();
+
+void Run(const Options& options);
+
+}  // namespace strata::bundle

@@ -1,0 +1,108 @@
+#include "stages/bundle/bundle.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
+#include "formats/trajectory/tum.h"
+#include "tests/support/testing.h"
+
+namespace strata::bundle {
+namespace {
+namespace fs = std::filesystem;
+
+// A stage folder holding a small grid, a trajectory and markers, with its manifest.
+fs::path MakeStage(const fs::path& dir) {
+  fs::create_directories(dir);
+  grid::OccupancyGrid g;
+  g.resolution_m = 0.1;
+  g.origin_m = {-1.0, -2.0};
+  g.width = 40;
+  g.height = 30;
+  g.cells.assign(g.width * g.height, grid::kFree);
+  for (int x = 0; x < g.width; ++x) g.at(x, 0) = g.at(x, g.height - 1) = grid::kOccupied;
+  g.at(5, 5) = grid::kUnknown;
+  grid::WriteMap(g, dir, "grid");
+  trajectory::Trajectory t;
+  for (int i = 0; i < 10; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = Eigen::Vector3d(0.2 * i, 0.1 * i, 0.0);
+    t.push_back({100.0 + i, pose});
+  }
+  trajectory::WriteTum(dir / "trajectory.tum", t);
+  markers::MarkerSet m;
+  markers::Marker baxter;
+  baxter.name = "Baxter";
+  baxter.position = {1.0, 0.5, 0.8};
+  baxter.observations = 3;
+  m.markers.push_back(baxter);
+  markers::WriteMarkers(dir / "markers.json", m);
+  Manifest manifest;
+  manifest.format = "strata.test_stage";
+  manifest.tool = "test";
+  for (const char* f : {"grid.pgm", "grid.yaml", "trajectory.tum", "markers.json"}) {
+    manifest.AddFile(dir, fs::path(f).stem().string(), f);
+  }
+  WriteManifest(dir, manifest);
+  return dir;
+}
+
+TEST(Bundle, GathersLayersWithHashesAndIsByteIdentical) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "work/stage");
+  for (const char* out : {"a", "b"}) {
+    Options options;
+    options.stages = {stage};
+    options.out = root / out;
+    bundle::Run(options);
+  }
+  const Json manifest = ReadJsonFile(root / "a/manifest.json");
+  EXPECT_EQ(manifest["format"], kFormat);
+  EXPECT_EQ(manifest["version"], kVersion);
+  std::vector<std::string> files;
+  for (const Json& layer : manifest["layers"]) files.push_back(layer["file"]);
+  EXPECT_EQ(files, (std::vector<std::string>{"grid.pgm", "grid.yaml", "markers.json",
+                                             "trajectory.tum", "map.glb", "preview.png"}));
+  for (const Json& layer : manifest["layers"]) {
+    EXPECT_EQ(layer["sha256"], Sha256OfFile(root / "a" / layer["file"].get<std::string>()));
+  }
+  // Everything but resources.json and report.html is byte-identical across runs.
+  for (const std::string& f : files) {
+    EXPECT_EQ(ReadFileText(root / "a" / f), ReadFileText(root / "b" / f)) << f;
+  }
+  EXPECT_EQ(ReadFileText(root / "a/manifest.json"), ReadFileText(root / "b/manifest.json"));
+  EXPECT_TRUE(fs::exists(root / "a/report.html"));
+  EXPECT_TRUE(fs::exists(root / "a/resources.json"));
+}
+
+TEST(Bundle, RefusesAStageWhoseFileChangedAfterItsManifest) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "stage");
+  WriteFileAtomic(stage / "trajectory.tum", "# strata.trajectory 1\n");
+  Options options;
+  options.stages = {stage};
+  options.out = root / "out";
+  try {
+    bundle::Run(options);
+    FAIL() << "accepted a modified stage output";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("trajectory.tum: SHA-256 differs"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(root / "out/manifest.json"));
+}
+
+TEST(Bundle, RefusesAnIncompleteStage) {
+  const fs::path root = testing::ScratchDir();
+  fs::create_directories(root / "half");
+  Options options;
+  options.stages = {root / "half"};
+  options.out = root / "out";
+  EXPECT_THROW(bundle::Run(options), Error);
+  EXPECT_FALSE(fs::exists(root / "out/manifest.json"));
+}
+
+}  // namespace
+}  // namespace strata::bundle

@@ -1,0 +1,52 @@
+#pragma once
+// The bundle's layers read back into memory, for the views derived from them: the glTF scene,
+// the previews and the report. Every reader is the format's own (formats/…).
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/manifest.h"
+#include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
+#include "formats/trajectory/tum.h"
+#include "stages/bundle/bundle.h"
+
+namespace strata::bundle {
+
+struct ViewPoint {
+  Eigen::Vector3f p;
+  uint8_t r, g, b;
+  uint8_t label;  // 0 ground, 1 obstacle
+};
+
+struct LayersView {
+  std::optional<grid::OccupancyGrid> grid;
+  std::vector<ViewPoint> points;
+  markers::MarkerSet markers;
+  trajectory::Trajectory trajectory;
+  // Accepted loop closures as segments between the optimised node positions.
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;
+};
+
+// Reads whatever layers `dir` holds (grid.yaml, cloud.pcd, markers.json, trajectory.tum,
+// graph.g2o + loops.json).
+LayersView LoadLayersView(const std::filesystem::path& dir);
+
+// A file the bundle derives from its layers.
+struct DerivedFile {
+  std::string role, file, format, description, frame;
+};
+
+// Writes map.glb and preview.png into options.out; returns what was written.
+std::vector<DerivedFile> WriteDerivedFiles(const LayersView& view, const Options& options,
+                                           const Json& metrics);
+
+// Writes report.html (pictures, metrics, timings) — outside the byte-identical promise.
+void WriteReport(const LayersView& view, const Options& options, const Json& metrics,
+                 const Json& resources);
+
+}  // namespace strata::bundle

@@ -1,0 +1,83 @@
+// report.html: what a person looks at instead of reading JSON — the preview, the metrics and
+// the timings. It holds wall times, so it is outside the byte-identical promise.
+#include <sstream>
+
+#include "common/file_io.h"
+#include "stages/bundle/layers_view.h"
+
+namespace strata::bundle {
+
+namespace {
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string Cell(const Json& v) { return Escape(v.is_string() ? v.get<std::string>() : v.dump()); }
+
+}  // namespace
+
+void WriteReport(const LayersView& view, const Options& options, const Json& metrics,
+                 const Json& resources) {
+  std::ostringstream html;
+  const std::string name = options.name;
+  html
+      << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Strata map "
+      << Escape(name) << "</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1400px}"
+      << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 10px;"
+      << "text-align:left}img{max-width:100%;border:1px solid #888}</style></head><body>\n";
+  html << "<h1>Strata map: " << Escape(name) << "</h1>\n";
+  html
+      << "<p>Grid with the optimised trajectory (blue), loop closures (yellow) and semantic "
+         "markers "
+         "(magenta); right: the point cloud seen from above. Open <code>map.glb</code> in any glTF "
+         "viewer for the 3D scene.</p>\n<img src=\"preview.png\" alt=\"map preview\">\n";
+  html << "<h2>Contents</h2>\n<table><tr><th>layer</th><th>count</th></tr>\n";
+  if (view.grid) {
+    html << "<tr><td>grid</td><td>" << view.grid->width << " x " << view.grid->height
+         << " cells at " << view.grid->resolution_m << " m</td></tr>\n";
+  }
+  html << "<tr><td>trajectory</td><td>" << view.trajectory.size() << " poses</td></tr>\n";
+  html << "<tr><td>loop closures</td><td>" << view.loop_closures.size() << "</td></tr>\n";
+  html << "<tr><td>cloud</td><td>" << view.points.size() << " points</td></tr>\n";
+  html << "<tr><td>markers</td><td>";
+  for (const markers::Marker& m : view.markers.markers) html << Escape(m.name) << " ";
+  html << "</td></tr>\n</table>\n";
+  if (!metrics.empty()) {
+    html << "<h2>Metrics</h2>\n<table><tr><th>metric</th><th>value</th></tr>\n";
+    for (const auto& [key, value] : metrics.items()) {
+      html << "<tr><td>" << Escape(key) << "</td><td>" << Cell(value) << "</td></tr>\n";
+    }
+    html << "</table>\n";
+  }
+  html << "<h2>Timings</h2>\n<table><tr><th>tool</th><th>wall (s)</th><th>CPU (s)</th>"
+          "<th>peak memory (MiB)</th></tr>\n";
+  for (const Json& r : resources) {
+    html << "<tr><td>" << Cell(r.value("tool", Json("?"))) << "</td><td>"
+         << Cell(r.value("wall_s", Json(0))) << "</td><td>" << Cell(r.value("cpu_s", Json(0)))
+         << "</td><td>" << Cell(r.value("peak_rss_mib", Json(0))) << "</td></tr>\n";
+  }
+  html << "</table>\n</body></html>\n";
+  WriteFileAtomic(options.out / "report.html", html.str());
+}
+
+}  // namespace strata::bundle
