@@ -44,7 +44,20 @@ std::map<std::string, nlohmann::json> Validate(const std::vector<fs::path>& file
   return reports;
 }
 
-TEST(GltfValidator, EveryWrittenSceneHasNoErrorsAndNoWarnings) {
+// Prints each report and expects 0 errors and 0 warnings in it.
+void ExpectClean(const std::map<std::string, nlohmann::json>& reports, size_t files) {
+  ASSERT_EQ(reports.size(), files);
+  for (const auto& [name, report] : reports) {
+    EXPECT_EQ(report["errors"], 0) << name << ": " << report.dump(1);
+    EXPECT_EQ(report["warnings"], 0) << name << ": " << report.dump(1);
+    std::cout << name << ": " << report["errors"] << " errors, " << report["warnings"]
+              << " warnings, " << report["infos"] << " infos, " << report["hints"]
+              << " hints (validator " << report["validator"].get<std::string>() << ")\n";
+    for (const auto& m : report["messages"]) std::cout << "  " << m.get<std::string>() << "\n";
+  }
+}
+
+TEST(GltfValidator, RealSceneHasNoErrorsAndNoWarnings) {
   STRATA_DATA_OR_SKIP(cabinet, "tum_fr3_cabinet_kf");
   NODE_TOOLS_OR_SKIP();
   const fs::path dir = ::strata::testing::ScratchDir();
@@ -66,14 +79,6 @@ TEST(GltfValidator, EveryWrittenSceneHasNoErrorsAndNoWarnings) {
             << voxel_m << " m\n";
   WriteGlb(dir / "cabinet.glb", real, options);
 
-  Scene rgba;
-  rgba.grid.width = 3;
-  rgba.grid.height = 2;
-  rgba.grid.resolution_m = 1.0;
-  rgba.grid.rgba_or_gray.assign(3 * 2 * 4, 200);
-  rgba.markers = {{"only", {1, 1, 0}}};
-  WriteGlb(dir / "rgba_grid.glb", rgba, options);
-
   Scene sparse = real;
   sparse.grid = SceneGrid{};
   sparse.path.clear();
@@ -81,23 +86,47 @@ TEST(GltfValidator, EveryWrittenSceneHasNoErrorsAndNoWarnings) {
   options.max_scene_points = 1000;
   WriteGlb(dir / "decimated.glb", sparse, options);
 
-  WriteGlb(dir / "empty.glb", Scene{}, options);
-
-  const auto reports = Validate(
-      {dir / "cabinet.glb", dir / "rgba_grid.glb", dir / "decimated.glb", dir / "empty.glb"});
-  ASSERT_EQ(reports.size(), 4u);
-  for (const auto& [name, report] : reports) {
-    EXPECT_EQ(report["errors"], 0) << name << ": " << report.dump(1);
-    EXPECT_EQ(report["warnings"], 0) << name << ": " << report.dump(1);
-    std::cout << name << ": " << report["errors"] << " errors, " << report["warnings"]
-              << " warnings, " << report["infos"] << " infos, " << report["hints"]
-              << " hints (validator " << report["validator"].get<std::string>() << ")\n";
-    for (const auto& m : report["messages"]) std::cout << "  " << m.get<std::string>() << "\n";
-  }
+  ExpectClean(Validate({dir / "cabinet.glb", dir / "decimated.glb"}), 2);
   std::cout << "cabinet: " << real.points.size() << " points (" << stats.ground_points
             << " ground), grid " << real.grid.width << "x" << real.grid.height << ", "
             << real.loop_closures.size() << " loop closures, " << fs::file_size(dir / "cabinet.glb")
             << " bytes\n";
+}
+
+TEST(GltfValidator, SyntheticScenesHaveNoErrorsAndNoWarnings) {
+  NODE_TOOLS_OR_SKIP();
+  const fs::path dir = ::strata::testing::ScratchDir();
+  GlbOptions options;
+
+  // Every layer, an RGB grid, a label outside 0/1, two markers with the same name, and a
+  // power-of-two texture (no NPOT info).
+  Scene full;
+  full.grid.width = 8;
+  full.grid.height = 4;
+  full.grid.resolution_m = 0.25;
+  full.grid.origin_m = {-1.0, -0.5};
+  for (int i = 0; i < 8 * 4 * 3; ++i) full.grid.rgba_or_gray.push_back(static_cast<uint8_t>(7 * i));
+  full.points = {{{0.1f, 0.2f, 0.0f}, 1, 2, 3, 0},
+                 {{0.5f, 0.2f, 1.0f}, 200, 100, 50, 1},
+                 {{0.9f, 0.2f, 0.4f}, 9, 9, 9, 7}};
+  full.markers = {{"door", {0, 0, 0}}, {"door", {1, 0, 0}}};
+  full.trajectory = {{0, 0, 0}, {0.5, 0.1, 0}, {1, 0, 0}};
+  full.loop_closures = {{{0, 0, 0}, {1, 0, 0}}};
+  full.path = {{1, 0, 0}, {0, 0, 0}};
+  WriteGlb(dir / "full.glb", full, options);
+
+  // RGBA grid and one marker; a single-pose trajectory (not drawn).
+  Scene rgba;
+  rgba.grid.width = 3;
+  rgba.grid.height = 2;
+  rgba.grid.resolution_m = 1.0;
+  rgba.grid.rgba_or_gray.assign(3 * 2 * 4, 200);
+  rgba.markers = {{"only", {1, 1, 0}}};
+  rgba.trajectory = {{0, 0, 0}};
+  WriteGlb(dir / "rgba_grid.glb", rgba, options);
+
+  WriteGlb(dir / "empty.glb", Scene{}, options);
+  ExpectClean(Validate({dir / "full.glb", dir / "rgba_grid.glb", dir / "empty.glb"}), 3);
 }
 
 TEST(GltfValidator, ValidatorCatchesABrokenFile) {
