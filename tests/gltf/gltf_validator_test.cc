@@ -78,6 +78,7 @@ TEST(GltfValidator, RealSceneHasNoErrorsAndNoWarnings) {
   std::cout << "cabinet decimation: " << real.points.size() << " -> " << kept << " points, voxel "
             << voxel_m << " m\n";
   WriteGlb(dir / "cabinet.glb", real, options);
+  EXPECT_EQ(ReadFileBytes(dir / "cabinet.glb"), EncodeGlb(real, options));  // deterministic
 
   Scene sparse = real;
   sparse.grid = SceneGrid{};

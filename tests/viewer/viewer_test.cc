@@ -79,12 +79,27 @@ cv::Mat View(const cv::Mat& shot) {
 class ViewerTest : public ::testing::Test {
  protected:
   // Writes map.glb beside a copy of the built page (as the bundle ships it) and captures.
-  nlohmann::json Capture(const fs::path& cabinet) {
+  nlohmann::json Capture(const fs::path& cabinet, int expected_exit = 0) {
     dir_ = ::strata::testing::ScratchDir();
-    const Scene scene = testing::CabinetScene(cabinet);
-    GlbOptions options;
-    options.max_scene_points = 100000;
-    WriteGlb(dir_ / "map.glb", scene, options);
+    if (!cabinet.empty()) {
+      const Scene scene = testing::CabinetScene(cabinet);
+      GlbOptions options;
+      options.max_scene_points = 100000;
+      WriteGlb(dir_ / "map.glb", scene, options);
+    } else {
+      // A valid glTF that is not a Strata scene (no asset.extras.format).
+      std::string json = R"({"asset":{"version":"2.0"}})";
+      while (json.size() % 4 != 0) json.push_back(' ');
+      std::string glb = "glTF";
+      auto u32 = [&glb](uint32_t v) {
+        for (int i = 0; i < 4; ++i) glb.push_back(static_cast<char>(v >> (8 * i)));
+      };
+      u32(2);
+      u32(static_cast<uint32_t>(20 + json.size()));
+      u32(static_cast<uint32_t>(json.size()));
+      u32(0x4E4F534A);
+      WriteFileAtomic(dir_ / "map.glb", glb + json);
+    }
     for (const char* f : kViewerFiles) fs::copy_file(fs::path(STRATA_VIEWER_OUT) / f, dir_ / f);
     fs::create_directories(dir_ / "shots");
     const std::string command =
@@ -92,7 +107,7 @@ class ViewerTest : public ::testing::Test {
         "' --root '" + dir_.string() + "' --out '" + (dir_ / "shots").string() + "' --chromium " +
         kChromium;
     const auto result = ::strata::testing::RunCommand(command);
-    EXPECT_EQ(result.exit_code, 0) << result.output;
+    EXPECT_EQ(result.exit_code, expected_exit) << result.output;
     return nlohmann::json::parse(ReadFileText(dir_ / "shots/report.json"));
   }
   cv::Mat Shot(const std::string& name) {
@@ -206,6 +221,14 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
   EXPECT_EQ(Differing(all, all_again, &where), 0)
       << "at x " << where.x + kPanelRight << ".." << where.x + kPanelRight + where.width << ", y "
       << where.y << ".." << where.y + where.height;
+}
+
+TEST_F(ViewerTest, AFileThatIsNotAStrataSceneIsReportedOnThePage) {
+  VIEWER_TOOLS_OR_SKIP();
+  const nlohmann::json report = Capture({}, 1);
+  EXPECT_NE(report.value("error", "").find("not a Strata scene"), std::string::npos)
+      << report.dump(1);
+  EXPECT_TRUE(report["page_errors"].empty()) << report["page_errors"].dump();
 }
 
 TEST(ViewerBuild, SameSourcesGiveTheSameBytes) {
