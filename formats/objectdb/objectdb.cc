@@ -10,9 +10,9 @@
 namespace strata::objectdb {
 namespace {
 
-// Bytes of one keypoint record: x, y, size, angle, response (F32) and the scale index (U32).
+// Bytes of one keypoint record: x, y, size, angle, response (F32) and the level index (U32).
 constexpr uint64_t kKeypointBytes = 6 * 4;
-constexpr uint32_t kMaxScales = 64;
+constexpr uint32_t kMaxLevels = 1024;
 constexpr uint32_t kMaxAliases = 1024;
 
 void Check(bool ok, const std::filesystem::path& name, uint64_t offset, const std::string& what) {
@@ -66,9 +66,13 @@ std::vector<uint8_t> EncodePayload(const Database& database) {
   ByteWriter w;
   WriteRecord(w, [&](ByteWriter& s) {
     s.String(database.settings.detector);
-    s.U32(static_cast<uint32_t>(database.settings.scales.size()));
-    for (const double scale : database.settings.scales) s.F64(scale);
-    s.I32(database.settings.features_per_scale);
+    s.U32(static_cast<uint32_t>(database.settings.levels.size()));
+    for (const Level& level : database.settings.levels) {
+      s.F64(level.scale);
+      s.F64(level.tilt);
+      s.F64(level.angle_deg);
+    }
+    s.I32(database.settings.features_per_level);
     s.I32(database.settings.fast_threshold);
   });
   w.U64(database.objects.size());
@@ -135,18 +139,27 @@ Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path&
     Check(db.settings.detector == "ORB", name, at,
           "detector \"" + db.settings.detector + "\" is not supported (this build reads ORB)");
     at = s.offset();
-    const uint32_t scale_count = s.U32("scale count");
-    Check(scale_count >= 1 && scale_count <= kMaxScales, name, at,
-          "scale count " + std::to_string(scale_count) + " is not in 1.." +
-              std::to_string(kMaxScales));
-    for (uint32_t i = 0; i < scale_count; ++i) {
+    const uint32_t level_count = s.U32("level count");
+    Check(level_count >= 1 && level_count <= kMaxLevels, name, at,
+          "level count " + std::to_string(level_count) + " is not in 1.." +
+              std::to_string(kMaxLevels));
+    for (uint32_t i = 0; i < level_count; ++i) {
+      Level level;
       at = s.offset();
-      const double scale = s.FiniteF64("pyramid scale");
-      Check(scale > 0.0 && scale <= 16.0, name, at,
-            "pyramid scale " + std::to_string(scale) + " is not in (0, 16]");
-      db.settings.scales.push_back(scale);
+      level.scale = s.FiniteF64("level scale");
+      Check(level.scale > 0.0 && level.scale <= 16.0, name, at,
+            "level scale " + std::to_string(level.scale) + " is not in (0, 16]");
+      at = s.offset();
+      level.tilt = s.FiniteF64("level tilt");
+      Check(level.tilt >= 1.0 && level.tilt <= 16.0, name, at,
+            "level tilt " + std::to_string(level.tilt) + " is not in [1, 16]");
+      at = s.offset();
+      level.angle_deg = s.FiniteF64("level angle");
+      Check(level.angle_deg >= -360.0 && level.angle_deg <= 360.0, name, at,
+            "level angle " + std::to_string(level.angle_deg) + " is not in [-360, 360] degrees");
+      db.settings.levels.push_back(level);
     }
-    db.settings.features_per_scale = s.I32("features per scale");
+    db.settings.features_per_level = s.I32("features per level");
     db.settings.fast_threshold = s.I32("FAST threshold");
   });
   const uint64_t count_at = r.offset();
@@ -212,10 +225,10 @@ Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path&
             k.angle = FiniteF32(in, "keypoint angle");
             k.response = FiniteF32(in, "keypoint response");
             at = in.offset();
-            const uint32_t level = in.U32("keypoint scale index");
-            Check(level < db.settings.scales.size(), name, at,
-                  "keypoint scale index " + std::to_string(level) + " but the file has " +
-                      std::to_string(db.settings.scales.size()) + " scales");
+            const uint32_t level = in.U32("keypoint level index");
+            Check(level < db.settings.levels.size(), name, at,
+                  "keypoint level index " + std::to_string(level) + " but the file has " +
+                      std::to_string(db.settings.levels.size()) + " levels");
             k.octave = static_cast<int>(level);
           }
           view.descriptors.create(static_cast<int>(n), kDescriptorBytes, CV_8UC1);

@@ -29,11 +29,21 @@ inline constexpr int kDescriptorBytes = 32;
 inline constexpr uint32_t kMaxImageSide = 1 << 15;
 inline constexpr uint32_t kMaxNameLength = 256;
 
+// One synthetic image of the reference the features were computed on: the reference rotated
+// by angle_deg, compressed by `tilt` along the rotated x axis (affine simulation of an oblique
+// view, as ASIFT does) and resized by `scale`.
+struct Level {
+  double scale = 1.0;
+  double tilt = 1.0;
+  double angle_deg = 0.0;
+  bool operator==(const Level&) const = default;
+};
+
 // How the features were computed (recorded so a detector can use matching settings).
 struct FeatureSettings {
   std::string detector = "ORB";    // feature type; v1 knows only "ORB"
-  std::vector<double> scales;      // reference image pyramid: resize factors (e.g. 2, 1.41, 1)
-  int32_t features_per_scale = 0;  // ORB nfeatures at each scale
+  std::vector<Level> levels;       // the synthetic images of each reference image
+  int32_t features_per_level = 0;  // ORB nfeatures on each level
   int32_t fast_threshold = 0;      // ORB FAST threshold
 };
 
@@ -44,8 +54,8 @@ struct View {
   int32_t height = 0;
   std::array<cv::Point2f, 4> outline;  // object corners in the image, clockwise from top-left
   // Keypoints in reference-image pixels (pixel centres at integers); `octave` holds the index
-  // into FeatureSettings::scales of the pyramid level the keypoint was found at, `size` and
-  // `pt` are already divided by that scale.
+  // into FeatureSettings::levels of the level the keypoint was found on; `pt` is mapped back
+  // into the reference image and `size` divided by the level's scale.
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;  // keypoints.size() x kDescriptorBytes, CV_8UC1
 };

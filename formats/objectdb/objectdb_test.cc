@@ -15,8 +15,8 @@ namespace {
 
 Database SmallDatabase() {
   Database db;
-  db.settings.scales = {2.0, 1.0};
-  db.settings.features_per_scale = 500;
+  db.settings.levels = {{2.0, 1.0, 0.0}, {1.0, 2.0, 45.0}};
+  db.settings.features_per_level = 500;
   db.settings.fast_threshold = 12;
   Object book;
   book.name = "book";
@@ -61,7 +61,7 @@ std::string DecodeError(std::vector<uint8_t> bytes) {
 // the corruption tests below. Computed from the spec in README.md.
 size_t FirstKeypointOffset() {
   size_t o = kBinaryHeaderSize;
-  o += 8 + (4 + 3) + 4 + 2 * 8 + 4 + 4;         // settings record
+  o += 8 + (4 + 3) + 4 + 2 * 3 * 8 + 4 + 4;     // settings record
   o += 8;                                       // object count
   o += 8 + (4 + 4) + 4 + (4 + 12) + 3 * 8 + 8;  // object record header .. view count
   o += 8 + (4 + 9) + 4 + 4 + 8 * 4 + 8;         // view record .. keypoint count
@@ -74,8 +74,8 @@ TEST(ObjectDbFormat, RoundTripsEveryField) {
   WriteDatabase(path, db);
   const Database back = ReadDatabase(path);
   ASSERT_EQ(back.objects.size(), 2u);
-  EXPECT_EQ(back.settings.scales, db.settings.scales);
-  EXPECT_EQ(back.settings.features_per_scale, 500);
+  EXPECT_EQ(back.settings.levels, db.settings.levels);
+  EXPECT_EQ(back.settings.features_per_level, 500);
   EXPECT_EQ(back.settings.fast_threshold, 12);
   const Object& b = back.objects[0];
   EXPECT_EQ(b.name, "book");
@@ -105,8 +105,8 @@ TEST(ObjectDbFormat, LayoutMatchesTheSpec) {
   // Header: magic, major 1, kind OBJD, minor 0.
   EXPECT_EQ(std::string(bytes.begin() + 8, bytes.begin() + 12), "OBJD");
   EXPECT_EQ(bytes[4], 1);
-  // Settings record length: detector string (4+3), scale count, 2 scales, 2 ints = 35 bytes.
-  EXPECT_EQ(bytes[32], 35);
+  // Settings record length: detector string (4+3), level count, 2 levels, 2 ints = 67 bytes.
+  EXPECT_EQ(bytes[32], 67);
   EXPECT_EQ(std::string(bytes.begin() + 44, bytes.begin() + 47), "ORB");
   // First keypoint x = 10.5f (0x41280000, little-endian).
   const size_t k = FirstKeypointOffset();
@@ -118,7 +118,7 @@ TEST(ObjectDbFormat, LayoutMatchesTheSpec) {
   const size_t view_record = (4 + 9) + 4 + 4 + 32 + 8 + 2 * (24 + 32);
   const size_t book_record = (4 + 4) + 4 + (4 + 12) + 24 + 8 + 8 + view_record;
   const size_t cup_record = (4 + 3) + 4 + 24 + 8;
-  EXPECT_EQ(bytes.size(), 32 + 43 + 8 + 8 + book_record + 8 + cup_record);
+  EXPECT_EQ(bytes.size(), 32 + 75 + 8 + 8 + book_record + 8 + cup_record);
 }
 
 TEST(ObjectDbFormat, RefusesWrongKindAndVersion) {
@@ -161,11 +161,16 @@ TEST(ObjectDbFormat, RefusesBadFieldsNamingTheOffset) {
     std::memcpy(&b[k], &nan, 4);
     EXPECT_NE(DecodeError(b).find("not finite"), std::string::npos);
   }
-  {  // scale index 7 of 2 scales
+  {  // level index 7 of 2 levels
     std::vector<uint8_t> b = good;
     b[k + 20] = 7;
     const std::string e = DecodeError(b);
-    EXPECT_NE(e.find("scale index 7"), std::string::npos) << e;
+    EXPECT_NE(e.find("level index 7"), std::string::npos) << e;
+  }
+  {  // a tilt below 1
+    Database db = SmallDatabase();
+    db.settings.levels[1].tilt = 0.5;
+    EXPECT_NE(DecodeError(Encode(db)).find("level tilt"), std::string::npos);
   }
   {  // absurd keypoint count: refused before allocating
     std::vector<uint8_t> b = good;
@@ -200,7 +205,7 @@ TEST(ObjectDbFormat, NewerMinorMayAppendFieldsToRecords) {
   // A minor-1 writer appended 4 bytes to the settings record: a reader of minor 0 skips them.
   std::vector<uint8_t> payload = EncodePayload(SmallDatabase());
   payload[0] += 4;
-  payload.insert(payload.begin() + 8 + 35, {1, 2, 3, 4});
+  payload.insert(payload.begin() + 8 + 67, {1, 2, 3, 4});
   BinaryHeader header;
   header.kind = kKind;
   header.minor = 1;

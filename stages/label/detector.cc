@@ -1,0 +1,243 @@
+#include "stages/label/detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "core/visual/matching.h"
+
+namespace strata::label {
+namespace {
+
+std::vector<visual::Descriptor> ToDescriptors(const cv::Mat& m) {
+  std::vector<visual::Descriptor> out(static_cast<size_t>(m.rows));
+  for (int i = 0; i < m.rows; ++i) std::memcpy(out[i].data(), m.ptr<uint8_t>(i), 32);
+  return out;
+}
+
+double PolygonArea(const std::array<cv::Point2f, 4>& q) {
+  double a = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const cv::Point2f& p = q[i];
+    const cv::Point2f& n = q[(i + 1) % 4];
+    a += static_cast<double>(p.x) * n.y - static_cast<double>(n.x) * p.y;
+  }
+  return 0.5 * a;  // positive for clockwise corners in image coordinates (y down)
+}
+
+double Length(const cv::Point2f& a, const cv::Point2f& b) { return cv::norm(a - b); }
+
+// Area of the projected outline inside the image rectangle.
+double AreaInside(const std::array<cv::Point2f, 4>& q, const cv::Size& size) {
+  std::vector<cv::Point2f> quad(q.begin(), q.end());
+  if (PolygonArea(q) < 0) std::reverse(quad.begin(), quad.end());
+  const std::vector<cv::Point2f> image = {{-0.5f, -0.5f},
+                                          {size.width - 0.5f, -0.5f},
+                                          {size.width - 0.5f, size.height - 0.5f},
+                                          {-0.5f, size.height - 0.5f}};
+  std::vector<cv::Point2f> inter;
+  return cv::intersectConvexConvex(quad, image, inter, true);
+}
+
+std::string Fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+}  // namespace
+
+bool ProjectOutline(const cv::Matx33d& h, const std::array<cv::Point2f, 4>& outline,
+                    std::array<cv::Point2f, 4>* projected) {
+  for (int i = 0; i < 4; ++i) {
+    const cv::Vec3d p = h * cv::Vec3d(outline[i].x, outline[i].y, 1.0);
+    if (!(p[2] > 1e-9) || !std::isfinite(p[0]) || !std::isfinite(p[1])) return false;
+    (*projected)[i] = cv::Point2f(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
+  }
+  return true;
+}
+
+std::optional<Detection> DetectView(const objectdb::View& view, const SceneFeatures& scene,
+                                    const DetectorOptions& options, std::string* why_not) {
+  auto reject = [&](const std::string& reason) -> std::optional<Detection> {
+    if (why_not != nullptr) *why_not = reason;
+    return std::nullopt;
+  };
+  if (view.keypoints.empty() || scene.keypoints.empty()) return reject("no keypoints");
+  visual::MatchOptions match_options;
+  match_options.max_distance = options.max_distance;
+  match_options.ratio = options.ratio;
+  match_options.cross_check = options.cross_check;
+  const std::vector<visual::Match> raw = visual::MatchDescriptors(
+      ToDescriptors(view.descriptors), ToDescriptors(scene.descriptors), match_options);
+  // One match per scene keypoint: the closest (reference keypoints of several pyramid levels
+  // may pick the same scene keypoint). Ties go to the lower reference index.
+  std::map<int, visual::Match> by_scene;
+  for (const visual::Match& m : raw) {
+    auto [it, inserted] = by_scene.emplace(m.train, m);
+    if (!inserted && m.distance < it->second.distance) it->second = m;
+  }
+  std::vector<cv::Point2f> ref_points, scene_points;
+  // Localisation scale of each match: ORB finds keypoints on a pyramid, a keypoint of a level
+  // shrunk by f is located to about f pixels (size = 31 f).
+  std::vector<float> sigma;
+  for (const auto& [t, m] : by_scene) {
+    ref_points.push_back(view.keypoints[m.query].pt);
+    scene_points.push_back(scene.keypoints[t].pt);
+    sigma.push_back(scene.keypoints[t].size / 31.0f);
+  }
+  Detection d;
+  d.matches = static_cast<int>(ref_points.size());
+  if (d.matches < std::max(options.min_inliers, 4)) {
+    return reject(std::to_string(d.matches) + " matches, fewer than " +
+                  std::to_string(std::max(options.min_inliers, 4)));
+  }
+  std::vector<uint8_t> mask;
+  const int method = options.method == HomographyMethod::kMagsac ? cv::USAC_MAGSAC : cv::RANSAC;
+  cv::Mat h = cv::findHomography(ref_points, scene_points, method, options.ransac_threshold_px,
+                                 mask, options.ransac_iterations, 0.999);
+  if (h.empty()) return reject("no homography");
+  d.scene_from_reference = cv::Matx33d(h);
+  // Refinement: least squares (with OpenCV's Levenberg-Marquardt polish) on the matches within
+  // the threshold of the current estimate, repeated while the inlier set changes.
+  const double threshold_sq = options.ransac_threshold_px * options.ransac_threshold_px;
+  auto inliers_of = [&](const cv::Matx33d& hom) {
+    std::vector<uint8_t> in(ref_points.size(), 0);
+    for (size_t i = 0; i < ref_points.size(); ++i) {
+      const cv::Vec3d p = hom * cv::Vec3d(ref_points[i].x, ref_points[i].y, 1);
+      if (!(p[2] > 1e-9)) continue;
+      const double ex = p[0] / p[2] - scene_points[i].x, ey = p[1] / p[2] - scene_points[i].y;
+      in[i] = ex * ex + ey * ey <= threshold_sq ? 1 : 0;
+    }
+    return in;
+  };
+  for (int iteration = 0; iteration < options.refine_iterations; ++iteration) {
+    std::vector<uint8_t> next = inliers_of(d.scene_from_reference);
+    if (iteration > 0 && next == mask) break;
+    mask = std::move(next);
+    std::vector<cv::Point2f> r_in, s_in, r_fine, s_fine;
+    for (size_t i = 0; i < mask.size(); ++i) {
+      if (!mask[i]) continue;
+      r_in.push_back(ref_points[i]);
+      s_in.push_back(scene_points[i]);
+      if (sigma[i] <= options.fine_sigma) {
+        r_fine.push_back(ref_points[i]);
+        s_fine.push_back(scene_points[i]);
+      }
+    }
+    // Fit to the finely located inliers alone when there are enough of them, spread widely.
+    if (static_cast<int>(r_fine.size()) >= options.min_fine_inliers) {
+      std::vector<cv::Point2f> hull;
+      cv::convexHull(r_fine, hull);
+      std::vector<cv::Point2f> all_hull;
+      cv::convexHull(r_in, all_hull);
+      if (cv::contourArea(hull) >= 0.5 * cv::contourArea(all_hull)) {
+        r_in = std::move(r_fine);
+        s_in = std::move(s_fine);
+      }
+    }
+    if (r_in.size() < 8) break;
+    const cv::Mat refined = cv::findHomography(r_in, s_in, 0);
+    if (refined.empty()) break;
+    d.scene_from_reference = cv::Matx33d(refined);
+  }
+  if (options.refine_iterations > 0) mask = inliers_of(d.scene_from_reference);
+  std::vector<cv::Point2f> ref_inliers;
+  double sq = 0.0;
+  for (size_t i = 0; i < mask.size(); ++i) {
+    if (!mask[i]) continue;  // the inliers of the final estimate
+    ref_inliers.push_back(ref_points[i]);
+    d.scene_inliers.push_back(scene_points[i]);
+    const cv::Vec3d p = d.scene_from_reference * cv::Vec3d(ref_points[i].x, ref_points[i].y, 1);
+    const cv::Point2f e =
+        cv::Point2f(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2])) -
+        scene_points[i];
+    sq += e.dot(e);
+  }
+  d.inliers = static_cast<int>(ref_inliers.size());
+  d.rms_px = d.inliers > 0 ? std::sqrt(sq / d.inliers) : 0.0;
+  if (d.inliers < options.min_inliers) {
+    return reject(std::to_string(d.inliers) + " inliers of " + std::to_string(d.matches) +
+                  " matches, fewer than " + std::to_string(options.min_inliers));
+  }
+  // Sanity checks of the projected outline.
+  if (!ProjectOutline(d.scene_from_reference, view.outline, &d.outline)) {
+    return reject("outline maps beyond the horizon");
+  }
+  const double ref_area = PolygonArea(view.outline);
+  const double area = PolygonArea(d.outline);
+  if (ref_area <= 0.0) return reject("reference outline is degenerate");
+  if (!(area > 0.0)) return reject("projected outline is mirrored or degenerate");
+  std::vector<cv::Point2f> quad(d.outline.begin(), d.outline.end());
+  if (!cv::isContourConvex(quad)) return reject("projected outline is not convex");
+  if (area < options.min_area_px) return reject("projected area " + Fmt(area) + " px² too small");
+  const double scale = std::sqrt(area / ref_area);
+  if (scale < options.min_scale || scale > options.max_scale) {
+    return reject("implausible scale " + Fmt(scale));
+  }
+  for (int i = 0; i < 4; ++i) {
+    const cv::Point2f& p = d.outline[(i + 3) % 4];
+    const cv::Point2f& c = d.outline[i];
+    const cv::Point2f& n = d.outline[(i + 1) % 4];
+    const double cosine = (p - c).dot(n - c) / (Length(p, c) * Length(n, c));
+    const double angle = std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI;
+    if (angle < options.min_corner_angle_deg || angle > 180.0 - options.min_corner_angle_deg) {
+      return reject("corner angle " + Fmt(angle) + " deg");
+    }
+  }
+  const double top = Length(d.outline[0], d.outline[1]),
+               bottom = Length(d.outline[3], d.outline[2]);
+  const double left = Length(d.outline[0], d.outline[3]),
+               right = Length(d.outline[1], d.outline[2]);
+  if (std::max(top, bottom) > options.max_side_ratio * std::min(top, bottom) ||
+      std::max(left, right) > options.max_side_ratio * std::min(left, right)) {
+    return reject("opposite sides differ too much");
+  }
+  const double ref_aspect =
+      Length(view.outline[0], view.outline[1]) / Length(view.outline[0], view.outline[3]);
+  const double aspect = (top + bottom) / (left + right);
+  const double change = aspect / ref_aspect;
+  if (change > options.max_aspect_change || change < 1.0 / options.max_aspect_change) {
+    return reject("aspect ratio changes by " + Fmt(change));
+  }
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(ref_inliers, hull);
+  d.inlier_spread = hull.size() >= 3 ? cv::contourArea(hull) / ref_area : 0.0;
+  if (d.inlier_spread < options.min_inlier_spread) {
+    return reject("inliers cover " + Fmt(d.inlier_spread) + " of the object");
+  }
+  if (AreaInside(d.outline, scene.image_size) < options.min_inside_fraction * area) {
+    return reject("outline mostly outside the image");
+  }
+  return d;
+}
+
+std::vector<Detection> DetectObjects(const objectdb::Database& database, const SceneFeatures& scene,
+                                     const DetectorOptions& options) {
+  std::vector<Detection> out;
+  for (size_t o = 0; o < database.objects.size(); ++o) {
+    std::optional<Detection> best;
+    const objectdb::Object& object = database.objects[o];
+    for (size_t v = 0; v < object.views.size(); ++v) {
+      std::optional<Detection> d = DetectView(object.views[v], scene, options);
+      if (d && (!best || d->inliers > best->inliers)) {
+        d->object = static_cast<int>(o);
+        d->view = static_cast<int>(v);
+        best = std::move(d);
+      }
+    }
+    if (best) out.push_back(std::move(*best));
+  }
+  return out;
+}
+
+std::vector<Detection> DetectObjects(const objectdb::Database& database, const cv::Mat& image,
+                                     const DetectorOptions& options) {
+  return DetectObjects(database, ComputeSceneFeatures(image, options.scene), options);
+}
+
+}  // namespace strata::label

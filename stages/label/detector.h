@@ -1,0 +1,74 @@
+#pragma once
+// Planar object detection in one image: ORB matches between each reference view and the scene
+// (Lowe ratio test, optional mutual check), a homography by RANSAC with a minimum inlier count,
+// and sanity checks on the homography before a detection is accepted. Works on a single image,
+// independent of logs and trajectories.
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "formats/objectdb/objectdb.h"
+#include "stages/label/features.h"
+
+namespace strata::label {
+
+enum class HomographyMethod { kRansac, kMagsac };
+
+struct DetectorOptions {
+  SceneFeatureOptions scene;  // ORB on the scene image
+  double ratio = 0.8;         // Lowe ratio: best < ratio * second best scene neighbour
+  int max_distance = 80;      // matches farther than this (bits of 256) are dropped
+  bool cross_check = false;   // keep only mutual nearest neighbours
+  HomographyMethod method = HomographyMethod::kRansac;  // robust estimator of the homography
+  double ransac_threshold_px = 3.0;  // inlier reprojection threshold, scene pixels
+  int ransac_iterations = 4000;      // RANSAC iteration cap
+  int refine_iterations = 3;         // least-squares refits on the inliers after RANSAC
+  // The refits use only inliers found on fine scene pyramid levels (localisation scale at most
+  // fine_sigma pixels) when at least min_fine_inliers of them cover half the inliers' extent.
+  double fine_sigma = 1.25;
+  int min_fine_inliers = 30;
+  int min_inliers = 10;  // fewer inliers: not found
+  // Sanity checks on the homography (scene_from_reference) and its projected outline:
+  double min_inlier_spread = 0.10;  // inliers' convex hull / outline area, in the reference
+  double min_scale = 0.05;          // sqrt(projected area / reference area) bounds
+  double max_scale = 8.0;
+  double max_side_ratio = 4.0;       // longer / shorter of two opposite projected sides
+  double max_aspect_change = 3.0;    // projected aspect ratio / reference aspect ratio (or inverse)
+  double min_corner_angle_deg = 25;  // every projected corner angle within [min, 180 - min]
+  double min_area_px = 200;          // projected outline area, scene pixels²
+  double min_inside_fraction = 0.5;  // of the projected outline's area inside the image
+};
+
+struct Detection {
+  int object = -1;                         // index into Database::objects
+  int view = -1;                           // index into Object::views
+  cv::Matx33d scene_from_reference;        // homography, reference pixels -> scene pixels
+  std::array<cv::Point2f, 4> outline;      // the view's outline projected into the scene
+  int matches = 0;                         // matches after the ratio test
+  int inliers = 0;                         // homography inliers
+  double inlier_spread = 0.0;              // inliers' hull area / outline area (reference)
+  double rms_px = 0.0;                     // RMS reprojection error of the inliers
+  std::vector<cv::Point2f> scene_inliers;  // inlier positions in the scene
+};
+
+// Detects one view in a scene; nullopt with the reason in `why_not` (if given) when the view is
+// not found or its homography fails a sanity check.
+std::optional<Detection> DetectView(const objectdb::View& view, const SceneFeatures& scene,
+                                    const DetectorOptions& options, std::string* why_not = nullptr);
+
+// Every object of the database found in the scene (at most one detection per object: its view
+// with the most inliers), in database order.
+std::vector<Detection> DetectObjects(const objectdb::Database& database, const SceneFeatures& scene,
+                                     const DetectorOptions& options);
+std::vector<Detection> DetectObjects(const objectdb::Database& database, const cv::Mat& image,
+                                     const DetectorOptions& options);
+
+// The four projected corners of `outline` under homography `h`; false when a corner maps to
+// or behind the horizon (w <= 0).
+bool ProjectOutline(const cv::Matx33d& h, const std::array<cv::Point2f, 4>& outline,
+                    std::array<cv::Point2f, 4>* projected);
+
+}  // namespace strata::label
