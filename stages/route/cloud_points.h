@@ -1,0 +1,19 @@
+#pragma once
+// The obstacle points of a labelled cloud (bundle cloud.pcd: x y z rgb label; label 0 ground,
+// 1 obstacle). PCL stays inside cloud_points.cc.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace strata::route {
+
+inline constexpr uint32_t kObstacleLabel = 1;
+
+// Points whose `label` field equals `obstacle_label`, in the cloud's frame. Throws Error naming the
+// file when it cannot be read or lacks float x, y, z or an integer label field.
+std::vector<Eigen::Vector3f> ReadObstaclePoints(const std::filesystem::path& pcd,
+                                                uint32_t obstacle_label = kObstacleLabel);
+
+}  // namespace strata::route

@@ -1,0 +1,363 @@
+#include "stages/route/route.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/version.h"
+#include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
+#include "formats/trajectory/tum.h"
+#include "stages/route/cloud_points.h"
+#include "stages/route/route_scene.h"
+
+namespace strata::route {
+namespace fs = std::filesystem;
+using planning::Cell;
+
+namespace {
+
+std::string Fixed(double v, int digits = 3) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+std::string PointText(const Eigen::Vector2d& p) {
+  return "(" + Fixed(p.x()) + ", " + Fixed(p.y()) + ")";
+}
+
+std::vector<double> Numbers(const std::string& text) {
+  std::vector<double> out;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (item.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(v)) return {};
+      out.push_back(v);
+    } catch (const std::exception&) {
+      return {};
+    }
+  }
+  return out;
+}
+
+planning::UnknownSpace ParseUnknown(const std::string& text) {
+  if (text == "lethal") return planning::UnknownSpace::kLethal;
+  if (text == "free") return planning::UnknownSpace::kFree;
+  if (text == "cost") return planning::UnknownSpace::kUnknownCost;
+  throw UsageError("--unknown " + text + ": expected lethal, free or cost");
+}
+
+double YawOf(const Eigen::Isometry3d& pose) {
+  const Eigen::Matrix3d r = pose.rotation();
+  return std::atan2(r(1, 0), r(0, 0));
+}
+
+// The traversable cell for a start point: its own cell when free, else the nearest one.
+std::pair<Cell, double> StartCell(const planning::Costmap& costmap, const Eigen::Vector2d& p,
+                                  const Options& options) {
+  const Cell c = costmap.frame.CellAt(p);
+  if (!costmap.frame.Contains(c)) {
+    throw Error("the start " + PointText(p) + " is outside the grid");
+  }
+  if (costmap.at(c) <= options.planner.max_cost) return {c, 0.0};
+  const std::vector<uint8_t> everywhere(costmap.frame.size(), 1);
+  const auto snapped =
+      planning::FindGoalCell(costmap, p, everywhere, options.planner.max_cost, options.goal);
+  if (!snapped) {
+    throw Error("the start " + PointText(p) + " has no free cell within " +
+                Fixed(options.goal.max_distance_m, 2) + " m for the " +
+                Fixed(options.costmap.footprint_radius_m, 2) + " m footprint");
+  }
+  return {snapped->cell, snapped->distance_m};
+}
+
+void WritePreview(const fs::path& path, const Map& map, const planning::Costmap& costmap,
+                  const RouteResult& r) {
+  const planning::GridFrame& f = map.frame;
+  cv::Mat image(f.height, f.width, CV_8UC3);
+  for (int y = 0; y < f.height; ++y) {
+    for (int x = 0; x < f.width; ++x) {
+      const size_t i = f.Index({x, y});
+      const int8_t occ = map.occupancy[i];
+      const uint8_t cost = costmap.costs[i];
+      cv::Vec3b bgr;
+      if (occ < 0) {
+        bgr = {205, 205, 205};
+      } else if (occ >= 65) {
+        bgr = {0, 0, 0};
+      } else if (cost == planning::kCostLethal) {
+        bgr = {0, 120, 255};  // cloud obstacle the laser missed: orange
+      } else if (cost == planning::kCostInscribed) {
+        bgr = {170, 170, 255};  // the footprint would touch: pink
+      } else {
+        const uint8_t v = static_cast<uint8_t>(254 - cost / 4);
+        bgr = {v, v, 254};
+      }
+      image.at<cv::Vec3b>(f.height - 1 - y, x) = bgr;
+    }
+  }
+  auto pixel = [&](const Eigen::Vector2d& p) {
+    const Eigen::Vector2d q = (p - f.origin_m) / f.resolution_m;
+    return cv::Point(static_cast<int>(std::floor(q.x())),
+                     f.height - 1 - static_cast<int>(std::floor(q.y())));
+  };
+  for (size_t i = 0; i < map.marker_positions.size(); ++i) {
+    const cv::Point p = pixel(map.marker_positions[i].head<2>());
+    cv::drawMarker(image, p, {200, 0, 255}, cv::MARKER_DIAMOND, 9, 1);
+    cv::putText(image, map.marker_names[i], p + cv::Point(6, -4), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                {200, 0, 255}, 1);
+  }
+  for (size_t i = 1; i < r.poses.size(); ++i) {
+    cv::line(image, pixel(r.poses[i - 1].translation()), pixel(r.poses[i].translation()),
+             {255, 120, 0}, 2);
+  }
+  cv::circle(image, pixel(r.start_cell_m), 4, {0, 170, 0}, -1);
+  cv::circle(image, pixel(r.goal_cell_m), 4, {0, 0, 220}, -1);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", image, png)) throw ErrorInFile(path, "PNG encoding failed");
+  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+}
+
+}  // namespace
+
+std::optional<Eigen::Vector2d> ParseXY(const std::string& text) {
+  const std::vector<double> v = Numbers(text);
+  if (v.size() != 2) return std::nullopt;
+  return Eigen::Vector2d(v[0], v[1]);
+}
+
+std::optional<Pose2> ParseXYYaw(const std::string& text) {
+  const std::vector<double> v = Numbers(text);
+  if (v.size() != 3) return std::nullopt;
+  return Pose2{v[0], v[1], NormalizeAngle(v[2])};
+}
+
+Map LoadMap(const fs::path& bundle, bool use_cloud) {
+  if (!fs::is_directory(bundle)) throw Error(bundle.string() + ": not a bundle folder");
+  Map map;
+  const fs::path grid_yaml = bundle / "grid.yaml";
+  if (!fs::exists(grid_yaml)) throw ErrorInFile(grid_yaml, "missing: the bundle has no grid");
+  const grid::OccupancyGrid grid = grid::ReadMap(grid_yaml);
+  map.frame = {grid.resolution_m, grid.origin_m, grid.width, grid.height};
+  map.occupancy = grid.cells;
+  map.inputs.push_back(grid_yaml);
+  map.inputs.push_back(bundle / "grid.pgm");
+  const fs::path markers_path = bundle / "markers.json";
+  if (fs::exists(markers_path)) {
+    const markers::MarkerSet set = markers::ReadMarkers(markers_path);
+    if (set.frame != "map") {
+      throw ErrorInFile(markers_path, "markers in frame '" + set.frame + "', expected 'map'");
+    }
+    for (const markers::Marker& m : set.markers) {
+      map.marker_names.push_back(m.name);
+      map.marker_positions.push_back(m.position);
+      map.places.push_back({m.name, m.aliases});
+    }
+    map.inputs.push_back(markers_path);
+  }
+  const fs::path trajectory_path = bundle / "trajectory.tum";
+  if (fs::exists(trajectory_path)) {
+    for (const auto& p : trajectory::ReadTum(trajectory_path)) {
+      map.trajectory.push_back({p.pose.translation().x(), p.pose.translation().y(), YawOf(p.pose)});
+    }
+    map.inputs.push_back(trajectory_path);
+  }
+  const fs::path cloud_path = bundle / "cloud.pcd";
+  if (use_cloud && fs::exists(cloud_path)) {
+    map.obstacle_points = ReadObstaclePoints(cloud_path);
+    map.inputs.push_back(cloud_path);
+  }
+  return map;
+}
+
+planning::Costmap MakeCostmap(const Map& map, const Options& options,
+                              planning::CostmapStats* stats) {
+  planning::CostmapOptions o = options.costmap;
+  o.unknown = ParseUnknown(options.unknown);
+  return planning::BuildCostmap(map.frame, map.occupancy, map.obstacle_points, o, stats);
+}
+
+RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Options& options) {
+  RouteResult r;
+  // Start.
+  if (options.from.empty()) {
+    if (map.trajectory.empty()) {
+      throw Error("no --from and the bundle has no trajectory.tum to start from");
+    }
+    r.start = map.trajectory.back();
+    r.start_source = "trajectory";
+  } else if (const auto pose = ParseXYYaw(options.from)) {
+    r.start = *pose;
+    r.start_source = "pose";
+  } else {
+    const DestinationMatch m = MatchDestination(options.from, map.places);
+    const Eigen::Vector3d& p = map.marker_positions[m.index];
+    r.start = {p.x(), p.y(), 0.0};
+    r.start_source = "marker";
+  }
+  const auto [start_cell, start_snap_m] = StartCell(costmap, r.start.translation(), options);
+  r.start_cell_m = costmap.frame.Center(start_cell);
+  // Destination.
+  std::string query = options.to;
+  if (!options.voice.empty()) {
+    const Recognition rec =
+        RecognizeCommand(ReadWav16kMono(options.voice), map.places, options.speech, options.voice);
+    r.recognised_text = rec.text;
+    query = rec.destination;
+    r.destination_source = "voice";
+  }
+  if (const auto xy = ParseXY(query); xy && options.voice.empty()) {
+    r.target_m = *xy;
+    r.destination_source = "coordinates";
+  } else {
+    r.match = MatchDestination(query, map.places);
+    r.marker_name = map.marker_names[r.match->index];
+    r.target_m = map.marker_positions[r.match->index].head<2>();
+    if (r.destination_source.empty()) r.destination_source = "text";
+  }
+  const std::string what = r.marker_name.empty()
+                               ? "the point " + PointText(r.target_m)
+                               : "'" + r.marker_name + "' at " + PointText(r.target_m);
+  if (!costmap.frame.Contains(costmap.frame.CellAt(r.target_m))) {
+    throw Error("the destination " + what + " is outside the grid");
+  }
+  const std::vector<uint8_t> reachable =
+      planning::ReachableFrom(costmap, start_cell, options.planner.max_cost);
+  const auto goal = planning::FindGoalCell(costmap, r.target_m, reachable, options.planner.max_cost,
+                                           options.goal);
+  if (!goal) {
+    throw Error("the destination " + what + " is unreachable from the start " +
+                PointText(r.start_cell_m) + ": no free cell within " +
+                Fixed(options.goal.max_distance_m, 2) + " m of it connects to the start for a " +
+                Fixed(options.costmap.footprint_radius_m, 2) +
+                " m footprint (closed wall or door, or a passage too narrow)");
+  }
+  r.goal_cell_m = costmap.frame.Center(goal->cell);
+  r.goal_distance_m = goal->distance_m;
+  const auto path = planning::PlanPath(costmap, start_cell, goal->cell, options.planner);
+  if (!path) throw Error("internal: the goal was reachable but no path was found");
+  r.grid_path = *path;
+  const std::vector<Eigen::Vector2d> smooth = planning::SmoothPath(
+      costmap, planning::CellCenters(costmap.frame, path->cells), options.planner.max_cost);
+  r.length_m = planning::PolylineLength(smooth);
+  r.cost = planning::PolylineCost(costmap, smooth, options.planner);
+  for (size_t i = 0; i < smooth.size(); ++i) {
+    double yaw;
+    if (smooth.size() == 1) {
+      yaw = r.start.yaw;
+    } else {
+      const Eigen::Vector2d d =
+          i + 1 < smooth.size() ? smooth[i + 1] - smooth[i] : smooth[i] - smooth[i - 1];
+      yaw = std::atan2(d.y(), d.x());
+    }
+    r.poses.push_back({smooth[i].x(), smooth[i].y(), yaw});
+  }
+  (void)start_snap_m;
+  return r;
+}
+
+Json PathJson(const RouteResult& r, const Options& options) {
+  Json poses = Json::array();
+  for (const Pose2& p : r.poses) poses.push_back({p.x, p.y, p.yaw});
+  Json destination = {{"source", r.destination_source},
+                      {"query", options.voice.empty() ? options.to : r.recognised_text},
+                      {"target", {r.target_m.x(), r.target_m.y()}}};
+  if (r.match) {
+    destination["marker"] = {{"name", r.marker_name},
+                             {"matched_term", r.match->matched_term},
+                             {"match", r.match->tier},
+                             {"edit_distance", r.match->edit_distance}};
+  } else {
+    destination["marker"] = nullptr;
+  }
+  if (!r.recognised_text.empty()) destination["recognised_text"] = r.recognised_text;
+  return Json{{"format", kPathFormat},
+              {"version", kPathVersion},
+              {"frame", "map"},
+              {"units", {{"length", "m"}, {"angle", "rad"}}},
+              {"start",
+               {{"source", r.start_source},
+                {"pose", {r.start.x, r.start.y, r.start.yaw}},
+                {"cell_center", {r.start_cell_m.x(), r.start_cell_m.y()}}}},
+              {"destination", destination},
+              {"goal",
+               {{"cell_center", {r.goal_cell_m.x(), r.goal_cell_m.y()}},
+                {"distance_from_target_m", r.goal_distance_m}}},
+              {"planner", options.planner.astar ? "astar" : "dijkstra"},
+              {"poses", poses},
+              {"length_m", r.length_m},
+              {"cost", r.cost},
+              {"grid_path",
+               {{"cells", r.grid_path.cells.size()},
+                {"length_m", r.grid_path.length_m},
+                {"cost", r.grid_path.cost},
+                {"expanded", r.grid_path.expanded}}},
+              {"costmap",
+               {{"grid_lethal_cells", r.costmap_stats.grid_lethal_cells},
+                {"cloud_points_in_band", r.costmap_stats.cloud_points_in_band},
+                {"cloud_lethal_cells", r.costmap_stats.cloud_lethal_cells}}}};
+}
+
+void Run(const Options& options, Progress& progress) {
+  if (options.to.empty() == options.voice.empty()) {
+    throw UsageError("give exactly one of --to NAME|X,Y and --voice WAV");
+  }
+  ParseUnknown(options.unknown);
+  const Map map = LoadMap(options.bundle, options.use_cloud);
+  planning::CostmapStats stats;
+  const planning::Costmap costmap = MakeCostmap(map, options, &stats);
+  RouteResult r = PlanRoute(map, costmap, options);
+  r.costmap_stats = stats;
+
+  EnsureWritableDirectory(options.out);
+  WriteJsonFile(options.out / "path.json", PathJson(r, options));
+  WritePreview(options.out / "route.png", map, costmap, r);
+  Manifest manifest;
+  manifest.format = kManifestFormat;
+  manifest.version = kManifestVersion;
+  manifest.tool = "strata-route";
+  manifest.tool_version = kVersion;
+  for (const fs::path& input : map.inputs) {
+    manifest.AddInput(options.out, input, input.filename().string());
+  }
+  if (!options.voice.empty()) manifest.AddInput(options.out, options.voice, "voice");
+  manifest.options = {{"to", options.to},
+                      {"from", options.from},
+                      {"voice", !options.voice.empty()},
+                      {"use_cloud", options.use_cloud},
+                      {"unknown", options.unknown},
+                      {"footprint_radius_m", options.costmap.footprint_radius_m},
+                      {"footprint_padding_m", options.costmap.footprint_padding_m},
+                      {"inflation_radius_m", options.costmap.inflation_radius_m},
+                      {"cost_scaling_factor", options.costmap.cost_scaling_factor},
+                      {"unknown_cost", options.costmap.unknown_cost},
+                      {"obstacle_min_z_m", options.costmap.obstacle_min_z_m},
+                      {"obstacle_max_z_m", options.costmap.obstacle_max_z_m},
+                      {"astar", options.planner.astar},
+                      {"cost_weight", options.planner.cost_weight},
+                      {"goal_max_distance_m", options.goal.max_distance_m}};
+  manifest.units = {{"length", "m"}, {"angle", "rad"}};
+  manifest.frames = {{"path", "map"}};
+  manifest.AddFile(options.out, "path", "path.json");
+  manifest.AddFile(options.out, "preview", "route.png");
+  if (options.gltf) {
+    WriteRouteScene(options.out / "map.glb", map, r);
+    manifest.AddFile(options.out, "scene", "map.glb");
+  }
+  WriteManifest(options.out, manifest);
+  progress.Finish();
+}
+
+}  // namespace strata::route
