@@ -90,35 +90,67 @@ void LikelihoodField::Init(const std::vector<Points>& scans, double sigma_m, dou
                 " cells is too large (limit the scan range)");
   }
   values_.assign(static_cast<size_t>(width_) * height_, 0.0f);
-  const int radius = static_cast<int>(std::ceil(3.0 * sigma_m / resolution_m_));
+  radius_ = static_cast<int>(std::ceil(3.0 * sigma_m / resolution_m_));
+  const int side = 2 * radius_ + 1;
   const double inv_two_sigma2 = 1.0 / (2.0 * sigma_m * sigma_m);
-  const double step = 0.5 * resolution_m_;
-  for (const Points& scan : scans) {
-    for (size_t i = 0; i < scan.size(); ++i) {
-      Stamp(scan[i], radius, inv_two_sigma2);
-      if (i + 1 == scan.size()) continue;
-      const Eigen::Vector2d d = scan[i + 1] - scan[i];
-      const double gap = d.norm();
-      if (gap >= max_gap_m || gap <= step) continue;
-      const int n = static_cast<int>(gap / step);
-      for (int k = 1; k <= n; ++k)
-        Stamp(scan[i] + d * (k / static_cast<double>(n + 1)), radius, inv_two_sigma2);
+  kernels_.resize(static_cast<size_t>(kSubcells) * kSubcells * side * side);
+  for (int sy = 0; sy < kSubcells; ++sy) {
+    for (int sx = 0; sx < kSubcells; ++sx) {
+      // The point at sub-cell centre ((sx + 0.5) / S, (sy + 0.5) / S) of cell (0, 0).
+      const double px = (sx + 0.5) / kSubcells, py = (sy + 0.5) / kSubcells;
+      float* k = &kernels_[(static_cast<size_t>(sy) * kSubcells + sx) * side * side];
+      for (int dy = -radius_; dy <= radius_; ++dy) {
+        for (int dx = -radius_; dx <= radius_; ++dx) {
+          const double ex = (dx + 0.5 - px) * resolution_m_, ey = (dy + 0.5 - py) * resolution_m_;
+          k[(dy + radius_) * side + dx + radius_] =
+              static_cast<float>(std::exp(-(ex * ex + ey * ey) * inv_two_sigma2));
+        }
+      }
     }
+  }
+  for (const Points& scan : scans) StampScan(scan, max_gap_m);
+}
+
+void LikelihoodField::StampScan(const Points& scan, double max_gap_m) {
+  const double step = resolution_m_;
+  for (size_t i = 0; i < scan.size(); ++i) {
+    Stamp(scan[i]);
+    if (i + 1 == scan.size()) continue;
+    const Eigen::Vector2d d = scan[i + 1] - scan[i];
+    const double gap = d.norm();
+    if (gap >= max_gap_m || gap <= step) continue;
+    const int n = static_cast<int>(gap / step);
+    for (int k = 1; k <= n; ++k) Stamp(scan[i] + d * (k / static_cast<double>(n + 1)));
   }
 }
 
-void LikelihoodField::Stamp(const Eigen::Vector2d& p, int radius, double inv_two_sigma2) {
-  const Eigen::Vector2d c = (p - origin_m_) / resolution_m_;
-  const int cx = static_cast<int>(std::floor(c.x()));
-  const int cy = static_cast<int>(std::floor(c.y()));
-  for (int y = std::max(0, cy - radius); y <= std::min(height_ - 1, cy + radius); ++y) {
-    const double dy = (y + 0.5 - c.y()) * resolution_m_;
-    for (int x = std::max(0, cx - radius); x <= std::min(width_ - 1, cx + radius); ++x) {
-      const double dx = (x + 0.5 - c.x()) * resolution_m_;
-      const float v = static_cast<float>(std::exp(-(dx * dx + dy * dy) * inv_two_sigma2));
-      float& cell = values_[static_cast<size_t>(y) * width_ + x];
-      cell = std::max(cell, v);
+bool LikelihoodField::Add(const Points& scan, double max_gap_m) {
+  const double margin = (radius_ + 1) * resolution_m_;
+  for (const auto& p : scan) {
+    const Eigen::Vector2d c = p - origin_m_;
+    if (c.x() < margin || c.y() < margin || c.x() > width_ * resolution_m_ - margin ||
+        c.y() > height_ * resolution_m_ - margin) {
+      return false;
     }
+  }
+  StampScan(scan, max_gap_m);
+  return true;
+}
+
+void LikelihoodField::Stamp(const Eigen::Vector2d& p) {
+  const Eigen::Vector2d c = (p - origin_m_) / resolution_m_;
+  const double fx = std::floor(c.x()), fy = std::floor(c.y());
+  const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+  const int sx = std::min(kSubcells - 1, static_cast<int>((c.x() - fx) * kSubcells));
+  const int sy = std::min(kSubcells - 1, static_cast<int>((c.y() - fy) * kSubcells));
+  const int side = 2 * radius_ + 1;
+  const float* k = &kernels_[(static_cast<size_t>(sy) * kSubcells + sx) * side * side];
+  const int y0 = std::max(0, cy - radius_), y1 = std::min(height_ - 1, cy + radius_);
+  const int x0 = std::max(0, cx - radius_), x1 = std::min(width_ - 1, cx + radius_);
+  for (int y = y0; y <= y1; ++y) {
+    const float* krow = k + (y - cy + radius_) * side + (x0 - cx + radius_);
+    float* row = &values_[static_cast<size_t>(y) * width_ + x0];
+    for (int x = 0; x <= x1 - x0; ++x) row[x] = std::max(row[x], krow[x]);
   }
 }
 
@@ -363,7 +395,7 @@ struct FieldGrid {
   const LikelihoodField& field;
 };
 
-// r_i = 1 - F(R(yaw) p_i + t), F the bicubic interpolation of the field at cell coordinates
+// r_i = sqrt(1 - F(R(yaw) p_i + t)), F the bicubic interpolation of the field at cell coordinates
 // ((x - origin_x) / res - 1/2, (y - origin_y) / res - 1/2).
 struct FieldCost {
   FieldCost(const ceres::BiCubicInterpolator<FieldGrid>& interpolator, const Points& points,
@@ -381,7 +413,11 @@ struct FieldCost {
       const T row = (y - field.origin_m().y()) * inv_res - 0.5;
       T value;
       interpolator.Evaluate(row, col, &value);
-      residuals[i] = 1.0 - value;
+      // sqrt(1 - F) ~ d / (sqrt(2) sigma) near a surface (a point-to-line residual, quadratic
+      // cost) and saturates at 1 far from any (robust). The epsilon keeps the root smooth.
+      T u = 1.0 - value;
+      if (u < T(0.0)) u = T(0.0);
+      residuals[i] = ceres::sqrt(u + 1e-4);
     }
     return true;
   }

@@ -54,6 +54,9 @@ class LikelihoodField {
     return (x < 0 || y < 0 || x >= width_ || y >= height_) ? 0.0f : values_[size_t(y) * width_ + x];
   }
   const std::vector<float>& values() const { return values_; }
+  // Adds a scan (map frame, beam order) to the field. Returns false, leaving the field
+  // unchanged, when a point lies outside the field's rectangle (the caller rebuilds).
+  bool Add(const Points& scan, double max_gap_m);
   // Cell coordinates (continuous, cell centres at integers) of a point.
   Eigen::Vector2d ToCell(const Eigen::Vector2d& p) const {
     return (p - origin_m_) / resolution_m_ - Eigen::Vector2d(0.5, 0.5);
@@ -61,8 +64,13 @@ class LikelihoodField {
 
  private:
   void Init(const std::vector<Points>& scans, double sigma_m, double margin_m, double max_gap_m);
-  void Stamp(const Eigen::Vector2d& p, int radius, double inv_two_sigma2);
+  void Stamp(const Eigen::Vector2d& p);
+  void StampScan(const Points& scan, double max_gap_m);
   double resolution_m_;
+  int radius_ = 0;
+  // Kernels for kSubcells x kSubcells sub-cell positions of a point, (2 radius + 1)^2 each.
+  static constexpr int kSubcells = 16;
+  std::vector<float> kernels_;
   Eigen::Vector2d origin_m_;
   int width_ = 0;
   int height_ = 0;
@@ -140,7 +148,9 @@ struct RefineResult {
   int point_count = 0;
 };
 
-// Minimises sum_i (1 - F(map_from_base * p_i))^2 (F bicubic) plus the optional prior terms.
+// Minimises sum_i (1 - F(map_from_base * p_i)) (F bicubic; residual sqrt(1 - F), which is
+// proportional to the distance to the nearest surface near one and saturates far from it) plus
+// the optional prior terms.
 RefineResult Refine(const LikelihoodField& field, const Points& points_base, const Pose2& initial,
                     const Pose2& prior, const RefineOptions& options);
 

@@ -1,0 +1,348 @@
+#include "stages/match/match.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <deque>
+#include <memory>
+#include <sstream>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/text.h"
+#include "common/version.h"
+#include "core/scan_matching/scan_matching.h"
+
+namespace strata::match {
+namespace fs = std::filesystem;
+namespace sm = scan_matching;
+
+Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp) {
+  if (odometry.empty()) return {};
+  if (stamp <= odometry.front().stamp) return odometry.front().odom_from_base;
+  if (stamp >= odometry.back().stamp) return odometry.back().odom_from_base;
+  const auto it =
+      std::lower_bound(odometry.begin(), odometry.end(), stamp,
+                       [](const log::OdometrySample& s, double t) { return s.stamp < t; });
+  const log::OdometrySample& b = *it;
+  if (b.stamp == stamp) return b.odom_from_base;
+  const log::OdometrySample& a = *(it - 1);
+  const double f = (stamp - a.stamp) / (b.stamp - a.stamp);
+  const Pose2& pa = a.odom_from_base;
+  const Pose2& pb = b.odom_from_base;
+  return {pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y),
+          NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
+}
+
+Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& o) {
+  const double d = std::hypot(delta.x, delta.y);
+  const double st = std::max(o.odom_min_trans_m, o.odom_trans_per_m * d);
+  const double sr =
+      std::max(o.odom_min_rot_rad, o.odom_rot_per_rad * std::abs(delta.yaw) + o.odom_rot_per_m * d);
+  Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
+  info(0, 0) = info(1, 1) = 1.0 / (st * st);
+  info(2, 2) = 1.0 / (sr * sr);
+  return info;
+}
+
+namespace {
+
+sm::ScanGeometry GeometryOf(const log::LaserCalibration& c) {
+  sm::ScanGeometry g;
+  g.base_from_laser = c.base_from_laser;
+  g.angle_min_rad = c.angle_min_rad;
+  g.angle_increment_rad = c.angle_increment_rad;
+  g.range_min_m = c.range_min_m;
+  g.range_max_m = c.range_max_m;
+  return g;
+}
+
+// Removes the information along the weak translation axis (map frame): the odometry edge
+// alone constrains the pose there.
+Eigen::Matrix3d DropWeakAxis(const Eigen::Matrix3d& info, const Eigen::Vector2d& weak) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+  a.topLeftCorner<2, 2>() -= weak * weak.transpose();
+  Eigen::Matrix3d out = a.transpose() * info * a;
+  const double ridge = 1e-6 * std::max(1.0, out.trace());
+  return out + ridge * Eigen::Matrix3d::Identity();
+}
+
+}  // namespace
+
+LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
+                             const std::vector<log::LaserScan>& scans,
+                             const std::vector<log::OdometrySample>& odometry,
+                             const LaserOptions& o,
+                             const std::function<void(size_t)>& on_progress) {
+  LaserResult result;
+  result.graph.dimension = posegraph::Dimension::kSE2;
+  const sm::ScanGeometry geometry = GeometryOf(calibration);
+  const size_t n = scans.size();
+  result.scan_poses.resize(n);
+  result.stats.scans = static_cast<int>(n);
+  if (n == 0) return result;
+
+  std::vector<Pose2> odom(n);
+  for (size_t i = 0; i < n; ++i) odom[i] = OdometryAt(odometry, scans[i].stamp);
+  const bool have_odometry = !odometry.empty();
+
+  std::deque<sm::Points> submap;  // keyframe scans in the map frame, beam order
+  std::unique_ptr<sm::LikelihoodField> field;
+  int since_rebuild = 0;
+  auto rebuild_field = [&] {
+    std::vector<sm::Points> scans_map(submap.begin(), submap.end());
+    field = std::make_unique<sm::LikelihoodField>(scans_map, o.resolution_m, o.sigma_m,
+                                                  o.window_linear_m + 1.0, o.max_gap_m);
+  };
+
+  size_t last_kf = 0;
+  double travelled = 0.0;
+  Eigen::Matrix3d last_info = Eigen::Matrix3d::Identity();
+  bool last_info_valid = false;
+  double score_sum = 0.0;
+
+  auto add_keyframe = [&](size_t i, const sm::Points& beam_points) {
+    posegraph::Node node;
+    node.id = static_cast<int64_t>(i);
+    node.stamp = scans[i].stamp;
+    node.pose2 = result.scan_poses[i];
+    result.graph.nodes.push_back(node);
+    result.keyframes.push_back({node.id, static_cast<int64_t>(i), scans[i].stamp});
+    submap.push_back(sm::Transform(result.scan_poses[i], beam_points));
+    while (static_cast<int>(submap.size()) > o.submap_keyframes) submap.pop_front();
+    // The field gains the new keyframe in place; it is rebuilt from the window (dropping the
+    // oldest keyframes) every half window, or when the new scan leaves its rectangle.
+    ++since_rebuild;
+    if (field == nullptr || since_rebuild >= std::max(1, o.submap_keyframes / 2) ||
+        !field->Add(submap.back(), o.max_gap_m)) {
+      rebuild_field();
+      since_rebuild = 0;
+    }
+  };
+
+  {
+    const sm::Points first = sm::ScanToPoints(scans[0].ranges, geometry, o.max_range_m);
+    result.scan_poses[0] = Pose2{};
+    add_keyframe(0, first);
+  }
+  Pose2 last_increment{};  // constant-velocity prediction when there is no odometry
+  for (size_t i = 1; i < n; ++i) {
+    if (on_progress && i % 50 == 0) on_progress(i);
+    const Pose2 delta = have_odometry ? Between(odom[i - 1], odom[i]) : last_increment;
+    const Pose2 predicted = result.scan_poses[i - 1] * delta;
+    const sm::Points beam_points = sm::ScanToPoints(scans[i].ranges, geometry, o.max_range_m);
+    const sm::Points points = sm::VoxelFilter(beam_points, o.voxel_m);
+    Pose2 pose = predicted;
+    bool accepted = false;
+    sm::RefineResult fine;
+    sm::Degeneracy degeneracy;
+    if (static_cast<int>(points.size()) < o.min_points || field == nullptr) {
+      ++result.stats.skipped;
+    } else {
+      const sm::MatchResult coarse = sm::BruteForceMatch(
+          *field, points, predicted, {o.window_linear_m, o.window_angular_rad, o.angular_step_rad});
+      fine = sm::Refine(*field, points, coarse.pose, coarse.pose,
+                        {o.translation_weight, o.rotation_weight, 20});
+      const double jump = std::hypot(fine.pose.x - predicted.x, fine.pose.y - predicted.y);
+      if (fine.score >= o.min_score && jump <= 2.0 * o.window_linear_m + 0.1 &&
+          std::abs(NormalizeAngle(fine.pose.yaw - predicted.yaw)) <= 2.0 * o.window_angular_rad) {
+        accepted = true;
+        pose = fine.pose;
+        degeneracy = sm::DetectDegeneracy(fine.hessian, o.degenerate_ratio);
+        if (degeneracy.degenerate) {
+          // Along the weak axis the scan says nothing: keep the odometry prediction there.
+          const Eigen::Vector2d t = pose.translation();
+          const Eigen::Vector2d v = degeneracy.weak_axis;
+          const Eigen::Vector2d corrected = t + v * v.dot(predicted.translation() - t);
+          pose.x = corrected.x();
+          pose.y = corrected.y();
+          ++result.stats.degenerate;
+        }
+        ++result.stats.matched;
+        score_sum += fine.score;
+      } else {
+        ++result.stats.rejected;
+      }
+    }
+    result.scan_poses[i] = pose;
+    last_increment = Between(result.scan_poses[i - 1], pose);
+    travelled += std::hypot(last_increment.x, last_increment.y);
+
+    const Pose2 since_kf = Between(result.scan_poses[last_kf], pose);
+    const bool is_keyframe = travelled >= o.keyframe_distance_m ||
+                             std::abs(since_kf.yaw) >= o.keyframe_rotation_rad || i + 1 == n;
+    if (accepted) {
+      Eigen::Matrix3d info = sm::MatchInformation(fine, o.information_scale);
+      if (degeneracy.degenerate) info = DropWeakAxis(info, degeneracy.weak_axis);
+      last_info = info;
+      last_info_valid = true;
+    }
+    if (!is_keyframe) continue;
+
+    const int64_t from = static_cast<int64_t>(last_kf);
+    const int64_t to = static_cast<int64_t>(i);
+    const Pose2 odom_delta =
+        have_odometry ? Between(odom[last_kf], odom[i]) : Between(result.scan_poses[last_kf], pose);
+    posegraph::Edge odom_edge;
+    odom_edge.from = from;
+    odom_edge.to = to;
+    odom_edge.kind = posegraph::EdgeKind::kOdometry;
+    odom_edge.measurement2 = odom_delta;
+    odom_edge.information2 = OdometryInformation(odom_delta, o);
+    add_keyframe(i, beam_points);
+    result.graph.edges.push_back(odom_edge);
+    if (last_info_valid && accepted) {
+      posegraph::Edge scan_edge;
+      scan_edge.from = from;
+      scan_edge.to = to;
+      scan_edge.kind = posegraph::EdgeKind::kScan;
+      scan_edge.measurement2 = Between(result.scan_poses[last_kf], pose);
+      scan_edge.information2 = sm::InformationInFrame(last_info, pose.yaw);
+      result.graph.edges.push_back(scan_edge);
+    }
+    last_kf = i;
+    travelled = 0.0;
+    last_info_valid = false;
+  }
+  result.stats.keyframes = static_cast<int>(result.graph.nodes.size());
+  result.stats.mean_score = result.stats.matched > 0 ? score_sum / result.stats.matched : 0.0;
+  return result;
+}
+
+std::string ResolveSensor(const std::string& requested, const log::LogInfo& info,
+                          const fs::path& manifest) {
+  if (requested == "laser") {
+    if (!info.laser) throw ErrorInFile(manifest, "--sensor laser: the log has no laser scans");
+    return requested;
+  }
+  if (requested == "visual") {
+    if (!info.camera) throw ErrorInFile(manifest, "--sensor visual: the log has no RGB-D frames");
+    return requested;
+  }
+  if (requested != "auto") {
+    throw UsageError("--sensor must be laser, visual or auto, not '" + requested + "'");
+  }
+  if (info.laser) return "laser";
+  if (info.camera) return "visual";
+  throw ErrorInFile(manifest, "the log has neither laser scans nor RGB-D frames");
+}
+
+namespace {
+
+std::string ShortestDouble(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
+
+Json LaserOptionsJson(const LaserOptions& o) {
+  return Json{{"keyframe_distance_m", o.keyframe_distance_m},
+              {"keyframe_rotation_rad", o.keyframe_rotation_rad},
+              {"submap_keyframes", o.submap_keyframes},
+              {"max_range_m", o.max_range_m},
+              {"resolution_m", o.resolution_m},
+              {"sigma_m", o.sigma_m},
+              {"max_gap_m", o.max_gap_m},
+              {"voxel_m", o.voxel_m},
+              {"window_linear_m", o.window_linear_m},
+              {"window_angular_rad", o.window_angular_rad},
+              {"angular_step_rad", o.angular_step_rad},
+              {"translation_penalty", o.translation_penalty},
+              {"rotation_penalty", o.rotation_penalty},
+              {"translation_weight", o.translation_weight},
+              {"rotation_weight", o.rotation_weight},
+              {"min_score", o.min_score},
+              {"min_points", o.min_points},
+              {"degenerate_ratio", o.degenerate_ratio},
+              {"information_scale", o.information_scale},
+              {"odom_trans_per_m", o.odom_trans_per_m},
+              {"odom_rot_per_rad", o.odom_rot_per_rad},
+              {"odom_rot_per_m", o.odom_rot_per_m},
+              {"odom_min_trans_m", o.odom_min_trans_m},
+              {"odom_min_rot_rad", o.odom_min_rot_rad}};
+}
+
+void RunLaser(const Options& options, const log::LogReader& reader, const std::string& tool) {
+  const log::LogInfo& info = reader.info();
+  const std::vector<log::LaserScan> scans = reader.ReadScans();
+  const std::vector<log::OdometrySample> odometry =
+      info.has_odometry ? reader.ReadOdometry() : std::vector<log::OdometrySample>{};
+  if (scans.empty()) throw ErrorInFile(reader.manifest_path(), "the log has no scans");
+  Progress progress(tool, "scans", scans.size());
+  const LaserResult result = RunLaserFrontEnd(*info.laser, scans, odometry, options.laser,
+                                              [&](size_t i) { progress.Update(i); });
+  progress.Finish();
+  if (result.stats.matched == 0 && scans.size() > 1) {
+    throw Error(reader.dir().string() + ": no scan could be matched (min_score " +
+                ShortestDouble(options.laser.min_score) + "); is the laser calibration right?");
+  }
+  EnsureWritableDirectory(options.out);
+  WriteKeyframes(options.out / "keyframes.txt", result.keyframes);
+  Manifest manifest;
+  manifest.tool = tool;
+  manifest.tool_version = kVersion;
+  manifest.AddInput(options.out, reader.manifest_path(), "log");
+  manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionsJson(options.laser)}};
+  manifest.AddFile(options.out, "keyframes", "keyframes.txt");
+  const LaserStats& s = result.stats;
+  manifest.extra["front_end"] = {{"sensor", "laser"},          {"scans", s.scans},
+                                 {"keyframes", s.keyframes},   {"matched", s.matched},
+                                 {"rejected", s.rejected},     {"skipped", s.skipped},
+                                 {"degenerate", s.degenerate}, {"mean_score", s.mean_score}};
+  manifest.extra["node_ids"] = "scan index in the log";
+  posegraph::WriteGraphFolder(options.out, result.graph, manifest);
+}
+
+}  // namespace
+
+void Run(const Options& options, const std::string& tool) {
+  const log::LogReader reader(options.log);
+  const std::string sensor = ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
+  if (sensor == "laser") return RunLaser(options, reader, tool);
+  throw UsageError("this build of strata-match has no visual front end (--sensor " + sensor + ")");
+}
+
+void WriteKeyframes(const fs::path& path, const std::vector<Keyframe>& keyframes) {
+  std::string out = std::string("# ") + kKeyframesFormat + " " + std::to_string(kKeyframesVersion) +
+                    "\n# node_id scan_index stamp\n";
+  for (const Keyframe& k : keyframes) {
+    out += std::to_string(k.node_id) + " " + std::to_string(k.scan_index) + " " +
+           ShortestDouble(k.stamp) + "\n";
+  }
+  WriteFileAtomic(path, out);
+}
+
+std::vector<Keyframe> ReadKeyframes(const fs::path& path) {
+  const std::string content = ReadFileText(path, uint64_t{1} << 30);
+  text::Lines lines(content);
+  std::string_view line;
+  std::vector<Keyframe> keyframes;
+  bool header = false;
+  while (lines.Next(&line)) {
+    if (lines.number() == 1) {
+      const std::string expected =
+          std::string("# ") + kKeyframesFormat + " " + std::to_string(kKeyframesVersion);
+      if (line != expected) {
+        throw ErrorAtLine(path, 1, "expected '" + expected + "', found " + text::Quote(line));
+      }
+      header = true;
+      continue;
+    }
+    if (text::IsBlank(line) || line.front() == '#') continue;
+    const auto f = text::Fields(line);
+    Keyframe k;
+    if (f.size() != 3 || !text::ParseInt64(f[0], &k.node_id) ||
+        !text::ParseInt64(f[1], &k.scan_index) || !text::ParseDouble(f[2], &k.stamp) ||
+        !std::isfinite(k.stamp) || k.scan_index < 0) {
+      throw ErrorAtLine(path, lines.number(),
+                        "expected 'node_id scan_index stamp', found " + text::Quote(line));
+    }
+    keyframes.push_back(k);
+  }
+  if (!header) throw ErrorInFile(path, "empty file (expected a strata.keyframes header)");
+  return keyframes;
+}
+
+}  // namespace strata::match

@@ -1,0 +1,111 @@
+#pragma once
+// strata-match: the front end. Laser mode (this library): every scan is matched against a local
+// submap of the last keyframes (Cartographer's local SLAM), seeded by wheel odometry, with a
+// brute-force correlative search then a Ceres refinement on the bicubic likelihood field.
+// Keyframes are chosen by travelled distance and rotation; the output pose graph has one node
+// per keyframe (id = scan index in the log, stamp = scan stamp), an odometry edge and a scan
+// edge between consecutive keyframes. A scan edge's information comes from the curvature of
+// its fit; when the fit is degenerate (a corridor: one translation direction unconstrained),
+// the pose along the weak axis comes from odometry and the edge carries no information there.
+//
+// Output folder: manifest.json (strata.posegraph v1, via formats/posegraph), graph.pgr,
+// keyframes.txt ("# strata.keyframes 1", then "node_id scan_index stamp" per keyframe).
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/geometry/pose2.h"
+#include "formats/log/log.h"
+#include "formats/posegraph/posegraph.h"
+
+namespace strata::match {
+
+inline constexpr const char* kKeyframesFormat = "strata.keyframes";
+inline constexpr int kKeyframesVersion = 1;
+
+struct LaserOptions {
+  double keyframe_distance_m = 0.25;   // a new keyframe after this much travel...
+  double keyframe_rotation_rad = 0.2;  // ...or this much rotation since the last one
+  int submap_keyframes = 20;           // keyframes in the local submap matched against
+  double max_range_m = 25.0;           // beams beyond are not used for matching, metres
+  double resolution_m = 0.05;          // likelihood field cell size, metres
+  double sigma_m = 0.05;               // likelihood field kernel (range noise), metres
+  double max_gap_m = 0.5;              // consecutive beam points closer are joined in the field
+  double voxel_m = 0.05;               // thinning of the matched scan, metres
+  double window_linear_m = 0.15;       // correlative search half-width around odometry, metres
+  double window_angular_rad = 0.06;    // correlative search half-width, radians
+  double angular_step_rad = 0.005;     // correlative search step, radians
+  double translation_penalty = 1.0;    // correlative score discount exp(-p |dt|^2), per m^2
+  double rotation_penalty = 1.0;       // correlative score discount exp(-p dyaw^2), per rad^2
+  double translation_weight = 1.0;     // refinement pull towards the coarse pose, per metre
+  double rotation_weight = 1.0;        // refinement pull towards the coarse pose, per radian
+  double min_score = 0.35;             // below: the match is rejected, odometry is used
+  int min_points = 20;                 // scans with fewer points are not matched
+  double degenerate_ratio = 0.05;      // Hessian eigenvalue ratio (x, y) below: degenerate
+  double information_scale = 0.05;     // fit curvature -> information (beam correlation)
+  // Wheel odometry noise model of the odometry edges (sigma grows with the motion).
+  double odom_trans_per_m = 0.05;   // translation sigma per metre travelled
+  double odom_rot_per_rad = 0.05;   // rotation sigma per radian turned
+  double odom_rot_per_m = 0.01;     // rotation sigma per metre travelled, rad/m
+  double odom_min_trans_m = 0.005;  // translation sigma floor, metres
+  double odom_min_rot_rad = 0.002;  // rotation sigma floor, radians
+};
+
+struct Options {
+  std::filesystem::path log;    // log folder (formats/log)
+  std::filesystem::path out;    // folder to write; its manifest is written last
+  std::string sensor = "auto";  // laser|visual|auto (auto: laser when the log has scans)
+  LaserOptions laser;
+};
+
+struct LaserStats {
+  int scans = 0;
+  int keyframes = 0;
+  int matched = 0;          // scans whose match was accepted
+  int rejected = 0;         // scans matched with a score below min_score (odometry used)
+  int skipped = 0;          // scans with too few points
+  int degenerate = 0;       // accepted matches that were degenerate
+  double mean_score = 0.0;  // over accepted matches
+};
+
+struct Keyframe {
+  int64_t node_id = 0;
+  int64_t scan_index = 0;
+  double stamp = 0.0;
+};
+
+struct LaserResult {
+  posegraph::Graph graph;
+  std::vector<Keyframe> keyframes;
+  std::vector<Pose2> scan_poses;  // front-end pose of every scan (map_from_base)
+  LaserStats stats;
+};
+
+// Wheel odometry at `stamp`, linearly interpolated (yaw on the circle); clamped at the ends.
+Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp);
+
+// The laser front end on scans in memory (no files).
+LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
+                             const std::vector<log::LaserScan>& scans,
+                             const std::vector<log::OdometrySample>& odometry,
+                             const LaserOptions& options,
+                             const std::function<void(size_t)>& on_progress = {});
+
+// Information of the odometry increment `delta` under the noise model of `options`.
+Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& options);
+
+// The sensor a run uses: `requested` if laser|visual, else what the log holds (laser first).
+// Throws UsageError for unknown names, Error if the log lacks the sensor.
+std::string ResolveSensor(const std::string& requested, const log::LogInfo& info,
+                          const std::filesystem::path& manifest);
+
+// Reads the log, runs the front end of the resolved sensor, writes the output folder.
+void Run(const Options& options, const std::string& tool);
+
+// keyframes.txt
+void WriteKeyframes(const std::filesystem::path& path, const std::vector<Keyframe>& keyframes);
+std::vector<Keyframe> ReadKeyframes(const std::filesystem::path& path);
+
+}  // namespace strata::match

@@ -1,0 +1,161 @@
+#include "stages/match/match.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "core/scan_matching/test_world.h"
+#include "tests/support/testing.h"
+
+namespace strata::match {
+namespace {
+namespace tw = scan_matching::testworld;
+
+struct Sim {
+  std::vector<Pose2> truth;
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+};
+
+Sim Simulate(const tw::World& world, const std::vector<Pose2>& truth, uint32_t seed) {
+  Sim s;
+  s.truth = truth;
+  std::mt19937 rng(seed);
+  const std::vector<Pose2> odom = tw::NoisyOdometry(truth, seed);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double stamp = 100.0 + 0.1 * i;
+    s.scans.push_back({stamp, tw::Simulate(world, tw::Laser(), truth[i], &rng, 0.01)});
+    s.odometry.push_back({stamp, odom[i]});
+  }
+  return s;
+}
+
+// Error of pose i relative to the first pose (the map frame is the first scan's base frame).
+double TranslationError(const Sim& s, const Pose2& estimate, size_t i) {
+  const Pose2 t = Between(s.truth[0], s.truth[i]);
+  return std::hypot(t.x - estimate.x, t.y - estimate.y);
+}
+
+TEST(MatchLaser, FrontEndDriftsFarLessThanOdometry) {
+  const Sim s = Simulate(tw::LoopWorld(), tw::LoopTrajectory(1.0, 0.1), 7);
+  const LaserResult r = RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, {});
+  ASSERT_EQ(r.scan_poses.size(), s.truth.size());
+  double max_fe = 0.0, max_odom = 0.0;
+  for (size_t i = 0; i < s.truth.size(); ++i) {
+    max_fe = std::max(max_fe, TranslationError(s, r.scan_poses[i], i));
+    const Pose2 odom = Between(s.odometry[0].odom_from_base, s.odometry[i].odom_from_base);
+    max_odom = std::max(max_odom, TranslationError(s, odom, i));
+  }
+  EXPECT_GT(max_odom, 1.0);  // the odometry alone is off by metres after a lap
+  EXPECT_LT(max_fe, 0.25) << "odometry " << max_odom;
+  EXPECT_GT(r.stats.matched, static_cast<int>(0.95 * s.truth.size()));
+  // Keyframes: every 0.25 m or 0.2 rad; node ids are scan indices; odometry + scan edges.
+  EXPECT_GT(r.stats.keyframes, 150);
+  EXPECT_LT(r.stats.keyframes, 400);
+  int scan_edges = 0;
+  for (const auto& e : r.graph.edges) {
+    EXPECT_LT(e.from, e.to);
+    if (e.kind == posegraph::EdgeKind::kScan) {
+      ++scan_edges;
+      EXPECT_GT(e.information2.determinant(), 0.0);
+    }
+  }
+  EXPECT_GT(scan_edges, r.stats.keyframes * 9 / 10);
+  posegraph::Validate(r.graph, "front end");
+  for (size_t k = 0; k < r.keyframes.size(); ++k) {
+    EXPECT_EQ(r.graph.nodes[k].id, r.keyframes[k].scan_index);
+    EXPECT_EQ(*r.graph.nodes[k].stamp, s.scans[r.keyframes[k].scan_index].stamp);
+  }
+}
+
+TEST(MatchLaser, CorridorFallsBackToOdometryAlongTheAxis) {
+  // A featureless 60 m corridor, 2 m wide; the laser sees 8 m; the odometry overestimates the
+  // distance by 5 %. Along the corridor the matcher must keep odometry (it cannot do better),
+  // across it the scans hold the robot to the centre.
+  tw::World world = {{{-30, -1}, {30, -1}}, {{-30, 1}, {30, 1}}};
+  log::LaserCalibration laser = tw::Laser();
+  laser.range_max_m = 8.0;
+  std::vector<Pose2> truth;
+  for (int i = 0; i < 150; ++i) truth.push_back({-10.0 + 0.1 * i, 0.2 * std::sin(0.05 * i), 0.0});
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+  const std::vector<Pose2> odom = tw::NoisyOdometry(truth, 3, 0.0, 0.0, 0.05, 0.0);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    scans.push_back({0.1 * i, tw::Simulate(world, laser, truth[i])});
+    odometry.push_back({0.1 * i, odom[i]});
+  }
+  const LaserResult r = RunLaserFrontEnd(laser, scans, odometry, {});
+  EXPECT_GT(r.stats.degenerate, 100);
+  const size_t last = truth.size() - 1;
+  const Pose2 t = Between(truth[0], truth[last]);
+  const Pose2 o = Between(odom[0], odom[last]);
+  EXPECT_NEAR(r.scan_poses[last].x, o.x, 0.02);  // along: odometry's (biased) estimate
+  EXPECT_NEAR(r.scan_poses[last].y, t.y, 0.03);  // across: the truth
+  // The scan edges carry (almost) no information along the corridor.
+  for (const auto& e : r.graph.edges) {
+    if (e.kind != posegraph::EdgeKind::kScan) continue;
+    EXPECT_LT(e.information2(0, 0), 1e-3 * e.information2(1, 1));
+  }
+}
+
+TEST(MatchLaser, OdometryInterpolation) {
+  const std::vector<log::OdometrySample> odom = {{1.0, {0, 0, 3.0}}, {2.0, {1, 2, -3.0}}};
+  const Pose2 mid = OdometryAt(odom, 1.5);
+  EXPECT_DOUBLE_EQ(mid.x, 0.5);
+  EXPECT_DOUBLE_EQ(mid.y, 1.0);
+  EXPECT_NEAR(std::abs(mid.yaw), std::numbers::pi, 1e-12);  // across the wrap, not through 0
+  EXPECT_DOUBLE_EQ(OdometryAt(odom, 0.0).x, 0.0);
+  EXPECT_DOUBLE_EQ(OdometryAt(odom, 5.0).x, 1.0);
+}
+
+TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
+  const auto dir = testing::ScratchDir();
+  std::vector<Pose2> truth = tw::LoopTrajectory(0.5, 0.1);
+  truth.resize(120);
+  const Sim s = Simulate(tw::LoopWorld(), truth, 11);
+  {
+    log::LogInfo info;
+    info.name = "loop";
+    info.source = "test";
+    info.laser = tw::Laser();
+    info.has_odometry = true;
+    log::LogWriter w(dir / "log", info);
+    for (const auto& o : s.odometry) w.AddOdometry(o);
+    for (const auto& sc : s.scans) w.AddScan(sc);
+    w.Finish();
+  }
+  Options options;
+  options.log = dir / "log";
+  options.out = dir / "a";
+  match::Run(options, "strata-match");
+  options.out = dir / "b";
+  match::Run(options, "strata-match");
+  EXPECT_EQ(ReadFileText(dir / "a/manifest.json"), ReadFileText(dir / "b/manifest.json"));
+  EXPECT_EQ(Sha256OfFile(dir / "a/graph.pgr"), Sha256OfFile(dir / "b/graph.pgr"));
+  const posegraph::Graph g = posegraph::ReadGraphFolder(dir / "a");
+  const std::vector<Keyframe> k = ReadKeyframes(dir / "a/keyframes.txt");
+  ASSERT_EQ(g.nodes.size(), k.size());
+  EXPECT_EQ(k.front().scan_index, 0);
+  EXPECT_EQ(k.back().scan_index, 119);
+  EXPECT_EQ(k.back().stamp, s.scans[119].stamp);
+
+  // Bad input: a missing log, a bad sensor name, a corrupt keyframes file.
+  options.log = dir / "missing";
+  options.out = dir / "c";
+  EXPECT_THROW(match::Run(options, "strata-match"), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "c/manifest.json"));
+  options.log = dir / "log";
+  options.sensor = "sonar";
+  EXPECT_THROW(match::Run(options, "strata-match"), UsageError);
+  WriteFileAtomic(dir / "k.txt", std::string("# strata.keyframes 1\n1 2 x\n"));
+  try {
+    ReadKeyframes(dir / "k.txt");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("k.txt:2: expected 'node_id scan_index stamp'"),
+              std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace strata::match

@@ -1,0 +1,344 @@
+#include "stages/match/visual/visual_match.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+
+namespace strata::match::visual {
+namespace fs = std::filesystem;
+using posegraph::Matrix6d;
+
+namespace {
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+double RotationAngle(const Eigen::Isometry3d& t) {
+  return Eigen::AngleAxisd(t.rotation()).angle();
+}
+
+std::string Format(const char* fmt, double a, double b = 0) {
+  char buffer[160];
+  std::snprintf(buffer, sizeof buffer, fmt, a, b);
+  return buffer;
+}
+
+void CheckOptions(const Options& o) {
+  if (o.window < 1) throw UsageError("--window must be at least 1");
+  if (o.min_inliers < 3) throw UsageError("--min-inliers must be at least 3");
+  if (!(o.inlier_threshold_m > 0)) throw UsageError("--inlier-threshold-m must be positive");
+  if (o.ransac_iterations < 1) throw UsageError("--ransac-iterations must be at least 1");
+  if (!(o.descriptor.ratio > 0) || o.descriptor.ratio > 1) {
+    throw UsageError("--ratio must be in (0, 1]");
+  }
+  if (!(o.sigma_floor_m > 0) || !(o.information_scale > 0) || !(o.lost_sigma_m > 0) ||
+      !(o.lost_sigma_rad > 0)) {
+    throw UsageError("sigmas and the information scale must be positive");
+  }
+}
+
+Eigen::Isometry3d ReadIsometry(const Json& j, const fs::path& file) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  if (!j.contains("translation") || !j.contains("rotation_xyzw")) return t;
+  const auto& tr = j["translation"];
+  const auto& q = j["rotation_xyzw"];
+  if (!tr.is_array() || tr.size() != 3 || !q.is_array() || q.size() != 4) {
+    throw ErrorInFile(file, "/base_from_camera must hold a 3-vector and a quaternion");
+  }
+  t.translation() << tr[0].get<double>(), tr[1].get<double>(), tr[2].get<double>();
+  Eigen::Quaterniond quat(q[3].get<double>(), q[0].get<double>(), q[1].get<double>(),
+                          q[2].get<double>());
+  if (std::abs(quat.norm() - 1.0) > 1e-6) {
+    throw ErrorInFile(file, "/base_from_camera rotation is not a unit quaternion");
+  }
+  t.linear() = quat.toRotationMatrix();
+  return t;
+}
+
+}  // namespace
+
+Matrix6d FitInformation(const std::vector<Eigen::Vector3d>& b_points,
+                        const Eigen::Isometry3d& /*a_from_b*/, double rmse_m,
+                        const Options& options) {
+  Matrix6d h = Matrix6d::Zero();
+  Eigen::Matrix<double, 3, 6> j;
+  for (const Eigen::Vector3d& p : b_points) {
+    j.leftCols<3>().setIdentity();
+    j.rightCols<3>() = -Skew(p);
+    h += j.transpose() * j;
+  }
+  const double sigma = std::max(rmse_m, options.sigma_floor_m);
+  h *= options.information_scale / (sigma * sigma);
+  // θ = 2 q (small angles): H_q = Dᵀ H D with D = diag(1, 1, 1, 2, 2, 2).
+  Eigen::Matrix<double, 6, 1> d;
+  d << 1, 1, 1, 2, 2, 2;
+  h = d.asDiagonal() * h * d.asDiagonal();
+  return 0.5 * (h + h.transpose());
+}
+
+PairResult MatchPair(const features::Keyframe& from, const features::Keyframe& to,
+                     const Options& options) {
+  PairResult r;
+  r.from = from.node_id;
+  r.to = to.node_id;
+  // Only keypoints with 3D points take part.
+  std::vector<strata::visual::Descriptor> q, t;
+  std::vector<int> q_index, t_index;
+  for (size_t i = 0; i < to.descriptors.size(); ++i) {
+    if (to.valid[i]) {
+      q.push_back(to.descriptors[i]);
+      q_index.push_back(static_cast<int>(i));
+    }
+  }
+  for (size_t i = 0; i < from.descriptors.size(); ++i) {
+    if (from.valid[i]) {
+      t.push_back(from.descriptors[i]);
+      t_index.push_back(static_cast<int>(i));
+    }
+  }
+  const auto matches = strata::visual::MatchDescriptors(q, t, options.descriptor);
+  std::vector<Eigen::Vector3d> b, a;
+  for (const auto& m : matches) {
+    b.push_back(to.points[q_index[m.query]].cast<double>());
+    a.push_back(from.points[t_index[m.train]].cast<double>());
+  }
+  r.matches = static_cast<int>(matches.size());
+  if (r.matches < options.min_inliers) {
+    r.reason = "refused: " + std::to_string(r.matches) + " matches with depth, fewer than " +
+               std::to_string(options.min_inliers);
+    return r;
+  }
+  strata::visual::RansacOptions ro;
+  ro.inlier_threshold_m = options.inlier_threshold_m;
+  ro.max_iterations = options.ransac_iterations;
+  ro.min_inliers = options.min_inliers;
+  ro.seed = options.seed ^ (static_cast<uint64_t>(from.node_id) * 0x9e3779b97f4a7c15ULL +
+                            static_cast<uint64_t>(to.node_id));
+  const auto fit = strata::visual::RansacRigid(b, a, ro);
+  r.inliers = static_cast<int>(fit.inliers.size());
+  if (!fit.success) {
+    r.reason = "refused: RANSAC found " + std::to_string(r.inliers) + " inliers of " +
+               std::to_string(r.matches) + ", fewer than " + std::to_string(options.min_inliers);
+    return r;
+  }
+  r.rmse_m = fit.rmse_m;
+  r.from_from_to = fit.a_from_b;
+  const double ratio = static_cast<double>(r.inliers) / r.matches;
+  if (ratio < options.min_inlier_ratio) {
+    r.reason = "refused: inlier ratio " + Format("%.3f", ratio) + " below " +
+               Format("%.3f", options.min_inlier_ratio);
+    return r;
+  }
+  const double dt = fit.a_from_b.translation().norm(), dr = RotationAngle(fit.a_from_b);
+  if (dt > options.max_translation_m || dr > options.max_rotation_rad) {
+    r.reason = "refused: implausible motion " + Format("%.3f m, %.3f rad", dt, dr);
+    return r;
+  }
+  std::vector<Eigen::Vector3d> inlier_b;
+  for (int i : fit.inliers) inlier_b.push_back(b[i]);
+  r.information = FitInformation(inlier_b, fit.a_from_b, fit.rmse_m, options);
+  r.accepted = true;
+  r.reason = "accepted: " + std::to_string(r.inliers) + " inliers of " +
+             std::to_string(r.matches) + " matches, rmse " + Format("%.4f m", r.rmse_m);
+  return r;
+}
+
+void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
+                const Options& options, PairResult* pair) {
+  const auto icp = strata::visual::RefineIcp(from.points, to.points, pair->from_from_to,
+                                             options.icp_options);
+  pair->icp_rmse_m = icp.rmse_m;
+  pair->icp_overlap = icp.overlap;
+  if (!icp.success) {
+    pair->reason += "; ICP not used (overlap " + Format("%.2f", icp.overlap) + ")";
+    return;
+  }
+  const Eigen::Isometry3d change = pair->from_from_to.inverse() * icp.a_from_b;
+  if (change.translation().norm() > options.icp_max_change_m ||
+      RotationAngle(change) > options.icp_max_change_rad) {
+    pair->reason += "; ICP not used (moved RANSAC's answer " +
+                    Format("%.3f m, %.3f rad)", change.translation().norm(), RotationAngle(change));
+    return;
+  }
+  pair->from_from_to = icp.a_from_b;
+  pair->information = options.icp_information_scale * icp.information;
+  pair->icp_refined = true;
+  pair->reason += "; ICP refined (rmse " + Format("%.4f m, overlap %.2f)", icp.rmse_m, icp.overlap);
+}
+
+Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d& base_from_camera,
+                      const Options& options, const fs::path& extract_dir) {
+  CheckOptions(options);
+  Result result;
+  posegraph::Graph& g = result.graph;
+  g.dimension = posegraph::Dimension::kSE3;
+  const auto& kfs = file.keyframes;
+  const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
+  auto to_base = [&](const Eigen::Isometry3d& c) { return base_from_camera * c * camera_from_base; };
+  Progress progress = options.progress ? Progress("strata-match", "keyframes", kfs.size())
+                                       : Progress::Silent();
+  Eigen::Isometry3d last_motion = Eigen::Isometry3d::Identity();  // base frame, previous step
+  const bool use_icp = options.icp && !extract_dir.empty();
+  std::map<int64_t, features::NodeCloud> clouds;  // the window's clouds only
+  auto cloud = [&](int64_t id) -> const features::NodeCloud& {
+    auto it = clouds.find(id);
+    if (it == clouds.end()) {
+      it = clouds.emplace(id, features::ReadNodeCloud(extract_dir / features::NodeCloudPath(id)))
+               .first;
+    }
+    return it->second;
+  };
+  for (size_t j = 0; j < kfs.size(); ++j) {
+    if (use_icp) {
+      while (!clouds.empty() && clouds.begin()->first + options.window < kfs[j].node_id) {
+        clouds.erase(clouds.begin());
+      }
+    }
+    posegraph::Node node;
+    node.id = kfs[j].node_id;
+    node.stamp = kfs[j].stamp;
+    if (j == 0) {
+      g.nodes.push_back(node);
+      continue;
+    }
+    int best = -1;
+    const size_t first = j >= static_cast<size_t>(options.window) ? j - options.window : 0;
+    for (size_t i = first; i < j; ++i) {
+      PairResult p = MatchPair(kfs[i], kfs[j], options);
+      if (p.accepted && use_icp) RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options, &p);
+      if (p.accepted) {
+        posegraph::Edge e;
+        e.from = p.from;
+        e.to = p.to;
+        e.kind = posegraph::EdgeKind::kVisual;
+        e.measurement3 = to_base(p.from_from_to);
+        e.information3 = p.information;
+        g.edges.push_back(e);
+        if (best < 0 || p.inliers > result.pairs[best].inliers ||
+            (p.inliers == result.pairs[best].inliers && p.from > result.pairs[best].from)) {
+          best = static_cast<int>(result.pairs.size());
+        }
+      }
+      result.pairs.push_back(std::move(p));
+    }
+    const Eigen::Isometry3d prev_pose = g.nodes.back().pose3;
+    if (best >= 0) {
+      const PairResult& p = result.pairs[best];
+      const int64_t from_index = g.IndexOf(p.from);
+      node.pose3 = g.nodes[from_index].pose3 * to_base(p.from_from_to);
+      last_motion = prev_pose.inverse() * node.pose3;
+    } else {
+      // Tracking lost: constant velocity from the previous keyframe, with low information.
+      posegraph::Edge e;
+      e.from = kfs[j - 1].node_id;
+      e.to = kfs[j].node_id;
+      e.kind = posegraph::EdgeKind::kOdometry;
+      e.measurement3 = last_motion;
+      e.information3.setZero();
+      const double it = 1.0 / (options.lost_sigma_m * options.lost_sigma_m);
+      // Rotation error in the g2o error is the quaternion vector part (≈ θ/2).
+      const double ir = 4.0 / (options.lost_sigma_rad * options.lost_sigma_rad);
+      e.information3.diagonal() << it, it, it, ir, ir, ir;
+      g.edges.push_back(e);
+      node.pose3 = prev_pose * last_motion;
+      result.lost.push_back(node.id);
+      PairResult note;
+      note.from = e.from;
+      note.to = e.to;
+      note.reason = "tracking lost: no predecessor matched; constant-velocity edge (sigma " +
+                    Format("%.2f m, %.2f rad)", options.lost_sigma_m, options.lost_sigma_rad);
+      result.pairs.push_back(note);
+    }
+    g.nodes.push_back(node);
+    progress.Update(j + 1);
+  }
+  progress.Finish();
+  return result;
+}
+
+Result Run(const Options& options) {
+  CheckOptions(options);
+  const fs::path manifest_path = options.features / "manifest.json";
+  const Manifest in = ReadManifest(manifest_path, features::kManifestFormat,
+                                   {features::kManifestVersion});
+  const ManifestFile& ff = in.File("features", manifest_path);
+  const fs::path feature_path = ResolveInside(options.features, ff.path, manifest_path);
+  if (Sha256OfFile(feature_path) != ff.sha256) {
+    throw ErrorInFile(feature_path, "SHA-256 differs from the manifest (file changed)");
+  }
+  const features::FeatureFile file = features::ReadFeatures(feature_path);
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
+  if (in.extra.contains("base_from_camera")) {
+    base_from_camera = ReadIsometry(in.extra["base_from_camera"], manifest_path);
+  }
+  Result result = MatchKeyframes(file, base_from_camera, options, options.features);
+  EnsureWritableDirectory(options.out);
+  Json pairs = Json::array();
+  int accepted = 0;
+  for (const PairResult& p : result.pairs) {
+    accepted += p.accepted;
+    pairs.push_back({{"from", p.from},
+                     {"to", p.to},
+                     {"accepted", p.accepted},
+                     {"matches", p.matches},
+                     {"inliers", p.inliers},
+                     {"rmse_m", p.rmse_m},
+                     {"icp_refined", p.icp_refined},
+                     {"icp_rmse_m", p.icp_rmse_m},
+                     {"icp_overlap", p.icp_overlap},
+                     {"reason", p.reason}});
+  }
+  WriteJsonFile(options.out / "pairs.json", Json{{"format", kPairsFormat},
+                                                 {"version", kPairsVersion},
+                                                 {"lost", result.lost},
+                                                 {"pairs", pairs}});
+  Manifest m;
+  m.tool = "strata-match";
+  m.tool_version = kVersion;
+  m.AddInput(options.out, manifest_path, "features");
+  m.options = {{"sensor", "visual"},
+               {"window", options.window},
+               {"max_distance", options.descriptor.max_distance},
+               {"ratio", options.descriptor.ratio},
+               {"cross_check", options.descriptor.cross_check},
+               {"inlier_threshold_m", options.inlier_threshold_m},
+               {"ransac_iterations", options.ransac_iterations},
+               {"min_inliers", options.min_inliers},
+               {"min_inlier_ratio", options.min_inlier_ratio},
+               {"max_translation_m", options.max_translation_m},
+               {"max_rotation_rad", options.max_rotation_rad},
+               {"sigma_floor_m", options.sigma_floor_m},
+               {"information_scale", options.information_scale},
+               {"lost_sigma_m", options.lost_sigma_m},
+               {"lost_sigma_rad", options.lost_sigma_rad},
+               {"icp", options.icp},
+               {"icp_voxel_m", options.icp_options.voxel_m},
+               {"icp_max_correspondence_m", options.icp_options.max_correspondence_m},
+               {"icp_max_iterations", options.icp_options.max_iterations},
+               {"icp_min_overlap", options.icp_options.min_overlap},
+               {"icp_information_scale", options.icp_information_scale},
+               {"icp_max_change_m", options.icp_max_change_m},
+               {"icp_max_change_rad", options.icp_max_change_rad},
+               {"seed", options.seed}};
+  m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
+  m.frames = {{"nodes", "map_from_base"}, {"edges", "from_from_to (base frames)"}};
+  m.AddFile(options.out, "pairs", "pairs.json");
+  m.extra = {{"sensor", "visual"},
+             {"pairs_tried", result.pairs.size()},
+             {"pairs_accepted", accepted},
+             {"tracking_lost", result.lost.size()}};
+  posegraph::WriteGraphFolder(options.out, result.graph, m);
+  return result;
+}
+
+}  // namespace strata::match::visual
