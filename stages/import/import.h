@@ -1,0 +1,71 @@
+#pragma once
+// strata-import: converts public recordings into a Strata log (formats/log/README.md).
+//
+//   strata-import carmen FILE --out DIR   CARMEN logs (.clf/.log, gzip or plain): FLASER,
+//                                         ROBOTLASER1, RAWLASER1-4, ODOM; corrected logs give
+//                                         ground truth
+//   strata-import tum DIR --out DIR       TUM RGB-D folders (rgb.txt + depth.txt, or an
+//                                         associations file; groundtruth.txt)
+//   strata-import icl DIR --out DIR       ICL-NUIM / Redwood folders (mm depth, intrinsics.txt,
+//                                         TUM poses or a Redwood .log trajectory)
+//
+// Spec of the conversions: stages/import/README.md. The output folder's manifest is written
+// last; on any error nothing is left that passes for a log.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace strata::import {
+
+struct OdometryNoise {
+  double trans_per_m = 0.05;      // sigma of the translation error per metre travelled
+  double rot_per_rad = 0.05;      // sigma of the rotation error per radian turned
+  double rot_per_m = 0.01;        // sigma of the rotation error per metre travelled, rad/m
+  double scale_bias = 0.01;       // systematic scale error of the travelled distance
+  double yaw_bias_per_m = 0.002;  // systematic heading drift, rad per metre travelled
+};
+
+struct CarmenOptions {
+  std::string corrected = "auto";  // auto|yes|no: a corrected log's FLASER poses are the truth
+  std::string odometry = "auto";   // auto|odom|laser-pose|increments|synthetic (README)
+  std::string laser = "auto";      // auto|FLASER|ROBOTLASER1|RAWLASER1..4: the scan message
+  double time_offset_s = 0.0;      // added to every stamp (intel corrected: 976052857.337)
+  double restamp_period_s = 0.0;   // > 0: stamps become index * period (stamps lost precision)
+  std::string unordered_stamps = "error";  // error|drop: scans whose stamp does not increase
+  double max_range_m = 0.0;  // readings at or beyond are no return (0 = from the data)
+  uint64_t seed = 1;         // seed of the synthetic odometry noise
+  OdometryNoise noise;       // synthetic odometry noise model
+};
+
+struct RgbdOptions {
+  std::string preset;         // fr1|fr2|fr3 (TUM), icl (525/525/319.5/239.5, mm)
+  int width = 0, height = 0;  // image size (0 = from the preset, intrinsics.txt or images)
+  double fx = 0, fy = 0, cx = 0, cy = 0;         // pinhole intrinsics in pixels (0 = preset/file)
+  double depth_scale = 0;                        // depth units per metre (0 = preset/file)
+  double depth_max_m = 0;                        // depths beyond are not trusted (0 = no limit)
+  std::filesystem::path associations;            // associations file (default: found in the folder)
+  std::filesystem::path groundtruth;             // TUM ground truth (default: found in the folder)
+  std::filesystem::path poses;                   // ICL: Redwood .log or TUM poses (default: found)
+  double tolerance_s = 0.02;                     // max |stamp difference| for rgb-depth association
+  std::string groundtruth_mode = "interpolate";  // interpolate|nearest
+  double groundtruth_tolerance_s = 0.02;  // nearest: max gap; interpolate: max gap to each side
+  double fps = 30.0;                      // ICL: stamps = frame index / fps when none are given
+};
+
+struct Options {
+  std::string source;           // carmen|tum|icl
+  std::filesystem::path input;  // CARMEN file, or the RGB-D folder
+  std::filesystem::path out;    // log folder to write; its manifest is written last
+  CarmenOptions carmen;
+  RgbdOptions rgbd;
+};
+
+// Converts options.input into a log in options.out. Throws Error (bad data: file and line) or
+// UsageError (bad options). `tool` names the producer in the manifest.
+void Run(const Options& options, const std::string& tool);
+
+void ImportCarmen(const Options& options, const std::string& tool);
+void ImportTum(const Options& options, const std::string& tool);
+void ImportIcl(const Options& options, const std::string& tool);
+
+}  // namespace strata::import

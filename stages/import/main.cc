@@ -1,0 +1,91 @@
+// strata-import carmen|tum|icl SOURCE --out DIR: a public recording as a Strata log.
+#include "common/cli.h"
+#include "stages/import/import.h"
+
+int main(int argc, char** argv) {
+  strata::cli::Tool tool("strata-import",
+                         "Converts a public recording (CARMEN laser log, TUM RGB-D or ICL-NUIM / "
+                         "Redwood folder) into a Strata log.");
+  strata::import::Options options;
+  CLI::App& app = tool.app();
+  app.require_subcommand(1, 1);
+  tool.AddOutOption(&options.out);
+
+  strata::import::CarmenOptions& c = options.carmen;
+  CLI::App* carmen = app.add_subcommand("carmen", "CARMEN log (.clf, .log, gzip or plain)");
+  carmen->fallthrough();
+  carmen->add_option("log", options.input, "CARMEN log file")->required();
+  carmen->add_option("--corrected", c.corrected,
+                     "auto|yes|no: a corrected (GMapping) log's FLASER poses become the ground "
+                     "truth; auto detects NEFF lines and re-anchoring ODOM lines");
+  carmen->add_option("--odometry", c.odometry,
+                     "auto|odom|laser-pose|increments|synthetic: ODOM lines, the laser messages' "
+                     "odometry pose, a corrected log's ODOM increments, or true increments with "
+                     "seeded noise");
+  carmen->add_option("--laser", c.laser,
+                     "auto|FLASER|ROBOTLASER1|RAWLASER1..4: the scan message to import");
+  carmen->add_option("--time-offset", c.time_offset_s,
+                     "Seconds added to every stamp (Intel corrected log: 976052857.337)");
+  carmen->add_option("--restamp", c.restamp_period_s,
+                     "> 0: replace the stamps by scan index x PERIOD seconds (for logs whose "
+                     "stamps lost their precision)");
+  carmen->add_option("--unordered-stamps", c.unordered_stamps,
+                     "error|drop: a scan whose stamp does not increase is an error, or dropped "
+                     "(the longest increasing run of scans is kept)");
+  carmen->add_option("--max-range", c.max_range_m,
+                     "Readings at or beyond are no return, metres (0 = the message's maximum "
+                     "range; for FLASER the largest repeated reading)");
+  carmen->add_option("--seed", c.seed, "Seed of the synthetic odometry noise");
+  carmen->add_option("--noise-trans", c.noise.trans_per_m,
+                     "Synthetic odometry: translation sigma per metre travelled");
+  carmen->add_option("--noise-rot", c.noise.rot_per_rad,
+                     "Synthetic odometry: rotation sigma per radian turned");
+  carmen->add_option("--noise-rot-per-m", c.noise.rot_per_m,
+                     "Synthetic odometry: rotation sigma per metre travelled, rad/m");
+  carmen->add_option("--noise-scale-bias", c.noise.scale_bias,
+                     "Synthetic odometry: systematic distance scale error (0.01 = +1 %)");
+  carmen->add_option("--noise-yaw-bias", c.noise.yaw_bias_per_m,
+                     "Synthetic odometry: systematic heading drift, rad per metre");
+
+  strata::import::RgbdOptions& r = options.rgbd;
+  auto add_rgbd_options = [&r](CLI::App* sub) {
+    sub->fallthrough();
+    sub->add_option("--preset", r.preset,
+                    "fr1|fr2|fr3 (TUM Kinect intrinsics, depth 5000/m) or icl (525/525/319.5/"
+                    "239.5, depth 1000/m); default: intrinsics.txt in the folder");
+    sub->add_option("--width", r.width, "Image width (0 = preset, intrinsics.txt or images)");
+    sub->add_option("--height", r.height, "Image height");
+    sub->add_option("--fx", r.fx, "Focal length x, pixels (overrides the preset)");
+    sub->add_option("--fy", r.fy, "Focal length y, pixels");
+    sub->add_option("--cx", r.cx, "Principal point x, pixels");
+    sub->add_option("--cy", r.cy, "Principal point y, pixels");
+    sub->add_option("--depth-scale", r.depth_scale, "Depth units per metre (TUM 5000, mm 1000)");
+    sub->add_option("--depth-max", r.depth_max_m, "Depths beyond are not trusted (0 = no limit)");
+    sub->add_option("--associations", r.associations,
+                    "Associations file 'stamp_rgb rgb stamp_depth depth' (default: rgb.txt + "
+                    "depth.txt, else associations.txt)");
+    sub->add_option("--groundtruth-mode", r.groundtruth_mode,
+                    "interpolate|nearest: ground truth at each frame stamp");
+    sub->add_option("--groundtruth-tolerance", r.groundtruth_tolerance_s,
+                    "Max gap in seconds to the ground-truth poses used for a frame");
+  };
+  CLI::App* tum =
+      app.add_subcommand("tum", "TUM RGB-D folder (rgb.txt, depth.txt, groundtruth.txt)");
+  tum->add_option("folder", options.input, "Dataset folder")->required();
+  add_rgbd_options(tum);
+  tum->add_option("--tolerance", r.tolerance_s, "Max rgb-depth stamp difference, seconds");
+  tum->add_option("--groundtruth", r.groundtruth, "Ground truth (default: groundtruth.txt)");
+  CLI::App* icl = app.add_subcommand(
+      "icl", "ICL-NUIM / Redwood folder (associations.txt or rgbd.match, mm depth, poses)");
+  icl->add_option("folder", options.input, "Dataset folder")->required();
+  add_rgbd_options(icl);
+  icl->add_option("--poses", r.poses,
+                  "Poses: a Redwood .log trajectory or a TUM file (default: trajectory.log or "
+                  "groundtruth*.txt in the folder)");
+  icl->add_option("--fps", r.fps, "Frame rate for stamps when the index has none");
+
+  return tool.Run(argc, argv, [&] {
+    options.source = app.get_subcommands().front()->get_name();
+    strata::import::Run(options, tool.name());
+  });
+}
