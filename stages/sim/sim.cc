@@ -1,0 +1,327 @@
+#include "stages/sim/sim.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/cli.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+#include "formats/log/log.h"
+#include "stages/sim/motion.h"
+#include "stages/sim/scene.h"
+#include "stages/sim/sensors.h"
+#include "stages/sim/truth.h"
+
+namespace strata::sim {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kTool = "strata-sim";
+// Sensor clocks are not synchronised: each stream starts at its own phase.
+constexpr double kLaserPhaseS = 0.005;
+constexpr double kCameraPhaseS = 0.013;
+// The wheelchair's height band for the obstacle grid (floor clearance to a seated user's head).
+constexpr double kObstacleBandLoM = 0.02;
+constexpr double kObstacleBandHiM = 1.5;
+
+std::vector<double> Stamps(double phase_s, double rate_hz, double duration_s) {
+  std::vector<double> stamps;
+  for (int64_t k = 0;; ++k) {
+    const double t = phase_s + k / rate_hz;
+    if (t > duration_s + 1e-9) break;
+    stamps.push_back(t);
+  }
+  return stamps;
+}
+
+// Runs job(i) for i in [0, n) on `threads` threads (the caller's included); the first exception
+// is rethrown. `on_main(done)` is called on the caller's thread after each of its jobs.
+void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& job,
+                 const std::function<void(size_t)>& on_main) {
+  std::atomic<size_t> next{0}, done{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&](bool main) {
+    while (true) {
+      const size_t i = next.fetch_add(1);
+      if (i >= n) break;
+      {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (error) break;
+      }
+      try {
+        job(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        break;
+      }
+      const size_t d = done.fetch_add(1) + 1;
+      if (main) on_main(d);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker, false);
+  worker(true);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+std::vector<uint8_t> EncodePng(const cv::Mat& image, const fs::path& name) {
+  std::vector<uint8_t> bytes;
+  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+    throw ErrorInFile(name, "PNG encoding failed");
+  }
+  return bytes;
+}
+
+void WriteBytes(const fs::path& path, const std::vector<uint8_t>& bytes) {
+  WriteFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json ObjectsJson(const World& world) {
+  Json objects = Json::array();
+  for (const Object& o : world.objects) {
+    objects.push_back({{"name", o.name},
+                       {"aliases", o.aliases},
+                       {"centroid_m", Vec(o.Centroid())},
+                       {"size_m", Vec(o.size_m)},
+                       {"yaw_rad", o.yaw_rad},
+                       {"room", RoomAt(world, o.center)},
+                       {"folder", Slug(o.name)}});
+  }
+  return objects;
+}
+
+void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajectory,
+                const std::vector<double>& odometry_stamps, const Options& options,
+                const fs::path& dir) {
+  EnsureWritableDirectory(dir);
+  Manifest m;
+  m.format = "strata.sim_truth";
+  m.version = 1;
+  m.tool = kTool;
+  m.tool_version = kVersion;
+  m.AddInput(dir, options.world, "world");
+  m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
+  m.frames = {{"map", "world frame of the world file: x east, y north, z up"}};
+
+  std::vector<StampedPose> poses;
+  for (double t : odometry_stamps) poses.push_back({t, trajectory.PoseAt(t)});
+  WriteTum(dir / "trajectory.tum", poses, "strata.sim_truth 1: map_from_base, strata-sim");
+  m.AddFile(dir, "trajectory", "trajectory.tum");
+
+  const Eigen::Vector2d start = world.start.translation();
+  const TruthGrid laser_grid = RasterizeGrid(scene, options.grid_resolution_m, world.laser.height_m,
+                                             world.laser.height_m, start);
+  WriteGridFiles(laser_grid, dir / "grid.pgm", dir / "grid.yaml",
+                 "strata.grid 1: true occupancy in the laser plane, strata-sim");
+  m.AddFile(dir, "grid_image", "grid.pgm");
+  m.AddFile(dir, "grid", "grid.yaml");
+  const TruthGrid obstacles =
+      RasterizeGrid(scene, options.grid_resolution_m, kObstacleBandLoM, kObstacleBandHiM, start);
+  WriteGridFiles(obstacles, dir / "obstacles.pgm", dir / "obstacles.yaml",
+                 "strata.grid 1: true obstacles from 0.02 to 1.5 m, strata-sim");
+  m.AddFile(dir, "obstacles_image", "obstacles.pgm");
+  m.AddFile(dir, "obstacles", "obstacles.yaml");
+
+  Json rooms = Json::array();
+  for (const Room& r : world.rooms) {
+    Json poly = Json::array();
+    for (const auto& p : r.polygon) poly.push_back(Json::array({p.x(), p.y()}));
+    rooms.push_back({{"name", r.name}, {"polygon", poly}});
+  }
+  WriteJsonFile(dir / "objects.json", Json{{"format", "strata.sim_objects"},
+                                           {"version", 1},
+                                           {"frame", "map"},
+                                           {"objects", ObjectsJson(world)},
+                                           {"rooms", rooms}});
+  m.AddFile(dir, "objects", "objects.json");
+  WriteFileAtomic(dir / "world.json", ReadFileText(options.world));
+  m.AddFile(dir, "world", "world.json");
+  m.extra = {{"grid",
+              {{"resolution_m", options.grid_resolution_m},
+               {"laser_plane_m", world.laser.height_m},
+               {"obstacle_band_m", {kObstacleBandLoM, kObstacleBandHiM}}}},
+             {"duration_s", trajectory.duration()}};
+  WriteManifest(dir, m);
+}
+
+}  // namespace
+
+std::string Slug(const std::string& name) {
+  std::string s;
+  for (unsigned char c : name) {
+    if (std::isalnum(c)) {
+      s += static_cast<char>(std::tolower(c));
+    } else if (!s.empty() && s.back() != '_') {
+      s += '_';
+    }
+  }
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  return s;
+}
+
+void ExportObjects(const World& world, const fs::path& world_file, const fs::path& dir) {
+  if (world.objects.empty()) throw ErrorInFile(world_file, "/objects: the world has no objects");
+  EnsureWritableDirectory(dir);
+  std::error_code ec;
+  fs::remove(dir / "manifest.json", ec);
+  Manifest m;
+  m.format = "strata.object_db";
+  m.version = 1;
+  m.tool = kTool;
+  m.tool_version = kVersion;
+  m.AddInput(dir, world_file, "world");
+  m.units = {{"length", "m"}};
+  Json list = Json::array();
+  for (const Object& o : world.objects) {
+    const std::string slug = Slug(o.name);
+    EnsureWritableDirectory(dir / slug);
+    const cv::Size size = ObjectTextureSize(o);
+    const cv::Mat face =
+        DrawObjectTexture(o, NameSeed("object:" + o.name), size.width, size.height);
+    WriteBytes(dir / slug / "reference.png", EncodePng(face, dir / slug / "reference.png"));
+    WriteJsonFile(dir / slug / "object.json",
+                  Json{{"format", "strata.object"},
+                       {"version", 1},
+                       {"name", o.name},
+                       {"aliases", o.aliases},
+                       {"size_m", Vec(o.size_m)},
+                       {"images", Json::array({{{"path", "reference.png"},
+                                                {"face", "each vertical face"},
+                                                {"width_m", o.size_m.y()},
+                                                {"height_m", o.size_m.z()}}})}});
+    m.AddFile(dir, "image", slug + "/reference.png");
+    m.AddFile(dir, "metadata", slug + "/object.json");
+    list.push_back({{"name", o.name}, {"folder", slug}});
+  }
+  m.extra = {{"objects", list}};
+  WriteManifest(dir, m);
+}
+
+void Run(const Options& options, const std::string& progress_tool) {
+  World world = LoadWorld(options.world);
+  if (options.camera_rate_hz < 0 || options.camera_rate_hz > 30) {
+    throw UsageError("--camera-rate must be in (0, 30] Hz (0 = the world's rate)");
+  }
+  if (options.max_duration_s < 0) throw UsageError("--max-duration must not be negative");
+  if (options.export_objects) {
+    ExportObjects(world, options.world, options.out);
+    return;
+  }
+  if (options.camera_rate_hz > 0) world.camera.rate_hz = options.camera_rate_hz;
+  const int threads = options.threads > 0 ? options.threads : cli::DefaultThreads();
+
+  EnsureWritableDirectory(options.out);
+  std::error_code ec;
+  fs::remove(options.out / "manifest.json", ec);  // never a stale "complete" log
+  const Scene scene(world);
+  const Trajectory trajectory(world, options.max_duration_s > 0 ? options.max_duration_s : 1e9);
+  const double duration = trajectory.duration();
+
+  const std::vector<double> odo_stamps = Stamps(0.0, world.odometry.rate_hz, duration);
+  const std::vector<double> scan_stamps = Stamps(kLaserPhaseS, world.laser.rate_hz, duration);
+  const std::vector<double> frame_stamps =
+      options.no_rgbd ? std::vector<double>{}
+                      : Stamps(kCameraPhaseS, world.camera.rate_hz, duration);
+
+  log::LogInfo info;
+  info.name = world.name;
+  info.source = "strata-sim";
+  info.time_base = "simulated seconds from the start of the route";
+  info.odometry_source = "simulated wheel encoders (slip, scale and yaw bias)";
+  log::LaserCalibration laser;
+  laser.base_from_laser = world.laser.base_from_laser;
+  laser.mount_height_m = world.laser.height_m;
+  laser.beam_count = world.laser.beam_count;
+  laser.angle_min_rad = world.laser.angle_min_rad;
+  laser.angle_increment_rad = world.laser.angle_increment_rad;
+  laser.range_min_m = world.laser.range_min_m;
+  laser.range_max_m = world.laser.range_max_m;
+  info.laser = laser;
+  if (!options.no_rgbd) {
+    log::CameraCalibration cam;
+    cam.width = world.camera.width, cam.height = world.camera.height;
+    cam.fx = world.camera.fx, cam.fy = world.camera.fy;
+    cam.cx = world.camera.cx, cam.cy = world.camera.cy;
+    cam.depth_scale = world.camera.depth_scale;
+    cam.depth_max_m = world.camera.depth_max_m;
+    cam.base_from_camera = world.camera.base_from_camera;
+    info.camera = cam;
+  }
+  info.has_odometry = true;
+  info.has_ground_truth = true;
+  if (!world.objects.empty()) info.object_database = "objects";
+
+  // Truth and the object database first: the log's manifest comes last.
+  WriteTruth(world, scene, trajectory, odo_stamps, options, options.out / "truth");
+  if (!world.objects.empty()) ExportObjects(world, options.world, options.out / "objects");
+
+  log::LogWriter writer(options.out, info);
+  std::vector<Pose2> true_odo;
+  for (double t : odo_stamps) true_odo.push_back(trajectory.PoseAt(t));
+  const std::vector<Pose2> odo = SimulateOdometry(true_odo, world.odometry, options.seed);
+  for (size_t k = 0; k < odo.size(); ++k) writer.AddOdometry({odo_stamps[k], odo[k]});
+
+  const size_t total = scan_stamps.size() + frame_stamps.size();
+  Progress p = progress_tool.empty() ? Progress::Silent()
+                                     : Progress(progress_tool, "scans and frames", total);
+  std::vector<log::LaserScan> scans(scan_stamps.size());
+  ParallelFor(
+      scan_stamps.size(), threads,
+      [&](size_t i) {
+        Rng rng(MixSeed(options.seed, kStreamLaser, i));
+        scans[i].stamp = scan_stamps[i];
+        scans[i].ranges = SimulateScan(scene, world.laser, trajectory.PoseAt(scan_stamps[i]), rng);
+      },
+      [&](size_t done) { p.Update(done); });
+  for (auto& s : scans) writer.AddScan(std::move(s));
+
+  if (!frame_stamps.empty()) EnsureWritableDirectory(options.out / "rgbd");
+  std::vector<log::RgbdFrame> frames(frame_stamps.size());
+  ParallelFor(
+      frame_stamps.size(), threads,
+      [&](size_t i) {
+        Rng rng(MixSeed(options.seed, kStreamCamera, i));
+        const RgbdImages images =
+            SimulateRgbd(scene, world.camera, trajectory.PoseAt(frame_stamps[i]), rng);
+        char name[32];
+        std::snprintf(name, sizeof name, "%06zu", i);
+        frames[i] = {frame_stamps[i], std::string("rgbd/") + name + "-color.png",
+                     std::string("rgbd/") + name + "-depth.png"};
+        WriteBytes(options.out / frames[i].color_path,
+                   EncodePng(images.color, options.out / frames[i].color_path));
+        WriteBytes(options.out / frames[i].depth_path,
+                   EncodePng(images.depth, options.out / frames[i].depth_path));
+      },
+      [&](size_t done) { p.Update(scan_stamps.size() + done); });
+  for (const auto& f : frames) writer.AddRgbdFrameFiles(f);
+  p.Update(total);
+
+  writer.SetGroundTruthFile(options.out / "truth" / "trajectory.tum");
+  writer.AddInput(options.world, "world");
+  Json opts = {{"seed", options.seed},
+               {"max_duration_s", options.max_duration_s},
+               {"camera_rate_hz", world.camera.rate_hz},
+               {"no_rgbd", options.no_rgbd},
+               {"grid_resolution_m", options.grid_resolution_m}};
+  writer.SetProvenance(kTool, opts);
+  writer.Finish();
+  p.Finish();
+}
+
+}  // namespace strata::sim

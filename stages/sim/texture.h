@@ -1,0 +1,71 @@
+#pragma once
+// Procedural textures, drawn by our own code: printed patterns, text (cv::putText) and noise
+// with edges, so ORB finds corners everywhere. A texture is a deterministic function of its spec
+// and a 64-bit seed (the simulator derives it from the texture's or object's name, never from
+// the noise seed, so every run and the object database see the same surfaces).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "stages/sim/world.h"
+
+namespace strata::sim {
+
+// A small deterministic generator (SplitMix64) with uniform and normal draws; the same sequence
+// on every platform and build.
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : state_(seed) {}
+  uint64_t Next() {
+    uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, 1).
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
+  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  int Int(int lo, int hi) { return lo + static_cast<int>(Uniform() * (hi - lo + 1)); }
+  // Standard normal (Box-Muller, both values used).
+  double Normal();
+
+ private:
+  uint64_t state_;
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
+
+// Mixes values into one seed (for per-frame streams: Seed(seed, stream, index)).
+uint64_t MixSeed(uint64_t a, uint64_t b, uint64_t c = 0);
+// FNV-1a of a name, for texture seeds.
+uint64_t NameSeed(const std::string& name);
+
+// A texture with its mip pyramid. Tiled textures wrap (walls, floors; coordinates in metres
+// times texels_per_m); stretched ones cover a face once (objects; coordinates 0..1).
+class Texture {
+ public:
+  Texture() = default;
+  Texture(cv::Mat bgr, double texels_per_m, bool stretched);
+  // BGR colour at texel coordinates (col, row) of level 0, for a pixel that covers `footprint`
+  // level-0 texels: bilinear in the mip level that makes the footprint about one texel.
+  void Sample(double col, double row, double footprint, float out_bgr[3]) const;
+  const cv::Mat& image() const { return levels_.front(); }
+  double texels_per_m() const { return texels_per_m_; }
+  bool stretched() const { return stretched_; }
+
+ private:
+  std::vector<cv::Mat> levels_;
+  double texels_per_m_ = 1.0;
+  bool stretched_ = false;
+};
+
+// A square tileable surface texture (walls, floor, ceiling, furniture).
+cv::Mat DrawSurfaceTexture(const TextureSpec& spec, uint64_t seed);
+// An object's printed face: its style of pattern, its colour and its text, `width` x `height`.
+cv::Mat DrawObjectTexture(const Object& object, uint64_t seed, int width, int height);
+// The face image size used for an object (about 800 texels per metre, at most 1024 a side).
+cv::Size ObjectTextureSize(const Object& object);
+
+}  // namespace strata::sim
