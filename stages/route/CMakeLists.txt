@@ -21,3 +21,4 @@ strata_library(strata_route
 target_include_directories(strata_route SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 strata_tool(route SOURCES main.cc DEPS strata_route)
 strata_test(route_destination_test SOURCES destination_test.cc DEPS strata_route LABELS unit)
+strata_test(route_test SOURCES route_test.cc DEPS strata_route LABELS unit e2e)

@@ -270,8 +270,8 @@ Recognition RecognizeCommand(const Pcm16& audio, const std::vector<NamedPlace>& 
   r.frames = command.frames;
   if (r.text.empty()) {
     throw ErrorInFile(source,
-                      "no command recognised (silence or noise): say \"go to the "
-                      "<destination>\"");
+                      "no command recognised (silence, noise, or a destination not on the map): "
+                      "say \"go to the <destination>\"");
   }
   const size_t to = r.text.find(" to ");
   r.destination = to == std::string::npos ? r.text : r.text.substr(to + 4);

@@ -29,9 +29,11 @@ Pcm16 ReadWav16kMono(const std::filesystem::path& path);
 
 struct VoiceOptions {
   std::filesystem::path model_dir = "/usr/share/pocketsphinx/model/en-us";  // en-us, cmudict
-  // Refuse when the grammar's score per frame falls this far below the phone loop's (log
-  // base 1.0001 units per 10 ms frame; set from spoken commands, see voice_test.cc).
-  double max_score_gap_per_frame = 200.0;
+  // Refuse when the grammar's score per frame falls this far below the garbage grammar's
+  // (pocketsphinx log units per 10 ms frame). Measured on espeak-ng commands (en-us, en-gb,
+  // en-us+f3): names in the grammar -14.4 .. +2.1 (one above 1), words outside it -7.5 .. +12.8
+  // (most above 1, many not decoded at all); see route_test.cc.
+  double max_score_gap_per_frame = 1.0;
   double min_speech_rms = 100.0;  // below this RMS amplitude the file is silence
 };
 

@@ -1,0 +1,428 @@
+// strata-route on hand-built bundles that reproduce the simulated ward's situations: rooms off a
+// corridor, markers on objects, a room closed by a wall, and a counter top the laser plane misses.
+#include "stages/route/route.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
+#include "formats/trajectory/tum.h"
+#include "tests/support/testing.h"
+
+namespace strata::route {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr double kRes = 0.05;
+
+struct World {
+  grid::OccupancyGrid laser;  // what the bundle's grid holds (the laser plane)
+  grid::OccupancyGrid truth;  // every obstacle in the wheelchair's height band
+  std::vector<Eigen::Vector3f> cloud_obstacles;
+  markers::MarkerSet markers;
+};
+
+void Box(grid::OccupancyGrid& g, double x0, double y0, double x1, double y1, int8_t v) {
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      const double cx = g.origin_m.x() + (x + 0.5) * kRes, cy = g.origin_m.y() + (y + 0.5) * kRes;
+      if (cx >= x0 && cx <= x1 && cy >= y0 && cy <= y1) g.at(x, y) = v;
+    }
+  }
+}
+
+markers::Marker MakeMarker(const std::string& name, double x, double y,
+                           std::vector<std::string> aliases) {
+  markers::Marker m;
+  m.name = name;
+  m.position = {x, y, 0.5};
+  m.observations = 3;
+  m.aliases = std::move(aliases);
+  return m;
+}
+
+// A 20 m x 12 m ward: a corridor (y 5..7) with three rooms above and two below, 1 m doors, a
+// closed store room (no door) in the lower right, objects standing in the rooms, and a counter
+// top over the corridor's west end that the laser does not see.
+World MakeWard() {
+  World w;
+  grid::OccupancyGrid g;
+  g.resolution_m = kRes;
+  g.origin_m = {-1.0, -1.0};
+  g.width = 440;
+  g.height = 280;
+  g.cells.assign(static_cast<size_t>(g.width) * g.height, grid::kUnknown);
+  Box(g, 0, 0, 20, 12, grid::kFree);
+  auto wall = [&](double x0, double y0, double x1, double y1) {
+    Box(g, x0, y0, x1, y1, grid::kOccupied);
+  };
+  wall(-0.1, -0.1, 20.1, 0.0);  // outer walls
+  wall(-0.1, 12.0, 20.1, 12.1);
+  wall(-0.1, -0.1, 0.0, 12.1);
+  wall(20.0, -0.1, 20.1, 12.1);
+  // Corridor walls with doors.
+  wall(0, 4.9, 2.5, 5.0), wall(3.5, 4.9, 9.5, 5.0), wall(10.5, 4.9, 20, 5.0);
+  wall(0, 7.0, 4.5, 7.1), wall(5.5, 7.0, 10.5, 7.1), wall(11.5, 7.0, 16.5, 7.1);
+  wall(17.5, 7.0, 20, 7.1);
+  // Room partitions.
+  wall(7.0, 7.0, 7.1, 12), wall(14.0, 7.0, 14.1, 12);  // three rooms above
+  wall(13.0, 0, 13.1, 5.0);                            // two rooms below
+  // The closed store room in the lower right: x 16..20, y 0..5, no door. Its inside is unknown
+  // (the wheelchair never saw it), as the simulator's true grid marks closed rooms.
+  wall(16.0, 0, 16.1, 5.0);
+  Box(g, 16.1, 0.0, 20.0, 4.9, grid::kUnknown);
+  // Objects (cabinets) standing in the rooms: the markers sit on them.
+  wall(2.0, 10.8, 2.8, 11.6);    // room 1: Baxter on its stand
+  wall(9.0, 9.0, 9.6, 9.6);      // room 2: robot dog on a box in the middle
+  wall(18.8, 10.5, 19.6, 11.6);  // room 3: fly robot on a shelf
+  wall(6.0, 0.3, 6.8, 1.0);      // lower left room: fox robot on a cabinet
+  w.truth = g;
+  w.laser = g;
+  // A counter top 0.75 m high overhanging the corridor from its south wall (x 1.0..2.2, y
+  // 5.0..5.7) with no legs: the laser plane (0.3 m) passes under it, the truth has it.
+  Box(w.truth, 1.0, 5.0, 2.2, 5.7, grid::kOccupied);
+  for (double x = 1.0; x <= 2.2 + 1e-9; x += 0.025) {
+    for (double y = 5.0; y <= 5.7 + 1e-9; y += 0.025) w.cloud_obstacles.emplace_back(x, y, 0.75f);
+  }
+  w.markers.markers = {
+      MakeMarker("Baxter", 2.4, 11.2, {"baxter robot"}),
+      MakeMarker("Robot dog", 9.3, 9.3, {"dog"}),
+      MakeMarker("Fly robot", 19.2, 11.0, {"drone"}),
+      MakeMarker("Fox robot", 6.4, 0.65, {"fox"}),
+      MakeMarker("Robot fish", 18.0, 2.5, {"fish"}),  // in the closed store room
+      MakeMarker("Kitchen counter", 1.6, 5.35, {}),   // on the counter top in the corridor
+  };
+  return w;
+}
+
+void WritePcd(const fs::path& path, const std::vector<Eigen::Vector3f>& obstacles,
+              const std::vector<Eigen::Vector3f>& ground) {
+  std::ostringstream s;
+  const size_t n = obstacles.size() + ground.size();
+  s << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb label\n"
+       "SIZE 4 4 4 4 4\nTYPE F F F U U\nCOUNT 1 1 1 1 1\nWIDTH "
+    << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA ascii\n";
+  for (const auto& p : obstacles) s << p.x() << " " << p.y() << " " << p.z() << " 0 1\n";
+  for (const auto& p : ground) s << p.x() << " " << p.y() << " " << p.z() << " 0 0\n";
+  WriteFileAtomic(path, s.str());
+}
+
+fs::path WriteBundle(const fs::path& dir, const World& w, bool with_cloud = true) {
+  fs::create_directories(dir);
+  grid::WriteMap(w.laser, dir, "grid");
+  markers::WriteMarkers(dir / "markers.json", w.markers);
+  trajectory::Trajectory t;
+  for (int i = 0; i <= 10; ++i) {  // driving east along the corridor, ending at (4, 6)
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = Eigen::Vector3d(3.0 + 0.1 * i, 6.0, 0.0);
+    t.push_back({100.0 + i, pose});
+  }
+  trajectory::WriteTum(dir / "trajectory.tum", t);
+  // Ground points everywhere in the corridor do not become obstacles.
+  std::vector<Eigen::Vector3f> ground;
+  for (double x = 0.2; x < 19.8; x += 0.5) ground.emplace_back(x, 6.0f, 0.0f);
+  if (with_cloud) WritePcd(dir / "cloud.pcd", w.cloud_obstacles, ground);
+  return dir;
+}
+
+// Smallest distance from the path (sampled every 1 cm) to any occupied cell's square on `g`.
+double Clearance(const grid::OccupancyGrid& g, const std::vector<Pose2>& poses) {
+  double best = 1e9;
+  const int window = 12;
+  for (size_t i = 1; i < poses.size(); ++i) {
+    const Eigen::Vector2d a = poses[i - 1].translation(), b = poses[i].translation();
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
+    for (int k = 0; k <= n; ++k) {
+      const Eigen::Vector2d q = a + (b - a) * (double(k) / n);
+      const int cx = static_cast<int>(std::floor((q.x() - g.origin_m.x()) / kRes));
+      const int cy = static_cast<int>(std::floor((q.y() - g.origin_m.y()) / kRes));
+      for (int y = std::max(0, cy - window); y <= std::min(g.height - 1, cy + window); ++y) {
+        for (int x = std::max(0, cx - window); x <= std::min(g.width - 1, cx + window); ++x) {
+          if (g.at(x, y) < 65) continue;
+          const double x0 = g.origin_m.x() + x * kRes, y0 = g.origin_m.y() + y * kRes;
+          const double dx = std::max({x0 - q.x(), 0.0, q.x() - (x0 + kRes)});
+          const double dy = std::max({y0 - q.y(), 0.0, q.y() - (y0 + kRes)});
+          best = std::min(best, std::hypot(dx, dy));
+        }
+      }
+    }
+  }
+  return best;
+}
+
+Map MapOf(const grid::OccupancyGrid& g, const World& w, bool cloud) {
+  Map map;
+  map.frame = {g.resolution_m, g.origin_m, g.width, g.height};
+  map.occupancy = g.cells;
+  if (cloud) map.obstacle_points = w.cloud_obstacles;
+  for (const auto& m : w.markers.markers) {
+    map.marker_names.push_back(m.name);
+    map.marker_positions.push_back(m.position);
+    map.places.push_back({m.name, m.aliases});
+  }
+  map.trajectory = {{4.0, 6.0, 0.0}};
+  return map;
+}
+
+TEST(Route, PathToEveryMarkerIsSafeOnTheTrueGridAndNearTheShortest) {
+  const World w = MakeWard();
+  const Map bundle_map = MapOf(w.laser, w, /*cloud=*/true);
+  const Map truth_map = MapOf(w.truth, w, /*cloud=*/false);
+  Options o;
+  const planning::Costmap costmap = MakeCostmap(bundle_map, o);
+  // The reference: the shortest footprint-safe path on the true grid (cost weight 0, smoothed).
+  Options shortest = o;
+  shortest.planner.cost_weight = 0.0;
+  const planning::Costmap truth_costmap = MakeCostmap(truth_map, shortest);
+  int routed = 0;
+  for (const auto& m : w.markers.markers) {
+    if (m.name == "Robot fish") continue;  // closed room: below
+    o.to = m.name;
+    shortest.to = m.name;
+    const RouteResult r = PlanRoute(bundle_map, costmap, o);
+    const RouteResult ref = PlanRoute(truth_map, truth_costmap, shortest);
+    EXPECT_EQ(r.marker_name, m.name);
+    EXPECT_GT(Clearance(w.truth, r.poses), o.costmap.footprint_radius_m) << m.name;
+    EXPECT_LE(r.length_m, 1.05 * ref.length_m) << m.name;
+    EXPECT_LT(r.goal_distance_m, 0.9) << m.name;  // the goal is beside its object
+    std::printf("route %-14s length %.3f m, shortest safe %.3f m (%+.2f %%), clearance %.3f m\n",
+                m.name.c_str(), r.length_m, ref.length_m, 100.0 * (r.length_m / ref.length_m - 1.0),
+                Clearance(w.truth, r.poses));
+    ++routed;
+  }
+  EXPECT_EQ(routed, 5);
+}
+
+TEST(Route, GoalBehindClosedWallIsUnreachable) {
+  const World w = MakeWard();
+  const Map map = MapOf(w.laser, w, true);
+  Options o;
+  o.to = "the fish";
+  const planning::Costmap costmap = MakeCostmap(map, o);
+  try {
+    PlanRoute(map, costmap, o);
+    FAIL() << "expected unreachable";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'Robot fish' at (18.000, 2.500) is unreachable"),
+              std::string::npos)
+        << e.what();
+  }
+  // The same with unknown space treated as free: still behind the wall.
+  o.unknown = "free";
+  EXPECT_THROW(PlanRoute(map, MakeCostmap(map, o), o), Error);
+  // Coordinates in the closed room too.
+  o.to = "18.0,1.0";
+  EXPECT_THROW(PlanRoute(map, MakeCostmap(map, o), o), Error);
+}
+
+TEST(Route, CounterTopTheLaserMissesIsAvoidedThroughTheCloud) {
+  const World w = MakeWard();
+  Options o;
+  o.from = "0.5,5.5,0";  // west of the counter, east-bound along the corridor
+  o.to = "3.0,5.5";
+  for (const bool cloud : {true, false}) {
+    const Map map = MapOf(w.laser, w, cloud);
+    planning::CostmapStats stats;
+    const planning::Costmap costmap = MakeCostmap(map, o, &stats);
+    const RouteResult r = PlanRoute(map, costmap, o);
+    const double clearance = Clearance(w.truth, r.poses);
+    std::printf("table: cloud %d, %zu cloud cells, path %.3f m, clearance to the counter %.3f m\n",
+                cloud, stats.cloud_lethal_cells, r.length_m, clearance);
+    if (cloud) {
+      EXPECT_GT(stats.cloud_lethal_cells, 300u);
+      EXPECT_GT(clearance, o.costmap.footprint_radius_m);
+    } else {
+      EXPECT_EQ(clearance, 0.0);  // straight under the counter top: a collision
+    }
+  }
+}
+
+TEST(Route, DijkstraAndAStarAgree) {
+  const World w = MakeWard();
+  const Map map = MapOf(w.laser, w, true);
+  Options o;
+  const planning::Costmap costmap = MakeCostmap(map, o);
+  for (const char* name : {"Baxter", "Fly robot", "fox"}) {
+    o.to = name;
+    o.planner.astar = false;
+    const RouteResult d = PlanRoute(map, costmap, o);
+    o.planner.astar = true;
+    const RouteResult a = PlanRoute(map, costmap, o);
+    EXPECT_NEAR(a.grid_path.cost, d.grid_path.cost, 1e-9 * d.grid_path.cost) << name;
+    EXPECT_LT(a.grid_path.expanded, d.grid_path.expanded) << name;
+  }
+}
+
+std::string Slurp(const fs::path& p) { return ReadFileText(p); }
+
+TEST(RouteTool, WritesVersionedPathPreviewAndManifestDeterministically) {
+  const fs::path dir = testing::ScratchDir();
+  const fs::path bundle = WriteBundle(dir / "bundle", MakeWard());
+  const std::string tool = testing::ToolPath("route").string();
+  for (const char* out : {"out1", "out2"}) {
+    const auto r =
+        testing::RunCommand(tool + " " + bundle.string() + " --to 'the robot dogs' --out " +
+                            (dir / out).string() + " --gltf");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  for (const char* f : {"path.json", "route.png", "map.glb", "manifest.json"}) {
+    EXPECT_EQ(Slurp(dir / "out1" / f), Slurp(dir / "out2" / f)) << f;
+  }
+  const Json path = ReadJsonFile(dir / "out1" / "path.json");
+  EXPECT_EQ(path["format"], "strata.path");
+  EXPECT_EQ(path["version"], 1);
+  EXPECT_EQ(path["destination"]["marker"]["name"], "Robot dog");
+  EXPECT_EQ(path["start"]["source"], "trajectory");
+  EXPECT_NEAR(path["start"]["pose"][0].get<double>(), 4.0, 1e-9);
+  EXPECT_GT(path["poses"].size(), 2u);
+  EXPECT_GT(path["length_m"].get<double>(), 5.0);
+  const Manifest manifest = ReadManifest(dir / "out1", "strata.route", {1});
+  EXPECT_EQ(manifest.File("path", dir / "out1").sha256, Sha256OfFile(dir / "out1" / "path.json"));
+  const std::string png = Slurp(dir / "out1" / "route.png");
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  const std::string glb = Slurp(dir / "out1" / "map.glb");
+  EXPECT_EQ(glb.substr(0, 4), "glTF");
+  EXPECT_NE(glb.find("\"path\""), std::string::npos);
+}
+
+TEST(RouteTool, BadDestinationsFailWithCandidatesAndWriteNothing) {
+  const fs::path dir = testing::ScratchDir();
+  const fs::path bundle = WriteBundle(dir / "bundle", MakeWard());
+  const std::string tool = testing::ToolPath("route").string() + " " + bundle.string();
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"--to garage", 1, "unknown destination 'garage'"},
+      {"--to robot", 1, "is ambiguous"},
+      {"--to fish", 1, "is unreachable"},
+      {"--to 500,3", 1, "outside the grid"},
+      {"--to dog --from 18,2,0", 1, "has no free cell"},  // a start in the closed room
+      {"", 2, "exactly one of --to"},
+      {"--to dog --unknown maybe", 2, "unknown"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const fs::path out = dir / ("out" + std::to_string(i));
+    const auto r = testing::RunCommand(tool + " " + cases[i].args + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, cases[i].code) << cases[i].args << "\n" << r.output;
+    EXPECT_NE(r.output.find(cases[i].message), std::string::npos) << cases[i].args << "\n"
+                                                                  << r.output;
+    EXPECT_FALSE(fs::exists(out / "path.json")) << cases[i].args;
+  }
+  // Candidates are listed.
+  const auto r = testing::RunCommand(tool + " --to garage --out " + (dir / "x").string());
+  EXPECT_NE(r.output.find("'Fox robot' (fox)"), std::string::npos) << r.output;
+}
+
+// ---- Voice: espeak-ng speaks the commands, sox makes them 16 kHz mono 16-bit. ----
+
+bool HaveSpeechTools() {
+  return testing::RunCommand("command -v espeak-ng && command -v sox").exit_code == 0;
+}
+
+fs::path Speak(const fs::path& dir, const std::string& voice, const std::string& text) {
+  std::string stem = voice + "_" + text;
+  for (char& c : stem) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  const fs::path raw = dir / (stem + "_raw.wav"), wav = dir / (stem + ".wav");
+  const auto r =
+      testing::RunCommand("espeak-ng -v " + voice + " -w " + raw.string() + " '" + text +
+                          "' && sox " + raw.string() + " -r 16000 -c 1 -b 16 " + wav.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return wav;
+}
+
+TEST(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
+  if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox not installed (tools/install-deps.sh)";
+  const fs::path dir = testing::ScratchDir();
+  const World w = MakeWard();
+  const Map map = MapOf(w.laser, w, true);
+  Options o;
+  const planning::Costmap costmap = MakeCostmap(map, o);
+  int total = 0, correct = 0;
+  for (const char* voice : {"en-us", "en-gb", "en-us+f3"}) {
+    for (const auto& m : w.markers.markers) {
+      o.voice = Speak(dir, voice, "go to the " + m.name);
+      ++total;
+      std::string got;
+      try {
+        const RouteResult r = PlanRoute(map, costmap, o);
+        got = r.marker_name;
+      } catch (const Error& e) {
+        got = std::string("error: ") + e.what();
+      }
+      // The closed store room's marker is recognised but unreachable.
+      const bool ok = m.name == "Robot fish" ? got.find("'Robot fish'") != std::string::npos &&
+                                                   got.find("unreachable") != std::string::npos
+                                             : got == m.name;
+      correct += ok;
+      std::printf("voice %-9s %-16s -> %s\n", voice, m.name.c_str(), got.c_str());
+    }
+  }
+  std::printf("voice: %d of %d commands recognised and routed to the right marker\n", correct,
+              total);
+  EXPECT_GE(correct, 0.9 * total);
+}
+
+TEST(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
+  if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox not installed (tools/install-deps.sh)";
+  const fs::path dir = testing::ScratchDir();
+  const World w = MakeWard();
+  const Map map = MapOf(w.laser, w, true);
+  Options o;
+  const planning::Costmap costmap = MakeCostmap(map, o);
+  auto error_of = [&](const fs::path& wav) {
+    o.voice = wav;
+    try {
+      const RouteResult r = PlanRoute(map, costmap, o);
+      return "routed to " + r.marker_name;
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+  };
+  ASSERT_EQ(testing::RunCommand("sox -n -r 16000 -c 1 -b 16 " + (dir / "silence.wav").string() +
+                                " trim 0 2")
+                .exit_code,
+            0);
+  EXPECT_NE(error_of(dir / "silence.wav").find("no speech"), std::string::npos);
+  int refused = 0, total = 0;
+  for (const char* voice : {"en-us", "en-gb", "en-us+f3"}) {
+    for (const char* word : {"garage", "refrigerator", "window", "elephant"}) {
+      const std::string e = error_of(Speak(dir, voice, std::string("go to the ") + word));
+      const bool clear = e.find("no command recognised") != std::string::npos ||
+                         e.find("does not sound like a known destination") != std::string::npos;
+      refused += clear;
+      ++total;
+      std::printf("unknown %-9s %-13s -> %s\n", voice, word, e.c_str());
+    }
+  }
+  std::printf("unknown words: %d of %d refused\n", refused, total);
+  EXPECT_GE(refused, 0.75 * total);
+  // Formats other than 16 kHz mono 16-bit PCM are refused by name.
+  const fs::path stereo = dir / "stereo.wav", fast = dir / "fast.wav";
+  const fs::path source = Speak(dir, "en-us", "go to the dog");
+  ASSERT_EQ(testing::RunCommand("sox " + source.string() + " -c 2 " + stereo.string()).exit_code,
+            0);
+  ASSERT_EQ(testing::RunCommand("sox " + source.string() + " -r 44100 " + fast.string()).exit_code,
+            0);
+  EXPECT_NE(error_of(stereo).find("2 channel(s), 16000 Hz, 16 bits; expected 1 channel"),
+            std::string::npos)
+      << error_of(stereo);
+  EXPECT_NE(error_of(fast).find("44100 Hz"), std::string::npos);
+  WriteFileAtomic(dir / "text.wav", std::string("hello, not a wav file"));
+  EXPECT_NE(error_of(dir / "text.wav").find("offset 0: expected a RIFF/WAVE file"),
+            std::string::npos)
+      << error_of(dir / "text.wav");
+}
+
+}  // namespace
+}  // namespace strata::route
