@@ -1,0 +1,462 @@
+#include "stages/rasterize/rasterize.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+#include "core/planning/costmap.h"
+#include "formats/posegraph/posegraph.h"
+#include "formats/trajectory/tum.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace strata::rasterize {
+namespace fs = std::filesystem;
+
+std::vector<Beam> ScanBeams(const log::LaserScan& scan, const log::LaserCalibration& laser,
+                            const Pose2& map_from_base, const Options& o) {
+  std::vector<Beam> beams;
+  beams.reserve(scan.ranges.size());
+  const Pose2 map_from_laser = map_from_base * laser.base_from_laser;
+  const Eigen::Vector2d origin = map_from_laser.translation();
+  const double max_range = std::min(o.max_range_m, laser.range_max_m);
+  for (size_t i = 0; i < scan.ranges.size(); ++i) {
+    const double r = scan.ranges[i];
+    if (r < laser.range_min_m) continue;  // invalid reading: no information
+    const double a = map_from_laser.yaw + laser.angle_min_rad + laser.angle_increment_rad * i;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    Beam b;
+    b.origin = origin;
+    if (r < max_range) {
+      b.end = origin + r * dir;
+      b.hit = true;
+    } else {
+      if (o.no_return_free_m <= 0) continue;
+      b.end = origin + std::min(o.no_return_free_m, max_range) * dir;
+      b.hit = false;
+    }
+    beams.push_back(b);
+  }
+  return beams;
+}
+
+grid::GridGeometry BoundsOf(const std::vector<std::vector<Beam>>& scans, const Options& o) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (const auto& beams : scans) {
+    for (const Beam& b : beams) {
+      lo = lo.cwiseMin(b.origin).cwiseMin(b.end);
+      hi = hi.cwiseMax(b.origin).cwiseMax(b.end);
+    }
+  }
+  if (!std::isfinite(lo.x())) lo = hi = Eigen::Vector2d::Zero();
+  lo -= Eigen::Vector2d::Constant(o.margin_m);
+  hi += Eigen::Vector2d::Constant(o.margin_m);
+  grid::GridGeometry g;
+  g.resolution_m = o.resolution_m;
+  g.origin_m = {std::floor(lo.x() / o.resolution_m) * o.resolution_m,
+                std::floor(lo.y() / o.resolution_m) * o.resolution_m};
+  g.width = static_cast<int>(std::ceil((hi.x() - g.origin_m.x()) / o.resolution_m)) + 1;
+  g.height = static_cast<int>(std::ceil((hi.y() - g.origin_m.y()) / o.resolution_m)) + 1;
+  return g;
+}
+
+LogOddsGrid::LogOddsGrid(const grid::GridGeometry& geometry, const Options& options)
+    : geometry_(geometry), options_(options) {
+  grid::CheckGeometry(geometry, "rasterize");
+  const size_t n = static_cast<size_t>(geometry.width) * geometry.height;
+  log_odds_.assign(n, 0.0f);
+  observed_.assign(n, 0);
+  last_scan_.assign(n, 0);
+}
+
+int64_t LogOddsGrid::AddScan(const std::vector<Beam>& beams) {
+  ++scan_counter_;
+  const uint32_t stamp_hit = scan_counter_;
+  const int w = geometry_.width, h = geometry_.height;
+  const double inv_res = 1.0 / geometry_.resolution_m;
+  const float hit = static_cast<float>(options_.log_odds_hit);
+  const float miss = static_cast<float>(options_.log_odds_miss);
+  const float clamp = static_cast<float>(options_.log_odds_clamp);
+  auto cell_of = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2i(
+        static_cast<int>(std::floor((p.x() - geometry_.origin_m.x()) * inv_res)),
+        static_cast<int>(std::floor((p.y() - geometry_.origin_m.y()) * inv_res)));
+  };
+  auto update = [&](int x, int y, float delta) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    const size_t i = static_cast<size_t>(y) * w + x;
+    if (last_scan_[i] == stamp_hit) return;
+    last_scan_[i] = stamp_hit;
+    observed_[i] = 1;
+    log_odds_[i] = std::clamp(log_odds_[i] + delta, -clamp, clamp);
+  };
+  // Hits first: a cell with a return in this scan is not cleared by another beam of it.
+  for (const Beam& b : beams) {
+    if (!b.hit) continue;
+    const Eigen::Vector2i e = cell_of(b.end);
+    update(e.x(), e.y(), hit);
+  }
+  int64_t visited = 0;
+  for (const Beam& b : beams) {
+    const Eigen::Vector2i s = cell_of(b.origin);
+    const Eigen::Vector2i e = cell_of(b.end);
+    // Bresenham from s to e; the end cell is excluded for hits (already updated).
+    int x = s.x(), y = s.y();
+    const int dx = std::abs(e.x() - x), dy = -std::abs(e.y() - y);
+    const int sx = x < e.x() ? 1 : -1, sy = y < e.y() ? 1 : -1;
+    int err = dx + dy;
+    while (true) {
+      const bool at_end = x == e.x() && y == e.y();
+      if (at_end && b.hit) break;
+      update(x, y, miss);
+      ++visited;
+      if (at_end) break;
+      const int e2 = 2 * err;
+      if (e2 >= dy) {
+        err += dy;
+        x += sx;
+      }
+      if (e2 <= dx) {
+        err += dx;
+        y += sy;
+      }
+    }
+  }
+  return visited;
+}
+
+grid::OccupancyGrid LogOddsGrid::Occupancy() const {
+  grid::OccupancyGrid g;
+  g.resolution_m = geometry_.resolution_m;
+  g.origin_m = geometry_.origin_m;
+  g.width = geometry_.width;
+  g.height = geometry_.height;
+  g.cells.resize(log_odds_.size());
+  for (size_t i = 0; i < log_odds_.size(); ++i) {
+    if (!observed_[i]) {
+      g.cells[i] = grid::kUnknown;
+      continue;
+    }
+    const double p = 1.0 / (1.0 + std::exp(-static_cast<double>(log_odds_[i])));
+    g.cells[i] = static_cast<int8_t>(std::lround(100.0 * p));
+  }
+  return g;
+}
+
+grid::FloatLayer LogOddsGrid::Probability() const {
+  grid::FloatLayer layer;
+  layer.geometry = geometry_;
+  layer.channel = "probability";
+  layer.values.resize(log_odds_.size());
+  for (size_t i = 0; i < log_odds_.size(); ++i) {
+    layer.values[i] =
+        observed_[i]
+            ? static_cast<float>(1.0 / (1.0 + std::exp(-static_cast<double>(log_odds_[i]))))
+            : -1.0f;
+  }
+  return layer;
+}
+
+namespace {
+
+Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp) {
+  if (stamp <= odometry.front().stamp) return odometry.front().odom_from_base;
+  if (stamp >= odometry.back().stamp) return odometry.back().odom_from_base;
+  const auto it =
+      std::lower_bound(odometry.begin(), odometry.end(), stamp,
+                       [](const log::OdometrySample& s, double t) { return s.stamp < t; });
+  if (it->stamp == stamp) return it->odom_from_base;
+  const log::OdometrySample& a = *(it - 1);
+  const double f = (stamp - a.stamp) / (it->stamp - a.stamp);
+  const Pose2& pa = a.odom_from_base;
+  const Pose2& pb = it->odom_from_base;
+  return {pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y),
+          NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
+}
+
+}  // namespace
+
+std::vector<Pose2> ScanPoses(const std::vector<int64_t>& ids, const std::vector<double>& stamps,
+                             const std::vector<Pose2>& poses,
+                             const std::vector<log::LaserScan>& scans,
+                             const std::vector<log::OdometrySample>& odometry,
+                             const fs::path& graph_name) {
+  if (ids.empty()) throw ErrorInFile(graph_name, "the graph has no nodes");
+  // Keyframes sorted by scan index.
+  std::vector<size_t> order(ids.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return ids[a] < ids[b]; });
+  for (size_t k : order) {
+    if (ids[k] < 0 || ids[k] >= static_cast<int64_t>(scans.size())) {
+      throw ErrorInFile(graph_name, "node " + std::to_string(ids[k]) +
+                                        " is not a scan index of the log (" +
+                                        std::to_string(scans.size()) + " scans)");
+    }
+    if (std::abs(stamps[k] - scans[ids[k]].stamp) > 1e-6) {
+      throw ErrorInFile(graph_name, "node " + std::to_string(ids[k]) + " has stamp " +
+                                        std::to_string(stamps[k]) + " but scan " +
+                                        std::to_string(ids[k]) + " of the log has " +
+                                        std::to_string(scans[ids[k]].stamp) +
+                                        ": the graph was not built from this log");
+    }
+  }
+  std::vector<Pose2> out(scans.size());
+  size_t next = 0;  // index into order of the first keyframe after the scan
+  for (size_t i = 0; i < scans.size(); ++i) {
+    while (next < order.size() && ids[order[next]] <= static_cast<int64_t>(i)) ++next;
+    // The keyframe at or before i (or the first one, for scans before it).
+    const size_t kf = order[next == 0 ? 0 : next - 1];
+    const int64_t kf_scan = ids[kf];
+    if (kf_scan == static_cast<int64_t>(i)) {
+      out[i] = poses[kf];
+    } else if (!odometry.empty()) {
+      out[i] = poses[kf] * Between(OdometryAt(odometry, scans[kf_scan].stamp),
+                                   OdometryAt(odometry, scans[i].stamp));
+    } else if (next < order.size() && next > 0) {
+      // No odometry: interpolate between the neighbouring keyframes.
+      const size_t nk = order[next];
+      const double f = static_cast<double>(static_cast<int64_t>(i) - kf_scan) /
+                       static_cast<double>(ids[nk] - kf_scan);
+      const Pose2 d = Between(poses[kf], poses[nk]);
+      out[i] = poses[kf] * Pose2{f * d.x, f * d.y, f * d.yaw};
+    } else {
+      out[i] = poses[kf];
+    }
+  }
+  return out;
+}
+
+Agreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& ref,
+                       int tolerance_cells) {
+  Agreement result;
+  auto cls = [](int8_t v) { return v < 0 ? -1 : (v <= 25 ? 0 : (v >= 65 ? 1 : -1)); };
+  auto ref_cell = [&](const grid::OccupancyGrid& from, const grid::OccupancyGrid& to, int x,
+                      int y) {
+    const Eigen::Vector2d c = from.origin_m + from.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
+    return Eigen::Vector2i(
+        static_cast<int>(std::floor((c.x() - to.origin_m.x()) / to.resolution_m)),
+        static_cast<int>(std::floor((c.y() - to.origin_m.y()) / to.resolution_m)));
+  };
+  auto get = [](const grid::OccupancyGrid& g, int x, int y) -> int8_t {
+    if (x < 0 || y < 0 || x >= g.width || y >= g.height) return -1;
+    return g.at(x, y);
+  };
+  auto near_occupied = [&](const grid::OccupancyGrid& g, const Eigen::Vector2i& c) {
+    for (int dy = -tolerance_cells; dy <= tolerance_cells; ++dy) {
+      for (int dx = -tolerance_cells; dx <= tolerance_cells; ++dx) {
+        if (cls(get(g, c.x() + dx, c.y() + dy)) == 1) return true;
+      }
+    }
+    return false;
+  };
+  int64_t same = 0, ref_occ = 0, ref_occ_hit = 0, occ = 0, occ_hit = 0;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < a.width; ++x) {
+      const int ca = cls(a.at(x, y));
+      const Eigen::Vector2i r = ref_cell(a, ref, x, y);
+      const int cr = cls(get(ref, r.x(), r.y()));
+      if (ca == 1) {
+        ++occ;
+        if (near_occupied(ref, r)) ++occ_hit;
+      }
+      if (ca < 0 || cr < 0) continue;
+      ++result.compared;
+      if (ca == cr) ++same;
+    }
+  }
+  for (int y = 0; y < ref.height; ++y) {
+    for (int x = 0; x < ref.width; ++x) {
+      if (cls(ref.at(x, y)) != 1) continue;
+      ++ref_occ;
+      if (near_occupied(a, ref_cell(ref, a, x, y))) ++ref_occ_hit;
+    }
+  }
+  result.agreement = result.compared ? static_cast<double>(same) / result.compared : 0.0;
+  result.occupied_recall = ref_occ ? static_cast<double>(ref_occ_hit) / ref_occ : 0.0;
+  result.occupied_precision = occ ? static_cast<double>(occ_hit) / occ : 0.0;
+  return result;
+}
+
+namespace {
+
+Eigen::Isometry3d ToIsometry(const Pose2& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p.x, p.y, 0.0);
+  return t;
+}
+
+Pose2 FromIsometry(const Eigen::Isometry3d& t) {
+  const Eigen::Matrix3d r = t.linear();
+  return {t.translation().x(), t.translation().y(), std::atan2(r(1, 0), r(0, 0))};
+}
+
+void CheckOptions(const Options& o) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v)) throw UsageError(std::string(name) + " must be positive");
+  };
+  positive(o.resolution_m, "--resolution");
+  positive(o.max_range_m, "--max-range");
+  positive(o.log_odds_hit, "--log-odds-hit");
+  positive(o.log_odds_clamp, "--log-odds-clamp");
+  positive(o.robot_radius_m, "--robot-radius");
+  if (!(o.log_odds_miss < 0)) throw UsageError("--log-odds-miss must be negative");
+  if (o.no_return_free_m < 0) throw UsageError("--no-return-free must be >= 0");
+  if (o.inflation_radius_m < o.robot_radius_m) {
+    throw UsageError("--inflation-radius must be at least --robot-radius");
+  }
+}
+
+}  // namespace
+
+Stats Run(const Options& options, const std::string& tool) {
+  CheckOptions(options);
+  const log::LogReader reader(options.log);
+  const log::LogInfo& info = reader.info();
+  if (!info.laser) throw ErrorInFile(reader.manifest_path(), "the log has no laser scans");
+  const std::vector<log::LaserScan> scans = reader.ReadScans();
+  const std::vector<log::OdometrySample> odometry =
+      info.has_odometry ? reader.ReadOdometry() : std::vector<log::OdometrySample>{};
+
+  std::vector<Pose2> poses;
+  fs::path graph_input;
+  const bool from_tum = options.graph.extension() == ".tum";
+  if (from_tum) {
+    graph_input = options.graph;
+    const trajectory::Trajectory t = trajectory::ReadTum(options.graph);
+    poses.resize(scans.size());
+    size_t j = 0;
+    for (size_t i = 0; i < scans.size(); ++i) {
+      while (j < t.size() && t[j].stamp < scans[i].stamp - 1e-6) ++j;
+      if (j == t.size() || std::abs(t[j].stamp - scans[i].stamp) > 1e-6) {
+        throw ErrorInFile(options.graph, "no pose with the stamp of scan " + std::to_string(i) +
+                                             " (" + std::to_string(scans[i].stamp) + ")");
+      }
+      poses[i] = FromIsometry(t[j].pose);
+    }
+  } else {
+    const posegraph::Graph g = posegraph::ReadGraphFolder(options.graph);
+    graph_input = ManifestDir(options.graph) / "manifest.json";
+    if (!g.is_se2()) throw ErrorInFile(graph_input, "expected an SE(2) graph");
+    std::vector<int64_t> ids;
+    std::vector<double> stamps;
+    std::vector<Pose2> node_poses;
+    for (const auto& n : g.nodes) {
+      if (!n.stamp)
+        throw ErrorInFile(graph_input, "node " + std::to_string(n.id) + " has no stamp");
+      ids.push_back(n.id);
+      stamps.push_back(*n.stamp);
+      node_poses.push_back(n.pose2);
+    }
+    poses = ScanPoses(ids, stamps, node_poses, scans, odometry, graph_input);
+  }
+
+  Stats stats;
+  std::vector<std::vector<Beam>> beams(scans.size());
+  for (size_t i = 0; i < scans.size(); ++i) {
+    beams[i] = ScanBeams(scans[i], *info.laser, poses[i], options);
+    stats.rays += static_cast<int64_t>(beams[i].size());
+  }
+  LogOddsGrid grid(BoundsOf(beams, options), options);
+  Progress progress(tool, "scans", scans.size());
+  for (size_t i = 0; i < scans.size(); ++i) {
+    stats.cells_visited += grid.AddScan(beams[i]);
+    if (i % 100 == 0) progress.Update(i);
+  }
+  progress.Finish();
+  stats.scans = static_cast<int64_t>(scans.size());
+  const grid::OccupancyGrid occupancy = grid.Occupancy();
+
+  planning::GridFrame frame;
+  frame.resolution_m = occupancy.resolution_m;
+  frame.origin_m = occupancy.origin_m;
+  frame.width = occupancy.width;
+  frame.height = occupancy.height;
+  planning::CostmapOptions costmap_options;
+  costmap_options.footprint_radius_m = options.robot_radius_m;
+  costmap_options.inflation_radius_m = options.inflation_radius_m;
+  costmap_options.cost_scaling_factor = options.cost_scaling_factor;
+  const planning::Costmap costmap =
+      planning::BuildCostmap(frame, occupancy.cells, {}, costmap_options);
+
+  EnsureWritableDirectory(options.out);
+  grid::WriteMap(occupancy, options.out, "grid");
+  grid::WriteLayerExr(grid.Probability(), options.out / "grid.exr");
+  grid::WriteCostmap({occupancy.geometry(), costmap.costs}, options.out, "costmap");
+  {
+    // preview.png: the grid (top row first) with the trajectory in red, for people.
+    cv::Mat image(occupancy.height, occupancy.width, CV_8UC3);
+    for (int y = 0; y < occupancy.height; ++y) {
+      for (int x = 0; x < occupancy.width; ++x) {
+        const uint8_t v = grid::TrinaryPixel(occupancy.at(x, y));
+        image.at<cv::Vec3b>(occupancy.height - 1 - y, x) = cv::Vec3b(v, v, v);
+      }
+    }
+    for (const Pose2& p : poses) {
+      const int x =
+          static_cast<int>(std::floor((p.x - occupancy.origin_m.x()) / occupancy.resolution_m));
+      const int y =
+          static_cast<int>(std::floor((p.y - occupancy.origin_m.y()) / occupancy.resolution_m));
+      if (x >= 0 && y >= 0 && x < occupancy.width && y < occupancy.height) {
+        image.at<cv::Vec3b>(occupancy.height - 1 - y, x) = cv::Vec3b(0, 0, 255);
+      }
+    }
+    WriteFileAtomicVia(options.out / "preview.png", [&](const fs::path& temp) {
+      if (!cv::imwrite(temp.string(), image)) throw Error("cannot write " + temp.string());
+    });
+  }
+  trajectory::Trajectory trajectory;
+  for (size_t i = 0; i < scans.size(); ++i)
+    trajectory.push_back({scans[i].stamp, ToIsometry(poses[i])});
+  trajectory::WriteTum(options.out / "trajectory.tum", trajectory);
+
+  Manifest manifest;
+  manifest.format = kFormat;
+  manifest.version = kVersion;
+  manifest.tool = tool;
+  manifest.tool_version = ::strata::kVersion;
+  manifest.AddInput(options.out, graph_input, from_tum ? "trajectory" : "graph");
+  manifest.AddInput(options.out, reader.manifest_path(), "log");
+  manifest.options = {{"resolution_m", options.resolution_m},
+                      {"max_range_m", options.max_range_m},
+                      {"no_return_free_m", options.no_return_free_m},
+                      {"log_odds_hit", options.log_odds_hit},
+                      {"log_odds_miss", options.log_odds_miss},
+                      {"log_odds_clamp", options.log_odds_clamp},
+                      {"margin_m", options.margin_m},
+                      {"robot_radius_m", options.robot_radius_m},
+                      {"inflation_radius_m", options.inflation_radius_m},
+                      {"cost_scaling_factor", options.cost_scaling_factor}};
+  manifest.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
+  manifest.frames = {{"grid", "map"}, {"trajectory", "map_from_base"}};
+  manifest.AddFile(options.out, "grid_yaml", "grid.yaml");
+  manifest.AddFile(options.out, "grid_image", "grid.pgm");
+  manifest.AddFile(options.out, "probability", "grid.exr");
+  manifest.AddFile(options.out, "costmap_yaml", "costmap.yaml");
+  manifest.AddFile(options.out, "costmap_image", "costmap.pgm");
+  manifest.AddFile(options.out, "trajectory", "trajectory.tum");
+  manifest.AddFile(options.out, "preview", "preview.png");
+  int64_t occupied = 0, free_cells = 0;
+  for (int8_t c : occupancy.cells) {
+    if (c >= grid::kSaveOccupiedCell) ++occupied;
+    if (c >= 0 && c <= grid::kSaveFreeCell) ++free_cells;
+  }
+  manifest.extra["grid"] = {{"width", occupancy.width},
+                            {"height", occupancy.height},
+                            {"resolution_m", occupancy.resolution_m},
+                            {"origin_m", {occupancy.origin_m.x(), occupancy.origin_m.y()}},
+                            {"occupied_cells", occupied},
+                            {"free_cells", free_cells}};
+  manifest.extra["scans"] = stats.scans;
+  manifest.extra["rays"] = stats.rays;
+  WriteManifest(options.out, manifest);
+  return stats;
+}
+
+}  // namespace strata::rasterize
