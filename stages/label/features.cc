@@ -43,8 +43,25 @@ cv::Ptr<cv::ORB> MakeOrb(int features, int fast_threshold, int levels, double le
 // A pixel centre x in an image resized by `s` is at (x + 0.5) / s - 0.5 in the original.
 float Unscale(float v, double s) { return static_cast<float>((v + 0.5) / s - 0.5); }
 
-// Reads object.json: aliases and physical size.
-void ReadMetadata(const fs::path& path, objectdb::Object* object) {
+double SizeField(const Json& json, const char* key, const fs::path& path,
+                 const std::string& where) {
+  const double v = JsonNumber(json, key, path, where);
+  if (!std::isfinite(v) || v < 0.0 || v > 100.0) {
+    throw ErrorInFile(
+        path, where + "/" + key + " = " + std::to_string(v) + " is not a size in metres (0..100)");
+  }
+  return v;
+}
+
+// What object.json may say about an object.
+struct Metadata {
+  std::vector<std::string> images;  // reference image file names; empty = every image
+};
+
+// Reads object.json (formats/objectdb/README.md): name, aliases, physical size, images. Both
+// `size_m` spellings are accepted: {"width", "height", "depth"} of the imaged face, or the
+// world file's [x, y, z] box (strata-sim's export: the face is y wide and z high, x deep).
+Metadata ReadMetadata(const fs::path& path, objectdb::Object* object) {
   const Json json = ReadJsonFile(path);
   if (!json.is_object()) throw ErrorInFile(path, "expected a JSON object");
   const std::string format = JsonString(json, "format", path);
@@ -57,9 +74,19 @@ void ReadMetadata(const fs::path& path, objectdb::Object* object) {
         path, "version " + std::to_string(version) + " is not supported (this build reads 1)");
   }
   for (const auto& [key, value] : json.items()) {
-    if (key != "format" && key != "version" && key != "aliases" && key != "size_m") {
-      throw ErrorInFile(path,
-                        "unknown field /" + key + " (expected format, version, aliases, size_m)");
+    if (key != "format" && key != "version" && key != "name" && key != "aliases" &&
+        key != "size_m" && key != "images") {
+      throw ErrorInFile(path, "unknown field /" + key +
+                                  " (expected format, version, name, aliases, size_m, images)");
+    }
+  }
+  Metadata meta;
+  if (json.contains("name")) {
+    object->name = JsonString(json, "name", path);
+    if (object->name.empty() || object->name.size() > objectdb::kMaxNameLength ||
+        object->name.find_first_of("/\\\n") != std::string::npos) {
+      throw ErrorInFile(path, "/name must be 1.." + std::to_string(objectdb::kMaxNameLength) +
+                                  " bytes without '/', '\\' or newlines");
     }
   }
   if (json.contains("aliases")) {
@@ -72,25 +99,49 @@ void ReadMetadata(const fs::path& path, objectdb::Object* object) {
     }
   }
   if (json.contains("size_m")) {
-    const Json& size = JsonObject(json, "size_m", path);
-    const std::pair<const char*, double*> fields[] = {
-        {"width", &object->width_m}, {"height", &object->height_m}, {"depth", &object->depth_m}};
-    for (const auto& [key, value] : size.items()) {
-      if (key != "width" && key != "height" && key != "depth") {
-        throw ErrorInFile(path,
-                          "unknown field /size_m/" + key + " (expected width, height, depth)");
+    const Json& size = json["size_m"];
+    if (size.is_array()) {
+      if (size.size() != 3) throw ErrorInFile(path, "/size_m must hold 3 numbers [x, y, z]");
+      Json named = {{"x", size[0]}, {"y", size[1]}, {"z", size[2]}};
+      object->depth_m = SizeField(named, "x", path, "/size_m");
+      object->width_m = SizeField(named, "y", path, "/size_m");
+      object->height_m = SizeField(named, "z", path, "/size_m");
+    } else {
+      const Json& named = JsonObject(json, "size_m", path);
+      for (const auto& [key, value] : named.items()) {
+        if (key != "width" && key != "height" && key != "depth") {
+          throw ErrorInFile(path,
+                            "unknown field /size_m/" + key + " (expected width, height, depth)");
+        }
       }
-    }
-    for (const auto& [key, out] : fields) {
-      if (!size.contains(key)) continue;
-      const double v = JsonNumber(size, key, path, "/size_m");
-      if (!std::isfinite(v) || v < 0.0 || v > 100.0) {
-        throw ErrorInFile(path, std::string("/size_m/") + key + " = " + std::to_string(v) +
-                                    " is not a size in metres (0..100)");
-      }
-      *out = v;
+      if (named.contains("width")) object->width_m = SizeField(named, "width", path, "/size_m");
+      if (named.contains("height")) object->height_m = SizeField(named, "height", path, "/size_m");
+      if (named.contains("depth")) object->depth_m = SizeField(named, "depth", path, "/size_m");
     }
   }
+  if (json.contains("images")) {
+    const Json& images = JsonArray(json, "images", path);
+    for (size_t i = 0; i < images.size(); ++i) {
+      const std::string where = "/images/" + std::to_string(i);
+      const std::string image = JsonString(images[i], "path", path, where);
+      if (image.empty() || image.find_first_of("/\\") != std::string::npos || image[0] == '.') {
+        throw ErrorInFile(path, where + "/path must name a file inside the object's folder");
+      }
+      for (const auto& [key, value] : images[i].items()) {
+        if (key != "path" && key != "face" && key != "width_m" && key != "height_m") {
+          throw ErrorInFile(path, "unknown field " + where + "/" + key +
+                                      " (expected path, face, width_m, height_m)");
+        }
+      }
+      if (images[i].contains("width_m"))
+        object->width_m = SizeField(images[i], "width_m", path, where);
+      if (images[i].contains("height_m")) {
+        object->height_m = SizeField(images[i], "height_m", path, where);
+      }
+      meta.images.push_back(image);
+    }
+  }
+  return meta;
 }
 
 }  // namespace
@@ -206,7 +257,8 @@ objectdb::View ComputeView(const cv::Mat& image, const ReferenceFeatureOptions& 
   return view;
 }
 
-objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureOptions& options) {
+objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureOptions& options,
+                                 std::vector<fs::path>* inputs) {
   if (!fs::is_directory(folder)) throw ErrorInFile(folder, "not a folder of object folders");
   if (options.scales.empty()) throw UsageError("the reference pyramid needs at least one scale");
   objectdb::Database db;
@@ -219,6 +271,8 @@ objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureO
     if (name.empty() || name[0] == '.') continue;
     if (e.is_directory()) {
       object_dirs.push_back(e.path());
+    } else if (name == "manifest.json" || name == "README.md") {
+      continue;  // strata-sim's export lists its objects there; the folders are what counts
     } else {
       throw ErrorInFile(e.path(),
                         "unexpected file: an object database holds one folder per object");
@@ -234,11 +288,13 @@ objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureO
           dir, "object name longer than " + std::to_string(objectdb::kMaxNameLength) + " bytes");
     }
     std::vector<fs::path> images;
+    Metadata meta;
     for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
       const std::string name = e.path().filename().string();
       if (name.empty() || name[0] == '.') continue;
       if (name == kObjectMetadata) {
-        ReadMetadata(e.path(), &object);
+        meta = ReadMetadata(e.path(), &object);
+        if (inputs != nullptr) inputs->push_back(e.path());
       } else if (IsImageFile(e.path())) {
         images.push_back(e.path());
       } else {
@@ -248,9 +304,19 @@ objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureO
       }
     }
     std::sort(images.begin(), images.end());
+    if (!meta.images.empty()) {  // object.json lists the views: exactly those, in its order
+      images.clear();
+      for (const std::string& name : meta.images) {
+        if (!fs::is_regular_file(dir / name)) {
+          throw ErrorInFile(dir / kObjectMetadata, "lists image " + name + ", which is missing");
+        }
+        images.push_back(dir / name);
+      }
+    }
     if (images.empty()) throw ErrorInFile(dir, "object folder has no reference image");
     for (const fs::path& path : images) {
       const std::vector<uint8_t> bytes = ReadFileBytes(path, kMaxImageBytes);
+      if (inputs != nullptr) inputs->push_back(path);
       cv::Mat image;
       try {
         image = cv::imdecode(bytes, cv::IMREAD_COLOR);
@@ -267,6 +333,13 @@ objectdb::Database BuildDatabase(const fs::path& folder, const ReferenceFeatureO
       object.views.push_back(std::move(view));
     }
     db.objects.push_back(std::move(object));
+  }
+  std::sort(db.objects.begin(), db.objects.end(),
+            [](const objectdb::Object& a, const objectdb::Object& b) { return a.name < b.name; });
+  for (size_t i = 1; i < db.objects.size(); ++i) {
+    if (db.objects[i].name == db.objects[i - 1].name) {
+      throw ErrorInFile(folder, "two objects are named \"" + db.objects[i].name + "\"");
+    }
   }
   return db;
 }

@@ -35,8 +35,10 @@ objectdb::View ComputeView(const cv::Mat& image, const ReferenceFeatureOptions& 
 // Reads DB_FOLDER (a sub-folder per object, its images in file-name order, optional
 // object.json) and computes every view. Throws Error naming the file for unreadable images,
 // bad metadata, empty objects or a folder without objects.
+// `inputs` (if given) receives every file read, in reading order.
 objectdb::Database BuildDatabase(const std::filesystem::path& folder,
-                                 const ReferenceFeatureOptions& options);
+                                 const ReferenceFeatureOptions& options,
+                                 std::vector<std::filesystem::path>* inputs = nullptr);
 
 // Options of the scene (keyframe) features.
 struct SceneFeatureOptions {

@@ -1,0 +1,168 @@
+#include "stages/label/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+namespace strata::label {
+namespace {
+
+double Median(std::vector<double> v) {
+  const size_t n = v.size();
+  std::nth_element(v.begin(), v.begin() + n / 2, v.end());
+  double m = v[n / 2];
+  if (n % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + n / 2));
+  return m;
+}
+
+Eigen::Vector3d MedianPoint(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d m;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> v;
+    v.reserve(points.size());
+    for (const Eigen::Vector3d& p : points) v.push_back(p[axis]);
+    m[axis] = Median(std::move(v));
+  }
+  return m;
+}
+
+}  // namespace
+
+std::optional<Centroid> ObjectCentroid(const cv::Mat& depth, const Intrinsics& k,
+                                       const std::array<cv::Point2f, 4>& outline,
+                                       double object_depth_m, const CentroidOptions& options,
+                                       std::string* why_not) {
+  auto reject = [&](const std::string& reason) -> std::optional<Centroid> {
+    if (why_not != nullptr) *why_not = reason;
+    return std::nullopt;
+  };
+  if (depth.type() != CV_16UC1) return reject("depth image is not 16-bit");
+  cv::Point2f centre(0, 0);
+  for (const cv::Point2f& p : outline) centre += 0.25f * p;
+  std::vector<cv::Point> polygon;
+  for (const cv::Point2f& p : outline) {
+    const cv::Point2f q = centre + static_cast<float>(options.shrink) * (p - centre);
+    polygon.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+  }
+  cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
+  cv::fillConvexPoly(mask, polygon, cv::Scalar(255));
+  std::vector<cv::Point> pixels;
+  std::vector<double> z;
+  int area = 0;
+  for (int v = 0; v < depth.rows; ++v) {
+    const uint8_t* m = mask.ptr<uint8_t>(v);
+    const uint16_t* d = depth.ptr<uint16_t>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      if (!m[u]) continue;
+      ++area;
+      if (d[u] == 0) continue;
+      const double zm = d[u] / k.depth_scale;
+      if (k.depth_max_m > 0 && zm > k.depth_max_m) continue;
+      pixels.emplace_back(u, v);
+      z.push_back(zm);
+    }
+  }
+  if (static_cast<int>(z.size()) < options.min_pixels) {
+    return reject(std::to_string(z.size()) + " depth pixels inside the outline");
+  }
+  // The surface's depths: a band around the median, robust sigma from the MAD.
+  const double median = Median(z);
+  std::vector<double> deviation(z.size());
+  for (size_t i = 0; i < z.size(); ++i) deviation[i] = std::abs(z[i] - median);
+  const double band = std::max(options.min_band_m, 3.0 * 1.4826 * Median(deviation));
+  std::vector<Eigen::Vector3d> points;
+  for (size_t i = 0; i < z.size(); ++i) {
+    if (std::abs(z[i] - median) > band) continue;
+    points.emplace_back((pixels[i].x - k.cx) * z[i] / k.fx, (pixels[i].y - k.cy) * z[i] / k.fy,
+                        z[i]);
+  }
+  if (static_cast<int>(points.size()) < options.min_pixels ||
+      points.size() < options.min_valid_fraction * area) {
+    return reject(std::to_string(points.size()) + " of " + std::to_string(area) +
+                  " outline pixels have a depth on the surface");
+  }
+  Centroid c;
+  c.pixels = static_cast<int>(points.size());
+  c.median_depth_m = median;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) cov += (p - mean) * (p - mean).transpose();
+  cov /= static_cast<double>(points.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d normal = eig.eigenvectors().col(0);
+  if (normal.dot(-mean) < 0) normal = -normal;  // towards the camera
+  c.face_camera = mean;
+  c.normal_camera = normal;
+  c.plane_rms_m = std::sqrt(std::max(eig.eigenvalues()[0], 0.0));
+  c.object_camera = mean - 0.5 * object_depth_m * normal;
+  return c;
+}
+
+std::vector<FusedObject> FuseObservations(const std::vector<Observation>& observations,
+                                          const FusionOptions& options) {
+  std::map<int, std::vector<Observation>> by_object;
+  for (const Observation& o : observations) by_object[o.object].push_back(o);
+  std::vector<FusedObject> out;
+  for (auto& [object, list] : by_object) {
+    // A canonical order: the best-supported observations first, then by keyframe and position.
+    std::sort(list.begin(), list.end(), [](const Observation& a, const Observation& b) {
+      return std::make_tuple(-a.inliers, a.keyframe, a.position.x(), a.position.y(),
+                             a.position.z()) < std::make_tuple(-b.inliers, b.keyframe,
+                                                               b.position.x(), b.position.y(),
+                                                               b.position.z());
+    });
+    // Each observation seeds a candidate cluster: everything within the radius of it, then
+    // the centre moved to the members' median and the members re-collected (twice). The
+    // candidate with most members wins (ties: the earlier seed in the canonical order).
+    std::vector<int> best_members;
+    Eigen::Vector3d best_centre = Eigen::Vector3d::Zero();
+    for (const Observation& seed : list) {
+      Eigen::Vector3d centre = seed.position;
+      std::vector<int> members;
+      for (int round = 0; round < 3; ++round) {
+        members.clear();
+        std::vector<Eigen::Vector3d> points;
+        for (size_t i = 0; i < list.size(); ++i) {
+          if ((list[i].position - centre).norm() <= options.radius_m) {
+            members.push_back(static_cast<int>(i));
+            points.push_back(list[i].position);
+          }
+        }
+        if (points.empty()) break;
+        centre = MedianPoint(points);
+      }
+      if (members.size() > best_members.size()) {
+        best_members = members;
+        best_centre = centre;
+      }
+    }
+    if (static_cast<int>(best_members.size()) < options.min_observations) continue;
+    FusedObject f;
+    f.object = object;
+    f.observations = static_cast<int>(best_members.size());
+    f.dropped = static_cast<int>(list.size() - best_members.size());
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const int i : best_members) mean += list[i].position;
+    mean /= static_cast<double>(best_members.size());
+    double sq = 0.0;
+    for (const int i : best_members) {
+      sq += (list[i].position - mean).squaredNorm();
+      f.keyframes.push_back(list[i].keyframe);
+    }
+    f.position = mean;
+    f.spread_m = std::sqrt(sq / best_members.size());
+    std::sort(f.keyframes.begin(), f.keyframes.end());
+    f.keyframes.erase(std::unique(f.keyframes.begin(), f.keyframes.end()), f.keyframes.end());
+    (void)best_centre;
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+}  // namespace strata::label

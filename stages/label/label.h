@@ -1,0 +1,65 @@
+#pragma once
+// strata-label: semantic markers. Every RGB-D keyframe of a log is searched for every object of
+// the database (stages/label/detector.h); a detection's centroid comes from the depth inside its
+// outline, goes to the map frame through the optimised trajectory, and the detections of an
+// object over all keyframes are fused into one marker (stages/label/geometry.h).
+//
+//   strata-label build-db DB_FOLDER --out DIR         object database -> DIR/objects.odb
+//   strata-label LOG_DIR TRAJECTORY.tum --db DIR [--grid grid.yaml] --out DIR
+//                                                     -> DIR/markers.json, detections.json
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "stages/label/detector.h"
+#include "stages/label/features.h"
+#include "stages/label/geometry.h"
+
+namespace strata::label {
+
+inline constexpr const char* kTool = "strata-label";
+inline constexpr const char* kFormat = "strata.labels";  // the output folder's manifest
+inline constexpr int kLabelsVersion = 1;
+inline constexpr const char* kDetectionsFormat = "strata.label_detections";
+
+struct BuildDbOptions {
+  std::filesystem::path folder;  // a sub-folder per object (formats/objectdb/README.md)
+  std::filesystem::path out;     // output folder: objects.odb, then manifest.json
+  ReferenceFeatureOptions features;
+};
+
+// Builds the feature file and its manifest; returns the database written.
+objectdb::Database RunBuildDb(const BuildDbOptions& options);
+
+// Reads a built database: a folder with manifest.json (strata.objectdb) or an objects.odb file.
+objectdb::Database LoadDatabase(const std::filesystem::path& dir_or_file);
+
+struct Options {
+  std::filesystem::path log;         // input log folder (formats/log) with RGB-D frames
+  std::filesystem::path trajectory;  // optimised map_from_base (TUM), e.g. strata-optimize's
+  std::filesystem::path db;          // built object database (strata-label build-db)
+  std::filesystem::path grid;        // optional occupancy grid YAML: adds grid pixels
+  std::filesystem::path out;         // output folder; its manifest is written last
+  int every_n = 1;                   // search every N-th RGB-D frame
+  double max_pose_gap_s = 0.5;       // frames farther than this from a trajectory pose: skipped
+  int threads = 0;                   // worker threads (0 = all cores); output never depends on it
+  DetectorOptions detector;
+  CentroidOptions centroid;
+  FusionOptions fusion;
+  // A detection's outline measured on its depth plane must match the object's known face size
+  // (object.json) within this factor; 0 disables the check.
+  double max_size_ratio = 1.5;
+  bool progress = true;  // progress lines on stderr
+};
+
+struct Summary {
+  int frames = 0;      // frames searched
+  int skipped = 0;     // frames without a pose
+  int detections = 0;  // accepted detections (with a centroid)
+  int markers = 0;
+};
+
+Summary Run(const Options& options);
+
+}  // namespace strata::label

@@ -1,0 +1,89 @@
+// strata-label: the object database and semantic markers (stages/label/label.h).
+#include <cstring>
+#include <iostream>
+#include <vector>
+
+#include "common/cli.h"
+#include "stages/label/label.h"
+
+namespace {
+
+void AddReferenceOptions(CLI::App& app, strata::label::ReferenceFeatureOptions* f) {
+  app.add_option("--scales", f->scales, "Reference image pyramid: resize factors")->delimiter(',');
+  app.add_option("--tilts", f->tilts, "Affine-simulated tilts of the reference (1 = none)")
+      ->delimiter(',');
+  app.add_option("--tilt-angles", f->tilt_angles, "Directions per tilt over 180 degrees");
+  app.add_option("--features-per-level", f->features_per_level, "ORB keypoints per level");
+  app.add_option("--fast-threshold", f->fast_threshold, "ORB FAST threshold of the reference");
+}
+
+int BuildDb(int argc, char** argv) {
+  strata::cli::Tool tool("strata-label build-db",
+                         "Turns an object folder (a sub-folder per object with reference images "
+                         "and optional object.json) into the ORB feature file objects.odb.");
+  strata::label::BuildDbOptions o;
+  tool.app().add_option("folder", o.folder, "Object database folder")->required();
+  tool.AddOutOption(&o.out);
+  AddReferenceOptions(tool.app(), &o.features);
+  return tool.Run(argc, argv, [&] {
+    const strata::objectdb::Database db = strata::label::RunBuildDb(o);
+    size_t keypoints = 0;
+    for (const auto& object : db.objects) {
+      for (const auto& view : object.views) keypoints += view.keypoints.size();
+    }
+    std::cerr << "strata-label build-db: " << db.objects.size() << " objects, " << keypoints
+              << " keypoints\n";
+  });
+}
+
+int Detect(int argc, char** argv) {
+  strata::cli::Tool tool("strata-label",
+                         "Semantic markers: finds the database's objects in the RGB-D keyframes "
+                         "of a log and fuses them into markers.json (map frame). "
+                         "`strata-label build-db --help` builds the database.");
+  strata::label::Options o;
+  auto& app = tool.app();
+  auto& d = o.detector;
+  app.add_option("log", o.log, "Input log folder (strata.log) with RGB-D frames")->required();
+  app.add_option("trajectory", o.trajectory, "Optimised map_from_base trajectory (TUM)")
+      ->required();
+  app.add_option("--db", o.db, "Built object database (strata-label build-db)")->required();
+  app.add_option("--grid", o.grid, "Occupancy grid YAML: adds each marker's grid pixel");
+  tool.AddOutOption(&o.out);
+  tool.AddThreadsOption(&o.threads);
+  app.add_option("--every-n", o.every_n, "Search every N-th RGB-D frame");
+  app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
+                 "Frames farther than this from a trajectory pose are skipped, seconds");
+  app.add_option("--scene-features", d.scene.features, "ORB keypoints per keyframe");
+  app.add_option("--scene-upsample", d.scene.upsample,
+                 "Resize factor of the keyframe before ORB (2 helps small objects)");
+  app.add_option("--scene-fast-threshold", d.scene.fast_threshold, "FAST threshold of keyframes");
+  app.add_option("--ratio", d.ratio, "Lowe ratio test");
+  app.add_option("--min-inliers", d.min_inliers, "Homography inliers needed for a detection");
+  app.add_option("--ransac-threshold-px", d.ransac_threshold_px, "RANSAC threshold, pixels");
+  app.add_option("--min-inlier-spread", d.min_inlier_spread,
+                 "Inliers' hull must cover this fraction of the object");
+  app.add_option("--fusion-radius-m", o.fusion.radius_m,
+                 "Detections within this distance are one object, metres");
+  app.add_option("--min-observations", o.fusion.min_observations,
+                 "Detections needed to make a marker");
+  app.add_option("--max-size-ratio", o.max_size_ratio,
+                 "Measured face size vs object.json size, factor (0 = no check)");
+  return tool.Run(argc, argv, [&] {
+    const strata::label::Summary s = strata::label::Run(o);
+    std::cerr << "strata-label: " << s.frames << " keyframes searched (" << s.skipped
+              << " without a pose), " << s.detections << " detections, " << s.markers
+              << " markers\n";
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::strcmp(argv[1], "build-db") == 0) {
+    std::vector<char*> args(argv, argv + argc);
+    args.erase(args.begin() + 1);
+    return BuildDb(argc - 1, args.data());
+  }
+  return Detect(argc, argv);
+}
