@@ -1,0 +1,390 @@
+#include "core/posegraph_solver/solver.h"
+
+#include <ceres/ceres.h>
+#include <ceres/product_manifold.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "common/error.h"
+#include "core/posegraph_solver/chordal.h"
+#include "core/posegraph_solver/costs.h"
+
+namespace strata::pgo {
+
+using posegraph::Edge;
+using posegraph::Graph;
+
+Objective ParseObjective(const std::string& name) {
+  if (name == "chi2") return Objective::kChi2;
+  if (name == "sesync") return Objective::kSeSync;
+  throw UsageError("unknown objective '" + name + "' (expected chi2 or sesync)");
+}
+Robust ParseRobust(const std::string& name) {
+  if (name == "none") return Robust::kNone;
+  if (name == "huber") return Robust::kHuber;
+  if (name == "cauchy") return Robust::kCauchy;
+  if (name == "dcs") return Robust::kDcs;
+  throw UsageError("unknown robust loss '" + name + "' (expected none, huber, cauchy or dcs)");
+}
+Initialization ParseInitialization(const std::string& name) {
+  if (name == "chordal") return Initialization::kChordal;
+  if (name == "tree") return Initialization::kSpanningTree;
+  if (name == "none") return Initialization::kNone;
+  throw UsageError("unknown initialisation '" + name + "' (expected chordal, tree or none)");
+}
+const char* Name(Objective o) { return o == Objective::kChi2 ? "chi2" : "sesync"; }
+const char* Name(Robust r) {
+  switch (r) {
+    case Robust::kNone:
+      return "none";
+    case Robust::kHuber:
+      return "huber";
+    case Robust::kCauchy:
+      return "cauchy";
+    case Robust::kDcs:
+      return "dcs";
+  }
+  return "none";
+}
+const char* Name(Initialization i) {
+  switch (i) {
+    case Initialization::kChordal:
+      return "chordal";
+    case Initialization::kSpanningTree:
+      return "tree";
+    case Initialization::kNone:
+      return "none";
+  }
+  return "none";
+}
+
+namespace {
+
+template <typename T>
+T WrapAngle(const T& a) {
+  const T two_pi = T(2.0 * M_PI);
+  return a - two_pi * ceres::floor((a + T(M_PI)) / two_pi);
+}
+
+// ---- SE(2) ----------------------------------------------------------------------------------
+// Parameters per node: (x, y, θ).
+
+// g2o EdgeSE2: e = (Z⁻¹ · (A⁻¹ · B)) as (x, y, wrap θ); residual U e with Uᵀ U = Ω.
+struct Se2Chi2 {
+  Se2Chi2(const Pose2& z, const Eigen::Matrix3d& u)
+      : z_(z), u_(u), cz_(std::cos(z.yaw)), sz_(std::sin(z.yaw)) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T ca = ceres::cos(a[2]), sa = ceres::sin(a[2]);
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    const T lx = ca * dx + sa * dy - T(z_.x), ly = -sa * dx + ca * dy - T(z_.y);
+    Eigen::Matrix<T, 3, 1> e(T(cz_) * lx + T(sz_) * ly, T(-sz_) * lx + T(cz_) * ly,
+                             WrapAngle(b[2] - a[2] - T(z_.yaw)));
+    Eigen::Map<Eigen::Matrix<T, 3, 1>> out(r);
+    out = u_.cast<T>() * e;
+    return true;
+  }
+  Pose2 z_;
+  Eigen::Matrix3d u_;
+  double cz_, sz_;
+};
+
+// SE-Sync: √(2κ)(first column of R_b − R_a R̃) and √τ (t_b − t_a − R_a t̃); the squared norm is
+// κ‖R_b − R_a R̃‖²_F + τ‖…‖² because a rotation's two columns have equal norm differences.
+struct Se2SeSync {
+  Se2SeSync(const Pose2& z, const IsotropicWeights& w)
+      : z_(z), sk_(std::sqrt(2.0 * w.kappa)), st_(std::sqrt(w.tau)) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T az = a[2] + T(z_.yaw);
+    r[0] = T(sk_) * (ceres::cos(b[2]) - ceres::cos(az));
+    r[1] = T(sk_) * (ceres::sin(b[2]) - ceres::sin(az));
+    const T ca = ceres::cos(a[2]), sa = ceres::sin(a[2]);
+    r[2] = T(st_) * (b[0] - a[0] - (ca * T(z_.x) - sa * T(z_.y)));
+    r[3] = T(st_) * (b[1] - a[1] - (sa * T(z_.x) + ca * T(z_.y)));
+    return true;
+  }
+  Pose2 z_;
+  double sk_, st_;
+};
+
+// ---- SE(3) ----------------------------------------------------------------------------------
+// Parameters per node: (tx, ty, tz, qx, qy, qz, qw) on ℝ³ × S³ (EigenQuaternionManifold).
+
+// g2o EdgeSE3: e = (t, vec(q)) of Z⁻¹ · (A⁻¹ · B), q with w ≥ 0; residual U e.
+struct Se3Chi2 {
+  Se3Chi2(const Eigen::Isometry3d& z, const Eigen::Matrix<double, 6, 6>& u)
+      : qz_inv_(Eigen::Quaterniond(z.linear()).conjugate()), tz_(z.translation()), u_(u) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using Q = Eigen::Quaternion<T>;
+    using V = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Map<const V> ta(a), tb(b);
+    const Eigen::Map<const Q> qa(a + 3), qb(b + 3);
+    const Q qa_inv = qa.conjugate();
+    const Q qzi = qz_inv_.cast<T>();
+    Q qd = qzi * (qa_inv * qb);
+    const V td = qzi * (qa_inv * (tb - ta) - tz_.cast<T>());
+    Eigen::Matrix<T, 6, 1> e;
+    e.template head<3>() = td;
+    if (qd.w() < T(0)) {
+      e.template tail<3>() = -qd.vec();
+    } else {
+      e.template tail<3>() = qd.vec();
+    }
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> out(r);
+    out = u_.cast<T>() * e;
+    return true;
+  }
+  Eigen::Quaterniond qz_inv_;
+  Eigen::Vector3d tz_;
+  Eigen::Matrix<double, 6, 6> u_;
+};
+
+// SE-Sync: √κ vec(R_b − R_a R̃) (9) and √τ (t_b − t_a − R_a t̃) (3).
+struct Se3SeSync {
+  Se3SeSync(const Eigen::Isometry3d& z, const IsotropicWeights& w)
+      : rz_(z.linear()), tz_(z.translation()), sk_(std::sqrt(w.kappa)), st_(std::sqrt(w.tau)) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using Q = Eigen::Quaternion<T>;
+    using V = Eigen::Matrix<T, 3, 1>;
+    using M = Eigen::Matrix<T, 3, 3>;
+    const Eigen::Map<const V> ta(a), tb(b);
+    const Eigen::Map<const Q> qa(a + 3), qb(b + 3);
+    const M ra = qa.toRotationMatrix();
+    const M rb = qb.toRotationMatrix();
+    const M dr = rb - ra * rz_.cast<T>();
+    for (int c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) r[3 * c + k] = T(sk_) * dr(k, c);
+    }
+    const V dt = tb - ta - ra * tz_.cast<T>();
+    for (int k = 0; k < 3; ++k) r[9 + k] = T(st_) * dt(k);
+    return true;
+  }
+  Eigen::Matrix3d rz_;
+  Eigen::Vector3d tz_;
+  double sk_, st_;
+};
+
+// Dynamic covariance scaling (Agarwal et al. 2013) as a loss on s = ‖r‖²: the robust weight
+// ρ'(s) = min(1, 2Φ/(Φ+s))² is DCS's scale squared; ρ(s) = s for s ≤ Φ, Φ(3s − Φ)/(s + Φ) beyond.
+class DcsLoss final : public ceres::LossFunction {
+ public:
+  explicit DcsLoss(double phi) : phi_(phi) {}
+  void Evaluate(double s, double rho[3]) const override {
+    if (s <= phi_) {
+      rho[0] = s;
+      rho[1] = 1.0;
+      rho[2] = 0.0;
+      return;
+    }
+    const double d = s + phi_;
+    rho[0] = phi_ * (3.0 * s - phi_) / d;
+    rho[1] = 4.0 * phi_ * phi_ / (d * d);
+    rho[2] = -8.0 * phi_ * phi_ / (d * d * d);
+  }
+
+ private:
+  double phi_;
+};
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(Robust robust, double scale) {
+  switch (robust) {
+    case Robust::kNone:
+      return nullptr;
+    case Robust::kHuber:
+      return std::make_unique<ceres::HuberLoss>(scale);
+    case Robust::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(scale);
+    case Robust::kDcs:
+      return std::make_unique<DcsLoss>(scale);
+  }
+  return nullptr;
+}
+
+class ProgressCallback final : public ceres::IterationCallback {
+ public:
+  explicit ProgressCallback(Progress* progress) : progress_(progress) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (progress_ != nullptr) progress_->Update(static_cast<size_t>(summary.iteration));
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  Progress* progress_;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+double ObjectiveValue(const Graph& g, Objective o, const std::vector<bool>& mask) {
+  return o == Objective::kChi2 ? Chi2(g, mask) : SeSyncObjective(g, mask);
+}
+
+}  // namespace
+
+LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
+                       const std::vector<bool>& edge_mask, const SolveOptions& options,
+                       Progress* progress) {
+  const size_t n = graph.nodes.size();
+  const bool se2 = graph.is_se2();
+  const int block = se2 ? 3 : 7;
+  std::vector<double> params(n * block);
+  for (size_t i = 0; i < n; ++i) {
+    double* p = &params[i * block];
+    if (se2) {
+      p[0] = graph.nodes[i].pose2.x;
+      p[1] = graph.nodes[i].pose2.y;
+      p[2] = graph.nodes[i].pose2.yaw;
+    } else {
+      const Eigen::Quaterniond q(graph.nodes[i].pose3.linear());
+      for (int k = 0; k < 3; ++k) p[k] = graph.nodes[i].pose3.translation()(k);
+      p[3] = q.x();
+      p[4] = q.y();
+      p[5] = q.z();
+      p[6] = q.w();
+    }
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  const std::unique_ptr<ceres::LossFunction> loss = MakeLoss(robust, robust_scale);
+  ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::EigenQuaternionManifold> se3_manifold;
+  const auto ends = EdgeEndpoints(graph);
+  for (size_t k = 0; k < graph.edges.size(); ++k) {
+    if (!edge_mask.empty() && !edge_mask[k]) continue;
+    const Edge& e = graph.edges[k];
+    double* a = &params[ends[k].first * block];
+    double* b = &params[ends[k].second * block];
+    ceres::LossFunction* edge_loss = e.switchable ? loss.get() : nullptr;
+    ceres::CostFunction* cost = nullptr;
+    if (se2) {
+      if (objective == Objective::kChi2) {
+        const Eigen::Matrix3d u = SqrtInformation(e, graph.dimension);
+        cost = new ceres::AutoDiffCostFunction<Se2Chi2, 3, 3, 3>(new Se2Chi2(e.measurement2, u));
+      } else {
+        cost = new ceres::AutoDiffCostFunction<Se2SeSync, 4, 3, 3>(
+            new Se2SeSync(e.measurement2, SeSyncWeights(e, graph.dimension)));
+      }
+    } else {
+      if (objective == Objective::kChi2) {
+        const Eigen::Matrix<double, 6, 6> u = SqrtInformation(e, graph.dimension);
+        cost = new ceres::AutoDiffCostFunction<Se3Chi2, 6, 7, 7>(new Se3Chi2(e.measurement3, u));
+      } else {
+        cost = new ceres::AutoDiffCostFunction<Se3SeSync, 12, 7, 7>(
+            new Se3SeSync(e.measurement3, SeSyncWeights(e, graph.dimension)));
+      }
+    }
+    problem.AddResidualBlock(cost, edge_loss, a, b);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    double* p = &params[i * block];
+    if (!problem.HasParameterBlock(p)) continue;
+    if (!se2) problem.SetManifold(p, &se3_manifold);
+  }
+  if (problem.HasParameterBlock(&params[0])) problem.SetParameterBlockConstant(&params[0]);
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.num_threads = std::max(1, options.threads);
+  solver_options.logging_type = ceres::SILENT;
+  ProgressCallback callback(progress);
+  solver_options.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE || !std::isfinite(summary.final_cost)) {
+    throw Error("pose-graph solve failed: " + summary.message);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const double* p = &params[i * block];
+    if (se2) {
+      graph.nodes[i].pose2 = {p[0], p[1], NormalizeAngle(p[2])};
+    } else {
+      Eigen::Quaterniond q(p[6], p[3], p[4], p[5]);
+      graph.nodes[i].pose3.linear() = q.normalized().toRotationMatrix();
+      graph.nodes[i].pose3.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+  }
+  LocalResult result;
+  result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  result.termination = summary.message;
+  result.full_report = summary.FullReport();
+  return result;
+}
+
+SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress) {
+  SolveReport report;
+  if (graph.nodes.empty()) throw Error("pose graph has no nodes");
+  std::vector<bool> mask;  // all edges
+  auto initialise = [&](Initialization init, const std::vector<bool>& m) {
+    const auto start = std::chrono::steady_clock::now();
+    if (init == Initialization::kChordal) ChordalInitialize(graph, m);
+    if (init == Initialization::kSpanningTree) posegraph::InitializeBySpanningTree(graph);
+    report.init_seconds += Seconds(start);
+  };
+  if (options.robust == Robust::kNone) {
+    initialise(options.initialization, mask);
+    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
+    const auto start = std::chrono::steady_clock::now();
+    const LocalResult r =
+        SolveLocal(graph, options.objective, Robust::kNone, 1.0, mask, options, &progress);
+    report.solve_seconds += Seconds(start);
+    report.iterations = r.iterations;
+    report.converged = r.converged;
+    report.termination = r.termination;
+  } else {
+    // Round 1: odometry start (a chordal start would be bent by the false loops), robust loss.
+    if (options.initialization != Initialization::kNone)
+      initialise(Initialization::kSpanningTree, mask);
+    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
+    auto start = std::chrono::steady_clock::now();
+    LocalResult r = SolveLocal(graph, options.objective, options.robust, options.robust_scale, mask,
+                               options, &progress);
+    report.iterations += r.iterations;
+    // Set aside switchable edges whose robust weight ρ'(s) fell below 1/4.
+    const std::unique_ptr<ceres::LossFunction> loss =
+        MakeLoss(options.robust, options.robust_scale);
+    const auto ends = EdgeEndpoints(graph);
+    mask.assign(graph.edges.size(), true);
+    for (size_t k = 0; k < graph.edges.size(); ++k) {
+      const Edge& e = graph.edges[k];
+      if (!e.switchable) continue;
+      const auto& a = graph.nodes[ends[k].first];
+      const auto& b = graph.nodes[ends[k].second];
+      const double s = options.objective == Objective::kChi2 ? EdgeChi2(graph, e, a, b)
+                                                             : EdgeSeSync(graph, e, a, b);
+      double rho[3];
+      loss->Evaluate(s, rho);
+      if (rho[1] < 0.25) {
+        mask[k] = false;
+        ++report.outliers;
+      }
+    }
+    report.solve_seconds += Seconds(start);
+    // Round 2: global initialisation on the kept edges, robust loss again on all edges.
+    if (options.initialization == Initialization::kChordal)
+      initialise(Initialization::kChordal, mask);
+    start = std::chrono::steady_clock::now();
+    r = SolveLocal(graph, options.objective, options.robust, options.robust_scale, {}, options,
+                   &progress);
+    report.solve_seconds += Seconds(start);
+    report.iterations += r.iterations;
+    report.converged = r.converged;
+    report.termination = r.termination;
+  }
+  report.chi2 = Chi2(graph);
+  report.sesync = SeSyncObjective(graph);
+  report.final_objective = options.objective == Objective::kChi2 ? report.chi2 : report.sesync;
+  return report;
+}
+
+}  // namespace strata::pgo

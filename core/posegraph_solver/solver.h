@@ -1,0 +1,72 @@
+#pragma once
+// Pose-graph optimisation with Ceres, SE(2) and SE(3), for two objectives (costs.h): the g2o χ²
+// (maximum likelihood) and SE-Sync's isotropic chordal objective F. A global initialisation
+// (chordal relaxation, chordal.h) makes the local solver reach the global optimum on the standard
+// benchmarks from any odometry; a robust mode survives false loop closures.
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "formats/posegraph/posegraph.h"
+
+namespace strata::pgo {
+
+enum class Objective { kChi2, kSeSync };
+enum class Robust { kNone, kHuber, kCauchy, kDcs };
+enum class Initialization { kChordal, kSpanningTree, kNone };
+
+// Parses "chi2"|"sesync", "none"|"huber"|"cauchy"|"dcs", "chordal"|"tree"|"none"; UsageError
+// otherwise.
+Objective ParseObjective(const std::string& name);
+Robust ParseRobust(const std::string& name);
+Initialization ParseInitialization(const std::string& name);
+const char* Name(Objective objective);
+const char* Name(Robust robust);
+const char* Name(Initialization initialization);
+
+struct SolveOptions {
+  Objective objective = Objective::kChi2;                    // what is minimised
+  Initialization initialization = Initialization::kChordal;  // start of the local solver
+  // Robust loss on switchable edges (loop closures); odometry-like edges stay quadratic. With a
+  // robust loss the solve runs in two rounds: from the spanning tree (odometry) start with the
+  // loss, then edges whose robust weight fell below 1/4 are set aside as outliers, the
+  // initialisation is redone on the remaining edges and the loss is applied again.
+  Robust robust = Robust::kNone;
+  double robust_scale = 1.0;  // Huber/Cauchy: residual norm (√χ²) scale; DCS: Φ in χ² units
+  int max_iterations = 100;   // Levenberg-Marquardt iteration cap per round
+  // Relative cost decrease that ends a solve. Near the optimum LM converges linearly on F
+  // (rate ≈ 0.7 on sphere2500), so the gap left is a few times this: far below 0.1 %.
+  double function_tolerance = 1e-6;
+  int threads = 1;  // Jacobian evaluation threads; results do not depend on it
+};
+
+struct SolveReport {
+  double initial_objective = 0.0;  // the chosen objective at the start of the local solve
+  double final_objective = 0.0;    // … at the end (χ² or F, the full sum, no factor ½)
+  double chi2 = 0.0;               // g2o χ² of the solution
+  double sesync = 0.0;             // SE-Sync F of the solution
+  int iterations = 0;              // Levenberg-Marquardt iterations, all rounds
+  double init_seconds = 0.0;       // wall time of the initialisation
+  double solve_seconds = 0.0;      // wall time of the local solves
+  int outliers = 0;                // edges set aside by the robust mode
+  bool converged = false;          // Ceres reported convergence in the last round
+  std::string termination;         // Ceres' message for the last round
+};
+
+// Optimises the node poses of `graph` in place. The first node is held fixed. Throws Error when
+// the graph is not connected or the solver fails numerically.
+SolveReport Solve(posegraph::Graph& graph, const SolveOptions& options, Progress& progress);
+
+// One local Levenberg-Marquardt solve of `objective` over the edges in `edge_mask` (all when
+// empty) from the current poses, with `robust` on switchable edges. Returns Ceres' iterations.
+struct LocalResult {
+  int iterations = 0;
+  bool converged = false;
+  std::string termination;
+  std::string full_report;  // Ceres' FullReport()
+};
+LocalResult SolveLocal(posegraph::Graph& graph, Objective objective, Robust robust,
+                       double robust_scale, const std::vector<bool>& edge_mask,
+                       const SolveOptions& options, Progress* progress);
+
+}  // namespace strata::pgo

@@ -1,0 +1,144 @@
+#include "stages/optimize/optimize.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "core/posegraph_solver/costs.h"
+#include "formats/trajectory/tum.h"
+#include "tests/support/testing.h"
+
+namespace strata::optimize {
+namespace {
+namespace fs = std::filesystem;
+
+std::string RunTool(const std::string& args) {
+  const auto r = testing::RunCommand(testing::ToolPath("optimize").string() + " " + args);
+  return std::to_string(r.exit_code) + "\n" + r.output;
+}
+
+TEST(OptimizeTool, IntelChi2ReachesTheOptimumAndWritesEveryFile) {
+  STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
+  const fs::path out = testing::ScratchDir() / "out";
+  const auto r = testing::RunCommand(testing::ToolPath("optimize").string() + " " + intel.string() +
+                                     " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const posegraph::Graph g2o = posegraph::ReadG2oFile(out / "graph.g2o");
+  const posegraph::Graph input = posegraph::ReadG2oFile(intel);
+  ASSERT_EQ(g2o.nodes.size(), input.nodes.size());
+  for (size_t i = 0; i < g2o.nodes.size(); ++i) ASSERT_EQ(g2o.nodes[i].id, input.nodes[i].id);
+  // The χ² optimum of intel.g2o is 45.00 (F there is about 54.5, not F* = 52.35).
+  const double chi2 = pgo::Chi2(g2o);
+  EXPECT_NEAR(chi2, 45.00, 0.045);
+  EXPECT_GT(pgo::SeSyncObjective(g2o), 54.0);
+  // Our folder reads back to the same graph, and solve.json agrees.
+  const posegraph::Graph ours = posegraph::ReadAnyGraph(out);
+  EXPECT_EQ(posegraph::EncodeGraph(ours),
+            posegraph::EncodeGraph(posegraph::ReadG2oFile(out / "graph.g2o")));
+  const Json report = ReadJsonFile(out / "solve.json");
+  EXPECT_EQ(report["format"], "strata.optimize_report");
+  EXPECT_NEAR(report["chi2"].get<double>(), chi2, 1e-9 * chi2);
+  EXPECT_GT(report["input_chi2"].get<double>(), 10 * chi2);  // the file's own poses are far off
+  const Json manifest = ReadJsonFile(out / "manifest.json");
+  EXPECT_EQ(manifest["format"], "strata.posegraph");
+  EXPECT_EQ(manifest["options"]["objective"], "chi2");
+  EXPECT_FALSE(fs::exists(out / "trajectory.tum"));  // g2o has no stamps
+
+  // Deterministic, for any thread count.
+  const fs::path again = out.parent_path() / "again";
+  const auto r2 = testing::RunCommand(testing::ToolPath("optimize").string() + " " +
+                                      intel.string() + " --threads 2 --out " + again.string());
+  ASSERT_EQ(r2.exit_code, 0) << r2.output;
+  for (const char* f : {"graph.g2o", "graph.pgr", "solve.json", "manifest.json"}) {
+    EXPECT_EQ(ReadFileText(out / f), ReadFileText(again / f)) << f;
+  }
+}
+
+TEST(OptimizeTool, CsailWithoutVerticesReachesTheSeSyncOptimum) {
+  STRATA_DATA_OR_SKIP(csail, "posegraphs/sesync/CSAIL.g2o");
+  const fs::path out = testing::ScratchDir();
+  const auto r = testing::RunCommand(testing::ToolPath("optimize").string() + " " + csail.string() +
+                                     " --objective sesync --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const posegraph::Graph g = posegraph::ReadG2oFile(out / "graph.g2o");
+  EXPECT_EQ(g.nodes.size(), 1045u);
+  EXPECT_NEAR(pgo::SeSyncObjective(g), 31.70, 31.70 * 1e-3);  // SE-Sync certified f*
+}
+
+// A start far from the truth (every pose scrambled) must not matter: the chordal
+// initialisation ignores the input poses.
+TEST(Optimize, PoorStartReachesTheSameOptimum) {
+  STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
+  posegraph::Graph g = posegraph::ReadG2oFile(intel);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-50.0, 50.0), a(-3.14, 3.14);
+  for (size_t i = 1; i < g.nodes.size(); ++i) g.nodes[i].pose2 = {u(rng), u(rng), a(rng)};
+  const fs::path dir = testing::ScratchDir();
+  posegraph::WriteGraphFolder(dir / "scrambled", g, Manifest{});
+  Options o;
+  o.graph = dir / "scrambled";
+  o.out = dir / "out";
+  Progress p = Progress::Silent();
+  const Result r = optimize::Run(o, p);
+  EXPECT_GT(r.input_chi2, 1e6);
+  EXPECT_NEAR(r.report.chi2, 45.00, 0.045);
+  // From the scrambled poses without a global initialisation, the local solver is stuck.
+  o.init = "none";
+  o.out = dir / "out-none";
+  const Result stuck = optimize::Run(o, p);
+  EXPECT_GT(stuck.report.chi2, 2 * r.report.chi2);
+}
+
+TEST(Optimize, StampedGraphWritesTrajectory) {
+  std::istringstream in(
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.2 0 0\nVERTEX_SE2 2 2 0.1 1.5\n"
+      "EDGE_SE2 0 1 1 0 0 100 0 0 100 0 1000\nEDGE_SE2 1 2 1 0 1.5707963267948966 100 0 0 100 0 "
+      "1000\n"
+      "EDGE_SE2 0 2 2 0 1.5707963267948966 100 0 0 100 0 1000\n");
+  posegraph::Graph g = posegraph::ReadG2o(in, "mem.g2o");
+  for (size_t i = 0; i < g.nodes.size(); ++i) g.nodes[i].stamp = 100.5 + i;
+  const fs::path dir = testing::ScratchDir();
+  posegraph::WriteGraphFolder(dir / "in", g, Manifest{});
+  Options o;
+  o.graph = dir / "in";
+  o.out = dir / "out";
+  Progress p = Progress::Silent();
+  optimize::Run(o, p);
+  const trajectory::Trajectory t = trajectory::ReadTum(dir / "out" / "trajectory.tum");
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_EQ(t[2].stamp, 102.5);
+  EXPECT_NEAR(t[2].pose.translation().x(), 2.0, 1e-6);
+  EXPECT_NEAR(t[2].pose.translation().y(), 0.0, 1e-6);
+  EXPECT_EQ(t[2].pose.translation().z(), 0.0);
+  const Json manifest = ReadJsonFile(dir / "out" / "manifest.json");
+  EXPECT_EQ(manifest["files"][1]["role"], "trajectory");
+}
+
+TEST(OptimizeTool, BadInputFailsWithPositionAndWritesNothing) {
+  const fs::path dir = testing::ScratchDir();
+  WriteFileAtomic(
+      dir / "bad.g2o",
+      std::string("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 nan 1 0 0 1 0 1\n"));
+  std::string out = RunTool((dir / "bad.g2o").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.substr(0, 2), "1\n") << out;
+  EXPECT_NE(out.find("bad.g2o:3: dtheta is not finite"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "out" / "manifest.json"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "graph.g2o"));
+  // Disconnected graph.
+  WriteFileAtomic(dir / "split.g2o",
+                  std::string("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 2 3 1 0 0 1 0 0 1 0 1\n"));
+  out = RunTool((dir / "split.g2o").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.substr(0, 2), "1\n") << out;
+  EXPECT_NE(out.find("not connected"), std::string::npos) << out;
+  out = RunTool((dir / "bad.g2o").string() + " --objective foo --out " + (dir / "out").string());
+  EXPECT_EQ(out.substr(0, 2), "2\n") << out;
+  out = RunTool((dir / "missing.g2o").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.substr(0, 2), "1\n") << out;
+  EXPECT_FALSE(fs::exists(dir / "out" / "manifest.json"));
+}
+
+}  // namespace
+}  // namespace strata::optimize
