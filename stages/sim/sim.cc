@@ -15,7 +15,10 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "formats/grid/grid.h"
 #include "formats/log/log.h"
+#include "formats/markers/markers.h"
+#include "formats/trajectory/tum.h"
 #include "stages/sim/motion.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/sensors.h"
@@ -119,24 +122,30 @@ void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajec
   m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   m.frames = {{"map", "world frame of the world file: x east, y north, z up"}};
 
-  std::vector<StampedPose> poses;
-  for (double t : odometry_stamps) poses.push_back({t, trajectory.PoseAt(t)});
-  WriteTum(dir / "trajectory.tum", poses, "strata.sim_truth 1: map_from_base, strata-sim");
+  trajectory::Trajectory poses;
+  for (double t : odometry_stamps) {
+    const Pose2 p = trajectory.PoseAt(t);
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(p.x, p.y, 0.0);
+    poses.push_back({t, pose});
+  }
+  trajectory::WriteTum(dir / "trajectory.tum", poses);
   m.AddFile(dir, "trajectory", "trajectory.tum");
 
   const Eigen::Vector2d start = world.start.translation();
-  const TruthGrid laser_grid = RasterizeGrid(scene, options.grid_resolution_m, world.laser.height_m,
-                                             world.laser.height_m, start);
-  WriteGridFiles(laser_grid, dir / "grid.pgm", dir / "grid.yaml",
-                 "strata.grid 1: true occupancy in the laser plane, strata-sim");
+  const grid::OccupancyGrid laser_grid = RasterizeGrid(
+      scene, options.grid_resolution_m, world.laser.height_m, world.laser.height_m, start);
+  grid::WriteMap(laser_grid, dir, "grid");
   m.AddFile(dir, "grid_image", "grid.pgm");
   m.AddFile(dir, "grid", "grid.yaml");
-  const TruthGrid obstacles =
+  const grid::OccupancyGrid obstacles =
       RasterizeGrid(scene, options.grid_resolution_m, kObstacleBandLoM, kObstacleBandHiM, start);
-  WriteGridFiles(obstacles, dir / "obstacles.pgm", dir / "obstacles.yaml",
-                 "strata.grid 1: true obstacles from 0.02 to 1.5 m, strata-sim");
+  grid::WriteMap(obstacles, dir, "obstacles");
   m.AddFile(dir, "obstacles_image", "obstacles.pgm");
   m.AddFile(dir, "obstacles", "obstacles.yaml");
+  markers::WriteMarkers(dir / "markers.json", TrueMarkers(world, laser_grid));
+  m.AddFile(dir, "markers", "markers.json");
 
   Json rooms = Json::array();
   for (const Room& r : world.rooms) {

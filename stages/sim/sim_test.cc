@@ -13,7 +13,9 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "formats/grid/grid.h"
 #include "formats/log/log.h"
+#include "formats/markers/markers.h"
 #include "stages/sim/motion.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/sensors.h"
@@ -185,19 +187,19 @@ TEST(Laser, TableTopIsAboveTheScanPlaneButInTheObstacleGrid) {
   // The beam straight ahead passes between the legs to the wall at x = 3.
   const auto r = TrueLaserRanges(scene, w.laser, Pose2{});
   EXPECT_NEAR(r[340], 3.0, 1e-9);
-  const TruthGrid plane = RasterizeGrid(scene, 0.05, 0.3, 0.3, {0, 0});
-  const TruthGrid band = RasterizeGrid(scene, 0.05, 0.02, 1.5, {0, 0});
+  const grid::OccupancyGrid plane = RasterizeGrid(scene, 0.05, 0.3, 0.3, {0, 0});
+  const grid::OccupancyGrid band = RasterizeGrid(scene, 0.05, 0.02, 1.5, {0, 0});
   int x, y;
-  ASSERT_TRUE(plane.CellOf({1.5, 0.0}, &x, &y));
+  ASSERT_TRUE(CellOf(plane, {1.5, 0.0}, &x, &y));
   EXPECT_EQ(plane.at(x, y), 0);   // free under the top in the laser plane
   EXPECT_EQ(band.at(x, y), 100);  // an obstacle for the wheelchair
-  ASSERT_TRUE(plane.CellOf({1.0 + 0.025, -0.5 + 0.025}, &x, &y));
+  ASSERT_TRUE(CellOf(plane, {1.0 + 0.025, -0.5 + 0.025}, &x, &y));
   EXPECT_EQ(plane.at(x, y), 100);  // a leg
-  ASSERT_TRUE(plane.CellOf({-2.9, 2.9}, &x, &y));
+  ASSERT_TRUE(CellOf(plane, {-2.9, 2.9}, &x, &y));
   EXPECT_EQ(plane.at(x, y), 0);
-  ASSERT_TRUE(plane.CellOf({-3.05, 0.0}, &x, &y));
+  ASSERT_TRUE(CellOf(plane, {-3.05, 0.0}, &x, &y));
   EXPECT_EQ(plane.at(x, y), 100);  // the wall
-  ASSERT_TRUE(plane.CellOf({-3.3, 0.0}, &x, &y));
+  ASSERT_TRUE(CellOf(plane, {-3.3, 0.0}, &x, &y));
   EXPECT_EQ(plane.at(x, y), -1);  // outside: unknown
 }
 
@@ -384,7 +386,7 @@ TEST(Motion, WardRouteRespectsTheLimitsTurnsFullyAndStaysClearOfObstacles) {
   EXPECT_LT((s.back().map_from_base.translation() - w.route.back().position).norm(), 0.05);
   // The wheelchair (radius 0.35 m) never touches an obstacle of its height band.
   const Scene scene(w);
-  const TruthGrid band = RasterizeGrid(scene, 0.05, 0.02, 1.5, w.start.translation());
+  const grid::OccupancyGrid band = RasterizeGrid(scene, 0.05, 0.02, 1.5, w.start.translation());
   double clearance = 1e9;
   Eigen::Vector2d where(0, 0);
   for (size_t i = 0; i < s.size(); i += 10) {
@@ -483,7 +485,41 @@ TEST(SimRun, TheLogReadsBackWithTheLogReader) {
   EXPECT_EQ(objects["format"], "strata.sim_objects");
   EXPECT_EQ(objects["objects"][0]["name"], "Robot dog");
   EXPECT_DOUBLE_EQ(objects["objects"][0]["centroid_m"][2].get<double>(), 0.25);
+  const markers::MarkerSet truth = markers::ReadMarkers(o.out / "truth/markers.json");
+  ASSERT_EQ(truth.markers.size(), 1u);
+  EXPECT_EQ(truth.markers[0].name, "Robot dog");
+  EXPECT_NEAR((truth.markers[0].position - Eigen::Vector3d(3.0, 0.0, 0.25)).norm(), 0.0, 1e-12);
+  const grid::OccupancyGrid g = grid::ReadMap(o.out / "truth/grid.yaml");
+  int x, y;
+  ASSERT_TRUE(CellOf(g, {3.0, 0.0}, &x, &y));
+  EXPECT_EQ(g.at(x, y), 100);  // the dog stands in the laser plane
+  ASSERT_TRUE(truth.markers[0].grid_pixel.has_value());
+  EXPECT_EQ(*truth.markers[0].grid_pixel, Eigen::Vector2i(x, g.height - 1 - y));
   EXPECT_TRUE(fs::exists(o.out / "truth/manifest.json"));
+}
+
+TEST(SimRun, WardTableTopsAreInvisibleToTheLaserButObstacles) {
+  const World w = LoadWorld(testing::SourceDir() / "examples/ward.json");
+  const Scene scene(w);
+  const auto plane =
+      RasterizeGrid(scene, 0.05, w.laser.height_m, w.laser.height_m, w.start.translation());
+  const auto band = RasterizeGrid(scene, 0.05, 0.02, 1.5, w.start.translation());
+  int tables = 0;
+  for (const Furniture& f : w.furniture) {
+    if (f.type != "table") continue;
+    ++tables;
+    int x, y;
+    ASSERT_TRUE(CellOf(plane, f.center, &x, &y));
+    EXPECT_EQ(plane.at(x, y), 0) << f.name;   // the laser sees between the legs
+    EXPECT_EQ(band.at(x, y), 100) << f.name;  // the top blocks the wheelchair
+  }
+  EXPECT_GE(tables, 2);
+  // Free space is the reachable inside: the closed store room stays unknown.
+  int x, y;
+  ASSERT_TRUE(CellOf(plane, {9.0, 6.5}, &x, &y));
+  EXPECT_EQ(plane.at(x, y), -1);
+  ASSERT_TRUE(CellOf(plane, {15.0, 2.0}, &x, &y));
+  EXPECT_EQ(plane.at(x, y), 0);
 }
 
 TEST(SimRun, BadWorldFailsWithFileAndFieldAndWritesNoManifest) {

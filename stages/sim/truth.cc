@@ -1,23 +1,21 @@
 #include "stages/sim/truth.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
-
-#include "common/file_io.h"
+#include <vector>
 
 namespace strata::sim {
 namespace fs = std::filesystem;
 
-bool TruthGrid::CellOf(const Eigen::Vector2d& p, int* x, int* y) const {
-  *x = static_cast<int>(std::floor((p.x() - origin_m.x()) / resolution_m));
-  *y = static_cast<int>(std::floor((p.y() - origin_m.y()) / resolution_m));
-  return *x >= 0 && *y >= 0 && *x < width && *y < height;
+bool CellOf(const grid::OccupancyGrid& g, const Eigen::Vector2d& p, int* x, int* y) {
+  *x = static_cast<int>(std::floor((p.x() - g.origin_m.x()) / g.resolution_m));
+  *y = static_cast<int>(std::floor((p.y() - g.origin_m.y()) / g.resolution_m));
+  return *x >= 0 && *y >= 0 && *x < g.width && *y < g.height;
 }
 
-TruthGrid RasterizeGrid(const Scene& scene, double resolution_m, double z_lo, double z_hi,
-                        const Eigen::Vector2d& start) {
-  TruthGrid g;
+grid::OccupancyGrid RasterizeGrid(const Scene& scene, double resolution_m, double z_lo, double z_hi,
+                                  const Eigen::Vector2d& start) {
+  grid::OccupancyGrid g;
   g.resolution_m = resolution_m;
   g.origin_m = (scene.min_corner() / resolution_m).array().floor().matrix() * resolution_m;
   g.width = static_cast<int>(std::ceil((scene.max_corner().x() - g.origin_m.x()) / resolution_m));
@@ -38,7 +36,7 @@ TruthGrid RasterizeGrid(const Scene& scene, double resolution_m, double z_lo, do
     }
   }
   int sx, sy;
-  if (!g.CellOf(start, &sx, &sy) || g.at(sx, sy) == 100) return g;
+  if (!CellOf(g, start, &sx, &sy) || g.at(sx, sy) == 100) return g;
   std::vector<std::pair<int, int>> stack = {{sx, sy}};
   g.cells[static_cast<size_t>(sy) * g.width + sx] = 0;
   while (!stack.empty()) {
@@ -56,43 +54,25 @@ TruthGrid RasterizeGrid(const Scene& scene, double resolution_m, double z_lo, do
   return g;
 }
 
-void WriteGridFiles(const TruthGrid& g, const fs::path& pgm, const fs::path& yaml,
-                    const std::string& comment) {
-  std::string bytes = "P5\n# " + comment + "\n" + std::to_string(g.width) + " " +
-                      std::to_string(g.height) + "\n255\n";
-  const size_t header = bytes.size();
-  bytes.resize(header + static_cast<size_t>(g.width) * g.height);
-  for (int row = 0; row < g.height; ++row) {
-    const int y = g.height - 1 - row;  // image top row = highest y
-    for (int x = 0; x < g.width; ++x) {
-      const int8_t c = g.at(x, y);
-      bytes[header + static_cast<size_t>(row) * g.width + x] = static_cast<char>(c == 100 ? 0
-                                                                                 : c == 0 ? 254
-                                                                                          : 205);
+markers::MarkerSet TrueMarkers(const World& world, const grid::OccupancyGrid& grid) {
+  markers::MarkerSet set;
+  set.frame = "map";
+  auto lower = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+  };
+  for (const Object& o : world.objects) {
+    markers::Marker m;
+    m.name = o.name;
+    m.position = o.Centroid();
+    for (const std::string& a : o.aliases) {
+      if (lower(a) != lower(o.name)) m.aliases.push_back(a);
     }
+    int x, y;
+    if (CellOf(grid, o.center, &x, &y)) m.grid_pixel = Eigen::Vector2i(x, grid.height - 1 - y);
+    set.markers.push_back(std::move(m));
   }
-  WriteFileAtomic(pgm, bytes);
-  char text[512];
-  std::snprintf(text, sizeof text,
-                "# %s\nimage: %s\nmode: trinary\nresolution: %.6f\norigin: [%.6f, %.6f, 0.0]\n"
-                "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
-                comment.c_str(), pgm.filename().string().c_str(), g.resolution_m, g.origin_m.x(),
-                g.origin_m.y());
-  WriteFileAtomic(yaml, std::string(text));
-}
-
-void WriteTum(const fs::path& path, const std::vector<StampedPose>& poses,
-              const std::string& comment) {
-  WriteFileAtomic(path, [&](std::ostream& out) {
-    out << "# " << comment << "\n# timestamp tx ty tz qx qy qz qw\n";
-    char line[256];
-    for (const StampedPose& p : poses) {
-      const double h = 0.5 * p.pose.yaw;
-      std::snprintf(line, sizeof line, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", p.stamp,
-                    p.pose.x, p.pose.y, 0.0, 0.0, 0.0, std::sin(h), std::cos(h));
-      out << line;
-    }
-  });
+  return set;
 }
 
 std::string RoomAt(const World& world, const Eigen::Vector2d& p) {
