@@ -31,8 +31,10 @@ void Run(const Options& options, const std::string& tool) {
     ImportTum(options, tool);
   } else if (options.source == "icl") {
     ImportIcl(options, tool);
+  } else if (options.source == "g2o" || options.source == "toro") {
+    ImportGraph(options, tool);
   } else {
-    throw UsageError("unknown source '" + options.source + "' (carmen, tum or icl)");
+    throw UsageError("unknown source '" + options.source + "' (carmen, tum, icl, g2o or toro)");
   }
 }
 

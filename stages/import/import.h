@@ -8,6 +8,7 @@
 //                                         associations file; groundtruth.txt)
 //   strata-import icl DIR --out DIR       ICL-NUIM / Redwood folders (mm depth, intrinsics.txt,
 //                                         TUM poses or a Redwood .log trajectory)
+//   strata-import g2o|toro FILE --out DIR pose graphs into a pose-graph folder (formats/posegraph)
 //
 // Spec of the conversions: stages/import/README.md. The output folder's manifest is written
 // last; on any error nothing is left that passes for a log.
@@ -67,5 +68,7 @@ void Run(const Options& options, const std::string& tool);
 void ImportCarmen(const Options& options, const std::string& tool);
 void ImportTum(const Options& options, const std::string& tool);
 void ImportIcl(const Options& options, const std::string& tool);
+// g2o (VERTEX_SE2/EDGE_SE2, VERTEX_SE3:QUAT/EDGE_SE3:QUAT) or TORO 2D graph -> pose-graph folder.
+void ImportGraph(const Options& options, const std::string& tool);
 
 }  // namespace strata::import

@@ -14,7 +14,9 @@
 #include "common/manifest.h"
 #include "common/text.h"
 #include "formats/log/log.h"
+#include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
+#include "stages/import/import.h"
 #include "tests/support/testing.h"
 
 namespace strata::import {
@@ -514,6 +516,68 @@ TEST_F(TumFolder, BadInputFailsNamingFileAndLine) {
   WriteFileAtomic(dir_ / "groundtruth.txt", "1 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n");
   ExpectFailure(args, out, "groundtruth.txt:2: timestamp 0.5 is before the previous");
   EXPECT_FALSE(fs::exists(out));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pose graphs
+
+TEST(ImportGraph, EveryBenchmarkGraphLoadsWithItsCounts) {
+  STRATA_DATA_OR_SKIP(root, "posegraphs");
+  struct Expected {
+    const char* file;
+    size_t nodes, edges;
+    bool se2;
+  };
+  // VERTEX / EDGE line counts (SOURCES.md); edges-only files: the ids their edges use.
+  const Expected graphs[] = {
+      {"sesync/intel.g2o", 1728, 2512, true},
+      {"sesync/CSAIL.g2o", 1045, 1172, true},
+      {"sesync/MIT.g2o", 808, 827, true},
+      {"sesync/manhattan.g2o", 3500, 5453, true},
+      {"sesync/city10000.g2o", 10000, 20687, true},
+      {"sesync/kitti_00.g2o", 4541, 4677, true},
+      {"sesync/kitti_02.g2o", 4661, 4703, true},
+      {"sesync/kitti_05.g2o", 2761, 2826, true},
+      {"sesync/sphere2500.g2o", 2500, 4949, false},
+      {"sesync/torus3D.g2o", 5000, 9048, false},
+      {"sesync/parking-garage.g2o", 1661, 6275, false},
+      {"sesync/cubicle.g2o", 5750, 16869, false},
+      {"sesync/sphere_bignoise_vertex3.g2o", 2200, 8647, false},
+      {"sesync/smallGrid3D.g2o", 125, 297, false},
+      {"sesync/tinyGrid3D.g2o", 9, 11, false},
+      {"carlone/input_INTEL_g2o.g2o", 1228, 1483, true},
+      {"carlone/input_M3500_g2o.g2o", 3500, 5453, true},
+      {"carlone/input_M3500b_g2o.g2o", 3500, 5453, true},
+      {"toro/CSAIL_P_toro.graph", 1045, 1172, true},
+      {"toro/FRH_P_toro.graph", 1316, 2820, true},
+  };
+  const fs::path dir = testing::ScratchDir();
+  size_t files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) files += entry.is_regular_file();
+  EXPECT_EQ(files, std::size(graphs));  // every file of the folder is covered
+  for (const Expected& e : graphs) {
+    SCOPED_TRACE(e.file);
+    Options options;
+    options.source = std::string(e.file).ends_with(".graph") ? "toro" : "g2o";
+    options.input = root / e.file;
+    options.out = dir / fs::path(e.file).stem();
+    import::Run(options, "strata-import");
+    const posegraph::Graph graph = posegraph::ReadGraphFolder(options.out);
+    EXPECT_EQ(graph.nodes.size(), e.nodes);
+    EXPECT_EQ(graph.edges.size(), e.edges);
+    EXPECT_EQ(graph.is_se2(), e.se2);
+    const Json manifest = ReadJsonFile(options.out / "manifest.json");
+    EXPECT_EQ(manifest["inputs"][0]["sha256"], Sha256OfFile(options.input));
+  }
+  // Through the tool: the same bytes; a broken file fails with its line and leaves no manifest.
+  STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
+  const testing::CommandResult cli =
+      Import("g2o " + Quoted(intel) + " --out " + Quoted(dir / "cli"));
+  ASSERT_EQ(cli.exit_code, 0) << cli.output;
+  EXPECT_EQ(ReadFileBytes(dir / "cli/graph.pgr"), ReadFileBytes(dir / "intel/graph.pgr"));
+  WriteFileAtomic(dir / "bad.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0\n");
+  ExpectFailure("g2o " + Quoted(dir / "bad.g2o"), dir / "bad", "bad.g2o:3");
+  EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
 }  // namespace

@@ -1,11 +1,13 @@
-// strata-import carmen|tum|icl SOURCE --out DIR: a public recording as a Strata log.
+// strata-import carmen|tum|icl|g2o|toro SOURCE --out DIR: a public recording as a Strata log, or
+// a benchmark pose graph as a Strata pose-graph folder.
 #include "common/cli.h"
 #include "stages/import/import.h"
 
 int main(int argc, char** argv) {
   strata::cli::Tool tool("strata-import",
                          "Converts a public recording (CARMEN laser log, TUM RGB-D or ICL-NUIM / "
-                         "Redwood folder) into a Strata log.");
+                         "Redwood folder) into a Strata log, or a g2o / TORO graph into a Strata "
+                         "pose graph.");
   strata::import::Options options;
   CLI::App& app = tool.app();
   app.require_subcommand(1, 1);
@@ -83,6 +85,14 @@ int main(int argc, char** argv) {
                   "Poses: a Redwood .log trajectory or a TUM file (default: trajectory.log or "
                   "groundtruth*.txt in the folder)");
   icl->add_option("--fps", r.fps, "Frame rate for stamps when the index has none");
+
+  CLI::App* g2o = app.add_subcommand(
+      "g2o", "g2o pose graph (VERTEX_SE2/EDGE_SE2, VERTEX_SE3:QUAT/EDGE_SE3:QUAT)");
+  g2o->fallthrough();
+  g2o->add_option("graph", options.input, "g2o file")->required();
+  CLI::App* toro = app.add_subcommand("toro", "TORO 2D pose graph (VERTEX2/EDGE2)");
+  toro->fallthrough();
+  toro->add_option("graph", options.input, "TORO .graph file")->required();
 
   return tool.Run(argc, argv, [&] {
     options.source = app.get_subcommands().front()->get_name();
