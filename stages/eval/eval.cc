@@ -1,0 +1,320 @@
+#include "stages/eval/eval.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <unordered_map>
+
+#include <Eigen/Geometry>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/version.h"
+#include "core/posegraph_solver/costs.h"
+
+namespace strata::eval {
+namespace fs = std::filesystem;
+using trajectory::Trajectory;
+
+namespace {
+
+double RotationAngleDeg(const Eigen::Matrix3d& r) {
+  const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
+  // acos loses precision near 0; use atan2 of the skew part's norm.
+  const Eigen::Vector3d w(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * w.norm(), c) * 180.0 / std::numbers::pi;
+}
+
+// Index of the pose nearest to `stamp` in a trajectory sorted by stamp, or -1 if none within
+// max_dt.
+int64_t Nearest(const Trajectory& t, double stamp, double max_dt) {
+  const auto it =
+      std::lower_bound(t.begin(), t.end(), stamp,
+                       [](const trajectory::StampedPose& p, double s) { return p.stamp < s; });
+  int64_t best = -1;
+  double best_dt = max_dt;
+  if (it != t.end() && it->stamp - stamp <= best_dt) {
+    best = it - t.begin();
+    best_dt = it->stamp - stamp;
+  }
+  if (it != t.begin()) {
+    const double dt = stamp - (it - 1)->stamp;
+    if (dt < best_dt || (best < 0 && dt <= best_dt)) best = (it - 1) - t.begin();
+  }
+  return best;
+}
+
+Trajectory Sorted(Trajectory t) {
+  std::stable_sort(t.begin(), t.end(),
+                   [](const auto& a, const auto& b) { return a.stamp < b.stamp; });
+  return t;
+}
+
+}  // namespace
+
+std::vector<std::pair<size_t, size_t>> Associate(const Trajectory& estimate,
+                                                 const Trajectory& reference, double max_dt) {
+  // Candidates: for each estimate pose, the reference poses within max_dt (both sides of the
+  // nearest one), then a greedy one-to-one choice by |dt| (ties by index, so deterministic).
+  struct Candidate {
+    double dt;
+    size_t e, r;
+  };
+  std::vector<size_t> order(reference.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return reference[a].stamp < reference[b].stamp; });
+  std::vector<Candidate> candidates;
+  for (size_t e = 0; e < estimate.size(); ++e) {
+    const double s = estimate[e].stamp;
+    auto it = std::lower_bound(order.begin(), order.end(), s - max_dt,
+                               [&](size_t r, double v) { return reference[r].stamp < v; });
+    for (; it != order.end() && reference[*it].stamp <= s + max_dt; ++it) {
+      candidates.push_back({std::abs(reference[*it].stamp - s), e, *it});
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.dt != b.dt) return a.dt < b.dt;
+    if (a.e != b.e) return a.e < b.e;
+    return a.r < b.r;
+  });
+  std::vector<bool> used_e(estimate.size(), false), used_r(reference.size(), false);
+  std::vector<std::pair<size_t, size_t>> pairs;
+  for (const Candidate& c : candidates) {
+    if (used_e[c.e] || used_r[c.r]) continue;
+    used_e[c.e] = used_r[c.r] = true;
+    pairs.emplace_back(c.e, c.r);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+ErrorStats Stats(std::vector<double> v) {
+  ErrorStats s;
+  s.count = v.size();
+  if (v.empty()) return s;
+  double sum = 0, sum2 = 0;
+  for (double x : v) {
+    sum += x;
+    sum2 += x * x;
+  }
+  s.mean = sum / v.size();
+  s.rmse = std::sqrt(sum2 / v.size());
+  double var = 0;
+  for (double x : v) var += (x - s.mean) * (x - s.mean);
+  s.std = v.size() > 1 ? std::sqrt(var / (v.size() - 1)) : 0.0;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  return s;
+}
+
+AteResult ComputeAte(const Trajectory& estimate, const Trajectory& reference,
+                     const AteOptions& options) {
+  AteResult result;
+  result.estimate_poses = estimate.size();
+  result.reference_poses = reference.size();
+  const auto pairs = Associate(estimate, reference, options.max_dt);
+  if (pairs.size() < 3) {
+    throw Error("ATE: only " + std::to_string(pairs.size()) + " poses match within " +
+                std::to_string(options.max_dt) + " s (need 3)");
+  }
+  Eigen::Matrix3Xd src(3, pairs.size()), dst(3, pairs.size());
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    src.col(k) = estimate[pairs[k].first].pose.translation();
+    dst.col(k) = reference[pairs[k].second].pose.translation();
+  }
+  const Eigen::Matrix4d t = Eigen::umeyama(src, dst, options.sim3);
+  const Eigen::Matrix3d sr = t.topLeftCorner<3, 3>();
+  result.scale = options.sim3 ? std::cbrt(sr.determinant()) : 1.0;
+  result.reference_from_estimate.linear() = sr / result.scale;
+  result.reference_from_estimate.translation() = t.topRightCorner<3, 1>();
+  std::vector<double> errors(pairs.size());
+  for (size_t k = 0; k < pairs.size(); ++k)
+    errors[k] = (sr * src.col(k) + t.topRightCorner<3, 1>() - dst.col(k)).norm();
+  result.translation_m = Stats(std::move(errors));
+  return result;
+}
+
+RpeResult ComputeRpe(const Trajectory& estimate, const Trajectory& reference,
+                     const RpeOptions& options) {
+  const auto pairs = Associate(estimate, reference, options.max_dt);
+  std::vector<double> trans, rot;
+  for (size_t a = 0; a < pairs.size(); ++a) {
+    const double target = estimate[pairs[a].first].stamp + options.delta_s;
+    size_t b = a + 1;
+    while (b < pairs.size() && estimate[pairs[b].first].stamp < target) ++b;
+    if (b >= pairs.size()) break;
+    const Eigen::Isometry3d p =
+        estimate[pairs[a].first].pose.inverse() * estimate[pairs[b].first].pose;
+    const Eigen::Isometry3d q =
+        reference[pairs[a].second].pose.inverse() * reference[pairs[b].second].pose;
+    const Eigen::Isometry3d e = q.inverse() * p;
+    trans.push_back(e.translation().norm());
+    rot.push_back(RotationAngleDeg(e.linear()));
+  }
+  if (trans.empty())
+    throw Error("RPE: no pose pairs " + std::to_string(options.delta_s) + " s apart match");
+  return {Stats(std::move(trans)), Stats(std::move(rot))};
+}
+
+std::vector<Relation> ReadRelations(const fs::path& path) {
+  const std::string text = ReadFileText(path);
+  std::vector<Relation> relations;
+  std::istringstream in(text);
+  std::string line;
+  int64_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    if (tokens.size() != 8) {
+      throw ErrorAtLine(
+          path, number,
+          "expected 8 fields (t1 t2 x y z roll pitch yaw), found " + std::to_string(tokens.size()));
+    }
+    double v[8];
+    for (int k = 0; k < 8; ++k) {
+      const std::string& t = tokens[k];
+      const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v[k]);
+      if (ec != std::errc() || end != t.data() + t.size() || !std::isfinite(v[k])) {
+        throw ErrorAtLine(
+            path, number,
+            "field " + std::to_string(k + 1) + " is not a finite number: '" + t + "'");
+      }
+    }
+    Relation r;
+    r.t1 = v[0];
+    r.t2 = v[1];
+    r.motion.translation() = Eigen::Vector3d(v[2], v[3], v[4]);
+    r.motion.linear() = (Eigen::AngleAxisd(v[7], Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(v[6], Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(v[5], Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+    relations.push_back(r);
+  }
+  return relations;
+}
+
+RelationsResult ScoreRelations(const Trajectory& input, const std::vector<Relation>& relations,
+                               const RelationsOptions& options) {
+  Trajectory t = Sorted(input);
+  for (auto& p : t) p.stamp += options.stamp_offset;
+  RelationsResult result;
+  result.relations = relations.size();
+  std::vector<double> tr, tr2, ro, ro2;
+  for (const Relation& r : relations) {
+    const int64_t a = Nearest(t, r.t1, options.max_dt);
+    const int64_t b = Nearest(t, r.t2, options.max_dt);
+    if (a < 0 || b < 0) continue;
+    const Eigen::Isometry3d estimated = t[a].pose.inverse() * t[b].pose;
+    const Eigen::Isometry3d e = r.motion.inverse() * estimated;
+    const double et = e.translation().norm();
+    const double er = RotationAngleDeg(e.linear());
+    tr.push_back(et);
+    tr2.push_back(et * et);
+    ro.push_back(er);
+    ro2.push_back(er * er);
+  }
+  result.matched = tr.size();
+  result.translation_m = Stats(std::move(tr));
+  result.translation2_m2 = Stats(std::move(tr2));
+  result.rotation_deg = Stats(std::move(ro));
+  result.rotation2_deg2 = Stats(std::move(ro2));
+  return result;
+}
+
+GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* solution,
+                      const fs::path& solution_name) {
+  GraphScore score;
+  score.nodes = graph.nodes.size();
+  score.edges = graph.edges.size();
+  if (solution == nullptr) {
+    score.chi2 = pgo::Chi2(graph);
+    score.sesync = pgo::SeSyncObjective(graph);
+    return score;
+  }
+  if (solution->dimension != graph.dimension)
+    throw ErrorInFile(solution_name, "solution dimension differs from the graph's");
+  std::unordered_map<int64_t, size_t> index;
+  for (size_t i = 0; i < solution->nodes.size(); ++i) index.emplace(solution->nodes[i].id, i);
+  posegraph::Graph posed = graph;
+  for (posegraph::Node& n : posed.nodes) {
+    const auto it = index.find(n.id);
+    if (it == index.end())
+      throw ErrorInFile(solution_name, "has no pose for node " + std::to_string(n.id));
+    n.pose2 = solution->nodes[it->second].pose2;
+    n.pose3 = solution->nodes[it->second].pose3;
+  }
+  score.chi2 = pgo::Chi2(posed);
+  score.sesync = pgo::SeSyncObjective(posed);
+  return score;
+}
+
+Json ToJson(const ErrorStats& s) {
+  return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
+          {"std", s.std},     {"min", s.min},   {"max", s.max}};
+}
+
+Json ToJson(const AteResult& r) {
+  return {{"format", kMetricsFormat},
+          {"version", kMetricsVersion},
+          {"metric", "ate"},
+          {"estimate_poses", r.estimate_poses},
+          {"reference_poses", r.reference_poses},
+          {"matched", r.translation_m.count},
+          {"scale", r.scale},
+          {"translation_m", ToJson(r.translation_m)}};
+}
+
+Json ToJson(const RpeResult& r) {
+  return {{"format", kMetricsFormat},
+          {"version", kMetricsVersion},
+          {"metric", "rpe"},
+          {"pairs", r.translation_m.count},
+          {"translation_m", ToJson(r.translation_m)},
+          {"rotation_deg", ToJson(r.rotation_deg)}};
+}
+
+Json ToJson(const RelationsResult& r) {
+  return {{"format", kMetricsFormat},
+          {"version", kMetricsVersion},
+          {"metric", "relations"},
+          {"relations", r.relations},
+          {"matched", r.matched},
+          {"translation_m", ToJson(r.translation_m)},
+          {"translation2_m2", ToJson(r.translation2_m2)},
+          {"rotation_deg", ToJson(r.rotation_deg)},
+          {"rotation2_deg2", ToJson(r.rotation2_deg2)}};
+}
+
+Json ToJson(const GraphScore& r) {
+  return {{"format", kMetricsFormat}, {"version", kMetricsVersion}, {"metric", "graph"},
+          {"nodes", r.nodes},         {"edges", r.edges},           {"chi2", r.chi2},
+          {"sesync", r.sesync}};
+}
+
+void WriteMetrics(const fs::path& dir, const Json& metrics, const std::vector<fs::path>& inputs,
+                  const Json& options) {
+  EnsureWritableDirectory(dir);
+  fs::remove(dir / "manifest.json");
+  WriteJsonFile(dir / "metrics.json", metrics);
+  Manifest m;
+  m.format = kMetricsFormat;
+  m.version = kMetricsVersion;
+  m.tool = "strata-eval";
+  m.tool_version = ::strata::kVersion;
+  for (const fs::path& p : inputs)
+    m.AddInput(dir, fs::is_directory(p) ? p / "manifest.json" : p, "input");
+  m.options = options;
+  m.AddFile(dir, "metrics", "metrics.json");
+  WriteManifest(dir, m);
+}
+
+}  // namespace strata::eval

@@ -1,0 +1,115 @@
+#pragma once
+// strata-eval: the scorer every later issue is measured with. Library functions (tests call
+// them in process); main.cc adds the subcommands
+//
+//   strata-eval ate EST.tum GT.tum [--sim3] [--max-dt S]        absolute trajectory error
+//   strata-eval rpe EST.tum GT.tum [--delta S] [--max-dt S]     relative pose error
+//   strata-eval relations TRAJ.tum FILE.relations [--max-dt S] [--stamp-offset S]
+//   strata-eval graph GRAPH [--solution G]                      g2o χ² and SE-Sync F
+//
+// each printing a JSON object on stdout ("format": "strata.metrics", "version": 1) and, with
+// --out DIR, writing it to DIR/metrics.json (then DIR/manifest.json).
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "common/manifest.h"
+#include "formats/posegraph/posegraph.h"
+#include "formats/trajectory/tum.h"
+
+namespace strata::eval {
+
+inline constexpr const char* kMetricsFormat = "strata.metrics";
+inline constexpr int kMetricsVersion = 1;
+
+// Pairs (estimate index, reference index) whose stamps differ by at most `max_dt`, one-to-one,
+// chosen greedily by smallest difference (as TUM's associate.py), sorted by estimate index.
+std::vector<std::pair<size_t, size_t>> Associate(const trajectory::Trajectory& estimate,
+                                                 const trajectory::Trajectory& reference,
+                                                 double max_dt);
+
+struct ErrorStats {
+  size_t count = 0;
+  double rmse = 0, mean = 0, median = 0, std = 0, min = 0, max = 0;  // std: sample (n − 1)
+};
+ErrorStats Stats(std::vector<double> values);
+
+struct AteOptions {
+  bool sim3 = false;     // align with a similarity (scale too), else SE(3)
+  double max_dt = 0.02;  // association tolerance, seconds
+};
+struct AteResult {
+  size_t estimate_poses = 0, reference_poses = 0;
+  ErrorStats translation_m;  // ‖aligned estimate position − reference position‖ per matched pose
+  double scale = 1.0;        // the Sim(3) scale (1 for SE(3))
+  Eigen::Isometry3d reference_from_estimate = Eigen::Isometry3d::Identity();  // rigid part
+};
+// Umeyama alignment of the estimate's positions onto the reference's, then the residuals.
+// Throws Error if fewer than 3 poses match.
+AteResult ComputeAte(const trajectory::Trajectory& estimate,
+                     const trajectory::Trajectory& reference, const AteOptions& options);
+
+struct RpeOptions {
+  double delta_s = 1.0;  // pose pairs about this far apart in time
+  double max_dt = 0.02;  // association tolerance, seconds
+};
+struct RpeResult {
+  ErrorStats translation_m;
+  ErrorStats rotation_deg;
+};
+// E = (Q_i⁻¹ Q_j)⁻¹ (P_i⁻¹ P_j) over matched pairs i < j with stamp_j − stamp_i ≥ delta (the
+// first such j); translation ‖t(E)‖, rotation angle(E).
+RpeResult ComputeRpe(const trajectory::Trajectory& estimate,
+                     const trajectory::Trajectory& reference, const RpeOptions& options);
+
+// A Kümmerle et al. 2009 relation: the motion from the pose at t1 to the pose at t2, in t1's frame.
+struct Relation {
+  double t1 = 0, t2 = 0;
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+};
+// "t1 t2 x y z roll pitch yaw" per line (radians; R = Rz(yaw) Ry(pitch) Rx(roll)); '#' comments
+// and blank lines skipped. Errors name FILE:LINE.
+std::vector<Relation> ReadRelations(const std::filesystem::path& path);
+
+struct RelationsOptions {
+  double max_dt = 0.1;        // a relation's stamps must each have a pose this close
+  double stamp_offset = 0.0;  // added to the trajectory's stamps before matching
+};
+struct RelationsResult {
+  size_t relations = 0;
+  size_t matched = 0;
+  ErrorStats translation_m;    // |ε_trans|
+  ErrorStats translation2_m2;  // ε_trans²
+  ErrorStats rotation_deg;     // |ε_rot|, wrapped
+  ErrorStats rotation2_deg2;   // ε_rot²
+};
+// ε = δ_ref⁻¹ · (x(t1)⁻¹ x(t2)) with x the nearest pose; translational ‖t(ε)‖, rotational angle(ε).
+RelationsResult ScoreRelations(const trajectory::Trajectory& trajectory,
+                               const std::vector<Relation>& relations,
+                               const RelationsOptions& options);
+
+struct GraphScore {
+  size_t nodes = 0, edges = 0;
+  double chi2 = 0;    // g2o χ²
+  double sesync = 0;  // SE-Sync F
+};
+// Scores `graph`'s edges at the poses of `solution` (same ids; extra ids ignored) or, without a
+// solution, at the graph's own poses. Throws Error naming the solution if a node is missing.
+GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* solution,
+                      const std::filesystem::path& solution_name = {});
+
+Json ToJson(const ErrorStats& s);
+Json ToJson(const AteResult& r);
+Json ToJson(const RpeResult& r);
+Json ToJson(const RelationsResult& r);
+Json ToJson(const GraphScore& r);
+
+// Writes DIR/metrics.json then DIR/manifest.json (format "strata.metrics", version 1).
+void WriteMetrics(const std::filesystem::path& dir, const Json& metrics,
+                  const std::vector<std::filesystem::path>& inputs, const Json& options);
+
+}  // namespace strata::eval

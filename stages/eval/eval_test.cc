@@ -1,0 +1,198 @@
+#include "stages/eval/eval.h"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "tests/support/testing.h"
+
+namespace strata::eval {
+namespace {
+namespace fs = std::filesystem;
+using trajectory::Trajectory;
+
+Eigen::Isometry3d Planar(double x, double y, double yaw) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  p.translation() = Eigen::Vector3d(x, y, 0);
+  return p;
+}
+
+Trajectory Walk(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  Trajectory t;
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < n; ++i) {
+    t.push_back({100.0 + 0.1 * i, p});
+    Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+    step.linear() =
+        Eigen::AngleAxisd(0.1 * g(rng), Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized())
+            .toRotationMatrix();
+    step.translation() = Eigen::Vector3d(0.3 + 0.05 * g(rng), 0.05 * g(rng), 0.05 * g(rng));
+    p = p * step;
+  }
+  return t;
+}
+
+TEST(Ate, RigidAndSimilarityAlignment) {
+  const Trajectory gt = Walk(200, 1);
+  Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+  offset.linear() =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  offset.translation() = Eigen::Vector3d(5, -2, 1);
+  Trajectory est = gt;
+  for (auto& p : est) {
+    p.pose = offset * p.pose;
+    p.stamp += 0.005;  // within the 0.02 s tolerance
+  }
+  AteResult r = ComputeAte(est, gt, {});
+  EXPECT_EQ(r.translation_m.count, 200u);
+  EXPECT_LT(r.translation_m.max, 1e-9);
+  // Scaled estimate: SE(3) leaves an error, Sim(3) recovers the scale.
+  for (auto& p : est) p.pose.translation() *= 0.5;
+  r = ComputeAte(est, gt, {});
+  EXPECT_GT(r.translation_m.rmse, 0.1);
+  r = ComputeAte(est, gt, {.sim3 = true});
+  EXPECT_NEAR(r.scale, 2.0, 1e-9);
+  EXPECT_LT(r.translation_m.max, 1e-9);
+  // A known error: one pose moved by 1 m along z after perfect alignment of the others is
+  // not exactly 1 m (the alignment moves too), but a constant offset in every pose is absorbed.
+  Trajectory noisy = gt;
+  noisy[10].pose.translation() += Eigen::Vector3d(0, 0, 1);
+  r = ComputeAte(noisy, gt, {});
+  EXPECT_NEAR(r.translation_m.max, 1.0, 0.02);
+  EXPECT_NEAR(r.translation_m.rmse, std::sqrt(1.0 / 200), 0.01);
+  // Stamps beyond the tolerance do not match.
+  Trajectory late = gt;
+  for (auto& p : late) p.stamp += 0.05;
+  EXPECT_THROW(ComputeAte(late, gt, {}), Error);
+}
+
+TEST(Rpe, ConstantDriftPerPair) {
+  const Trajectory gt = Walk(100, 2);
+  Trajectory est = gt;
+  // Each 0.1 s step is scaled by 1.1 → pairs 1 s (10 steps) apart have translation errors.
+  EXPECT_LT(ComputeRpe(est, gt, {}).translation_m.max, 1e-9);
+  for (size_t i = 1; i < est.size(); ++i) {
+    const Eigen::Isometry3d step = gt[i - 1].pose.inverse() * gt[i].pose;
+    Eigen::Isometry3d rotated = step;
+    rotated.linear() =
+        step.linear() * Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    est[i].pose = est[i - 1].pose * rotated;
+  }
+  const RpeResult r = ComputeRpe(est, gt, {.delta_s = 0.1});
+  EXPECT_NEAR(r.rotation_deg.mean, 0.01 * 180 / std::numbers::pi, 1e-6);
+  EXPECT_EQ(r.rotation_deg.count, 99u);
+}
+
+TEST(Relations, ReproducingTheRelationsScoresZero) {
+  const Trajectory t = Walk(100, 3);
+  std::string text = "# t1 t2 x y z roll pitch yaw\n";
+  std::vector<Relation> relations;
+  for (size_t i = 0; i + 5 < t.size(); i += 2) {
+    const Eigen::Isometry3d m = t[i].pose.inverse() * t[i + 5].pose;
+    const Eigen::Vector3d ypr = m.linear().eulerAngles(2, 1, 0);
+    char line[256];
+    std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                  t[i].stamp + 0.03, t[i + 5].stamp - 0.04, m.translation().x(),
+                  m.translation().y(), m.translation().z(), ypr(2), ypr(1), ypr(0));
+    text += line;
+  }
+  const fs::path file = testing::ScratchDir() / "walk.relations";
+  WriteFileAtomic(file, text);
+  const std::vector<Relation> read = ReadRelations(file);
+  RelationsResult r = ScoreRelations(t, read, {});
+  EXPECT_EQ(r.relations, 48u);
+  EXPECT_EQ(r.matched, 48u);
+  EXPECT_LT(r.translation_m.max, 1e-9);
+  EXPECT_LT(r.rotation_deg.max, 1e-6);
+  // A pose 0.2 m off changes exactly the one relation that starts at it (t1 poses are even, t2
+  // odd).
+  Trajectory moved = t;
+  moved[10].pose.translation() += Eigen::Vector3d(0.2, 0, 0);
+  r = ScoreRelations(moved, read, {});
+  EXPECT_NEAR(r.translation_m.max, 0.2, 1e-9);
+  EXPECT_NEAR(r.translation_m.mean, 0.2 / 48, 1e-9);
+  EXPECT_NEAR(r.translation2_m2.mean, 0.04 / 48, 1e-9);
+  // A stamp offset moves every relation out of reach unless it is undone.
+  Trajectory shifted = t;
+  for (auto& p : shifted) p.stamp -= 1000.0;
+  EXPECT_EQ(ScoreRelations(shifted, read, {}).matched, 0u);
+  EXPECT_EQ(ScoreRelations(shifted, read, {.max_dt = 0.1, .stamp_offset = 1000.0}).matched, 48u);
+}
+
+TEST(Relations, WrappedAnglesAndSampleStd) {
+  Trajectory t = {{0.0, Planar(0, 0, 3.1)}, {1.0, Planar(1, 0, -3.1)}};
+  const std::vector<Relation> rel = {{0.0, 1.0, Planar(1, 0, 0)}};
+  // The motion in t's frame turns by 2π − 6.2 ≈ 0.083 rad, not 6.2.
+  RelationsResult r = ScoreRelations(t, rel, {});
+  ASSERT_EQ(r.matched, 1u);
+  EXPECT_NEAR(r.rotation_deg.mean, (2 * std::numbers::pi - 6.2) * 180 / std::numbers::pi, 1e-9);
+  const ErrorStats s = Stats({1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_NEAR(s.std, std::sqrt(5.0 / 3.0), 1e-12);  // sample std, n − 1
+}
+
+TEST(RelationsRealData, IntelRelationsParse) {
+  STRATA_DATA_OR_SKIP(path, "carmen/intel/intel.relations");
+  const std::vector<Relation> r = ReadRelations(path);
+  ASSERT_EQ(r.size(), 2984u);
+  EXPECT_DOUBLE_EQ(r[0].t1, 976052905.167303);
+  EXPECT_NEAR(r[0].motion.translation().x(), -0.056990, 1e-12);
+  EXPECT_NEAR(Eigen::AngleAxisd(r[0].motion.linear()).angle(), 1.682210, 1e-9);
+}
+
+TEST(RelationsRealData, BadLinesNameTheLine) {
+  const fs::path file = testing::ScratchDir() / "bad.relations";
+  WriteFileAtomic(file, std::string("1 2 0 0 0 0 0 0\n1 2 0 0 0 0 0\n"));
+  try {
+    ReadRelations(file);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.relations:2: expected 8 fields"), std::string::npos)
+        << e.what();
+  }
+  WriteFileAtomic(file, std::string("1 2 0 0 nan 0 0 0\n"));
+  EXPECT_THROW(ReadRelations(file), Error);
+}
+
+TEST(EvalTool, GraphScoresMatchTheOptimizer) {
+  STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
+  const fs::path out = testing::ScratchDir();
+  const auto opt = testing::RunCommand(testing::ToolPath("optimize").string() + " " +
+                                       intel.string() + " --out " + (out / "opt").string());
+  ASSERT_EQ(opt.exit_code, 0) << opt.output;
+  const auto r = testing::RunCommand(
+      testing::ToolPath("eval").string() + " graph " + intel.string() + " --solution " +
+      (out / "opt" / "graph.g2o").string() + " --out " + (out / "eval").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json m = ReadJsonFile(out / "eval" / "metrics.json");
+  EXPECT_EQ(m["format"], "strata.metrics");
+  EXPECT_EQ(m["edges"], 2512);
+  EXPECT_NEAR(m["chi2"].get<double>(), 45.00, 0.045);
+  EXPECT_NEAR(m["sesync"].get<double>(), 54.5, 0.5);
+  EXPECT_TRUE(fs::exists(out / "eval" / "manifest.json"));
+  // Without --solution: the file's own poses.
+  const auto own =
+      testing::RunCommand(testing::ToolPath("eval").string() + " graph " + intel.string());
+  ASSERT_EQ(own.exit_code, 0) << own.output;
+  EXPECT_NE(own.output.find("\"chi2\""), std::string::npos);
+  // Ground truth against itself scores zero through the tool.
+  STRATA_DATA_OR_SKIP(gt, "tum_groundtruth/rgbd_dataset_freiburg1_xyz-groundtruth.txt");
+  const auto ate = testing::RunCommand(testing::ToolPath("eval").string() + " ate " + gt.string() +
+                                       " " + gt.string());
+  ASSERT_EQ(ate.exit_code, 0) << ate.output;
+  const Json a = ParseJson(ate.output, "stdout");
+  EXPECT_LT(a["translation_m"]["max"].get<double>(), 1e-9);
+  EXPECT_GT(a["matched"].get<int>(), 1000);
+  const auto bad = testing::RunCommand(testing::ToolPath("eval").string() + " ate " + gt.string() +
+                                       " " + (out / "missing.tum").string());
+  EXPECT_EQ(bad.exit_code, 1);
+}
+
+}  // namespace
+}  // namespace strata::eval

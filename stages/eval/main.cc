@@ -1,0 +1,92 @@
+#include <cstdio>
+#include <optional>
+
+#include "common/cli.h"
+#include "common/error.h"
+#include "stages/eval/eval.h"
+
+namespace fs = std::filesystem;
+using strata::Json;
+
+int main(int argc, char** argv) {
+  strata::cli::Tool tool(
+      "strata-eval",
+      "Scores trajectories and pose graphs (JSON on stdout, --out DIR/metrics.json).");
+  CLI::App& app = tool.app();
+  app.require_subcommand(1);
+  fs::path out;
+  fs::path a, b;
+  strata::eval::AteOptions ate;
+  strata::eval::RpeOptions rpe;
+  strata::eval::RelationsOptions rel;
+  fs::path solution;
+
+  CLI::App* ate_cmd = app.add_subcommand(
+      "ate", "Absolute trajectory error after SE(3) (or Sim(3)) Umeyama alignment");
+  ate_cmd->add_option("estimate", a, "Estimated trajectory (TUM)")->required();
+  ate_cmd->add_option("reference", b, "Reference trajectory (TUM)")->required();
+  ate_cmd->add_flag("--sim3", ate.sim3, "Align with a similarity (also estimates the scale)");
+  ate_cmd->add_option("--max-dt", ate.max_dt, "Stamp association tolerance, seconds")
+      ->capture_default_str();
+  ate_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
+  CLI::App* rpe_cmd =
+      app.add_subcommand("rpe", "Relative pose error over pose pairs --delta seconds apart");
+  rpe_cmd->add_option("estimate", a, "Estimated trajectory (TUM)")->required();
+  rpe_cmd->add_option("reference", b, "Reference trajectory (TUM)")->required();
+  rpe_cmd->add_option("--delta", rpe.delta_s, "Time between the poses of a pair, seconds")
+      ->capture_default_str();
+  rpe_cmd->add_option("--max-dt", rpe.max_dt, "Stamp association tolerance, seconds")
+      ->capture_default_str();
+  rpe_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
+  CLI::App* rel_cmd = app.add_subcommand("relations", "Kuemmerle et al. 2009 relations metric");
+  rel_cmd->add_option("trajectory", a, "Trajectory with stamps (TUM)")->required();
+  rel_cmd->add_option("relations", b, "Relations file (t1 t2 x y z roll pitch yaw)")->required();
+  rel_cmd->add_option("--max-dt", rel.max_dt, "Nearest pose tolerance, seconds")
+      ->capture_default_str();
+  rel_cmd
+      ->add_option("--stamp-offset", rel.stamp_offset, "Added to the trajectory's stamps, seconds")
+      ->capture_default_str();
+  rel_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
+  CLI::App* graph_cmd =
+      app.add_subcommand("graph", "g2o chi2 and SE-Sync objective F of a pose graph");
+  graph_cmd->add_option("graph", a, "Pose graph (strata.posegraph folder, .pgr, .g2o, .graph)")
+      ->required();
+  graph_cmd->add_option("--solution", solution, "Poses to score the graph's edges at (same ids)");
+  graph_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
+  return tool.Run(argc, argv, [&] {
+    Json metrics;
+    Json options = Json::object();
+    std::vector<fs::path> inputs{a};
+    if (ate_cmd->parsed()) {
+      metrics = strata::eval::ToJson(strata::eval::ComputeAte(strata::trajectory::ReadTum(a),
+                                                              strata::trajectory::ReadTum(b), ate));
+      options = {{"sim3", ate.sim3}, {"max_dt", ate.max_dt}};
+      inputs.push_back(b);
+    } else if (rpe_cmd->parsed()) {
+      metrics = strata::eval::ToJson(strata::eval::ComputeRpe(strata::trajectory::ReadTum(a),
+                                                              strata::trajectory::ReadTum(b), rpe));
+      options = {{"delta", rpe.delta_s}, {"max_dt", rpe.max_dt}};
+      inputs.push_back(b);
+    } else if (rel_cmd->parsed()) {
+      metrics = strata::eval::ToJson(strata::eval::ScoreRelations(
+          strata::trajectory::ReadTum(a), strata::eval::ReadRelations(b), rel));
+      options = {{"max_dt", rel.max_dt}, {"stamp_offset", rel.stamp_offset}};
+      inputs.push_back(b);
+    } else {
+      const strata::posegraph::Graph graph = strata::posegraph::ReadAnyGraph(a);
+      std::optional<strata::posegraph::Graph> sol;
+      if (!solution.empty()) {
+        sol = strata::posegraph::ReadAnyGraph(solution);
+        inputs.push_back(solution);
+      }
+      metrics =
+          strata::eval::ToJson(strata::eval::ScoreGraph(graph, sol ? &*sol : nullptr, solution));
+    }
+    if (!out.empty()) strata::eval::WriteMetrics(out, metrics, inputs, options);
+    std::printf("%s\n", metrics.dump(2).c_str());
+  });
+}
