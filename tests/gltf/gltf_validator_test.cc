@@ -138,7 +138,8 @@ TEST(GltfValidator, ValidatorCatchesABrokenFile) {
   scene.trajectory = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}};
   std::vector<uint8_t> glb = EncodeGlb(scene, GlbOptions{});
   // Drop the last 4 bytes of the BIN chunk and fix the lengths so the container stays parseable.
-  glb.resize(glb.size() - 4);
+  ASSERT_GT(glb.size(), 100u);
+  glb.erase(glb.end() - 4, glb.end());
   auto put = [&](size_t at, uint32_t v) {
     for (int i = 0; i < 4; ++i) glb[at + i] = static_cast<uint8_t>(v >> (8 * i));
   };

@@ -39,7 +39,7 @@ const scene = new THREE.Scene();
 const camera = new THREE.PerspectiveCamera(45, view.clientWidth / view.clientHeight, 0.05, 5000);
 const controls = new OrbitControls(camera, renderer.domElement);
 const layerObjects = new Map();  // layer name -> Object3D (labels: a Group of CSS2DObjects)
-const markerInfo = [];           // {name, position_m, object}
+const markerInfo = [];           // {name, position_m, object, element (its label)}
 
 function render() {
   renderer.render(scene, camera);
@@ -135,7 +135,7 @@ function onLoad(gltf) {
       label.position.set(node.position.x, box.max.y, node.position.z);
       label.center.set(0.5, 1.3);  // the label sits just above the marker
       labels.add(label);
-      markerInfo.push({ name, position_m: node.userData.position_m, object: node });
+      markerInfo.push({ name, position_m: node.userData.position_m, object: node, element: div });
     }
     scene.add(labels);
     layerObjects.set('labels', labels);
@@ -162,7 +162,7 @@ window.strataViewer = {
     const rect = renderer.domElement.getBoundingClientRect();
     return markerInfo.map((m) => {
       const p = m.object.getWorldPosition(new THREE.Vector3()).project(camera);
-      const el = document.querySelector(`.marker-label[data-name="${CSS.escape(m.name)}"]`);
+      const el = m.element;
       const r = el.getBoundingClientRect();
       return {
         name: m.name,
