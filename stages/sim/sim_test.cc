@@ -203,6 +203,35 @@ TEST(Laser, TableTopIsAboveTheScanPlaneButInTheObstacleGrid) {
   EXPECT_EQ(plane.at(x, y), -1);  // outside: unknown
 }
 
+TEST(Laser, WardScanEndpointsLieOnTheTrueGridsObstacles) {
+  const World w = LoadWorld(testing::SourceDir() / "examples/ward.json");
+  const Scene scene(w);
+  const Trajectory t(w, 1e9);
+  const auto g =
+      RasterizeGrid(scene, 0.05, w.laser.height_m, w.laser.height_m, w.start.translation());
+  int endpoints = 0, on_obstacle = 0;
+  for (int k = 0; k < 40; ++k) {
+    const Pose2 laser = t.PoseAt(t.duration() * k / 40) * w.laser.base_from_laser;
+    const auto r = TrueLaserRanges(scene, w.laser, laser);
+    for (int i = 0; i < w.laser.beam_count; i += 3) {
+      if (!std::isfinite(r[i])) continue;
+      const double a = laser.yaw + w.laser.angle_min_rad + i * w.laser.angle_increment_rad;
+      const Eigen::Vector2d p =
+          laser.translation() + r[i] * Eigen::Vector2d(std::cos(a), std::sin(a));
+      int x, y;
+      ASSERT_TRUE(CellOf(g, p, &x, &y));
+      bool hit = false;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) hit |= g.at(x + dx, y + dy) == 100;
+      }
+      ++endpoints;
+      on_obstacle += hit;
+    }
+  }
+  EXPECT_GT(endpoints, 5000);
+  EXPECT_EQ(on_obstacle, endpoints);
+}
+
 // ---- RGB-D -------------------------------------------------------------------------------------
 
 // Depth error statistics over the central pixels of a camera facing a wall `z` metres ahead.
