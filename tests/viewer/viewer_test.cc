@@ -205,6 +205,12 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
               << "): " << here << " magenta pixels around, label " << above << " px above\n";
   }
   EXPECT_EQ(names, (std::vector<std::string>{"start", "end", "cabinet"}));
+  // The map reads as a map: +x to the right and +y up on the screen. "end" lies 1.98 m east and
+  // 1.69 m south of "start" (the Z-up -> Y-up conversion and the camera, end to end).
+  const auto& start = report["markers"][0]["screen"];
+  const auto& end = report["markers"][1]["screen"];
+  EXPECT_GT(end[0].get<double>() - start[0].get<double>(), 50.0);
+  EXPECT_GT(end[1].get<double>() - start[1].get<double>(), 50.0);
 
   // Lines: the trajectory (above the floor) and loop closures show in their colours; the path
   // lies on the floor, so it shows with the cloud hidden.
