@@ -41,14 +41,23 @@ const controls = new OrbitControls(camera, renderer.domElement);
 const layerObjects = new Map();  // layer name -> Object3D (labels: a Group of CSS2DObjects)
 const markerInfo = [];           // {name, position_m, object, element (its label)}
 
+// Centres the picture in the part of the page right of the panel.
+function fitView() {
+  const w = view.clientWidth, h = view.clientHeight;
+  const panel = document.getElementById('panel');
+  const shift = Math.min(panel.offsetLeft + panel.offsetWidth, w / 3);
+  camera.aspect = w / h;
+  camera.setViewOffset(w, h, -shift / 2, 0, w, h);
+  camera.updateProjectionMatrix();
+}
+
 function render() {
   renderer.render(scene, camera);
   labelRenderer.render(scene, camera);
 }
 controls.addEventListener('change', render);
 window.addEventListener('resize', () => {
-  camera.aspect = view.clientWidth / view.clientHeight;
-  camera.updateProjectionMatrix();
+  fitView();
   renderer.setSize(view.clientWidth, view.clientHeight);
   labelRenderer.setSize(view.clientWidth, view.clientHeight);
   render();
@@ -92,7 +101,7 @@ function frame(root) {
   camera.position.set(centre.x, centre.y + distance * 0.94, centre.z + distance * 0.34);
   camera.near = distance / 100;
   camera.far = distance * 10;
-  camera.updateProjectionMatrix();
+  fitView();
   controls.target.copy(centre);
   controls.update();
 }
