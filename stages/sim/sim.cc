@@ -304,6 +304,17 @@ void Run(const Options& options, const std::string& progress_tool) {
       [&](size_t done) { p.Update(done); });
   for (auto& s : scans) writer.AddScan(std::move(s));
 
+  // Frames of an earlier, longer run into the same folder would linger unlisted: remove ours.
+  if (fs::is_directory(options.out / "rgbd", ec)) {
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(options.out / "rgbd")) {
+      const std::string n = e.path().filename().string();
+      const bool ours = n.size() == 16 && n.find_first_not_of("0123456789") == 6 &&
+                        (n.substr(6) == "-color.png" || n.substr(6) == "-depth.png");
+      if (ours) stale.push_back(e.path());
+    }
+    for (const auto& f : stale) fs::remove(f, ec);
+  }
   if (!frame_stamps.empty()) EnsureWritableDirectory(options.out / "rgbd");
   std::vector<log::RgbdFrame> frames(frame_stamps.size());
   ParallelFor(

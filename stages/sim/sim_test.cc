@@ -465,7 +465,10 @@ TEST(SimRun, SameSeedSameBytesForAnyThreadsAndADifferentSeedDiffers) {
   o.seed = 5;
   o.threads = 1, o.out = dir / "a";
   sim::Run(o);
-  o.threads = 2, o.out = dir / "b";
+  // "b" first holds a longer log: rerunning into it must leave no stale frame behind.
+  o.threads = 2, o.out = dir / "b", o.max_duration_s = 4.0;
+  sim::Run(o);
+  o.max_duration_s = 3.0;
   sim::Run(o);
   o.seed = 6, o.out = dir / "c";
   sim::Run(o);
