@@ -1,0 +1,139 @@
+#include "stages/loopclose/loopclose.h"
+
+#include <gtest/gtest.h>
+
+#include <unordered_map>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "core/scan_matching/test_world.h"
+#include "stages/match/match.h"
+#include "tests/support/testing.h"
+
+namespace strata::loopclose {
+namespace {
+namespace tw = scan_matching::testworld;
+
+struct Sim {
+  std::vector<Pose2> truth;
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+};
+
+Sim Simulate(double laps, uint32_t seed) {
+  Sim s;
+  s.truth = tw::LoopTrajectory(laps, 0.15);
+  std::mt19937 rng(seed);
+  // Strong heading drift, so the front end is visibly off when it comes back.
+  const std::vector<Pose2> odom = tw::NoisyOdometry(s.truth, seed, 0.03, 0.05, 0.02, 0.01);
+  for (size_t i = 0; i < s.truth.size(); ++i) {
+    const double stamp = 50.0 + 0.1 * i;
+    s.scans.push_back({stamp, tw::Simulate(tw::LoopWorld(), tw::Laser(), s.truth[i], &rng, 0.01)});
+    s.odometry.push_back({stamp, odom[i]});
+  }
+  return s;
+}
+
+TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
+  const Sim s = Simulate(1.3, 5);
+  match::LaserOptions mo;
+  mo.information_scale = 0.05;
+  const match::LaserResult fe = match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, mo);
+  const LaserResult r = CloseLoops(fe.graph, tw::Laser(), s.scans, {});
+  ASSERT_GT(r.candidates.size(), 5u);
+  EXPECT_GE(r.accepted, 3);
+  int loop_edges = 0;
+  for (const auto& e : r.graph.edges) {
+    if (e.kind != posegraph::EdgeKind::kLoop) continue;
+    ++loop_edges;
+    EXPECT_TRUE(e.switchable);
+    // The measured anchor_from_query against the truth (node ids are scan indices).
+    const Pose2 t = Between(s.truth[e.from], s.truth[e.to]);
+    EXPECT_NEAR(e.measurement2.x, t.x, 0.06) << e.from << " -> " << e.to;
+    EXPECT_NEAR(e.measurement2.y, t.y, 0.06) << e.from << " -> " << e.to;
+    EXPECT_NEAR(NormalizeAngle(e.measurement2.yaw - t.yaw), 0.0, 0.01);
+    EXPECT_GT(e.information2.determinant(), 0.0);
+  }
+  EXPECT_EQ(loop_edges, r.accepted);
+  // Every candidate has a reason; the first lap's submaps only (earlier submaps, far enough).
+  for (const Candidate& c : r.candidates) {
+    EXPECT_FALSE(c.reason.empty());
+    EXPECT_LT(c.last, c.query);
+  }
+  // A second lap displaced by 3 m and 0.25 rad (beyond the search windows): whatever the
+  // search finds there is aliasing, and nothing wrong may be accepted.
+  posegraph::Graph displaced = fe.graph;
+  const Pose2 shift{3.0, 0.0, 0.25};
+  for (auto& node : displaced.nodes) {
+    if (node.id > 330) node.pose2 = shift * node.pose2;
+  }
+  LaserOptions narrow;
+  narrow.max_radius_m = 1.5;
+  narrow.max_angle_rad = 0.15;
+  const LaserResult bad = CloseLoops(displaced, tw::Laser(), s.scans, narrow);
+  int wrong_accepted = 0;
+  for (const auto& e : bad.graph.edges) {
+    if (e.kind != posegraph::EdgeKind::kLoop) continue;
+    const Pose2 t = Between(s.truth[e.from], s.truth[e.to]);
+    if (std::hypot(e.measurement2.x - t.x, e.measurement2.y - t.y) > 0.2) ++wrong_accepted;
+  }
+  EXPECT_EQ(wrong_accepted, 0);
+}
+
+TEST(LoopcloseLaser, RunWritesGraphAndAudit) {
+  const auto dir = testing::ScratchDir();
+  const Sim s = Simulate(1.15, 9);
+  log::LogInfo info;
+  info.name = "loop";
+  info.source = "test";
+  info.laser = tw::Laser();
+  info.has_odometry = true;
+  {
+    log::LogWriter w(dir / "log", info);
+    for (const auto& o : s.odometry) w.AddOdometry(o);
+    for (const auto& sc : s.scans) w.AddScan(sc);
+    w.Finish();
+  }
+  match::Options mo;
+  mo.log = dir / "log";
+  mo.out = dir / "match";
+  match::Run(mo, "strata-match");
+  Options o;
+  o.graph = dir / "match";
+  o.log = dir / "log";
+  o.out = dir / "a";
+  const LaserResult r = loopclose::Run(o, "strata-loopclose");
+  o.out = dir / "b";
+  loopclose::Run(o, "strata-loopclose");
+  EXPECT_EQ(ReadFileText(dir / "a/loops.json"), ReadFileText(dir / "b/loops.json"));
+  EXPECT_EQ(ReadFileText(dir / "a/manifest.json"), ReadFileText(dir / "b/manifest.json"));
+  const Json audit = ReadJsonFile(dir / "a/loops.json");
+  EXPECT_EQ(audit["format"], "strata.loop_audit");
+  EXPECT_EQ(audit["version"], 1);
+  EXPECT_EQ(audit["accepted"], r.accepted);
+  ASSERT_EQ(audit["candidates"].size(), r.candidates.size());
+  for (const auto& c : audit["candidates"]) {
+    EXPECT_TRUE(c.contains("query") && c.contains("anchor") && c.contains("reason"));
+    if (c["found"]) EXPECT_TRUE(c.contains("score") && c.contains("hit_ratio"));
+  }
+  const posegraph::Graph g = posegraph::ReadGraphFolder(dir / "a");
+  const posegraph::Graph fe = posegraph::ReadGraphFolder(dir / "match");
+  EXPECT_EQ(g.nodes.size(), fe.nodes.size());
+  EXPECT_EQ(g.edges.size(), fe.edges.size() + static_cast<size_t>(r.accepted));
+  EXPECT_TRUE(std::filesystem::exists(dir / "a/keyframes.txt"));
+  // A graph from another log is refused.
+  o.log = dir / "log";
+  posegraph::Graph other = fe;
+  other.nodes[3].stamp = 1.0;
+  Manifest m;
+  m.tool = "test";
+  posegraph::WriteGraphFolder(dir / "other", other, m);
+  o.graph = dir / "other";
+  o.out = dir / "c";
+  EXPECT_THROW(loopclose::Run(o, "strata-loopclose"), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "c/manifest.json"));
+}
+
+}  // namespace
+}  // namespace strata::loopclose

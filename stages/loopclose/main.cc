@@ -1,0 +1,35 @@
+// strata-loopclose GRAPH LOG --out DIR: loop closures (branch-and-bound scan-to-submap).
+#include "common/cli.h"
+#include "stages/loopclose/loopclose.h"
+
+int main(int argc, char** argv) {
+  strata::cli::Tool tool(
+      "strata-loopclose",
+      "Finds loop closures for a front-end pose graph (branch-and-bound "
+      "scan-to-submap matching), writes the graph with loop edges and loops.json.");
+  strata::loopclose::Options options;
+  strata::loopclose::LaserOptions& l = options.laser;
+  CLI::App& app = tool.app();
+  app.add_option("graph", options.graph, "Front-end graph folder (strata-match)")->required();
+  app.add_option("log", options.log, "Log folder the graph was built from")->required();
+  tool.AddOutOption(&options.out);
+  app.add_option("--sensor", options.sensor, "laser|visual|auto (auto: what the log holds)");
+  app.add_option("--submap-nodes", l.submap_nodes, "Keyframes per submap");
+  app.add_option("--max-range", l.max_range_m, "Beams beyond are not used, m");
+  app.add_option("--query-stride", l.query_stride, "Every n-th keyframe is a query");
+  app.add_option("--min-travel", l.min_travel_m,
+                 "Submaps nearer along the trajectory are skipped, m");
+  app.add_option("--base-radius", l.base_radius_m, "Search radius without drift, m");
+  app.add_option("--radius-per-m", l.radius_per_m, "Search radius growth per metre travelled");
+  app.add_option("--max-radius", l.max_radius_m, "Search radius cap, m");
+  app.add_option("--base-angle", l.base_angle_rad, "Yaw window without drift, rad");
+  app.add_option("--angle-per-m", l.angle_per_m, "Yaw window growth per metre travelled, rad/m");
+  app.add_option("--max-angle", l.max_angle_rad, "Yaw window cap, rad");
+  app.add_option("--min-score", l.min_score, "Minimum match score");
+  app.add_option("--min-hit-ratio", l.min_hit_ratio, "Minimum fraction of points on surfaces");
+  app.add_option("--strong-score", l.strong_score, "Score accepted without a consistent partner");
+  app.add_option("--consistency-m", l.consistency_m, "Cycle tolerance between loops, m");
+  app.add_option("--consistency-rad", l.consistency_rad, "Cycle tolerance between loops, rad");
+  app.add_option("--information-scale", l.information_scale, "Fit curvature to information factor");
+  return tool.Run(argc, argv, [&] { strata::loopclose::Run(options, tool.name()); });
+}
