@@ -209,6 +209,7 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
   }
   const auto [start_cell, start_snap_m] = StartCell(costmap, r.start.translation(), options);
   r.start_cell_m = costmap.frame.Center(start_cell);
+  r.start_snap_m = start_snap_m;
   // Destination.
   std::string query = options.to;
   if (!options.voice.empty()) {
@@ -264,7 +265,6 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
     }
     r.poses.push_back({smooth[i].x(), smooth[i].y(), yaw});
   }
-  (void)start_snap_m;
   return r;
 }
 
@@ -290,7 +290,8 @@ Json PathJson(const RouteResult& r, const Options& options) {
               {"start",
                {{"source", r.start_source},
                 {"pose", {r.start.x, r.start.y, r.start.yaw}},
-                {"cell_center", {r.start_cell_m.x(), r.start_cell_m.y()}}}},
+                {"cell_center", {r.start_cell_m.x(), r.start_cell_m.y()}},
+                {"snap_distance_m", r.start_snap_m}}},
               {"destination", destination},
               {"goal",
                {{"cell_center", {r.goal_cell_m.x(), r.goal_cell_m.y()}},

@@ -57,6 +57,7 @@ struct RouteResult {
   Pose2 start;                     // the requested start pose
   std::string start_source;        // "trajectory", "pose" or "marker"
   Eigen::Vector2d start_cell_m;    // centre of the start cell (snapped if the pose was not free)
+  double start_snap_m = 0.0;       // path distance from the start pose to that cell
   Eigen::Vector2d target_m;        // the destination point (marker or coordinates)
   std::string destination_source;  // "text", "voice" or "coordinates"
   std::optional<DestinationMatch> match;  // for a named destination
