@@ -543,8 +543,18 @@ void LogWriter::AddRgbdFrameFiles(const RgbdFrame& frame) {
   frames_.push_back(frame);
 }
 
+trajectory::Trajectory LogReader::ReadGroundTruth() const {
+  const std::optional<fs::path> path = GroundTruthPath();
+  if (!path) return {};
+  trajectory::Trajectory truth = trajectory::ReadTum(*path);
+  const Manifest m = ReadManifest(manifest_path_, kFormat, {kVersion});
+  CheckDigest(m, "groundtruth", dir_, manifest_path_);
+  return truth;
+}
+
 void LogWriter::SetGroundTruthFile(const fs::path& tum_file) {
   const std::string content = ReadFileText(tum_file, uint64_t{1} << 30);
+  trajectory::ParseTum(content, tum_file);  // refuse a malformed trajectory now
   WriteFileAtomic(dir_ / kGroundTruthFile, content);
   has_ground_truth_file_ = true;
 }

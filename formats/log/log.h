@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/geometry/pose2.h"
+#include "formats/trajectory/tum.h"
 
 namespace strata::log {
 
@@ -98,6 +99,9 @@ class LogReader {
   cv::Mat LoadDepth(const RgbdFrame& frame) const;
   // The ground-truth trajectory file (TUM) if the log has one.
   std::optional<std::filesystem::path> GroundTruthPath() const;
+  // The ground-truth trajectory, read and checked (formats/trajectory); empty when the log has
+  // none.
+  trajectory::Trajectory ReadGroundTruth() const;
 
  private:
   std::filesystem::path dir_;
@@ -117,7 +121,8 @@ class LogWriter {
   void AddRgbdFrame(double stamp, const cv::Mat& color_bgr, const cv::Mat& depth_u16);
   // Adds a frame whose image files the caller already placed inside the folder.
   void AddRgbdFrameFiles(const RgbdFrame& frame);
-  // Copies a TUM ground-truth trajectory file into the folder as groundtruth.tum.
+  // Copies a TUM ground-truth trajectory file into the folder as groundtruth.tum (after reading
+  // it: a malformed file is an Error naming its line).
   void SetGroundTruthFile(const std::filesystem::path& tum_file);
   // The producer and options to record in the manifest.
   void SetProvenance(const std::string& tool, const nlohmann::ordered_json& options);

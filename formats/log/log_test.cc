@@ -157,6 +157,9 @@ TEST_F(LogTest, RoundTripKeepsEveryValue) {
   EXPECT_EQ(depth.at<uint16_t>(0, 0), 5000);
   EXPECT_EQ(depth.at<uint16_t>(2, 3), 0);
   ASSERT_TRUE(reader.GroundTruthPath());
+  const trajectory::Trajectory truth = reader.ReadGroundTruth();
+  ASSERT_EQ(truth.size(), 1u);
+  EXPECT_EQ(truth[0].stamp, 10.0);
   EXPECT_EQ(ReadFileText(*reader.GroundTruthPath()),
             "# strata.trajectory 1\n10.000000000 0 0 0 0 0 0 1\n");
 }
@@ -357,6 +360,17 @@ TEST_F(LogTest, ChangedStreamIsDetected) {
   Replace(dir_ / "odometry.txt", "-3.000000000000", "-2.000000000000");
   EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt: content does not match the SHA-256");
+}
+
+TEST_F(LogTest, MalformedGroundTruthIsRefused) {
+  const fs::path bad = dir_.parent_path() / "bad.tum";
+  WriteFileAtomic(bad, "1 0 0 0 0 0 0 1\n2 0 0 nan 0 0 0 1\n");
+  LogWriter w(dir_.parent_path() / "other", SampleInfo());
+  EXPECT_CONTAINS(ErrorOf([&] { w.SetGroundTruthFile(bad); }),
+                  "bad.tum:2: tz is 'nan', expected a finite number");
+  Replace(dir_ / "groundtruth.tum", "0 0 0 0 0 0 1\n", "0 0 0 0 0 0 1\n9 0 0 0 0 0 0 1\n");
+  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadGroundTruth(); }),
+                  "groundtruth.tum:3: timestamp 9 is before the previous");
 }
 
 TEST_F(LogTest, DepthOfTheWrongType) {
