@@ -7,41 +7,20 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/file_io.h"
 #include "common/manifest.h"
 #include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/route/route.h"
+#include "stages/route/route_test_support.h"
 #include "tests/support/testing.h"
 
 namespace strata::route {
 namespace {
 namespace fs = std::filesystem;
-
-// Smallest distance from the path (sampled every 1 cm) to any occupied cell's square of `g`.
-double Clearance(const grid::OccupancyGrid& g, const std::vector<Pose2>& poses) {
-  double best = 1e9;
-  const double res = g.resolution_m;
-  const int window = static_cast<int>(std::ceil(0.6 / res));
-  for (size_t i = 1; i < poses.size(); ++i) {
-    const Eigen::Vector2d a = poses[i - 1].translation(), b = poses[i].translation();
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
-    for (int k = 0; k <= n; ++k) {
-      const Eigen::Vector2d q = a + (b - a) * (double(k) / n);
-      const int cx = static_cast<int>(std::floor((q.x() - g.origin_m.x()) / res));
-      const int cy = static_cast<int>(std::floor((q.y() - g.origin_m.y()) / res));
-      for (int y = std::max(0, cy - window); y <= std::min(g.height - 1, cy + window); ++y) {
-        for (int x = std::max(0, cx - window); x <= std::min(g.width - 1, cx + window); ++x) {
-          if (g.at(x, y) < 65) continue;
-          const double x0 = g.origin_m.x() + x * res, y0 = g.origin_m.y() + y * res;
-          const double dx = std::max({x0 - q.x(), 0.0, q.x() - (x0 + res)});
-          const double dy = std::max({y0 - q.y(), 0.0, q.y() - (y0 + res)});
-          best = std::min(best, std::hypot(dx, dy));
-        }
-      }
-    }
-  }
-  return best;
-}
+using test::Clearance;
+using test::WritePcd;
 
 TEST(RouteSim, WardPathToEveryObjectSafeOnTheTrueGridAndStoreRoomUnreachable) {
   const fs::path sim = testing::ToolPath("sim");
@@ -126,6 +105,31 @@ TEST(RouteSim, WardPathToEveryObjectSafeOnTheTrueGridAndStoreRoomUnreachable) {
   std::printf("sim laser-only: %d of %zu routes touch furniture the laser misses\n", collisions,
               map.marker_names.size());
   EXPECT_GE(collisions, 1);  // so the cloud's obstacle points are what keeps the routes above clear
+  // The same map as a bundle folder through the command line (also the benchmark's bundle:
+  // STRATA_ROUTE_BUNDLE=<this test's scratch folder>/bundle).
+  const fs::path bundle = dir / "bundle";
+  fs::create_directories(bundle);
+  grid::WriteMap(laser, bundle, "grid");
+  markers::MarkerSet set;
+  for (size_t i = 0; i < map.marker_names.size(); ++i) {
+    markers::Marker m;
+    m.name = map.marker_names[i];
+    m.position = map.marker_positions[i];
+    m.aliases = map.places[i].aliases;
+    set.markers.push_back(m);
+  }
+  markers::WriteMarkers(bundle / "markers.json", set);
+  WriteFileAtomic(bundle / "trajectory.tum", ReadFileText(truth / "trajectory.tum"));
+  WritePcd(bundle / "cloud.pcd", map.obstacle_points, {});
+  const auto cli =
+      testing::RunCommand(testing::ToolPath("route").string() + " " + bundle.string() +
+                          " --to 'take me to the dog' --gltf --out " + (dir / "route").string());
+  ASSERT_EQ(cli.exit_code, 0) << cli.output;
+  const Json path = ReadJsonFile(dir / "route" / "path.json");
+  EXPECT_EQ(path["destination"]["marker"]["name"], "Robot dog");
+  o.to = "Robot dog";
+  EXPECT_NEAR(path["length_m"].get<double>(), PlanRoute(map, costmap, o).length_m, 1e-9);
+  EXPECT_GT(path["costmap"]["cloud_lethal_cells"].get<int>(), 1000);
   // The store room in the middle of the corridor loop has no door.
   o.to = "9.0,6.5";
   try {

@@ -13,11 +13,14 @@
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
+#include "stages/route/route_test_support.h"
 #include "tests/support/testing.h"
 
 namespace strata::route {
 namespace {
 namespace fs = std::filesystem;
+using test::Clearance;
+using test::WritePcd;
 
 constexpr double kRes = 0.05;
 
@@ -101,18 +104,6 @@ World MakeWard() {
   return w;
 }
 
-void WritePcd(const fs::path& path, const std::vector<Eigen::Vector3f>& obstacles,
-              const std::vector<Eigen::Vector3f>& ground) {
-  std::ostringstream s;
-  const size_t n = obstacles.size() + ground.size();
-  s << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb label\n"
-       "SIZE 4 4 4 4 4\nTYPE F F F U U\nCOUNT 1 1 1 1 1\nWIDTH "
-    << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA ascii\n";
-  for (const auto& p : obstacles) s << p.x() << " " << p.y() << " " << p.z() << " 0 1\n";
-  for (const auto& p : ground) s << p.x() << " " << p.y() << " " << p.z() << " 0 0\n";
-  WriteFileAtomic(path, s.str());
-}
-
 fs::path WriteBundle(const fs::path& dir, const World& w, bool with_cloud = true) {
   fs::create_directories(dir);
   grid::WriteMap(w.laser, dir, "grid");
@@ -129,31 +120,6 @@ fs::path WriteBundle(const fs::path& dir, const World& w, bool with_cloud = true
   for (double x = 0.2; x < 19.8; x += 0.5) ground.emplace_back(x, 6.0f, 0.0f);
   if (with_cloud) WritePcd(dir / "cloud.pcd", w.cloud_obstacles, ground);
   return dir;
-}
-
-// Smallest distance from the path (sampled every 1 cm) to any occupied cell's square on `g`.
-double Clearance(const grid::OccupancyGrid& g, const std::vector<Pose2>& poses) {
-  double best = 1e9;
-  const int window = 12;
-  for (size_t i = 1; i < poses.size(); ++i) {
-    const Eigen::Vector2d a = poses[i - 1].translation(), b = poses[i].translation();
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
-    for (int k = 0; k <= n; ++k) {
-      const Eigen::Vector2d q = a + (b - a) * (double(k) / n);
-      const int cx = static_cast<int>(std::floor((q.x() - g.origin_m.x()) / kRes));
-      const int cy = static_cast<int>(std::floor((q.y() - g.origin_m.y()) / kRes));
-      for (int y = std::max(0, cy - window); y <= std::min(g.height - 1, cy + window); ++y) {
-        for (int x = std::max(0, cx - window); x <= std::min(g.width - 1, cx + window); ++x) {
-          if (g.at(x, y) < 65) continue;
-          const double x0 = g.origin_m.x() + x * kRes, y0 = g.origin_m.y() + y * kRes;
-          const double dx = std::max({x0 - q.x(), 0.0, q.x() - (x0 + kRes)});
-          const double dy = std::max({y0 - q.y(), 0.0, q.y() - (y0 + kRes)});
-          best = std::min(best, std::hypot(dx, dy));
-        }
-      }
-    }
-  }
-  return best;
 }
 
 Map MapOf(const grid::OccupancyGrid& g, const World& w, bool cloud) {
