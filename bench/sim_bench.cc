@@ -70,10 +70,8 @@ void BM_RgbdFrame(benchmark::State& state) {
     Rng rng(i);
     const RgbdImages img = SimulateRgbd(WardScene(), Ward().camera, poses[i++ % poses.size()], rng);
     if (encode) {
-      std::vector<uint8_t> a, b;
-      cv::imencode(".png", img.color, a, {cv::IMWRITE_PNG_COMPRESSION, 1});
-      cv::imencode(".png", img.depth, b, {cv::IMWRITE_PNG_COMPRESSION, 1});
-      benchmark::DoNotOptimize(a.data());
+      benchmark::DoNotOptimize(EncodePng(img.color, "color").data());
+      benchmark::DoNotOptimize(EncodePng(img.depth, "depth").data());
     }
     benchmark::DoNotOptimize(img.depth.data);
   }

@@ -80,8 +80,8 @@ void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& job,
   if (error) std::rethrow_exception(error);
 }
 
-// Huffman-only deflate: on noisy sensor images it is 30 % faster than zlib level 1 and the files
-// are 5 % smaller (measured on the ward's frames: 16 ms and 0.60 MB per colour frame).
+}  // namespace
+
 std::vector<uint8_t> EncodePng(const cv::Mat& image, const fs::path& name) {
   std::vector<uint8_t> bytes;
   if (!cv::imencode(".png", image, bytes,
@@ -91,6 +91,8 @@ std::vector<uint8_t> EncodePng(const cv::Mat& image, const fs::path& name) {
   }
   return bytes;
 }
+
+namespace {
 
 void WriteBytes(const fs::path& path, const std::vector<uint8_t>& bytes) {
   WriteFileAtomic(path,

@@ -49,34 +49,40 @@ Texture::Texture(cv::Mat bgr, double texels_per_m, bool stretched)
     cv::pyrDown(levels_.back(), next);
     levels_.push_back(next);
   }
+  for (const cv::Mat& level : levels_) {
+    scales_.emplace_back(level.cols / static_cast<double>(levels_[0].cols),
+                         level.rows / static_cast<double>(levels_[0].rows));
+  }
 }
 
 void Texture::Sample(double col, double row, double footprint, float out[3]) const {
+  // The mip level whose texels are about the pixel's footprint (level k: 2^k level-0 texels).
   int level = 0;
-  if (footprint > 1.5) {
-    level = std::min(static_cast<int>(levels_.size()) - 1,
-                     static_cast<int>(std::log2(footprint / 1.5)) + 1);
-  }
+  const int last = static_cast<int>(levels_.size()) - 1;
+  for (double f = footprint; f > 1.5 && level < last; f *= 0.5) ++level;
   const cv::Mat& img = levels_[level];
-  const double scale = img.cols / static_cast<double>(levels_[0].cols);
-  const double scale_r = img.rows / static_cast<double>(levels_[0].rows);
-  double x = col * scale - 0.5, y = row * scale_r - 0.5;
   const int w = img.cols, h = img.rows;
-  int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-  int x1 = x0 + 1, y1 = y0 + 1;
+  const double x = col * scales_[level].first - 0.5, y = row * scales_[level].second - 0.5;
+  const double xf = std::floor(x), yf = std::floor(y);
+  const float fx = static_cast<float>(x - xf), fy = static_cast<float>(y - yf);
+  int x0 = static_cast<int>(xf), y0 = static_cast<int>(yf), x1, y1;
   if (stretched_) {
-    x0 = std::clamp(x0, 0, w - 1), x1 = std::clamp(x1, 0, w - 1);
-    y0 = std::clamp(y0, 0, h - 1), y1 = std::clamp(y1, 0, h - 1);
+    x1 = std::clamp(x0 + 1, 0, w - 1), x0 = std::clamp(x0, 0, w - 1);
+    y1 = std::clamp(y0 + 1, 0, h - 1), y0 = std::clamp(y0, 0, h - 1);
   } else {
-    x0 = ((x0 % w) + w) % w, x1 = ((x1 % w) + w) % w;
-    y0 = ((y0 % h) + h) % h, y1 = ((y1 % h) + h) % h;
+    x0 %= w, y0 %= h;
+    if (x0 < 0) x0 += w;
+    if (y0 < 0) y0 += h;
+    x1 = x0 + 1 == w ? 0 : x0 + 1;
+    y1 = y0 + 1 == h ? 0 : y0 + 1;
   }
-  const uint8_t* r0 = img.ptr<uint8_t>(y0);
-  const uint8_t* r1 = img.ptr<uint8_t>(y1);
+  const uint8_t* a0 = img.ptr<uint8_t>(y0) + 3 * x0;
+  const uint8_t* a1 = img.ptr<uint8_t>(y0) + 3 * x1;
+  const uint8_t* b0 = img.ptr<uint8_t>(y1) + 3 * x0;
+  const uint8_t* b1 = img.ptr<uint8_t>(y1) + 3 * x1;
   for (int c = 0; c < 3; ++c) {
-    const float a = r0[3 * x0 + c] + fx * (r0[3 * x1 + c] - r0[3 * x0 + c]);
-    const float b = r1[3 * x0 + c] + fx * (r1[3 * x1 + c] - r1[3 * x0 + c]);
+    const float a = a0[c] + fx * (a1[c] - a0[c]);
+    const float b = b0[c] + fx * (b1[c] - b0[c]);
     out[c] = a + fy * (b - a);
   }
 }

@@ -5,6 +5,7 @@
 // the noise seed, so every run and the object database see the same surfaces).
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -57,6 +58,7 @@ class Texture {
 
  private:
   std::vector<cv::Mat> levels_;
+  std::vector<std::pair<double, double>> scales_;  // level size / level-0 size (x, y)
   double texels_per_m_ = 1.0;
   bool stretched_ = false;
 };
