@@ -17,7 +17,7 @@ GridFrame Frame(int w, int h, double res = 0.05) { return {res, Eigen::Vector2d(
 
 // A costmap with chosen raw costs (no inflation), for planner tests.
 Costmap RawCostmap(int w, int h, uint8_t fill = kCostFree) {
-  return {Frame(w, h, 1.0), std::vector<uint8_t>(static_cast<size_t>(w) * h, fill)};
+  return {Frame(w, h, 1.0), std::vector<uint8_t>(static_cast<size_t>(w) * h, fill), {}};
 }
 
 void SetCost(Costmap& m, int x, int y, uint8_t c) { m.costs[m.frame.Index({x, y})] = c; }
@@ -103,6 +103,29 @@ TEST(Costmap, UnknownSpacePolicies) {
   o.unknown_cost = 0;
   EXPECT_THROW(BuildCostmap(frame, occ, {}, o), Error);
   EXPECT_THROW(BuildCostmap(frame, std::vector<int8_t>(3, 0), {}, CostmapOptions{}), Error);
+}
+
+TEST(PlanPath, UnknownSpaceLethalBlocksCostedIsCrossedAtItsCost) {
+  // A 3 m wide band of unknown cells across a 6 m wide map separates start and goal.
+  const GridFrame frame = Frame(40, 120, 0.05);
+  std::vector<int8_t> occ(frame.size(), 0);
+  for (int y = 40; y < 80; ++y) {
+    for (int x = 0; x < 40; ++x) occ[frame.Index({x, y})] = -1;
+  }
+  CostmapOptions co;
+  co.unknown = UnknownSpace::kLethal;
+  PlannerOptions o;
+  o.cost_weight = 1.0;
+  EXPECT_FALSE(PlanPath(BuildCostmap(frame, occ, {}, co), {20, 10}, {20, 110}, o));
+  co.unknown = UnknownSpace::kUnknownCost;
+  co.unknown_cost = 126;  // each step in the band costs 1.5 times its length
+  const auto p = PlanPath(BuildCostmap(frame, occ, {}, co), {20, 10}, {20, 110}, o);
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->cost, 0.05 * (60 + 40 * 1.5), 1e-9);  // 100 straight steps, 40 of them costed
+  co.unknown = UnknownSpace::kFree;
+  const auto f = PlanPath(BuildCostmap(frame, occ, {}, co), {20, 10}, {20, 110}, o);
+  ASSERT_TRUE(f);
+  EXPECT_NEAR(f->cost, 0.05 * 100, 1e-9);
 }
 
 TEST(PlanPath, StraightAndDiagonalOptimalCosts) {

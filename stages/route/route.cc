@@ -325,6 +325,11 @@ void Run(const Options& options, Progress& progress) {
   EnsureWritableDirectory(options.out);
   WriteJsonFile(options.out / "path.json", PathJson(r, options));
   WritePreview(options.out / "route.png", map, costmap, r);
+  grid::Costmap nav2_costmap;
+  nav2_costmap.geometry = {map.frame.resolution_m, map.frame.origin_m, map.frame.width,
+                           map.frame.height};
+  nav2_costmap.costs = costmap.costs;
+  grid::WriteCostmap(nav2_costmap, options.out, "costmap");
   Manifest manifest;
   manifest.format = kManifestFormat;
   manifest.version = kManifestVersion;
@@ -353,6 +358,8 @@ void Run(const Options& options, Progress& progress) {
   manifest.frames = {{"path", "map"}};
   manifest.AddFile(options.out, "path", "path.json");
   manifest.AddFile(options.out, "preview", "route.png");
+  manifest.AddFile(options.out, "costmap_image", "costmap.pgm");
+  manifest.AddFile(options.out, "costmap", "costmap.yaml");
   if (options.gltf) {
     WriteRouteScene(options.out / "map.glb", map, r);
     manifest.AddFile(options.out, "scene", "map.glb");

@@ -11,6 +11,7 @@
 // path. Writes into DIR:
 //   path.json      format "strata.path" v1: poses, length, cost, the matched marker, the start
 //   route.png      the grid with the costmap, the path, start, goal and markers drawn
+//   costmap.pgm/.yaml  the costmap planned on, nav2 raw mode (formats/grid WriteCostmap)
 //   map.glb        with --gltf: the map scene (grid, cloud, markers, trajectory) with the path
 //   manifest.json  format "strata.route" v1, written last
 // An unknown or ambiguous destination, an unreachable goal, silence or an unknown spoken word is

@@ -237,7 +237,8 @@ TEST(RouteTool, WritesVersionedPathPreviewAndManifestDeterministically) {
                             (dir / out).string() + " --gltf");
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
-  for (const char* f : {"path.json", "route.png", "map.glb", "manifest.json"}) {
+  for (const char* f :
+       {"path.json", "route.png", "map.glb", "costmap.pgm", "costmap.yaml", "manifest.json"}) {
     EXPECT_EQ(Slurp(dir / "out1" / f), Slurp(dir / "out2" / f)) << f;
   }
   const Json path = ReadJsonFile(dir / "out1" / "path.json");
@@ -250,6 +251,19 @@ TEST(RouteTool, WritesVersionedPathPreviewAndManifestDeterministically) {
   EXPECT_GT(path["length_m"].get<double>(), 5.0);
   const Manifest manifest = ReadManifest(dir / "out1", "strata.route", {1});
   EXPECT_EQ(manifest.File("path", dir / "out1").sha256, Sha256OfFile(dir / "out1" / "path.json"));
+  const grid::Costmap costmap = grid::ReadCostmap(dir / "out1" / "costmap.yaml");
+  EXPECT_EQ(costmap.geometry.width, 440);
+  EXPECT_EQ(costmap.at(19, 19), planning::kCostLethal);  // the outer walls meet here
+  // A marker as the start.
+  const auto from =
+      testing::RunCommand(tool + " " + bundle.string() + " --from Baxter --to fox --astar --out " +
+                          (dir / "out3").string());
+  ASSERT_EQ(from.exit_code, 0) << from.output;
+  const Json from_path = ReadJsonFile(dir / "out3" / "path.json");
+  EXPECT_EQ(from_path["start"]["source"], "marker");
+  EXPECT_EQ(from_path["planner"], "astar");
+  EXPECT_EQ(from_path["destination"]["marker"]["name"], "Fox robot");
+  EXPECT_NEAR(from_path["poses"][0][1].get<double>(), 11.2, 0.9);  // beside Baxter's stand
   const std::string png = Slurp(dir / "out1" / "route.png");
   EXPECT_EQ(png.substr(1, 3), "PNG");
   const std::string glb = Slurp(dir / "out1" / "map.glb");
