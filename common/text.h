@@ -3,12 +3,16 @@
 // lines numbered from 1 for error messages, whitespace-separated fields, numbers parsed in
 // full (a token with trailing garbage is not a number). Header-only.
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <system_error>
 #include <vector>
+
+#include "common/error.h"
 
 namespace strata::text {
 
@@ -82,6 +86,20 @@ inline std::string Quote(std::string_view token) {
   if (token.size() > kMax) quoted.append("…");
   quoted.push_back('\'');
   return quoted;
+}
+
+// The finite number in `token`, or Error "FILE:LINE: expected a number for WHAT, found 'x'" /
+// "FILE:LINE: WHAT is 'nan', expected a finite number".
+inline double FiniteNumber(const std::filesystem::path& file, int64_t line, std::string_view token,
+                           const std::string& what) {
+  double v = 0;
+  if (!ParseDouble(token, &v)) {
+    throw ErrorAtLine(file, line, "expected a number for " + what + ", found " + Quote(token));
+  }
+  if (!std::isfinite(v)) {
+    throw ErrorAtLine(file, line, what + " is " + Quote(token) + ", expected a finite number");
+  }
+  return v;
 }
 
 // A stamp in seconds as the shortest fixed-point text that reads back as exactly the same

@@ -63,19 +63,6 @@ void CheckTextHeader(const fs::path& file, std::string_view line, const char* he
   }
 }
 
-double FiniteField(const fs::path& file, int64_t line, std::string_view token, const char* what) {
-  double v = 0;
-  if (!text::ParseDouble(token, &v)) {
-    throw ErrorAtLine(
-        file, line, std::string("expected a number for ") + what + ", found " + text::Quote(token));
-  }
-  if (!std::isfinite(v)) {
-    throw ErrorAtLine(
-        file, line, std::string(what) + " is " + text::Quote(token) + ", expected a finite number");
-  }
-  return v;
-}
-
 void CheckStampOrder(const fs::path& file, int64_t line, double previous, double stamp,
                      bool have_previous) {
   if (have_previous && !(stamp > previous)) {
@@ -299,10 +286,10 @@ std::vector<OdometrySample> LogReader::ReadOdometry() const {
           file, n, "expected 4 fields 'stamp x y yaw', found " + std::to_string(fields.size()));
     }
     OdometrySample s;
-    s.stamp = FiniteField(file, n, fields[0], "stamp");
-    s.odom_from_base.x = FiniteField(file, n, fields[1], "x");
-    s.odom_from_base.y = FiniteField(file, n, fields[2], "y");
-    s.odom_from_base.yaw = FiniteField(file, n, fields[3], "yaw");
+    s.stamp = text::FiniteNumber(file, n, fields[0], "stamp");
+    s.odom_from_base.x = text::FiniteNumber(file, n, fields[1], "x");
+    s.odom_from_base.y = text::FiniteNumber(file, n, fields[2], "y");
+    s.odom_from_base.yaw = text::FiniteNumber(file, n, fields[3], "yaw");
     CheckStampOrder(file, n, samples.empty() ? 0.0 : samples.back().stamp, s.stamp,
                     !samples.empty());
     samples.push_back(s);
@@ -381,7 +368,7 @@ std::vector<RgbdFrame> LogReader::ReadRgbdIndex() const {
                             std::to_string(fields.size()));
     }
     RgbdFrame frame;
-    frame.stamp = FiniteField(file, n, fields[0], "stamp");
+    frame.stamp = text::FiniteNumber(file, n, fields[0], "stamp");
     CheckStampOrder(file, n, frames.empty() ? 0.0 : frames.back().stamp, frame.stamp,
                     !frames.empty());
     frame.color_path = std::string(fields[1]);

@@ -21,15 +21,6 @@ namespace fs = std::filesystem;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 #define EXPECT_CONTAINS(haystack, needle)                               \
   do {                                                                  \
     const std::string h_ = (haystack);                                  \
@@ -207,19 +198,26 @@ TEST(LogWriter, WithoutFinishLeavesNoManifest) {
     w.AddOdometry({1.0, {}});
   }
   EXPECT_FALSE(fs::exists(dir / "manifest.json"));
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader r(dir); }), "manifest.json");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader r(dir); }), "manifest.json");
 }
 
 TEST(LogWriter, RefusesBadSamples) {
   const fs::path dir = testing::ScratchDir() / "log";
   LogWriter w(dir, SampleInfo());
   w.AddScan({1.0, {1, 1, 1, 1, 1}});
-  EXPECT_CONTAINS(ErrorOf([&] { w.AddScan({2.0, {1, 1, 1}}); }), "has 3 ranges, expected 5");
-  EXPECT_CONTAINS(ErrorOf([&] { w.AddScan({0.5, {1, 1, 1, 1, 1}}); }), "not after");
-  EXPECT_CONTAINS(ErrorOf([&] { w.AddScan({3.0, {1, NAN, 1, 1, 1}}); }), "invalid range");
-  EXPECT_CONTAINS(ErrorOf([&] { w.AddOdometry({1.0, {NAN, 0, 0}}); }), "not finite");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] {
+                    w.AddScan({2.0, {1, 1, 1}});
+                  }),
+                  "has 3 ranges, expected 5");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { w.AddScan({0.5, {1, 1, 1, 1, 1}}); }), "not after");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] {
+                    w.AddScan({3.0, {1, NAN, 1, 1, 1}});
+                  }),
+                  "invalid range");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { w.AddOdometry({1.0, {NAN, 0, 0}}); }), "not finite");
   RgbdFrame escaping{5.0, "../x.png", "../y.png"};
-  EXPECT_CONTAINS(ErrorOf([&] { w.AddRgbdFrameFiles(escaping); }), "inside the log folder");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { w.AddRgbdFrameFiles(escaping); }),
+                  "inside the log folder");
 }
 
 // --- bad input: each error names the file and the line or offset, and what was expected ---
@@ -230,8 +228,9 @@ TEST_F(LogTest, TruncatedScansFile) {
   WriteFileAtomic(dir_ / "scans.bin",
                   std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   const LogReader reader(dir_);
-  EXPECT_CONTAINS(ErrorOf([&] { reader.ReadScans(); }), "scans.bin: offset 24: payload size");
-  EXPECT_CONTAINS(ErrorOf([&] { reader.ReadScans(); }), "truncated");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { reader.ReadScans(); }),
+                  "scans.bin: offset 24: payload size");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { reader.ReadScans(); }), "truncated");
 }
 
 TEST_F(LogTest, TruncatedScanInsideAConsistentHeader) {
@@ -242,51 +241,51 @@ TEST_F(LogTest, TruncatedScanInsideAConsistentHeader) {
   std::memcpy(bytes.data() + 24, &payload, 8);
   WriteFileAtomic(dir_ / "scans.bin",
                   std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 36: scan count of 3 needs more than");
 }
 
 TEST_F(LogTest, WrongMagic) {
   Patch(dir_ / "scans.bin", 1, "X", 1);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 0: not a strata binary file (wrong magic)");
 }
 
 TEST_F(LogTest, UnknownMajorVersion) {
   const uint8_t major = 2;
   Patch(dir_ / "scans.bin", 4, &major, 1);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 4: major version 2 of SCAN files is not supported");
 }
 
 TEST_F(LogTest, UnknownManifestVersion) {
   Replace(dir_ / "manifest.json", "\"version\": 1,", "\"version\": 3,");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader r(dir_); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader r(dir_); }),
                   "manifest.json: strata.log version 3 is not supported (this build reads "
                   "version 1)");
 }
 
 TEST_F(LogTest, UnknownOdometryVersion) {
   Replace(dir_ / "odometry.txt", "# strata.odometry 1", "# strata.odometry 9");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:1: strata.odometry version 9 is not supported");
 }
 
 TEST_F(LogTest, NanAndInfInOdometry) {
   Replace(dir_ / "odometry.txt", "0.123456789", "nan");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:4: x is 'nan', expected a finite number");
   Replace(dir_ / "odometry.txt", "nan", "-inf");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:4: x is '-inf', expected a finite number");
   Replace(dir_ / "odometry.txt", "-inf", "0.5abc");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:4: expected a number for x, found '0.5abc'");
 }
 
 TEST_F(LogTest, TruncatedOdometryLine) {
   Replace(dir_ / "odometry.txt", "0.123456789 -0.500000000", "0.123456789");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:4: expected 4 fields 'stamp x y yaw', found 3");
 }
 
@@ -294,71 +293,74 @@ TEST_F(LogTest, NanInScans) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const size_t offset = 32 + 12 + (8 + 20) + 8 + 4;  // scan 1, beam 1
   Patch(dir_ / "scans.bin", offset, &nan, 4);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset " + std::to_string(offset) + ": scan 1 beam 1: range nan");
   const double inf = std::numeric_limits<double>::infinity();
   Patch(dir_ / "scans.bin", 32 + 12, &inf, 8);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 44: scan stamp is not finite");
 }
 
 TEST_F(LogTest, WrongBeamCount) {
   const uint32_t beams = 4;
   Patch(dir_ / "scans.bin", 32, &beams, 4);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 32: beam count 4 differs from the manifest's 5");
 }
 
 TEST_F(LogTest, StampsGoingBackwards) {
   Replace(dir_ / "odometry.txt", "10.200000 ", "10.050000 ");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt:5: stamp 10.050000000 is not after the previous stamp "
                   "10.100000000");
   const double early = 10.0;
   const size_t scan2 = 32 + 12 + 2 * (8 + 20);
   Patch(dir_ / "scans.bin", scan2, &early, 8);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset " + std::to_string(scan2) +
                       ": scan 2 stamp 10.000000000 is "
                       "not after");
   Replace(dir_ / "rgbd.txt", "10.170000 ", "10.070000 ");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadRgbdIndex(); }), "rgbd.txt:3: stamp");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadRgbdIndex(); }),
+                  "rgbd.txt:3: stamp");
 }
 
 TEST_F(LogTest, MissingImage) {
   fs::remove(dir_ / "rgbd/000001-depth.png");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadRgbdIndex(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadRgbdIndex(); }),
                   "rgbd.txt:3: image 'rgbd/000001-depth.png' is missing");
 }
 
 TEST_F(LogTest, ImagePathEscapingTheFolder) {
   Replace(dir_ / "rgbd.txt", "rgbd/000000-color.png", "../../etc/passwd");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadRgbdIndex(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadRgbdIndex(); }),
                   "rgbd.txt:2: image path '../../etc/passwd' must be relative and stay inside");
   Replace(dir_ / "rgbd.txt", "../../etc/passwd", "/etc/passwd");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadRgbdIndex(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadRgbdIndex(); }),
                   "rgbd.txt:2: image path '/etc/passwd' must be relative");
 }
 
 TEST_F(LogTest, AbsurdDeclaredSizesAreRefusedBeforeAllocating) {
   const uint64_t count = uint64_t{1} << 60;
   Patch(dir_ / "scans.bin", 36, &count, 8);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
                   "scans.bin: offset 36: scan count of 1152921504606846976 needs more than");
   const uint32_t beams = 0xFFFFFFFF;
   Patch(dir_ / "scans.bin", 32, &beams, 4);
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadScans(); }), "beam count 4294967295 differs");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadScans(); }),
+                  "beam count 4294967295 differs");
   Replace(dir_ / "manifest.json", "\"beam_count\": 5", "\"beam_count\": 99999999");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader r(dir_); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader r(dir_); }),
                   "manifest.json: /calibration/laser/beam_count 99999999 is outside 1..65536");
   Replace(dir_ / "manifest.json", "\"width\": 4", "\"width\": 1000000");
   Replace(dir_ / "manifest.json", "\"beam_count\": 99999999", "\"beam_count\": 5");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader r(dir_); }), "image size 1000000x3 is outside");
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader r(dir_); }),
+                  "image size 1000000x3 is outside");
 }
 
 TEST_F(LogTest, ChangedStreamIsDetected) {
   Replace(dir_ / "odometry.txt", "-3.000000000000", "-2.000000000000");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadOdometry(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadOdometry(); }),
                   "odometry.txt: content does not match the SHA-256");
 }
 
@@ -366,10 +368,10 @@ TEST_F(LogTest, MalformedGroundTruthIsRefused) {
   const fs::path bad = dir_.parent_path() / "bad.tum";
   WriteFileAtomic(bad, "1 0 0 0 0 0 0 1\n2 0 0 nan 0 0 0 1\n");
   LogWriter w(dir_.parent_path() / "other", SampleInfo());
-  EXPECT_CONTAINS(ErrorOf([&] { w.SetGroundTruthFile(bad); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { w.SetGroundTruthFile(bad); }),
                   "bad.tum:2: tz is 'nan', expected a finite number");
   Replace(dir_ / "groundtruth.tum", "0 0 0 0 0 0 1\n", "0 0 0 0 0 0 1\n9 0 0 0 0 0 0 1\n");
-  EXPECT_CONTAINS(ErrorOf([&] { LogReader(dir_).ReadGroundTruth(); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { LogReader(dir_).ReadGroundTruth(); }),
                   "groundtruth.tum:3: timestamp 9 is before the previous");
 }
 
@@ -378,7 +380,7 @@ TEST_F(LogTest, DepthOfTheWrongType) {
   ASSERT_TRUE(cv::imwrite((dir_ / "rgbd/000000-depth.png").string(), eight));
   const LogReader reader(dir_);
   const auto frames = reader.ReadRgbdIndex();
-  EXPECT_CONTAINS(ErrorOf([&] { reader.LoadDepth(frames[0]); }),
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { reader.LoadDepth(frames[0]); }),
                   "000000-depth.png: depth image must be 16-bit single-channel");
 }
 

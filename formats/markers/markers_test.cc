@@ -14,15 +14,6 @@ namespace strata::markers {
 namespace {
 namespace fs = std::filesystem;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 MarkerSet Sample() {
   MarkerSet set;
   Marker kitchen;
@@ -132,7 +123,7 @@ TEST(Markers, RefusesBadInputNamingTheField) {
   auto error = [&](const std::string& markers,
                    const std::string& head = R"("format": "strata.markers", "version": 1)") {
     WriteFileAtomic(file, "{" + head + R"(, "frame": "map", "markers": [)" + markers + "]}");
-    return ErrorOf([&] { ReadMarkers(file); });
+    return testing::ErrorMessage([&] { ReadMarkers(file); });
   };
   const std::string f = file.string();
   const std::string ok =
@@ -163,8 +154,11 @@ TEST(Markers, RefusesBadInputNamingTheField) {
   EXPECT_EQ(error(R"({"name": " a", "position": [0, 0, 0], "spread_m": 0, "observations": 1})"),
             f + ": /markers/0/name must be non-empty, without leading or trailing spaces");
   WriteFileAtomic(file, R"({"format": "strata.markers", "version": 1, "markers": [{"name": )");
-  EXPECT_NE(ErrorOf([&] { ReadMarkers(file); }).find(f + ": offset "), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ReadMarkers(file.parent_path() / "missing.json"); }).find("missing.json"),
+  EXPECT_NE(testing::ErrorMessage([&] { ReadMarkers(file); }).find(f + ": offset "),
+            std::string::npos);
+  EXPECT_NE(testing::ErrorMessage([&] {
+              ReadMarkers(file.parent_path() / "missing.json");
+            }).find("missing.json"),
             std::string::npos);
 }
 
@@ -172,11 +166,13 @@ TEST(Markers, WriterRefusesWhatTheReaderWouldRefuse) {
   const fs::path file = testing::ScratchDir() / "m.json";
   MarkerSet set = Sample();
   set.markers[1].position.y() = NAN;
-  EXPECT_NE(ErrorOf([&] { WriteMarkers(file, set); }).find("/markers/1/position must hold"),
-            std::string::npos);
+  EXPECT_NE(
+      testing::ErrorMessage([&] { WriteMarkers(file, set); }).find("/markers/1/position must hold"),
+      std::string::npos);
   set = Sample();
   set.markers[1].aliases = {"Kitchen"};
-  EXPECT_NE(ErrorOf([&] { WriteMarkers(file, set); }).find("already used"), std::string::npos);
+  EXPECT_NE(testing::ErrorMessage([&] { WriteMarkers(file, set); }).find("already used"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(file));
 }
 

@@ -14,15 +14,6 @@ namespace strata::trajectory {
 namespace {
 namespace fs = std::filesystem;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 StampedPose Pose(double stamp, double x, double y, double z, double angle,
                  const Eigen::Vector3d& axis) {
   StampedPose p{stamp, Eigen::Isometry3d::Identity()};
@@ -92,7 +83,9 @@ TEST(Tum, AcceptsCommentsTabsAndRepeatedStamps) {
 }
 
 TEST(Tum, RefusesBadInputNamingTheLine) {
-  auto error = [](const std::string& text) { return ErrorOf([&] { ParseTum(text, "g.txt"); }); };
+  auto error = [](const std::string& text) {
+    return testing::ErrorMessage([&] { ParseTum(text, "g.txt"); });
+  };
   EXPECT_EQ(error("# c\n1 0 0 0 0 0 0 nan\n"), "g.txt:2: qw is 'nan', expected a finite number");
   EXPECT_EQ(error("1 0 inf 0 0 0 0 1\n"), "g.txt:1: ty is 'inf', expected a finite number");
   EXPECT_EQ(error("1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n"),
@@ -106,10 +99,10 @@ TEST(Tum, RefusesBadInputNamingTheLine) {
             "backwards)");
   EXPECT_EQ(error("# strata.trajectory 2 (TUM)\n1 0 0 0 0 0 0 1\n"),
             "g.txt:1: strata.trajectory version 2 is not supported (this build reads version 1)");
-  EXPECT_NE(ErrorOf([] { ReadTum("/nonexistent/x.tum"); }).find("/nonexistent/x.tum"),
+  EXPECT_NE(testing::ErrorMessage([] { ReadTum("/nonexistent/x.tum"); }).find("/nonexistent/x.tum"),
             std::string::npos);
   Trajectory backwards = {Pose(2, 0, 0, 0, 0, {0, 0, 1}), Pose(1, 0, 0, 0, 0, {0, 0, 1})};
-  EXPECT_NE(ErrorOf([&] { FormatTum(backwards); }).find("is before the previous"),
+  EXPECT_NE(testing::ErrorMessage([&] { FormatTum(backwards); }).find("is before the previous"),
             std::string::npos);
 }
 

@@ -61,18 +61,7 @@ Trajectory ParseTum(std::string_view content, const fs::path& name) {
                             std::to_string(fields.size()));
     }
     double v[8];
-    for (int i = 0; i < 8; ++i) {
-      if (!text::ParseDouble(fields[i], &v[i])) {
-        throw ErrorAtLine(name, n,
-                          std::string("expected a number for ") + kColumns[i] + ", found " +
-                              text::Quote(fields[i]));
-      }
-      if (!std::isfinite(v[i])) {
-        throw ErrorAtLine(name, n,
-                          std::string(kColumns[i]) + " is " + text::Quote(fields[i]) +
-                              ", expected a finite number");
-      }
-    }
+    for (int i = 0; i < 8; ++i) v[i] = text::FiniteNumber(name, n, fields[i], kColumns[i]);
     Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     const double norm = q.norm();
     if (std::abs(norm - 1.0) > kMaxQuaternionNormError) {

@@ -52,16 +52,7 @@ struct Intrinsics {
 };
 
 double Number(const fs::path& file, int64_t line, std::string_view token, const char* what) {
-  double v = 0;
-  if (!text::ParseDouble(token, &v)) {
-    throw ErrorAtLine(
-        file, line, std::string("expected a number for ") + what + ", found " + text::Quote(token));
-  }
-  if (!std::isfinite(v)) {
-    throw ErrorAtLine(
-        file, line, std::string(what) + " is " + text::Quote(token) + ", expected a finite number");
-  }
-  return v;
+  return text::FiniteNumber(file, line, token, what);
 }
 
 // The data lines of a text index: fields of each non-blank, non-'#' line with its number.
@@ -442,6 +433,8 @@ void WriteRgbdLog(const Options& options, const std::string& tool, const std::st
   for (const fs::path& input : inputs) writer.AddInput(input, input.filename().string());
   effective["intrinsics_source"] = in.source;
   writer.SetProvenance(tool, effective);
+  report["frames"] = frames.size();
+  report["frames_with_groundtruth"] = truth.size();
   writer.SetReport(report);
   writer.Finish();
 }
@@ -473,6 +466,13 @@ void CheckRgbdOptions(const RgbdOptions& o) {
   if (o.depth_max_m < 0) throw UsageError("--depth-max must be >= 0");
 }
 
+// Frames from an associations file, recorded as an input.
+std::vector<Frame> UseAssociations(const fs::path& dir, const fs::path& file,
+                                   std::vector<fs::path>* inputs) {
+  inputs->push_back(file);
+  return ReadAssociations(dir, file);
+}
+
 }  // namespace
 
 void ImportTum(const Options& options, const std::string& tool) {
@@ -486,8 +486,7 @@ void ImportTum(const Options& options, const std::string& tool) {
   Json report = Json::object();
   std::string association;
   if (!o.associations.empty()) {
-    frames = ReadAssociations(dir, o.associations);
-    inputs.push_back(o.associations);
+    frames = UseAssociations(dir, o.associations, &inputs);
     association = "associations file";
   } else if (fs::is_regular_file(dir / "rgb.txt", ec) &&
              fs::is_regular_file(dir / "depth.txt", ec)) {
@@ -499,8 +498,7 @@ void ImportTum(const Options& options, const std::string& tool) {
     report["rgb_images"] = rgb.size();
     report["depth_images"] = depth.size();
   } else if (fs::is_regular_file(dir / "associations.txt", ec)) {
-    frames = ReadAssociations(dir, dir / "associations.txt");
-    inputs.push_back(dir / "associations.txt");
+    frames = UseAssociations(dir, dir / "associations.txt", &inputs);
     association = "associations file";
   } else {
     throw ErrorInFile(dir, "no rgb.txt + depth.txt and no associations.txt (pass --associations)");
@@ -523,8 +521,6 @@ void ImportTum(const Options& options, const std::string& tool) {
                     {"tolerance_s", o.tolerance_s},
                     {"preset", o.preset}};
   effective.update(CommonOptions(o, in));
-  report["frames"] = frames.size();
-  report["frames_with_groundtruth"] = truth.size();
   report["groundtruth_interpolated"] = interpolated;
   WriteRgbdLog(options, tool, "tum", dir, frames, in, truth, inputs, effective, report);
 }
@@ -539,12 +535,10 @@ void ImportIcl(const Options& options, const std::string& tool) {
   std::vector<Frame> frames;
   std::string index;
   if (!o.associations.empty()) {
-    frames = ReadAssociations(dir, o.associations);
-    inputs.push_back(o.associations);
+    frames = UseAssociations(dir, o.associations, &inputs);
     index = "associations file";
   } else if (fs::is_regular_file(dir / "associations.txt", ec)) {
-    frames = ReadAssociations(dir, dir / "associations.txt");
-    inputs.push_back(dir / "associations.txt");
+    frames = UseAssociations(dir, dir / "associations.txt", &inputs);
     index = "associations.txt";
   } else if (fs::is_regular_file(dir / "rgbd.match", ec)) {
     frames = ReadMatch(dir, dir / "rgbd.match", o.fps);
@@ -601,8 +595,6 @@ void ImportIcl(const Options& options, const std::string& tool) {
   }
   Json effective = {{"source", "icl"}, {"index", index}, {"fps", o.fps}, {"preset", o.preset}};
   effective.update(CommonOptions(o, in));
-  report["frames"] = frames.size();
-  report["frames_with_groundtruth"] = truth.size();
   report["groundtruth_interpolated"] = interpolated;
   WriteRgbdLog(options, tool, "icl", dir, frames, in, truth, inputs, effective, report);
 }

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
+
+#include "common/error.h"
 
 namespace strata::testing {
 
@@ -28,6 +31,16 @@ struct CommandResult {
 };
 // Runs a shell command line and captures its exit code and output.
 CommandResult RunCommand(const std::string& command);
+
+// The message of the strata::Error that `f` throws, or "" when it throws none.
+inline std::string ErrorMessage(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ::strata::Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 }  // namespace strata::testing
 
