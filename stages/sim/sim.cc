@@ -104,9 +104,20 @@ Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); 
 Json ObjectsJson(const World& world) {
   Json objects = Json::array();
   for (const Object& o : world.objects) {
+    // The two faces that carry the printed texture squarely (local +x and -x): what a detector
+    // sees, and where a centroid of depth pixels lands (half the box depth from the centroid).
+    Json faces = Json::array();
+    for (double side : {1.0, -1.0}) {
+      const Eigen::Vector3d n(side * std::cos(o.yaw_rad), side * std::sin(o.yaw_rad), 0.0);
+      faces.push_back({{"center_m", Vec(o.Centroid() + 0.5 * o.size_m.x() * n)},
+                       {"normal", Vec(n)},
+                       {"width_m", o.size_m.y()},
+                       {"height_m", o.size_m.z()}});
+    }
     objects.push_back({{"name", o.name},
                        {"aliases", o.aliases},
                        {"centroid_m", Vec(o.Centroid())},
+                       {"faces", faces},
                        {"size_m", Vec(o.size_m)},
                        {"yaw_rad", o.yaw_rad},
                        {"room", RoomAt(world, o.center)},
