@@ -266,6 +266,7 @@ Parsed Parse(const fs::path& file, const std::string& content, const std::string
     if (flaser) {
       p.NeedFields(2, "FLASER n ranges... x y theta odom_x odom_y odom_theta ipc_timestamp");
       const int64_t beams = p.Count(1, "the number of readings", kMaxBeams);
+      if (beams == 0) p.Fail("a scan without readings");
       p.ExactFields(2 + beams + 9, "FLASER " + std::to_string(beams) + " ranges, x y theta " +
                                        "odom_x odom_y odom_theta ipc_timestamp ipc_hostname " +
                                        "logger_timestamp");
@@ -280,6 +281,7 @@ Parsed Parse(const fs::path& file, const std::string& content, const std::string
       p.NeedFields(9,
                    laser + " type start_angle fov resolution max_range accuracy remission_mode n");
       const int64_t beams = p.Count(8, "the number of readings", kMaxBeams);
+      if (beams == 0) p.Fail("a scan without readings");
       p.NeedFields(10 + beams, "the readings and the remission count");
       const int64_t remissions = p.Count(9 + beams, "the number of remissions", kMaxBeams);
       const size_t tail = 10 + beams + remissions;
@@ -473,6 +475,11 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   if (!corrected && (mode == "increments" || mode == "synthetic")) {
     throw UsageError("--odometry " + mode + " needs a corrected log (ground truth); this log is " +
                      "raw (pass --corrected yes if it is corrected)");
+  }
+  if (mode == "odom" && restamp) {
+    throw UsageError(
+        "--restamp renumbers the scans only: it cannot be used with ODOM odometry "
+        "(--odometry odom)");
   }
   if (mode == "laser-pose" && laser.rfind("RAWLASER", 0) == 0) {
     throw ErrorInFile(file, "RAWLASER messages carry no pose and the log has no ODOM lines");
