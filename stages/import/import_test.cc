@@ -314,6 +314,35 @@ TEST(ImportCarmen, RobotLaserAndOdomMessagesAndGzip) {
             ReadFileBytes(dir / "out-robot.clf.gz/scans.bin"));
 }
 
+TEST(ImportCarmen, RawLaserWithOdomLines) {
+  const fs::path dir = testing::ScratchDir();
+  // RAWLASER1 type start fov res max_range accuracy remission_mode n r.. m e.. ipc host logger
+  std::string text;
+  for (int k = 0; k < 4; ++k) {
+    const std::string t = std::to_string(50 + k);
+    text += "ODOM " + std::to_string(0.5 * k) + " 0.25 0.1 0 0 0 " + t + ".5 host 0\n";
+    text += "RAWLASER1 0 -1.0 2.0 0.5 20.0 0.01 0 5 1 2 3 20.0 4 2 100 200 " + t + " host 0\n";
+  }
+  WriteFileAtomic(dir / "raw.log", text);
+  const log::LogReader log = ImportOk("carmen " + Quoted(dir / "raw.log"), dir / "out");
+  EXPECT_EQ(log.info().laser->beam_count, 5);
+  EXPECT_DOUBLE_EQ(log.info().laser->angle_min_rad, -1.0);
+  EXPECT_DOUBLE_EQ(log.info().laser->angle_increment_rad, 0.5);
+  const auto scans = log.ReadScans();
+  ASSERT_EQ(scans.size(), 4u);
+  EXPECT_EQ(scans[3].stamp, 53.0);
+  EXPECT_EQ(scans[3].ranges,
+            (std::vector<float>{1, 2, 3, std::numeric_limits<float>::infinity(), 4}));
+  const auto odometry = log.ReadOdometry();
+  ASSERT_EQ(odometry.size(), 4u);
+  EXPECT_EQ(odometry[2].stamp, 52.5);
+  EXPECT_DOUBLE_EQ(odometry[2].odom_from_base.x, 1.0);
+  EXPECT_DOUBLE_EQ(odometry[2].odom_from_base.yaw, 0.1);
+  // RAWLASER has no pose: without ODOM lines there is no odometry to import.
+  WriteFileAtomic(dir / "noodom.log", "RAWLASER1 0 -1.0 2.0 0.5 20.0 0.01 0 2 1 2 0 7 host 0\n");
+  ExpectFailure("carmen " + Quoted(dir / "noodom.log"), dir / "o", "carry no pose");
+}
+
 TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
   const fs::path dir = testing::ScratchDir();
   auto write = [&](const std::string& name, const std::string& text) {
