@@ -375,6 +375,46 @@ TEST_F(LogTest, MalformedGroundTruthIsRefused) {
                   "groundtruth.tum:3: timestamp 9 is before the previous");
 }
 
+// Every corrupted byte is refused with a strata::Error (a parse error, or the SHA-256 check),
+// never a crash, another exception or a huge allocation.
+TEST_F(LogTest, CorruptedBytesAreAlwaysAnError) {
+  const std::vector<uint8_t> scans = ReadFileBytes(dir_ / "scans.bin");
+  const std::vector<uint8_t> odometry = ReadFileBytes(dir_ / "odometry.txt");
+  uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return state >> 33;
+  };
+  int errors = 0;
+  for (int i = 0; i < 400; ++i) {
+    const bool binary = i % 2 == 0;
+    std::vector<uint8_t> bytes = binary ? scans : odometry;
+    const size_t at = next() % bytes.size();
+    const uint8_t value = static_cast<uint8_t>(next());
+    if (bytes[at] == value) continue;
+    bytes[at] = value;
+    const fs::path file = dir_ / (binary ? "scans.bin" : "odometry.txt");
+    WriteFileAtomic(file,
+                    std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    const LogReader reader(dir_);
+    try {
+      if (binary) {
+        reader.ReadScans();
+      } else {
+        reader.ReadOdometry();
+      }
+      ADD_FAILURE() << "byte " << at << " changed and accepted";
+    } catch (const Error& e) {
+      ++errors;
+      EXPECT_NE(std::string(e.what()).find(file.filename().string()), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_GT(errors, 350);
+  WriteFileAtomic(dir_ / "scans.bin",
+                  std::string_view(reinterpret_cast<const char*>(scans.data()), scans.size()));
+}
+
 TEST_F(LogTest, DepthOfTheWrongType) {
   cv::Mat eight(3, 4, CV_8UC1, cv::Scalar(1));
   ASSERT_TRUE(cv::imwrite((dir_ / "rgbd/000000-depth.png").string(), eight));
