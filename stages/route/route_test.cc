@@ -302,7 +302,8 @@ TEST(RouteTool, BadDestinationsFailWithCandidatesAndWriteNothing) {
   EXPECT_NE(r.output.find("'Fox robot' (fox)"), std::string::npos) << r.output;
 }
 
-// ---- Voice: espeak-ng speaks the commands, sox makes them 16 kHz mono 16-bit. ----
+// ---- Voice: espeak-ng speaks the commands, sox makes them 16 kHz mono 16-bit (-D: without
+// dither, which is random, so the WAVs and the figures are the same on every run). ----
 
 bool HaveSpeechTools() {
   return testing::RunCommand("command -v espeak-ng && command -v sox").exit_code == 0;
@@ -316,30 +317,39 @@ fs::path Speak(const fs::path& dir, const std::string& voice, const std::string&
   const fs::path raw = dir / (stem + "_raw.wav"), wav = dir / (stem + ".wav");
   const auto r =
       testing::RunCommand("espeak-ng -v " + voice + " -w " + raw.string() + " '" + text +
-                          "' && sox " + raw.string() + " -r 16000 -c 1 -b 16 " + wav.string());
+                          "' && sox -D " + raw.string() + " -r 16000 -c 1 -b 16 " + wav.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return wav;
 }
 
-TEST(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
-  if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox not installed (tools/install-deps.sh)";
-  const fs::path dir = testing::ScratchDir();
-  const World w = MakeWard();
-  const Map map = MapOf(w.laser, w, true);
-  Options o;
-  const planning::Costmap costmap = MakeCostmap(map, o);
+// The hand-built ward with a spoken destination: the marker routed to, or "error: ...".
+class RouteVoice : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox missing (tools/install-deps.sh)";
+    dir_ = testing::ScratchDir();
+  }
+  std::string Outcome(const fs::path& wav) {
+    options_.voice = wav;
+    try {
+      return PlanRoute(map_, costmap_, options_).marker_name;
+    } catch (const Error& e) {
+      return std::string("error: ") + e.what();
+    }
+  }
+  const World world_ = MakeWard();
+  const Map map_ = MapOf(world_.laser, world_, true);
+  Options options_;
+  const planning::Costmap costmap_ = MakeCostmap(map_, options_);
+  fs::path dir_;
+};
+
+TEST_F(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
   int total = 0, correct = 0;
   for (const char* voice : {"en-us", "en-gb", "en-us+f3"}) {
-    for (const auto& m : w.markers.markers) {
-      o.voice = Speak(dir, voice, "go to the " + m.name);
+    for (const auto& m : world_.markers.markers) {
+      const std::string got = Outcome(Speak(dir_, voice, "go to the " + m.name));
       ++total;
-      std::string got;
-      try {
-        const RouteResult r = PlanRoute(map, costmap, o);
-        got = r.marker_name;
-      } catch (const Error& e) {
-        got = std::string("error: ") + e.what();
-      }
       // The closed store room's marker is recognised but unreachable.
       const bool ok = m.name == "Robot fish" ? got.find("'Robot fish'") != std::string::npos &&
                                                    got.find("unreachable") != std::string::npos
@@ -353,22 +363,9 @@ TEST(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
   EXPECT_GE(correct, 0.9 * total);
 }
 
-TEST(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
-  if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox not installed (tools/install-deps.sh)";
-  const fs::path dir = testing::ScratchDir();
-  const World w = MakeWard();
-  const Map map = MapOf(w.laser, w, true);
-  Options o;
-  const planning::Costmap costmap = MakeCostmap(map, o);
-  auto error_of = [&](const fs::path& wav) {
-    o.voice = wav;
-    try {
-      const RouteResult r = PlanRoute(map, costmap, o);
-      return "routed to " + r.marker_name;
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-  };
+TEST_F(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
+  const fs::path& dir = dir_;
+  auto error_of = [&](const fs::path& wav) { return Outcome(wav); };
   ASSERT_EQ(testing::RunCommand("sox -n -r 16000 -c 1 -b 16 " + (dir / "silence.wav").string() +
                                 " trim 0 2")
                 .exit_code,
@@ -390,10 +387,10 @@ TEST(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
   // Formats other than 16 kHz mono 16-bit PCM are refused by name.
   const fs::path stereo = dir / "stereo.wav", fast = dir / "fast.wav";
   const fs::path source = Speak(dir, "en-us", "go to the dog");
-  ASSERT_EQ(testing::RunCommand("sox " + source.string() + " -c 2 " + stereo.string()).exit_code,
+  ASSERT_EQ(testing::RunCommand("sox -D " + source.string() + " -c 2 " + stereo.string()).exit_code,
             0);
-  ASSERT_EQ(testing::RunCommand("sox " + source.string() + " -r 44100 " + fast.string()).exit_code,
-            0);
+  ASSERT_EQ(
+      testing::RunCommand("sox -D " + source.string() + " -r 44100 " + fast.string()).exit_code, 0);
   EXPECT_NE(error_of(stereo).find("2 channel(s), 16000 Hz, 16 bits; expected 1 channel"),
             std::string::npos)
       << error_of(stereo);

@@ -251,8 +251,11 @@ Recognition RecognizeCommand(const Pcm16& audio, const std::vector<NamedPlace>& 
     throw Error("no marker name can be spoken: none has all its words in " + dict.string());
   }
   const SmallDictionary small(known, used);
-  cmd_ln_t* config = cmd_ln_init(nullptr, ps_args(), TRUE, "-hmm", hmm.c_str(), "-dict",
-                                 small.path().c_str(), "-logfn", "/dev/null", nullptr);
+  // -dither: 1/2-bit noise against exact digital silence (synthesised or trimmed files), whose
+  // zero energy otherwise derails the features; a fixed seed keeps results reproducible.
+  cmd_ln_t* config =
+      cmd_ln_init(nullptr, ps_args(), TRUE, "-hmm", hmm.c_str(), "-dict", small.path().c_str(),
+                  "-dither", "yes", "-seed", "1", "-logfn", "/dev/null", nullptr);
   if (config == nullptr) throw Error("pocketsphinx: cannot create the configuration");
   std::unique_ptr<ps_decoder_t, DecoderDeleter> ps(ps_init(config));
   cmd_ln_free_r(config);
