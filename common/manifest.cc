@@ -140,6 +140,9 @@ Json ParseJson(const std::string& text, const fs::path& name) {
     return Json::parse(text);
   } catch (const Json::parse_error& e) {
     throw ErrorAtOffset(name, e.byte, std::string("invalid JSON: ") + e.what());
+  } catch (const Json::exception& e) {
+    // Not a syntax error but still bad input, e.g. out_of_range 406 for a number like 1e999.
+    throw ErrorInFile(name, std::string("invalid JSON: ") + e.what());
   }
 }
 
