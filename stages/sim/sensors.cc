@@ -103,36 +103,37 @@ RgbdImages SimulateRgbd(const Scene& scene, const CameraSpec& spec, const Pose2&
   const double cos_grazing = std::cos(spec.grazing_angle_rad);
   const double disparity_k = spec.disparity_focal_px * spec.disparity_baseline_m;
   const double dropout_span = std::max(1e-6, spec.depth_max_m - spec.depth_dropout_start_m);
-  CastFrame(
-      scene, spec, map_from_base, 100.0,
-      [&](int v, int u, const Eigen::Vector3d& d, const Hit& hit) {
-        const double ray_norm = d.norm();
-        float bgr[3];
-        scene.Shade(hit, d, hit.t * ray_norm / spec.fx, bgr);
-        uint8_t* c = out.color.ptr<uint8_t>(v) + 3 * u;
-        for (int k = 0; k < 3; ++k) {
-          c[k] = cv::saturate_cast<uint8_t>(bgr[k] + spec.color_noise_sigma * FastNoise(rng));
-        }
-        // Depth: the hit's z in the optical frame is t, as rays have z = 1.
-        const double z = hit.t;
-        const double cos_inc = std::abs(hit.normal.dot(d)) / ray_norm;
-        const double dropout = rng.Uniform();
-        const double noise = rng.Normal();
-        uint16_t value = 0;
-        if (hit.hit() && z >= spec.depth_min_m && z <= spec.depth_max_m && cos_inc >= cos_grazing &&
-            !(z > spec.depth_dropout_start_m &&
-              dropout < (z - spec.depth_dropout_start_m) / dropout_span)) {
-          double zn = z + spec.depth_sigma_coeff * z * z * noise;
-          if (spec.disparity_subpixel > 0 && zn > 0) {
-            const double disparity =
-                std::round(disparity_k / zn * spec.disparity_subpixel) / spec.disparity_subpixel;
-            zn = disparity > 0 ? disparity_k / disparity : 0.0;
-          }
-          const double units = std::round(zn * spec.depth_scale);
-          value = static_cast<uint16_t>(std::clamp(units, 0.0, 65535.0));
-        }
-        out.depth.at<uint16_t>(v, u) = value;
-      });
+  CastFrame(scene, spec, map_from_base, 100.0,
+            [&](int v, int u, const Eigen::Vector3d& d, const Hit& hit) {
+              const double ray_norm = d.norm();
+              float bgr[3];
+              scene.Shade(hit, d, hit.t * ray_norm / spec.fx, bgr);
+              uint8_t* c = out.color.ptr<uint8_t>(v) + 3 * u;
+              for (int k = 0; k < 3; ++k) {
+                c[k] = cv::saturate_cast<uint8_t>(bgr[k] + spec.color_noise_sigma * FastNoise(rng));
+              }
+              // Depth: the hit's z in the optical frame is t, as rays have z = 1. Draws are made
+              // only for pixels that can have depth; the geometry decides which, so the stream
+              // stays a function of (seed, frame) alone.
+              const double z = hit.t;
+              const double cos_inc = std::abs(hit.normal.dot(d)) / ray_norm;
+              uint16_t value = 0;
+              if (hit.hit() && z >= spec.depth_min_m && z <= spec.depth_max_m &&
+                  cos_inc >= cos_grazing &&
+                  !(z > spec.depth_dropout_start_m &&
+                    rng.Uniform() < (z - spec.depth_dropout_start_m) / dropout_span)) {
+                double zn = z + spec.depth_sigma_coeff * z * z * rng.Normal();
+                if (spec.disparity_subpixel > 0 && zn > 0) {
+                  // Disparity in 1/subpixel steps; x + 0.5 truncated rounds a positive x.
+                  const double steps = static_cast<double>(
+                      static_cast<int64_t>(disparity_k / zn * spec.disparity_subpixel + 0.5));
+                  zn = steps > 0 ? disparity_k * spec.disparity_subpixel / steps : 0.0;
+                }
+                const double units = zn * spec.depth_scale + 0.5;
+                value = units >= 65535.0 ? 65535 : units < 1.0 ? 0 : static_cast<uint16_t>(units);
+              }
+              out.depth.at<uint16_t>(v, u) = value;
+            });
   return out;
 }
 

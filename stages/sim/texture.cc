@@ -13,14 +13,17 @@ double Rng::Normal() {
     has_spare_ = false;
     return spare_;
   }
-  double u1 = Uniform();
-  while (u1 <= 0.0) u1 = Uniform();
-  const double u2 = Uniform();
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  const double a = 2.0 * std::numbers::pi * u2;
-  spare_ = r * std::sin(a);
+  // Marsaglia's polar method: two normals per accepted point, no trigonometry.
+  double u, v, s;
+  do {
+    u = 2.0 * Uniform() - 1.0;
+    v = 2.0 * Uniform() - 1.0;
+    s = u * u + v * v;
+  } while (s >= 1.0 || s == 0.0);
+  const double f = std::sqrt(-2.0 * std::log(s) / s);
+  spare_ = v * f;
   has_spare_ = true;
-  return r * std::cos(a);
+  return u * f;
 }
 
 uint64_t MixSeed(uint64_t a, uint64_t b, uint64_t c) {

@@ -29,7 +29,7 @@ class Rng {
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   int Int(int lo, int hi) { return lo + static_cast<int>(Uniform() * (hi - lo + 1)); }
-  // Standard normal (Box-Muller, both values used).
+  // Standard normal (Marsaglia polar method, both values used).
   double Normal();
 
  private:
