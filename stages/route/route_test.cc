@@ -269,6 +269,20 @@ TEST(RouteTool, WritesVersionedPathPreviewAndManifestDeterministically) {
   const std::string glb = Slurp(dir / "out1" / "map.glb");
   EXPECT_EQ(glb.substr(0, 4), "glTF");
   EXPECT_NE(glb.find("\"path\""), std::string::npos);
+  // Khronos' validator on map.glb, when Node and the viewer's npm packages are installed.
+  const fs::path validate = testing::SourceDir() / "tests/gltf/validate.mjs";
+  if (fs::exists(validate) &&
+      fs::exists(testing::SourceDir() / "viewer/node_modules/gltf-validator") &&
+      testing::RunCommand("command -v node").exit_code == 0) {
+    const auto v = testing::RunCommand("node '" + validate.string() + "' '" +
+                                       (dir / "out1" / "map.glb").string() + "'");
+    ASSERT_EQ(v.exit_code, 0) << v.output;
+    const Json report = ParseJson(v.output.substr(v.output.find('{')), "validator output");
+    EXPECT_EQ(report["errors"], 0) << v.output;
+    EXPECT_EQ(report["warnings"], 0) << v.output;
+  } else {
+    std::printf("gltf-validator not installed: map.glb not validated\n");
+  }
 }
 
 TEST(RouteTool, BadDestinationsFailWithCandidatesAndWriteNothing) {
@@ -361,6 +375,31 @@ TEST_F(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
   std::printf("voice: %d of %d commands recognised and routed to the right marker\n", correct,
               total);
   EXPECT_GE(correct, 0.9 * total);
+}
+
+TEST_F(RouteVoice, CommandLineVoiceDestination) {
+  const fs::path bundle = WriteBundle(dir_ / "bundle", world_);
+  const std::string tool = testing::ToolPath("route").string() + " " + bundle.string();
+  const fs::path wav = Speak(dir_, "en-us", "take me to the fox robot");
+  const auto ok =
+      testing::RunCommand(tool + " --voice " + wav.string() + " --out " + (dir_ / "out").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const Json path = ReadJsonFile(dir_ / "out" / "path.json");
+  EXPECT_EQ(path["destination"]["source"], "voice");
+  EXPECT_EQ(path["destination"]["recognised_text"], "take me to the fox robot");
+  EXPECT_EQ(path["destination"]["marker"]["name"], "Fox robot");
+  ASSERT_EQ(testing::RunCommand("sox -n -r 16000 -c 1 -b 16 " + (dir_ / "quiet.wav").string() +
+                                " trim 0 1")
+                .exit_code,
+            0);
+  const auto quiet = testing::RunCommand(tool + " --voice " + (dir_ / "quiet.wav").string() +
+                                         " --out " + (dir_ / "quiet").string());
+  EXPECT_EQ(quiet.exit_code, 1) << quiet.output;
+  EXPECT_NE(quiet.output.find("no speech"), std::string::npos) << quiet.output;
+  EXPECT_FALSE(fs::exists(dir_ / "quiet" / "path.json"));
+  const auto both = testing::RunCommand(tool + " --to dog --voice " + wav.string() + " --out " +
+                                        (dir_ / "both").string());
+  EXPECT_EQ(both.exit_code, 2) << both.output;
 }
 
 TEST_F(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
