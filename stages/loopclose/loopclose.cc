@@ -170,12 +170,26 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
   for (size_t k = 0; k < n; k += stride) {
     const Eigen::Vector2d q = nodes[k]->pose2.translation();
     const std::vector<int> near = index.Near(q, o.max_radius_m + max_extent);
+    std::vector<std::pair<double, int>> chosen;  // (distance, submap), nearest first
     for (int j : near) {
       const Submap& m = submaps[j];
       if (m.s_last > s[k] - o.min_travel_m) continue;  // earlier submaps only, far enough back
       const double travel = s[k] - m.s_anchor;
       const double radius = std::min(o.max_radius_m, o.base_radius_m + o.radius_per_m * travel);
-      if ((q - m.center).norm() > radius + m.extent_m) continue;
+      const double distance = (q - m.center).norm();
+      if (distance > radius + m.extent_m) continue;
+      chosen.emplace_back(distance, j);
+    }
+    std::sort(chosen.begin(), chosen.end());
+    if (static_cast<int>(chosen.size()) > o.max_candidates_per_query) {
+      chosen.resize(std::max(0, o.max_candidates_per_query));
+    }
+    std::sort(chosen.begin(), chosen.end(),
+              [](const auto& a, const auto& b) { return a.second < b.second; });
+    for (const auto& [distance, j] : chosen) {
+      const Submap& m = submaps[j];
+      const double travel = s[k] - m.s_anchor;
+      const double radius = std::min(o.max_radius_m, o.base_radius_m + o.radius_per_m * travel);
       Candidate c;
       c.query = nodes[k]->id;
       c.submap = j;
@@ -347,6 +361,7 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"angle_per_m", o.angle_per_m},
               {"max_angle_rad", o.max_angle_rad},
               {"angular_step_rad", o.angular_step_rad},
+              {"max_candidates_per_query", o.max_candidates_per_query},
               {"min_score", o.min_score},
               {"min_hit_ratio", o.min_hit_ratio},
               {"strong_score", o.strong_score},

@@ -3,3 +3,7 @@ strata_library(strata_rasterize SOURCES rasterize.cc
        strata_format_trajectory strata_planning opencv_core opencv_imgcodecs)
 strata_tool(rasterize SOURCES main.cc DEPS strata_rasterize)
 strata_test(rasterize_test SOURCES rasterize_test.cc DEPS strata_rasterize LABELS unit e2e)
+strata_test(laser_pipeline_test SOURCES laser_pipeline_test.cc
+  DEPS strata_rasterize strata_format_trajectory LABELS realdata e2e TIMEOUT 600)
+add_dependencies(laser_pipeline_test strata-import strata-match strata-loopclose strata-optimize
+                 strata-rasterize)

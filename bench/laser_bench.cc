@@ -1,0 +1,161 @@
+// Laser stage throughput on the real mit-csail log (1988 scans, 424 s of data).
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "stages/import/import.h"
+#include "stages/loopclose/loopclose.h"
+#include "stages/match/match.h"
+#include "stages/rasterize/rasterize.h"
+
+namespace {
+namespace fs = std::filesystem;
+using namespace strata;
+
+struct Data {
+  log::LogInfo info;
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+  match::LaserResult front_end;
+  std::vector<std::vector<rasterize::Beam>> beams;
+  grid::GridGeometry geometry;
+  int64_t rays = 0;
+};
+
+Data* g_data = nullptr;
+double g_raster_rays_per_s = 0, g_bresenham_rays_per_s = 0;
+
+bool Load() {
+  const char* env = std::getenv("STRATA_DATA");
+  const fs::path root = env != nullptr ? fs::path(env) : fs::path("../shared/data");
+  const fs::path clf = root / "carmen/mit-csail/mit-csail.clf";
+  if (!fs::exists(clf)) {
+    std::fprintf(stderr, "laser_bench: %s not found (set STRATA_DATA)\n", clf.c_str());
+    return false;
+  }
+  const fs::path dir = fs::temp_directory_path() / "strata-laser-bench-log";
+  import::Options o;
+  o.source = "carmen";
+  o.input = clf;
+  o.out = dir;
+  import::ImportCarmen(o, "laser_bench");
+  const log::LogReader reader(dir);
+  g_data = new Data;
+  g_data->info = reader.info();
+  g_data->scans = reader.ReadScans();
+  g_data->odometry = reader.ReadOdometry();
+  g_data->front_end =
+      match::RunLaserFrontEnd(*g_data->info.laser, g_data->scans, g_data->odometry, {});
+  rasterize::Options ro;
+  for (size_t i = 0; i < g_data->scans.size(); ++i) {
+    g_data->beams.push_back(rasterize::ScanBeams(g_data->scans[i], *g_data->info.laser,
+                                                 g_data->front_end.scan_poses[i], ro));
+    g_data->rays += static_cast<int64_t>(g_data->beams.back().size());
+  }
+  g_data->geometry = rasterize::BoundsOf(g_data->beams, ro);
+  return true;
+}
+
+void BM_MatchFrontEnd(benchmark::State& state) {
+  for (auto _ : state) {
+    auto r = match::RunLaserFrontEnd(*g_data->info.laser, g_data->scans, g_data->odometry, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["scans_per_s"] = benchmark::Counter(
+      static_cast<double>(g_data->scans.size()) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+void BM_LoopClose(benchmark::State& state) {
+  int accepted = 0;
+  for (auto _ : state) {
+    auto r = loopclose::CloseLoops(g_data->front_end.graph, *g_data->info.laser, g_data->scans, {});
+    accepted = r.accepted;
+  }
+  state.counters["scans_per_s"] = benchmark::Counter(
+      static_cast<double>(g_data->scans.size()) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["keyframes_per_s"] = benchmark::Counter(
+      static_cast<double>(g_data->front_end.graph.nodes.size()) * state.iterations(),
+      benchmark::Counter::kIsRate);
+  state.counters["accepted"] = accepted;
+}
+
+void BM_Rasterize(benchmark::State& state) {
+  const rasterize::Options ro;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    rasterize::LogOddsGrid grid(g_data->geometry, ro);
+    for (const auto& b : g_data->beams) grid.AddScan(b);
+    benchmark::DoNotOptimize(grid);
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  g_raster_rays_per_s = g_data->rays * static_cast<double>(state.iterations()) / s;
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+// The baseline: one plain Bresenham loop per beam incrementing a counter per cell.
+void BM_PlainBresenham(benchmark::State& state) {
+  const grid::GridGeometry& g = g_data->geometry;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    std::vector<int32_t> counts(static_cast<size_t>(g.width) * g.height, 0);
+    for (const auto& beams : g_data->beams) {
+      for (const auto& b : beams) {
+        int x = static_cast<int>(std::floor((b.origin.x() - g.origin_m.x()) / g.resolution_m));
+        int y = static_cast<int>(std::floor((b.origin.y() - g.origin_m.y()) / g.resolution_m));
+        const int ex = static_cast<int>(std::floor((b.end.x() - g.origin_m.x()) / g.resolution_m));
+        const int ey = static_cast<int>(std::floor((b.end.y() - g.origin_m.y()) / g.resolution_m));
+        const int dx = std::abs(ex - x), dy = -std::abs(ey - y);
+        const int sx = x < ex ? 1 : -1, sy = y < ey ? 1 : -1;
+        int err = dx + dy;
+        while (true) {
+          ++counts[static_cast<size_t>(y) * g.width + x];
+          if (x == ex && y == ey) break;
+          const int e2 = 2 * err;
+          if (e2 >= dy) {
+            err += dy;
+            x += sx;
+          }
+          if (e2 <= dx) {
+            err += dx;
+            y += sy;
+          }
+        }
+      }
+    }
+    benchmark::DoNotOptimize(counts);
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  g_bresenham_rays_per_s = g_data->rays * static_cast<double>(state.iterations()) / s;
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_MatchFrontEnd)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_LoopClose)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_Rasterize)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_PlainBresenham)->Unit(benchmark::kMillisecond)->Iterations(5);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (!Load()) return 0;
+  benchmark::RunSpecifiedBenchmarks();
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  std::printf("mit-csail: %zu scans, %zu keyframes, %lld rays\n", g_data->scans.size(),
+              g_data->front_end.graph.nodes.size(), static_cast<long long>(g_data->rays));
+  if (g_bresenham_rays_per_s > 0) {
+    std::printf("rasterize / plain Bresenham: %.2f (rays per second %.3g vs %.3g)\n",
+                g_raster_rays_per_s / g_bresenham_rays_per_s, g_raster_rays_per_s,
+                g_bresenham_rays_per_s);
+  }
+  std::printf("peak memory: %.1f MiB\n", usage.ru_maxrss / 1024.0);
+  benchmark::Shutdown();
+  return 0;
+}

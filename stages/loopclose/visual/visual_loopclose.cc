@@ -1,0 +1,340 @@
+#include "stages/loopclose/visual/visual_loopclose.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+#include "core/visual/rigid.h"
+
+namespace strata::loopclose::visual {
+namespace fs = std::filesystem;
+namespace {
+
+// Same name and version as the laser loop closer's audit (stages/loopclose/loopclose.h).
+constexpr const char* kAuditFormat = "strata.loop_audit";
+constexpr int kAuditVersion = 1;
+
+std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
+  char buffer[200];
+  std::snprintf(buffer, sizeof buffer, fmt, a, b, c);
+  return buffer;
+}
+
+void CheckOptions(const Options& o) {
+  if (o.recent < 0) throw UsageError("--recent must be >= 0");
+  if (!(o.threshold_h > 0) || o.threshold_h >= 1) throw UsageError("--threshold-h must be in (0, 1)");
+  if (!(o.p_stay > 0) || o.p_stay >= 1) throw UsageError("--p-stay must be in (0, 1)");
+  if (o.neighbours < 0) throw UsageError("--neighbours must be >= 0");
+  if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
+}
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+posegraph::Matrix6d Information(const std::vector<Eigen::Vector3d>& to_points, double sigma,
+                                double scale) {
+  posegraph::Matrix6d h = posegraph::Matrix6d::Zero();
+  Eigen::Matrix<double, 3, 6> j;
+  for (const auto& p : to_points) {
+    j.leftCols<3>().setIdentity();
+    j.rightCols<3>() = -Skew(p);
+    h += j.transpose() * j;
+  }
+  h *= scale / (sigma * sigma);
+  Eigen::Matrix<double, 6, 1> d;
+  d << 1, 1, 1, 2, 2, 2;
+  h = d.asDiagonal() * h * d.asDiagonal();
+  return 0.5 * (h + h.transpose());
+}
+
+// Geometric verification of query t against hypothesis i. Fills the candidate; returns the
+// inlier points of the query in its own frame (for the information) when accepted.
+std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features::Keyframe& i,
+                                    const features::Intrinsics& k, const Options& o,
+                                    Candidate* c) {
+  c->verified = true;
+  const auto matches = strata::visual::MatchDescriptors(t.descriptors, i.descriptors, o.descriptor);
+  std::vector<std::pair<int, int>> both, t_only, i_only;  // (query index, match index)
+  for (const auto& m : matches) {
+    const bool vt = t.valid[m.query], vi = i.valid[m.train];
+    if (vt && vi) both.emplace_back(m.query, m.train);
+    if (!vt && vi) i_only.emplace_back(m.query, m.train);
+    if (vt && !vi) t_only.emplace_back(m.query, m.train);
+  }
+  std::vector<Eigen::Vector3d> inlier_points;
+  if (static_cast<int>(both.size()) >= o.min_inliers) {
+    c->method = "3d-3d";
+    c->matches = static_cast<int>(both.size());
+    std::vector<Eigen::Vector3d> b, a;
+    for (const auto& [q, m] : both) {
+      b.push_back(t.points[q].cast<double>());
+      a.push_back(i.points[m].cast<double>());
+    }
+    strata::visual::RansacOptions ro;
+    ro.inlier_threshold_m = o.inlier_threshold_m;
+    ro.max_iterations = o.ransac_iterations;
+    ro.min_inliers = o.min_inliers;
+    ro.seed = o.seed ^ (static_cast<uint64_t>(t.node_id) * 0x9e3779b97f4a7c15ULL +
+                        static_cast<uint64_t>(i.node_id));
+    const auto fit = strata::visual::RansacRigid(b, a, ro);
+    c->inliers = static_cast<int>(fit.inliers.size());
+    if (!fit.success) {
+      c->reason = "refused: 3D-3D RANSAC found " + std::to_string(c->inliers) + " inliers of " +
+                  std::to_string(c->matches) + ", fewer than I = " + std::to_string(o.min_inliers);
+      return {};
+    }
+    c->match_from_query = fit.a_from_b;
+    for (int idx : fit.inliers) inlier_points.push_back(b[idx]);
+    c->accepted = true;
+    c->reason = "accepted: posterior " + Format("%.3f", c->posterior) + " >= H, 3D-3D RANSAC " +
+                std::to_string(c->inliers) + " inliers of " + std::to_string(c->matches) +
+                " >= I, rmse " + Format("%.4f m", fit.rmse_m);
+    return inlier_points;
+  }
+  // 3D-2D: the side with depth gives the object points, the other its pixels.
+  const bool i_has_3d = i_only.size() >= t_only.size();
+  const auto& pairs = i_has_3d ? i_only : t_only;
+  if (static_cast<int>(pairs.size() + both.size()) < o.min_inliers) {
+    c->matches = static_cast<int>(pairs.size() + both.size());
+    c->reason = "refused: " + std::to_string(c->matches) +
+                " descriptor matches with depth on one side at least, fewer than I = " +
+                std::to_string(o.min_inliers) +
+                (matches.size() >= static_cast<size_t>(o.min_inliers) ? " (the rest lack depth)"
+                                                                       : "");
+    return {};
+  }
+  c->method = "3d-2d";
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+  auto add = [&](int q, int m) {
+    const features::Keyframe& with = i_has_3d ? i : t;
+    const features::Keyframe& without = i_has_3d ? t : i;
+    const int wi = i_has_3d ? m : q, wo = i_has_3d ? q : m;
+    const auto& p = with.points[wi];
+    object.emplace_back(p.x(), p.y(), p.z());
+    image.emplace_back(without.keypoints[wo].x, without.keypoints[wo].y);
+  };
+  for (const auto& [q, m] : pairs) add(q, m);
+  for (const auto& [q, m] : both) add(q, m);
+  c->matches = static_cast<int>(object.size());
+  const cv::Matx33d camera(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  cv::Mat rvec, tvec;
+  std::vector<int> inliers;
+  cv::setRNGSeed(static_cast<int>(o.seed));
+  const bool ok = cv::solvePnPRansac(object, image, camera, cv::noArray(), rvec, tvec, false,
+                                     o.ransac_iterations, static_cast<float>(o.reprojection_px),
+                                     0.999, inliers, cv::SOLVEPNP_EPNP);
+  c->inliers = static_cast<int>(inliers.size());
+  if (!ok || c->inliers < o.min_inliers) {
+    c->reason = "refused: 3D-2D PnP RANSAC found " + std::to_string(c->inliers) + " inliers of " +
+                std::to_string(c->matches) + ", fewer than I = " + std::to_string(o.min_inliers);
+    return {};
+  }
+  cv::Mat r;
+  cv::Rodrigues(rvec, r);
+  Eigen::Matrix3d rm;
+  cv::cv2eigen(r, rm);
+  Eigen::Isometry3d without_from_with = Eigen::Isometry3d::Identity();
+  without_from_with.linear() = rm;
+  without_from_with.translation() << tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2);
+  c->match_from_query = i_has_3d ? without_from_with.inverse() : without_from_with;
+  const Eigen::Isometry3d query_from_match = c->match_from_query.inverse();
+  for (int idx : inliers) {
+    const Eigen::Vector3d p(object[idx].x, object[idx].y, object[idx].z);
+    inlier_points.push_back(i_has_3d ? query_from_match * p : p);
+  }
+  c->accepted = true;
+  c->reason = "accepted: posterior " + Format("%.3f", c->posterior) + " >= H, 3D-2D PnP RANSAC " +
+              std::to_string(c->inliers) + " inliers of " + std::to_string(c->matches) + " >= I";
+  return inlier_points;
+}
+
+}  // namespace
+
+Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
+                   const Eigen::Isometry3d& base_from_camera, const Options& o) {
+  CheckOptions(o);
+  Result result;
+  strata::visual::Vocabulary vocabulary(o.vocabulary);
+  const auto& kfs = file.keyframes;
+  // Posterior of the previous step: hypothesis index (into kfs) -> probability; -1 = no loop.
+  std::map<int, double> previous = {{-1, 1.0}};
+  // Discrete Gaussian weights over |i - j| <= neighbours, summing to 1.
+  std::vector<double> kernel(o.neighbours + 1);
+  {
+    const double sigma = std::max(0.5, o.neighbours / 2.0);
+    double sum = 0;
+    for (int d = 0; d <= o.neighbours; ++d) {
+      kernel[d] = std::exp(-0.5 * d * d / (sigma * sigma));
+      sum += d == 0 ? kernel[d] : 2 * kernel[d];
+    }
+    for (double& w : kernel) w /= sum;
+  }
+  const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
+  Progress progress =
+      o.progress ? Progress("strata-loopclose", "keyframes", kfs.size()) : Progress::Silent();
+  for (size_t t = 0; t < kfs.size(); ++t) {
+    const std::vector<int> words = vocabulary.Quantize(kfs[t].descriptors, true);
+    const int n_hyp = static_cast<int>(t) - o.recent;  // hypotheses: keyframes 0 .. n_hyp-1
+    if (n_hyp > 0) {
+      const auto scores = vocabulary.Score(words);  // images 0 .. t-1, by index
+      std::vector<double> s(n_hyp);
+      for (int i = 0; i < n_hyp; ++i) s[i] = scores[i].second;
+      double mean = 0, var = 0;
+      for (double v : s) mean += v;
+      mean /= n_hyp;
+      for (double v : s) var += (v - mean) * (v - mean);
+      const double sd = std::sqrt(var / n_hyp);
+      // Prediction.
+      std::map<int, double> prior;
+      prior[-1] = 0;
+      for (int i = 0; i < n_hyp; ++i) prior[i] = 0;
+      for (const auto& [j, pj] : previous) {
+        if (j < 0 || j >= n_hyp) {
+          // From "no loop" (or a hypothesis that left the set): p_stay stays, the rest spread.
+          prior[-1] += o.p_stay * pj;
+          for (int i = 0; i < n_hyp; ++i) prior[i] += (1 - o.p_stay) / n_hyp * pj;
+        } else {
+          prior[-1] += (1 - o.p_stay) * pj;
+          for (int d = -o.neighbours; d <= o.neighbours; ++d) {
+            const int i = j + d;
+            if (i >= 0 && i < n_hyp) prior[i] += o.p_stay * kernel[std::abs(d)] * pj;
+          }
+        }
+      }
+      // Likelihood and update.
+      std::map<int, double> posterior;
+      double total = 0;
+      for (const auto& [i, p] : prior) {
+        double l;
+        if (sd <= 1e-12) {
+          l = 1.0;
+        } else if (i < 0) {
+          l = mean / sd + 1.0;
+        } else {
+          l = s[i] >= mean + sd ? (s[i] - mean) / sd : 1.0;
+        }
+        posterior[i] = l * p;
+        total += l * p;
+      }
+      for (auto& [i, p] : posterior) p /= total;
+      int best = -1;
+      for (const auto& [i, p] : posterior) {
+        if (i >= 0 && (best < 0 || p > posterior[best])) best = i;
+      }
+      Candidate c;
+      c.query = kfs[t].node_id;
+      c.no_loop = posterior[-1];
+      if (best >= 0) {
+        c.match = kfs[best].node_id;
+        c.score = s[best];
+        c.posterior = posterior[best];
+      }
+      if (best < 0 || c.posterior < o.threshold_h) {
+        c.reason = "no candidate: best hypothesis posterior " + Format("%.3f", c.posterior) +
+                   " < H = " + Format("%.3f", o.threshold_h);
+      } else {
+        const auto points = Verify(kfs[t], kfs[best], file.intrinsics, o, &c);
+        if (c.accepted) {
+          posegraph::Edge e;
+          e.from = c.match;
+          e.to = c.query;
+          e.kind = posegraph::EdgeKind::kLoop;
+          e.switchable = true;
+          e.measurement3 = base_from_camera * c.match_from_query * camera_from_base;
+          const double sigma = c.method == "3d-3d" ? o.inlier_threshold_m : o.loop_sigma_m;
+          e.information3 = Information(points, sigma, o.information_scale);
+          if (graph.IndexOf(e.from) < 0 || graph.IndexOf(e.to) < 0) {
+            throw Error("loop " + std::to_string(e.from) + " -> " + std::to_string(e.to) +
+                        ": node missing from the input graph (graph and features disagree)");
+          }
+          graph.edges.push_back(e);
+          ++result.accepted;
+        }
+      }
+      result.candidates.push_back(c);
+      previous = std::move(posterior);
+    }
+    vocabulary.AddImage(static_cast<int>(t), words);
+    progress.Update(t + 1);
+  }
+  progress.Finish();
+  result.graph = std::move(graph);
+  return result;
+}
+
+Result Run(const Options& o) {
+  CheckOptions(o);
+  Manifest in;
+  const features::FeatureFile file = features::ReadExtractFolder(o.features, &in);
+  const Eigen::Isometry3d base_from_camera =
+      features::BaseFromCamera(in, o.features / "manifest.json");
+  posegraph::Graph graph = posegraph::ReadGraphFolder(o.graph);
+  if (graph.is_se2()) {
+    throw ErrorInFile(o.graph, "the visual loop closer needs an SE(3) graph (strata-match --sensor visual)");
+  }
+  Result result = DetectLoops(file, std::move(graph), base_from_camera, o);
+  EnsureWritableDirectory(o.out);
+  Json candidates = Json::array();
+  for (const Candidate& c : result.candidates) {
+    Json j = {{"query", c.query},   {"match", c.match},       {"score", c.score},
+              {"posterior", c.posterior}, {"no_loop", c.no_loop}, {"verified", c.verified}};
+    if (c.verified) {
+      j["method"] = c.method;
+      j["matches"] = c.matches;
+      j["inliers"] = c.inliers;
+    }
+    j["accepted"] = c.accepted;
+    j["reason"] = c.reason;
+    candidates.push_back(std::move(j));
+  }
+  WriteJsonFile(o.out / "loops.json",
+                Json{{"format", kAuditFormat},
+                     {"version", kAuditVersion},
+                     {"sensor", "visual"},
+                     {"candidates_total", result.candidates.size()},
+                     {"accepted", result.accepted},
+                     {"threshold_h", o.threshold_h},
+                     {"min_inliers", o.min_inliers},
+                     {"candidates", std::move(candidates)}});
+  Manifest m;
+  m.tool = "strata-loopclose";
+  m.tool_version = kVersion;
+  m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
+  m.AddInput(o.out, o.features / "manifest.json", "features");
+  m.options = {{"sensor", "visual"},
+               {"radius_bits", o.vocabulary.radius_bits},
+               {"word_ratio", o.vocabulary.ratio},
+               {"recent", o.recent},
+               {"threshold_h", o.threshold_h},
+               {"p_stay", o.p_stay},
+               {"neighbours", o.neighbours},
+               {"min_inliers", o.min_inliers},
+               {"max_distance", o.descriptor.max_distance},
+               {"ratio", o.descriptor.ratio},
+               {"cross_check", o.descriptor.cross_check},
+               {"inlier_threshold_m", o.inlier_threshold_m},
+               {"reprojection_px", o.reprojection_px},
+               {"ransac_iterations", o.ransac_iterations},
+               {"loop_sigma_m", o.loop_sigma_m},
+               {"information_scale", o.information_scale},
+               {"seed", o.seed}};
+  m.AddFile(o.out, "loop_audit", "loops.json");
+  m.extra["loops"] = {{"candidates", result.candidates.size()}, {"accepted", result.accepted}};
+  posegraph::WriteGraphFolder(o.out, result.graph, m);
+  return result;
+}
+
+}  // namespace strata::loopclose::visual
