@@ -251,9 +251,16 @@ World ParseWorld(const Json& json, const fs::path& file) {
   w.floor_texture = texture_ref(root, "floor_texture", true);
   w.ceiling_texture = texture_ref(root, "ceiling_texture", w.ceiling_height_m > 0);
 
-  const Json& walls = root.Array("walls", true);
-  for (size_t i = 0; i < walls.size(); ++i) {
-    Fields f(walls[i], file, "/walls/" + std::to_string(i));
+  // Parses every element of a top-level array with strict fields named by JSON pointer.
+  auto each = [&](const std::string& key, bool required, const auto& parse) {
+    const Json& array = root.Array(key, required);
+    for (size_t i = 0; i < array.size(); ++i) {
+      Fields f(array[i], file, "/" + key + "/" + std::to_string(i));
+      parse(f);
+      f.Done();
+    }
+  };
+  each("walls", true, [&](Fields& f) {
     Wall wall;
     wall.points = f.Polyline("points", 2);
     wall.closed = f.Bool("closed", false);
@@ -266,35 +273,26 @@ World ParseWorld(const Json& json, const fs::path& file) {
         f.Fail("points/" + std::to_string(k), "repeats the previous point");
       }
     }
-    f.Done();
     w.walls.push_back(std::move(wall));
-  }
+  });
 
-  const Json& doors = root.Array("doors", false);
-  for (size_t i = 0; i < doors.size(); ++i) {
-    Fields f(doors[i], file, "/doors/" + std::to_string(i));
+  each("doors", false, [&](Fields& f) {
     Door d;
     d.name = f.String("name", "");
     d.center = f.Point("center");
     d.width_m = f.Number("width_m", d.width_m, 0.3, 10);
     d.height_m = f.Number("height_m", d.height_m, 0.5, 20);
-    f.Done();
     w.doors.push_back(std::move(d));
-  }
+  });
 
-  const Json& rooms = root.Array("rooms", false);
-  for (size_t i = 0; i < rooms.size(); ++i) {
-    Fields f(rooms[i], file, "/rooms/" + std::to_string(i));
+  each("rooms", false, [&](Fields& f) {
     Room r;
     r.name = f.RequiredString("name");
     r.polygon = f.Polyline("polygon", 3);
-    f.Done();
     w.rooms.push_back(std::move(r));
-  }
+  });
 
-  const Json& furniture = root.Array("furniture", false);
-  for (size_t i = 0; i < furniture.size(); ++i) {
-    Fields f(furniture[i], file, "/furniture/" + std::to_string(i));
+  each("furniture", false, [&](Fields& f) {
     Furniture b;
     b.name = f.String("name", "");
     b.type = f.String("type", "box");
@@ -310,14 +308,11 @@ World ParseWorld(const Json& json, const fs::path& file) {
       f.Fail("size_m", "a table must be taller than its top and wider than two legs");
     }
     b.texture = texture_ref(f, "texture", true);
-    f.Done();
     w.furniture.push_back(std::move(b));
-  }
+  });
 
-  const Json& objects = root.Array("objects", false);
   std::set<std::string> object_names;
-  for (size_t i = 0; i < objects.size(); ++i) {
-    Fields f(objects[i], file, "/objects/" + std::to_string(i));
+  each("objects", false, [&](Fields& f) {
     Object o;
     o.name = f.RequiredString("name");
     if (!object_names.insert(o.name).second) f.Fail("name", "repeats an earlier object's name");
@@ -342,9 +337,8 @@ World ParseWorld(const Json& json, const fs::path& file) {
       for (char c : o.name)
         o.text += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     }
-    f.Done();
     w.objects.push_back(std::move(o));
-  }
+  });
 
   {
     Fields route(root.Required("route"), file, "/route");
