@@ -528,6 +528,16 @@ TEST(SimRun, TheLogReadsBackWithTheLogReader) {
   ASSERT_TRUE(truth.markers[0].grid_pixel.has_value());
   EXPECT_EQ(*truth.markers[0].grid_pixel, Eigen::Vector2i(x, g.height - 1 - y));
   EXPECT_TRUE(fs::exists(o.out / "truth/manifest.json"));
+
+  // The keyframe rate option, and a laser-only log.
+  o.camera_rate_hz = 10, o.out = dir / "fast";
+  sim::Run(o);
+  EXPECT_EQ(log::LogReader(o.out).ReadRgbdIndex().size(), 30u);
+  o.no_rgbd = true, o.out = dir / "laser";
+  sim::Run(o);
+  const log::LogReader laser_only(o.out);
+  EXPECT_FALSE(laser_only.info().camera.has_value());
+  EXPECT_EQ(laser_only.ReadScans().size(), 30u);
 }
 
 TEST(SimRun, WardTableTopsAreInvisibleToTheLaserButObstacles) {
