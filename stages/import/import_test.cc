@@ -356,22 +356,33 @@ TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
     ExpectFailure("carmen " + write("truncated.clf", good + cut + "\n"), dir / "o1",
                   "truncated.clf:3: FLASER: expected 15 fields");
   }
-  ExpectFailure("carmen " + write("beams.clf", good + Flaser(5, 1.5, 0.2, 10.4)), dir / "o2",
-                "beams.clf:3: FLASER: 5 readings, expected 4 like the first FLASER (line 1)");
-  ExpectFailure("carmen " + write("garbage.clf", good + "FLASER 4 1 2 x 4 0 0 0 0 0 0 11 h 11\n"),
-                dir / "o3",
-                "garbage.clf:3: FLASER: expected a number for range (field 5), found 'x'");
-  ExpectFailure("carmen " + write("count.clf", "FLASER 99999999999 1 2\n"), dir / "o4",
-                "count.clf:1: FLASER: expected a count 0..65536 for the number of readings");
-  ExpectFailure("carmen " + write("nan.clf", good + "FLASER 4 1 nan 1 1 0 0 0 0 0 0 11 h 11\n"),
-                dir / "o5",
-                "nan.clf:3: FLASER: range (field 4) is 'nan', expected a finite number");
+  // The rest in-process (the same Run the tool calls).
+  auto run = [&](const std::string& file, const char* out, const std::string& message) {
+    SCOPED_TRACE(message);
+    Options options;
+    options.source = "carmen";
+    options.input = dir / file;
+    options.out = dir / out;
+    EXPECT_CONTAINS(testing::ErrorMessage([&] { import::Run(options, "strata-import"); }),
+                    (dir / message).string());
+  };
+  write("beams.clf", good + Flaser(5, 1.5, 0.2, 10.4));
+  run("beams.clf", "o2",
+      "beams.clf:3: FLASER: 5 readings, expected 4 like the first FLASER (line 1)");
+  write("garbage.clf", good + "FLASER 4 1 2 x 4 0 0 0 0 0 0 11 h 11\n");
+  run("garbage.clf", "o3",
+      "garbage.clf:3: FLASER: expected a number for range (field 5), found 'x'");
+  write("count.clf", "FLASER 99999999999 1 2\n");
+  run("count.clf", "o4",
+      "count.clf:1: FLASER: expected a count 0..65536 for the number of readings");
+  write("nan.clf", good + "FLASER 4 1 nan 1 1 0 0 0 0 0 0 11 h 11\n");
+  run("nan.clf", "o5", "nan.clf:3: FLASER: range (field 4) is 'nan', expected a finite number");
   ExpectFailure(
       "carmen " + write("back.clf", good + Flaser(4, 1.5, 0.2, 10.1)), dir / "o6",
       "back.clf:3: FLASER stamp 10.100000 is not after the previous one 10.200000 (line 2)");
-  ExpectFailure("carmen " + write("nolaser.clf", "ODOM 0 0 0 0 0 0 1 h 1\n"), dir / "o7",
-                "nolaser.clf: no laser messages");
-  ExpectFailure("carmen " + Quoted(dir / "missing.clf"), dir / "o8", "missing.clf: no such file");
+  write("nolaser.clf", "ODOM 0 0 0 0 0 0 1 h 1\n");
+  run("nolaser.clf", "o7", "nolaser.clf: no laser messages");
+  run("missing.clf", "o8", "missing.clf: no such file");
   {  // a gzip stream cut short
     const fs::path gz = dir / "cut.clf.gz";
     gzFile f = gzopen(gz.c_str(), "wb");
@@ -382,7 +393,7 @@ TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
     bytes.resize(bytes.size() / 2);
     WriteFileAtomic(gz,
                     std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-    ExpectFailure("carmen " + Quoted(gz), dir / "o9", "cut.clf.gz: offset");
+    run("cut.clf.gz", "o9", "cut.clf.gz: offset");
   }
   for (const char* o : {"o1", "o2", "o3", "o4", "o5", "o6", "o7", "o8", "o9"}) {
     EXPECT_FALSE(fs::exists(dir / o)) << o;  // nothing written at all
@@ -519,31 +530,42 @@ TEST_F(TumFolder, NearestStampAssociationAndInterpolatedTruth) {
 
 TEST_F(TumFolder, BadInputFailsNamingFileAndLine) {
   const fs::path out = dir_.parent_path() / "log";
-  const std::string args = "tum " + Quoted(dir_) + " --preset fr3 --width 6 --height 4";
-  {
-    const std::string original = ReadFileText(dir_ / "rgb.txt");
-    WriteFileAtomic(dir_ / "rgb.txt", original + "105.01 rgb/missing.png\n");
-    ExpectFailure(args, out, "rgb.txt:7: image 'rgb/missing.png' is missing");
-    WriteFileAtomic(dir_ / "rgb.txt", original + "105.01 ../../etc/passwd\n");
-    ExpectFailure(args, out, "rgb.txt:7: image path '../../etc/passwd' must be relative");
-    WriteFileAtomic(dir_ / "rgb.txt", original + "104.01 rgb/1.png\n");
-    ExpectFailure(args, out,
-                  "rgb.txt:7: stamp 104.010000 is not after the previous one 104.050000");
-    WriteFileAtomic(dir_ / "rgb.txt", original + "nan rgb/1.png\n");
-    ExpectFailure(args, out, "rgb.txt:7: timestamp is 'nan', expected a finite number");
-    WriteFileAtomic(dir_ / "rgb.txt", original + "105.5\n");
-    ExpectFailure(args, out, "rgb.txt:7: expected 2 fields 'timestamp filename', found 1");
-    WriteFileAtomic(dir_ / "rgb.txt", original);
-  }
+  // Through the tool once (exit code 1), then in-process (the same Run the tool calls).
+  const std::string original = ReadFileText(dir_ / "rgb.txt");
+  WriteFileAtomic(dir_ / "rgb.txt", original + "105.01 rgb/missing.png\n");
+  ExpectFailure("tum " + Quoted(dir_) + " --preset fr3 --width 6 --height 4", out,
+                "rgb.txt:7: image 'rgb/missing.png' is missing");
+  Options options;
+  options.source = "tum";
+  options.input = dir_;
+  options.out = out;
+  options.rgbd.preset = "fr3";
+  options.rgbd.width = 6;
+  options.rgbd.height = 4;
+  auto expect_error = [&](const std::string& message) {
+    SCOPED_TRACE(message);
+    EXPECT_CONTAINS(testing::ErrorMessage([&] { import::Run(options, "strata-import"); }),
+                    dir_.string() + "/" + message);
+    EXPECT_FALSE(fs::exists(out));
+  };
+  WriteFileAtomic(dir_ / "rgb.txt", original + "105.01 ../../etc/passwd\n");
+  expect_error("rgb.txt:7: image path '../../etc/passwd' must be relative");
+  WriteFileAtomic(dir_ / "rgb.txt", original + "104.01 rgb/1.png\n");
+  expect_error("rgb.txt:7: stamp 104.010000 is not after the previous one 104.050000");
+  WriteFileAtomic(dir_ / "rgb.txt", original + "nan rgb/1.png\n");
+  expect_error("rgb.txt:7: timestamp is 'nan', expected a finite number");
+  WriteFileAtomic(dir_ / "rgb.txt", original + "105.5\n");
+  expect_error("rgb.txt:7: expected 2 fields 'timestamp filename', found 1");
+  WriteFileAtomic(dir_ / "rgb.txt", original);
   ASSERT_TRUE(cv::imwrite((dir_ / "depth/2.png").string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(1))));
-  ExpectFailure(args, out, "depth.txt:4: depth image 'depth/2.png' is not a 16-bit");
+  expect_error("depth.txt:4: depth image 'depth/2.png' is not a 16-bit");
   ASSERT_TRUE(cv::imwrite((dir_ / "depth/2.png").string(), cv::Mat(5, 6, CV_16UC1, cv::Scalar(1))));
-  ExpectFailure(args, out, "depth.txt:4: image 'depth/2.png' is 6x5, expected 6x4");
+  expect_error("depth.txt:4: image 'depth/2.png' is 6x5, expected 6x4");
   WriteFileAtomic(dir_ / "depth/2.png", "not a png");
-  ExpectFailure(args, out, "depth.txt:4: cannot decode image 'depth/2.png'");
+  expect_error("depth.txt:4: cannot decode image 'depth/2.png'");
   ASSERT_TRUE(cv::imwrite((dir_ / "depth/2.png").string(), cv::Mat(4, 6, CV_16UC1, cv::Scalar(1))));
   WriteFileAtomic(dir_ / "groundtruth.txt", "1 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n");
-  ExpectFailure(args, out, "groundtruth.txt:2: timestamp 0.5 is before the previous");
+  expect_error("groundtruth.txt:2: timestamp 0.5 is before the previous");
   EXPECT_FALSE(fs::exists(out));
 }
 
