@@ -31,7 +31,8 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
 
 void CheckOptions(const Options& o) {
   if (o.recent < 0) throw UsageError("--recent must be >= 0");
-  if (!(o.threshold_h > 0) || o.threshold_h >= 1) throw UsageError("--threshold-h must be in (0, 1)");
+  if (!(o.threshold_h > 0) || o.threshold_h >= 1)
+    throw UsageError("--threshold-h must be in (0, 1)");
   if (!(o.p_stay > 0) || o.p_stay >= 1) throw UsageError("--p-stay must be in (0, 1)");
   if (o.neighbours < 0) throw UsageError("--neighbours must be >= 0");
   if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
@@ -62,8 +63,7 @@ posegraph::Matrix6d Information(const std::vector<Eigen::Vector3d>& to_points, d
 // Geometric verification of query t against hypothesis i. Fills the candidate; returns the
 // inlier points of the query in its own frame (for the information) when accepted.
 std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features::Keyframe& i,
-                                    const features::Intrinsics& k, const Options& o,
-                                    Candidate* c) {
+                                    const features::Intrinsics& k, const Options& o, Candidate* c) {
   c->verified = true;
   const auto matches = strata::visual::MatchDescriptors(t.descriptors, i.descriptors, o.descriptor);
   std::vector<std::pair<int, int>> both, t_only, i_only;  // (query index, match index)
@@ -108,11 +108,11 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
   const auto& pairs = i_has_3d ? i_only : t_only;
   if (static_cast<int>(pairs.size() + both.size()) < o.min_inliers) {
     c->matches = static_cast<int>(pairs.size() + both.size());
-    c->reason = "refused: " + std::to_string(c->matches) +
-                " descriptor matches with depth on one side at least, fewer than I = " +
-                std::to_string(o.min_inliers) +
-                (matches.size() >= static_cast<size_t>(o.min_inliers) ? " (the rest lack depth)"
-                                                                       : "");
+    c->reason =
+        "refused: " + std::to_string(c->matches) +
+        " descriptor matches with depth on one side at least, fewer than I = " +
+        std::to_string(o.min_inliers) +
+        (matches.size() >= static_cast<size_t>(o.min_inliers) ? " (the rest lack depth)" : "");
     return {};
   }
   c->method = "3d-2d";
@@ -242,9 +242,13 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
         c.score = s[best];
         c.posterior = posterior[best];
       }
+      const bool evidence = best >= 0 && sd > 1e-12 && s[best] >= mean + sd;
       if (best < 0 || c.posterior < o.threshold_h) {
         c.reason = "no candidate: best hypothesis posterior " + Format("%.3f", c.posterior) +
                    " < H = " + Format("%.3f", o.threshold_h);
+      } else if (!evidence) {
+        c.reason = "no candidate: posterior " + Format("%.3f", c.posterior) +
+                   " >= H from the prior alone (score not above mean + std of the hypotheses)";
       } else {
         const auto points = Verify(kfs[t], kfs[best], file.intrinsics, o, &c);
         if (c.accepted) {
@@ -283,13 +287,14 @@ Result Run(const Options& o) {
       features::BaseFromCamera(in, o.features / "manifest.json");
   posegraph::Graph graph = posegraph::ReadGraphFolder(o.graph);
   if (graph.is_se2()) {
-    throw ErrorInFile(o.graph, "the visual loop closer needs an SE(3) graph (strata-match --sensor visual)");
+    throw ErrorInFile(o.graph,
+                      "the visual loop closer needs an SE(3) graph (strata-match --sensor visual)");
   }
   Result result = DetectLoops(file, std::move(graph), base_from_camera, o);
   EnsureWritableDirectory(o.out);
   Json candidates = Json::array();
   for (const Candidate& c : result.candidates) {
-    Json j = {{"query", c.query},   {"match", c.match},       {"score", c.score},
+    Json j = {{"query", c.query},         {"match", c.match},     {"score", c.score},
               {"posterior", c.posterior}, {"no_loop", c.no_loop}, {"verified", c.verified}};
     if (c.verified) {
       j["method"] = c.method;
@@ -300,15 +305,14 @@ Result Run(const Options& o) {
     j["reason"] = c.reason;
     candidates.push_back(std::move(j));
   }
-  WriteJsonFile(o.out / "loops.json",
-                Json{{"format", kAuditFormat},
-                     {"version", kAuditVersion},
-                     {"sensor", "visual"},
-                     {"candidates_total", result.candidates.size()},
-                     {"accepted", result.accepted},
-                     {"threshold_h", o.threshold_h},
-                     {"min_inliers", o.min_inliers},
-                     {"candidates", std::move(candidates)}});
+  WriteJsonFile(o.out / "loops.json", Json{{"format", kAuditFormat},
+                                           {"version", kAuditVersion},
+                                           {"sensor", "visual"},
+                                           {"candidates_total", result.candidates.size()},
+                                           {"accepted", result.accepted},
+                                           {"threshold_h", o.threshold_h},
+                                           {"min_inliers", o.min_inliers},
+                                           {"candidates", std::move(candidates)}});
   Manifest m;
   m.tool = "strata-loopclose";
   m.tool_version = kVersion;

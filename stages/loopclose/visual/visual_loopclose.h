@@ -12,7 +12,9 @@
 //     p(no loop | j) = 1 − p_stay, p(i | j) a discrete Gaussian over |i − j| ≤ neighbours that
 //     sums to p_stay — then the likelihood from the scores normalised by their mean μ and
 //     standard deviation σ: L(i) = (s_i − μ)/σ when s_i ≥ μ + σ, else 1; L(no loop) = μ/σ + 1;
-//  3. if the most probable loop hypothesis i has posterior ≥ H (threshold_h), it is a candidate:
+//  3. if the most probable loop hypothesis i has posterior ≥ H (threshold_h) and its own score
+//     is evidence (s_i ≥ μ + σ: a posterior reached from the prior alone is no detection), it is
+//     a candidate:
 //     descriptors of t and i are matched and the transform verified by RANSAC with at least I
 //     inliers (min_inliers) — 3D-3D (Umeyama) when both keyframes have depth, else 3D-2D PnP
 //     (OpenCV solvePnPRansac; RTAB-Map's default estimation) when one side has depth; without
@@ -37,11 +39,14 @@ struct Options {
   std::filesystem::path features;  // extract folder (formats/features) of the same keyframes
   std::filesystem::path out;       // folder to write; its manifest is written last
   strata::visual::VocabularyOptions vocabulary;  // word radius and ratio
-  int recent = 2;               // keyframes just before the query that are not hypotheses
-  double threshold_h = 0.11;    // H: posterior a loop hypothesis needs (RTAB-Map's default)
-  double p_stay = 0.9;          // transition: probability of staying in the same state class
-  int neighbours = 2;           // transition: spread of p(i | j) over |i − j| ≤ this
-  int min_inliers = 20;         // I: RANSAC inliers a loop needs
+  int recent = 2;             // keyframes just before the query that are not hypotheses
+  double threshold_h = 0.11;  // H: posterior a loop hypothesis needs (RTAB-Map's default)
+  // Transition: probability of staying in the same state class (RTAB-Map: 0.9). With N
+  // hypotheses one frame's likelihood ratio is at most about sqrt(N - 1), so short sequences
+  // (tens of keyframes) need a lower value to detect a loop seen in a single frame.
+  double p_stay = 0.9;
+  int neighbours = 2;    // transition: spread of p(i | j) over |i − j| ≤ this
+  int min_inliers = 20;  // I: RANSAC inliers a loop needs
   strata::visual::MatchOptions descriptor;  // descriptor matching for the verification
   double inlier_threshold_m = 0.03;         // 3D-3D RANSAC inlier distance, metres
   double reprojection_px = 4.0;             // PnP RANSAC inlier reprojection error, pixels
@@ -53,14 +58,14 @@ struct Options {
 };
 
 struct Candidate {
-  int64_t query = 0;        // node t
-  int64_t match = -1;       // node i of the best hypothesis (-1: none)
-  double score = 0.0;       // TF-IDF score s_i
-  double posterior = 0.0;   // p(S_t = i)
-  double no_loop = 0.0;     // p(S_t = no loop)
-  bool verified = false;    // reached the geometric check
-  std::string method;       // "3d-3d", "3d-2d" or ""
-  int matches = 0;          // descriptor matches used by the check
+  int64_t query = 0;       // node t
+  int64_t match = -1;      // node i of the best hypothesis (-1: none)
+  double score = 0.0;      // TF-IDF score s_i
+  double posterior = 0.0;  // p(S_t = i)
+  double no_loop = 0.0;    // p(S_t = no loop)
+  bool verified = false;   // reached the geometric check
+  std::string method;      // "3d-3d", "3d-2d" or ""
+  int matches = 0;         // descriptor matches used by the check
   int inliers = 0;
   bool accepted = false;
   std::string reason;
@@ -68,8 +73,8 @@ struct Candidate {
 };
 
 struct Result {
-  posegraph::Graph graph;              // input graph plus accepted loop edges
-  std::vector<Candidate> candidates;   // one per keyframe with hypotheses, in order
+  posegraph::Graph graph;             // input graph plus accepted loop edges
+  std::vector<Candidate> candidates;  // one per keyframe with hypotheses, in order
   int accepted = 0;
 };
 

@@ -59,7 +59,10 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
   o.features = dir / "extract";
   o.out = dir / "loops";
   o.progress = false;
-  const Result r = Run(o);
+  // Ten views give at most 7 hypotheses: one frame's likelihood ratio is at most sqrt(6), so
+  // RTAB-Map's p_stay = 0.9 (tuned for hundreds of nodes) cannot reach H on a single revisit.
+  o.p_stay = 0.5;
+  const Result r = visual::Run(o);
   for (const auto& c : r.candidates) {
     std::printf("query %lld best %lld score %.3f posterior %.3f: %s\n",
                 static_cast<long long>(c.query), static_cast<long long>(c.match), c.score,
