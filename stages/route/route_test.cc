@@ -316,6 +316,49 @@ TEST(RouteTool, BadDestinationsFailWithCandidatesAndWriteNothing) {
   EXPECT_NE(r.output.find("'Fox robot' (fox)"), std::string::npos) << r.output;
 }
 
+// A RIFF/WAVE file: "fmt " with the given layout, then `data` bytes (`data_size` as declared).
+std::string Wav(uint16_t format, uint16_t channels, uint32_t rate, uint16_t bits,
+                const std::string& data, uint32_t data_size) {
+  auto u32 = [](uint32_t v) {
+    return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)};
+  };
+  auto u16 = [](uint16_t v) { return std::string{char(v), char(v >> 8)}; };
+  const std::string fmt = u16(format) + u16(channels) + u32(rate) +
+                          u32(rate * channels * bits / 8) + u16(channels * bits / 8) + u16(bits);
+  const std::string body =
+      "WAVE" + std::string("fmt ") + u32(16) + fmt + "data" + u32(data_size) + data;
+  return "RIFF" + u32(static_cast<uint32_t>(body.size())) + body;
+}
+
+TEST(ReadWav16kMono, ReadsPcmAndRefusesOtherLayoutsNamingOffsets) {
+  const fs::path dir = testing::ScratchDir();
+  auto error_of = [&](const std::string& bytes) {
+    WriteFileAtomic(dir / "x.wav", bytes);
+    try {
+      ReadWav16kMono(dir / "x.wav");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("read");
+  };
+  WriteFileAtomic(dir / "ok.wav", Wav(1, 1, 16000, 16, std::string("\x01\x00\xff\xff", 4), 4));
+  const Pcm16 ok = ReadWav16kMono(dir / "ok.wav");
+  ASSERT_EQ(ok.samples.size(), 2u);
+  EXPECT_EQ(ok.samples[0], 1);
+  EXPECT_EQ(ok.samples[1], -1);
+  EXPECT_NE(error_of(Wav(3, 1, 16000, 32, "", 0)).find("offset 20: audio format 3"),
+            std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 8000, 16, "", 0)).find("offset 22: 1 channel(s), 8000 Hz"),
+            std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 8, "", 0)).find("8 bits"), std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "abcd", 400)).find("offset 36: chunk 'data' of 400"),
+            std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "abc", 3)).find("odd byte count"), std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "", 0).substr(0, 36)).find("no data chunk"),
+            std::string::npos);
+  EXPECT_NE(error_of("RIFF").find("offset 0: expected a RIFF/WAVE file"), std::string::npos);
+}
+
 // ---- Voice: espeak-ng speaks the commands, sox makes them 16 kHz mono 16-bit (-D: without
 // dither, which is random, so the WAVs and the figures are the same on every run). ----
 

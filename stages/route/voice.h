@@ -30,9 +30,9 @@ Pcm16 ReadWav16kMono(const std::filesystem::path& path);
 struct VoiceOptions {
   std::filesystem::path model_dir = "/usr/share/pocketsphinx/model/en-us";  // en-us, cmudict
   // Refuse when the grammar's score per frame falls this far below the garbage grammar's
-  // (pocketsphinx log units per 10 ms frame). Measured on espeak-ng commands (en-us, en-gb,
-  // en-us+f3): names in the grammar -14.4 .. +2.1 (one above 1), words outside it -7.5 .. +12.8
-  // (most above 1, many not decoded at all); see route_test.cc.
+  // (pocketsphinx log units per 10 ms frame). Chosen on espeak-ng commands (voices en-us, en-gb,
+  // en-us+f3): with it route_test.cc routes 17 of 18 spoken marker names right and refuses 11 of
+  // 12 commands naming words that are not on the map.
   double max_score_gap_per_frame = 1.0;
   double min_speech_rms = 100.0;  // below this RMS amplitude the file is silence
 };
