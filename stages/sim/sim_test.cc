@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <iostream>
 #include <limits>
 #include <numbers>
 
@@ -171,6 +172,8 @@ TEST(Laser, RangeNoiseMatchesTheConfiguredSigma) {
     }
     const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
     EXPECT_LT(std::abs(mean), 4 * sigma / std::sqrt(n)) << fraction;
+    std::cout << "laser at 3 m, fraction " << fraction << ": sd " << sd * 1000 << " mm (sigma "
+              << sigma * 1000 << " mm), mean " << mean * 1000 << " mm\n";
     EXPECT_NEAR(sd / sigma, 1.0, 0.06) << "fraction " << fraction << " sd " << sd;
   }
 }
@@ -277,6 +280,9 @@ TEST(Rgbd, DepthNoiseGrowsWithTheSquareOfTheDistance) {
     const double step =
         z * z / (spec.disparity_focal_px * spec.disparity_baseline_m * spec.disparity_subpixel);
     const double expect = std::sqrt(sigma * sigma + step * step / 12 + 1e-6 / 12);
+    std::cout << "depth at " << z << " m: sd " << s.sd_m * 1000 << " mm (model " << expect * 1000
+              << " mm), mean error " << s.mean_m * 1000 << " mm, valid " << s.valid_fraction
+              << "\n";
     EXPECT_NEAR(s.sd_m / expect, 1.0, 0.15) << "z " << z << " sd " << s.sd_m;
     EXPECT_LT(std::abs(s.mean_m), 0.2 * expect + 0.001) << "z " << z;
     EXPECT_GT(s.valid_fraction, 0.99);
@@ -372,6 +378,9 @@ TEST(Odometry, DriftStatisticsMatchTheConfiguredNoise) {
     tyaw += et, tyaw2 += et * et;
   }
   auto sd = [&](double s, double s2) { return std::sqrt(s2 / n - (s / n) * (s / n)); };
+  std::cout << "odometry over 10 m: x error mean " << sx / n << " sd " << sd(sx, sx2)
+            << " m; yaw mean " << syaw / n << " sd " << sd(syaw, syaw2)
+            << " rad; full turn yaw mean " << tyaw / n << " sd " << sd(tyaw, tyaw2) << " rad\n";
   // Longitudinal: bias 1 % of 10 m, sigma 0.02 * sqrt(10).
   EXPECT_NEAR(sx / n, 0.1, 3 * 0.0632 / std::sqrt(n));
   EXPECT_NEAR(sd(sx, sx2) / (0.02 * std::sqrt(10.0)), 1.0, 0.12);
