@@ -6,12 +6,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stages/label/geometry.h"
 #include "tests/support/testing.h"
 
 namespace strata::label {
@@ -124,6 +126,190 @@ TEST(LabelDetector, BookCoversAreNotFoundInScenesWithoutThem) {
     }
   }
   EXPECT_EQ(found, 0);
+}
+
+// Visibility of the four crops of tum_fr2_desk_objects (cut from loop/2.png) in the other
+// frames, established by looking at every frame at full size: V = the cropped face is in view
+// (box: where it is, x0 y0 x1 y1), A = absent (out of view, or only its back is seen: the teddy
+// from behind on the chair in loop/5-6, the phone from behind in loop/4-7), P = partly visible
+// (the teddy's head above the monitor in loop/1, 10, pair/2; the tissue box seen from its other,
+// orange face in loop/1, 4, 7, 10, pair/2; the book mostly cut off by the image border in
+// loop/3, seen edge-on far away in loop/5; the phone from the side in loop/9): not scored.
+struct Truth {
+  const char* frame;
+  const char* object;
+  char state;
+  cv::Rect box;
+};
+const std::vector<Truth>& DeskTruth() {
+  static const std::vector<Truth> truth = {
+      {"loop/1", "book", 'V', {498, 218, 97, 60}},
+      {"loop/1", "teddy", 'P', {}},
+      {"loop/1", "tissue_box", 'P', {}},
+      {"loop/1", "phone", 'V', {425, 215, 87, 97}},
+      {"loop/3", "book", 'P', {}},
+      {"loop/3", "teddy", 'V', {548, 225, 92, 140}},
+      {"loop/3", "tissue_box", 'V', {212, 250, 56, 75}},
+      {"loop/3", "phone", 'V', {220, 390, 115, 90}},
+      {"loop/4", "book", 'V', {38, 300, 158, 96}},
+      {"loop/4", "teddy", 'A', {}},
+      {"loop/4", "tissue_box", 'P', {}},
+      {"loop/4", "phone", 'A', {}},
+      {"loop/5", "book", 'P', {}},
+      {"loop/5", "teddy", 'A', {}},
+      {"loop/5", "tissue_box", 'A', {}},
+      {"loop/5", "phone", 'A', {}},
+      {"loop/6", "book", 'A', {}},
+      {"loop/6", "teddy", 'A', {}},
+      {"loop/6", "tissue_box", 'A', {}},
+      {"loop/6", "phone", 'A', {}},
+      {"loop/7", "book", 'V', {85, 178, 60, 34}},
+      {"loop/7", "teddy", 'A', {}},
+      {"loop/7", "tissue_box", 'P', {}},
+      {"loop/7", "phone", 'A', {}},
+      {"loop/8", "book", 'A', {}},
+      {"loop/8", "teddy", 'A', {}},
+      {"loop/8", "tissue_box", 'A', {}},
+      {"loop/8", "phone", 'A', {}},
+      {"loop/9", "book", 'A', {}},
+      {"loop/9", "teddy", 'V', {0, 130, 105, 180}},
+      {"loop/9", "tissue_box", 'A', {}},
+      {"loop/9", "phone", 'P', {}},
+      {"loop/10", "book", 'V', {520, 170, 106, 66}},
+      {"loop/10", "teddy", 'P', {}},
+      {"loop/10", "tissue_box", 'P', {}},
+      {"loop/10", "phone", 'V', {455, 170, 95, 106}},
+      {"pair/2", "book", 'V', {472, 230, 90, 72}},
+      {"pair/2", "teddy", 'P', {}},
+      {"pair/2", "tissue_box", 'P', {}},
+      {"pair/2", "phone", 'V', {395, 232, 83, 98}},
+  };
+  return truth;
+}
+
+struct Score {
+  int tp = 0, fp = 0, fn = 0, wrong_place = 0;
+};
+
+Score ScoreDesk(const std::filesystem::path& objects, const std::filesystem::path& frames,
+                const ReferenceFeatureOptions& reference, const DetectorOptions& options,
+                const char* label) {
+  std::map<std::string, objectdb::View> views;
+  for (const char* name : {"book", "teddy", "tissue_box", "phone"}) {
+    views[name] =
+        ComputeView(cv::imread((objects / (std::string(name) + ".png")).string()), reference);
+  }
+  Score score;
+  std::map<std::string, SceneFeatures> scenes;
+  for (const Truth& t : DeskTruth()) {
+    if (!scenes.count(t.frame)) {
+      scenes[t.frame] = ComputeSceneFeatures(
+          cv::imread((frames / (std::string(t.frame) + ".png")).string()), options.scene);
+    }
+    std::string why;
+    const std::optional<Detection> d = DetectView(views[t.object], scenes[t.frame], options, &why);
+    if (getenv("LABEL_DEBUG"))
+      std::printf("  %s %s %s: %s\n", label, t.frame, t.object, why.c_str());
+    cv::Point2f centre(0, 0);
+    if (d) {
+      for (const cv::Point2f& p : d->outline) centre += 0.25f * p;
+      std::printf("  %s: %s found in %s, %d inliers, centre (%.0f, %.0f) [%c]\n", label, t.object,
+                  t.frame, d->inliers, centre.x, centre.y, t.state);
+    }
+    if (t.state == 'V') {
+      if (d && t.box.contains(cv::Point(static_cast<int>(centre.x), static_cast<int>(centre.y)))) {
+        ++score.tp;
+      } else {
+        ++score.fn;
+        if (d) ++score.wrong_place, ++score.fp;
+      }
+    } else if (t.state == 'A' && d) {
+      ++score.fp;
+    }
+  }
+  const int found = score.tp + score.fp;
+  std::printf("%s: recall %d/%d, precision %d/%d (false positives %d, misplaced %d)\n", label,
+              score.tp, score.tp + score.fn, score.tp, found, score.fp, score.wrong_place);
+  return score;
+}
+
+TEST(LabelDetector, DeskCropsFoundInTheSourceFrame) {
+  STRATA_DATA_OR_SKIP(objects, "orb_objects/tum_fr2_desk_objects");
+  STRATA_DATA_OR_SKIP(frames, "tum_fr2_desk_slambook2");
+  // crops.txt: the boxes the crops were cut from in loop/2.png.
+  const std::map<std::string, cv::Rect> crops = {{"book", {408, 284, 126, 82}},
+                                                 {"teddy", {426, 114, 98, 90}},
+                                                 {"tissue_box", {200, 168, 62, 82}},
+                                                 {"phone", {336, 262, 104, 80}}};
+  DetectorOptions options;
+  options.scene.upsample = 2.0;
+  const SceneFeatures scene =
+      ComputeSceneFeatures(cv::imread((frames / "loop" / "2.png").string()), options.scene);
+  for (const auto& [name, box] : crops) {
+    const objectdb::View view =
+        ComputeView(cv::imread((objects / (name + ".png")).string()), ReferenceFeatureOptions{});
+    std::string why;
+    const std::optional<Detection> d = DetectView(view, scene, options, &why);
+    ASSERT_TRUE(d.has_value()) << name << ": " << why;
+    // The outline is the crop box itself (pixel edges), to within 2 px at every corner.
+    const std::array<cv::Point2f, 4> truth = {
+        cv::Point2f(box.x - 0.5f, box.y - 0.5f),
+        cv::Point2f(box.x + box.width - 0.5f, box.y - 0.5f),
+        cv::Point2f(box.x + box.width - 0.5f, box.y + box.height - 0.5f),
+        cv::Point2f(box.x - 0.5f, box.y + box.height - 0.5f)};
+    for (int i = 0; i < 4; ++i) EXPECT_LT(cv::norm(d->outline[i] - truth[i]), 2.0) << name << i;
+  }
+}
+
+TEST(LabelDetector, DeskCropsInOtherKinectFramesRecallAndPrecision) {
+  STRATA_DATA_OR_SKIP(objects, "orb_objects/tum_fr2_desk_objects");
+  STRATA_DATA_OR_SKIP(frames, "tum_fr2_desk_slambook2");
+  // Plain: the reference pyramid only, the keyframe at its size.
+  const Score plain = ScoreDesk(objects, frames, ReferenceFeatureOptions{}, DetectorOptions{},
+                                "plain (pyramid, 1x)");
+  // Improved: affine-simulated reference views (tilts sqrt 2, 2, 2 sqrt 2 in 4 directions), a
+  // lower FAST threshold, the keyframe upsampled 3x with more keypoints, a looser ratio test
+  // and a stricter inlier count (at 10 inliers a false teddy appears in loop/8).
+  ReferenceFeatureOptions reference;
+  reference.tilts = {1.0, std::sqrt(2.0), 2.0, 2.0 * std::sqrt(2.0)};
+  reference.fast_threshold = 7;
+  DetectorOptions options;
+  options.scene.upsample = 3.0;
+  options.scene.features = 8000;
+  options.scene.fast_threshold = 7;
+  options.ratio = 0.85;
+  options.min_inliers = 12;
+  const Score improved = ScoreDesk(objects, frames, reference, options, "tilts + 3x");
+  // No detection where an object is absent, none in the wrong place.
+  EXPECT_EQ(plain.fp, 0);
+  EXPECT_EQ(improved.fp, 0);
+  // Measured: plain finds none of the 12 visible cases, the improved detector 1 (the tissue box
+  // in loop/3, 52 inliers). The other crops are small, blurred and seen from another side.
+  EXPECT_GE(improved.tp, 1);
+  EXPECT_GE(improved.tp, plain.tp);
+}
+
+TEST(LabelDetector, BookCentroidInPair1FromDepth) {
+  STRATA_DATA_OR_SKIP(frames, "tum_fr2_desk_slambook2");
+  const cv::Mat depth =
+      cv::imread((frames / "pair" / "1_depth.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  const Intrinsics fr2{520.9, 521.0, 325.1, 249.7, 5000.0, 0.0};  // intrinsics.txt
+  // The book's cover in pair/1.png, marked by hand on a 6x enlargement (pixel edges).
+  const std::array<cv::Point2f, 4> cover = {
+      cv::Point2f(497.5f, 221.7f), cv::Point2f(574.0f, 222.0f), cv::Point2f(593.0f, 263.0f),
+      cv::Point2f(509.0f, 262.5f)};
+  const std::optional<Centroid> c = ObjectCentroid(depth, fr2, cover, 0.0, CentroidOptions{});
+  ASSERT_TRUE(c.has_value());
+  std::printf(
+      "book cover centroid in pair/1 (camera frame): (%.3f, %.3f, %.3f) m, %d depth "
+      "pixels, plane rms %.4f m, normal (%.2f, %.2f, %.2f)\n",
+      c->face_camera.x(), c->face_camera.y(), c->face_camera.z(), c->pixels, c->plane_rms_m,
+      c->normal_camera.x(), c->normal_camera.y(), c->normal_camera.z());
+  // The cover lies flat on the desk, right of the image centre and below the optical axis.
+  EXPECT_GT(c->face_camera.x(), 0.2);
+  EXPECT_GT(c->face_camera.y(), -0.05);
+  EXPECT_LT(c->plane_rms_m, 0.02);
 }
 
 TEST(LabelDetector, RejectsAMirroredHomography) {
