@@ -240,6 +240,51 @@ NodeCloud ReadNodeCloud(const std::filesystem::path& path) {
   return DecodeNodeCloud(ReadFileBytes(path), path);
 }
 
+Eigen::Isometry3d BaseFromCamera(const Manifest& manifest, const std::filesystem::path& file) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  if (!manifest.extra.contains("base_from_camera")) return t;
+  const Json& j = manifest.extra["base_from_camera"];
+  const Json* tr = j.contains("translation") ? &j["translation"] : nullptr;
+  const Json* q = j.contains("rotation_xyzw") ? &j["rotation_xyzw"] : nullptr;
+  auto numbers = [](const Json* a, size_t n) {
+    if (a == nullptr || !a->is_array() || a->size() != n) return false;
+    for (const auto& v : *a) {
+      if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
+    }
+    return true;
+  };
+  if (!numbers(tr, 3) || !numbers(q, 4)) {
+    throw ErrorInFile(file,
+                      "/base_from_camera must hold \"translation\" [3] and \"rotation_xyzw\" [4]");
+  }
+  const Eigen::Quaterniond quat((*q)[3].get<double>(), (*q)[0].get<double>(), (*q)[1].get<double>(),
+                                (*q)[2].get<double>());
+  if (std::abs(quat.norm() - 1.0) > 1e-6) {
+    throw ErrorInFile(file, "/base_from_camera/rotation_xyzw is not a unit quaternion");
+  }
+  t.linear() = quat.toRotationMatrix();
+  t.translation() << (*tr)[0].get<double>(), (*tr)[1].get<double>(), (*tr)[2].get<double>();
+  return t;
+}
+
+Json IsometryToJson(const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.linear());
+  return Json{{"translation", {t.translation().x(), t.translation().y(), t.translation().z()}},
+              {"rotation_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+FeatureFile ReadExtractFolder(const std::filesystem::path& dir, Manifest* manifest) {
+  const std::filesystem::path manifest_path = dir / "manifest.json";
+  const Manifest m = ReadManifest(manifest_path, kManifestFormat, {kManifestVersion});
+  const ManifestFile& ff = m.File("features", manifest_path);
+  const std::filesystem::path path = ResolveInside(dir, ff.path, manifest_path);
+  if (Sha256OfFile(path) != ff.sha256) {
+    throw ErrorInFile(path, "SHA-256 differs from the manifest (file changed after writing)");
+  }
+  if (manifest) *manifest = m;
+  return ReadFeatures(path);
+}
+
 std::string NodeCloudPath(int64_t node_id) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%s/%06lld.ncl", kCloudFolder,

@@ -15,6 +15,9 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "common/manifest.h"
 
 #include "core/visual/matching.h"
 
@@ -79,6 +82,15 @@ std::vector<uint8_t> EncodeNodeCloud(const NodeCloud& cloud);
 void WriteNodeCloud(const std::filesystem::path& path, const NodeCloud& cloud);
 NodeCloud ReadNodeCloud(const std::filesystem::path& path);
 NodeCloud DecodeNodeCloud(std::vector<uint8_t> bytes, const std::filesystem::path& name);
+// The extract manifest's "base_from_camera" ({"translation": [3], "rotation_xyzw": [4]}), or
+// identity when absent; Error naming `manifest_path` when malformed.
+Eigen::Isometry3d BaseFromCamera(const Manifest& manifest,
+                                 const std::filesystem::path& manifest_path);
+Json IsometryToJson(const Eigen::Isometry3d& t);
+
+// The features file of an extract folder, its SHA-256 checked against the manifest.
+FeatureFile ReadExtractFolder(const std::filesystem::path& dir, Manifest* manifest = nullptr);
+
 // clouds/<node id, 6 digits>.ncl
 std::string NodeCloudPath(int64_t node_id);
 

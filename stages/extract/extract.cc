@@ -313,21 +313,13 @@ Summary Run(const Options& input_options) {
     summary.mean_keypoints = static_cast<double>(total) / file.keyframes.size();
     summary.mean_valid_keypoints = static_cast<double>(valid) / file.keyframes.size();
   }
-  m.extra = {
-      {"keyframe_selection", use_motion ? "odometry motion" : "every n-th frame"},
-      {"log_frames", summary.frames},
-      {"keyframes", summary.keyframes},
-      {"keypoints", total},
-      {"valid_keypoints", valid},
-      {"depth_scale", camera.depth_scale},
-      {"base_from_camera",
-       {{"translation",
-         {camera.base_from_camera.translation().x(), camera.base_from_camera.translation().y(),
-          camera.base_from_camera.translation().z()}},
-        {"rotation_xyzw", [&] {
-           const Eigen::Quaterniond q(camera.base_from_camera.linear());
-           return Json::array({q.x(), q.y(), q.z(), q.w()});
-         }()}}}};
+  m.extra = {{"keyframe_selection", use_motion ? "odometry motion" : "every n-th frame"},
+             {"log_frames", summary.frames},
+             {"keyframes", summary.keyframes},
+             {"keypoints", total},
+             {"valid_keypoints", valid},
+             {"depth_scale", camera.depth_scale},
+             {"base_from_camera", features::IsometryToJson(camera.base_from_camera)}};
   WriteManifest(options.out, m);
   return summary;
 }

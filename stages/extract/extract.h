@@ -22,10 +22,10 @@ struct Options {
   bool by_motion = true;      // with odometry: keyframes by motion, else every N-th frame
   double keyframe_translation_m = 0.10;  // motion that makes a new keyframe (odometry)
   double keyframe_rotation_rad = 0.17;   // turn that makes a new keyframe (odometry)
-  int orb_features = 1000;               // ORB keypoints kept per keyframe
+  int orb_features = 2000;               // ORB keypoints kept per keyframe
   int orb_levels = 8;                    // ORB pyramid levels
   double orb_scale = 1.2;                // ORB pyramid scale factor between levels
-  int orb_fast_threshold = 12;           // FAST corner threshold (lower finds more on weak texture)
+  int orb_fast_threshold = 5;            // FAST corner threshold (lower finds more on weak texture)
   double depth_min_m = 0.3;              // depths below are invalid (Kinect minimum range)
   double depth_max_m = 4.0;              // depths beyond are invalid (and the log's limit if lower)
   double cloud_voxel_m = 0.02;           // voxel edge of the per-node cloud
