@@ -45,7 +45,7 @@ TEST(ExtractFrame, RealCabinetFrame) {
   const FrameResult r = ExtractFrame(color, depth, kTum, 5000.0, options);
   const auto& k = r.keyframe;
   ASSERT_GE(k.keypoints.size(), 100u);
-  EXPECT_LE(k.keypoints.size(), 1000u);
+  EXPECT_LE(k.keypoints.size(), static_cast<size_t>(options.orb_features));
   size_t valid = 0;
   for (size_t i = 0; i < k.keypoints.size(); ++i) {
     if (!k.valid[i]) continue;
