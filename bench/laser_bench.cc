@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -85,13 +86,13 @@ void BM_LoopClose(benchmark::State& state) {
 
 void BM_Rasterize(benchmark::State& state) {
   const rasterize::Options ro;
-  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t start = std::clock();
   for (auto _ : state) {
     rasterize::LogOddsGrid grid(g_data->geometry, ro);
     for (const auto& b : g_data->beams) grid.AddScan(b);
     benchmark::DoNotOptimize(grid);
   }
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double s = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
   g_raster_rays_per_s = g_data->rays * static_cast<double>(state.iterations()) / s;
   state.counters["rays_per_s"] = benchmark::Counter(
       static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);
@@ -100,7 +101,7 @@ void BM_Rasterize(benchmark::State& state) {
 // The baseline: one plain Bresenham loop per beam incrementing a counter per cell.
 void BM_PlainBresenham(benchmark::State& state) {
   const grid::GridGeometry& g = g_data->geometry;
-  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t start = std::clock();
   for (auto _ : state) {
     std::vector<int32_t> counts(static_cast<size_t>(g.width) * g.height, 0);
     for (const auto& beams : g_data->beams) {
@@ -129,7 +130,7 @@ void BM_PlainBresenham(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(counts);
   }
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double s = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
   g_bresenham_rays_per_s = g_data->rays * static_cast<double>(state.iterations()) / s;
   state.counters["rays_per_s"] = benchmark::Counter(
       static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);

@@ -57,7 +57,7 @@ struct LaserOptions {
   double consistency_m = 0.3;        // cycle translation tolerance, metres
   double consistency_rad = 0.05;     // cycle rotation tolerance, radians
   double information_scale = 0.05;   // fit curvature -> information
-  double degenerate_ratio = 0.05;    // Hessian eigenvalue ratio below which a match is degenerate
+  double degenerate_ratio = 0.15;    // Hessian eigenvalue ratio below which a match is degenerate
   bool accept_degenerate = false;    // degenerate (corridor) loops are ambiguous along the axis
   int cache_submaps = 8;             // multi-resolution stacks kept in memory
 };

@@ -31,5 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--consistency-m", l.consistency_m, "Cycle tolerance between loops, m");
   app.add_option("--consistency-rad", l.consistency_rad, "Cycle tolerance between loops, rad");
   app.add_option("--information-scale", l.information_scale, "Fit curvature to information factor");
+  app.add_option("--degenerate-ratio", l.degenerate_ratio,
+                 "Hessian eigenvalue ratio below which a loop is degenerate (rejected)");
+  app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
   return tool.Run(argc, argv, [&] { strata::loopclose::Run(options, tool.name()); });
 }

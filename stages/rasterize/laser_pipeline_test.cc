@@ -174,7 +174,7 @@ TEST(LaserPipelineRealData, MitCsailRawLog) {
   std::cout << "mit-csail: " << loops << " accepted loop closures, pipeline " << seconds
             << " s wall (424 s of data), occupied cells " << occupied_opt << " (front end only "
             << occupied_fe << ")\n";
-  EXPECT_GE(loops, 50);  // measured 85
+  EXPECT_GE(loops, 50);  // measured 72
   EXPECT_LT(occupied_opt, 0.95 * occupied_fe);
 }
 
@@ -198,8 +198,8 @@ TEST(LaserPipelineRealData, IntelCorrectedRelations) {
   // honest bound measured, no worse than the corrected poses in translation.
   EXPECT_LE(ours.trans_m, corrected.trans_m);
   EXPECT_LE(ours.rot_deg, 3.2);
-  EXPECT_LT(s.ate_m, 0.06);                      // measured 0.045
-  EXPECT_GT(s.agreement.agreement, 0.98);        // measured 0.983
+  EXPECT_LT(s.ate_m, 0.06);                      // measured 0.046
+  EXPECT_GT(s.agreement.agreement, 0.98);        // measured 0.984
   EXPECT_GT(s.agreement.occupied_recall, 0.97);  // measured 0.977
 }
 
@@ -214,9 +214,9 @@ TEST(LaserPipelineRealData, AcesAndCsailCorrected) {
               << " (occupied recall " << x.agreement.occupied_recall << ", precision "
               << x.agreement.occupied_precision << "), " << x.loops << " loops\n";
   }
-  EXPECT_LT(a.ate_m, 0.6);   // measured 0.54 (not a good figure: corridor scale drift)
-  EXPECT_LT(c.ate_m, 1.05);  // measured 0.99
-  EXPECT_GT(a.agreement.agreement, 0.95);  // measured 0.958
+  EXPECT_LT(a.ate_m, 0.2);   // measured 0.139
+  EXPECT_LT(c.ate_m, 1.05);  // measured 1.02 (not good: see the report)
+  EXPECT_GT(a.agreement.agreement, 0.97);  // measured 0.973
   EXPECT_GT(c.agreement.agreement, 0.93);  // measured 0.938
 }
 
