@@ -40,7 +40,34 @@ test-sanitize: deps
 	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_SANITIZE=ON -DSTRATA_BUILD_BENCH=OFF
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure -j $(JOBS) -L 'unit|format'
+	  ctest --output-on-failure -j $(JOBS) -L 'unit|format|fuzz'
+	# ThreadSanitizer: the stages with --threads, run by the 1-vs-2-threads determinism test.
+	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_TSAN=ON -DSTRATA_BUILD_BENCH=OFF
+	cmake --build build-tsan -j $(JOBS) --target strata-sim strata-extract strata-label strata-optimize determinism_test
+	cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	  ctest --output-on-failure -R '^Determinism[.]'
+
+# libFuzzer (clang-14, ASan+UBSan) on every reader: FUZZ_SECONDS each, a fresh corpus per target
+# in $(FUZZ_BUILD)/corpus seeded from tests/fuzz/corpus; findings land in $(FUZZ_BUILD)/artifacts.
+# An input over 1 GB of allocation or 10 s counts as a finding.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := log posegraph trajectory grid markers features objectdb manifest world bundle
+FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+fuzz:
+	CC=clang-14 CXX=clang++-14 cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DSTRATA_FUZZ=ON -DSTRATA_BUILD_BENCH=OFF "-DCMAKE_C_FLAGS=$(FUZZ_FLAGS)" "-DCMAKE_CXX_FLAGS=$(FUZZ_FLAGS)"
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target strata_fuzzers
+	status=0; for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ_BUILD)/corpus/$$t $(FUZZ_BUILD)/artifacts/$$t; \
+	  echo "== fuzz_$$t for $(FUZZ_SECONDS) s"; \
+	  ASAN_OPTIONS=detect_leaks=0 $(FUZZ_BUILD)/bin/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 \
+	    -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_BUILD)/artifacts/$$t/ $(FUZZ_BUILD)/corpus/$$t tests/fuzz/corpus/$$t \
+	    2>&1 | grep -E '^(#[0-9]+ +DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY|artifact_prefix|Test unit written)' \
+	    || true; \
+	  if [ -n "$$(ls -A $(FUZZ_BUILD)/artifacts/$$t)" ]; then echo "fuzz_$$t: findings in $(FUZZ_BUILD)/artifacts/$$t"; status=1; fi; \
+	done; exit $$status
 
 format:
 	git ls-files '*.h' '*.cc' | xargs clang-format -i

@@ -1,0 +1,65 @@
+// Fuzz target: the RGB-D keyframe files (formats/features). Selector: 0 features.feat bytes
+// (DecodeFeatures), 1 clouds/<id>.ncl bytes (DecodeNodeCloud). Accepted files are encoded again.
+#include "common/binary.h"
+#include "formats/features/features.h"
+#include "tests/fuzz/fuzz_support.h"
+
+namespace strata::fuzz {
+namespace {
+// The whole file: our binary header around the payload the encoder returns.
+std::string File(const char* kind, const std::vector<uint8_t>& payload) {
+  BinaryHeader header;
+  header.major = features::kMajor;
+  header.kind = kind;
+  header.minor = features::kMinor;
+  const std::vector<uint8_t> bytes = EncodeBinaryFile(header, payload);
+  return {bytes.begin(), bytes.end()};
+}
+}  // namespace
+
+std::vector<Seed> Seeds() {
+  features::FeatureFile f;
+  f.intrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5};
+  for (int k = 0; k < 2; ++k) {
+    features::Keyframe kf;
+    kf.node_id = 3 + k;
+    kf.stamp = 10.0 + k;
+    kf.frame_index = 5 * k;
+    for (int i = 0; i < 2; ++i) {
+      kf.keypoints.push_back({10.5f + i, 20.0f, 31.0f, 90.0f, 0.001f, i});
+      visual::Descriptor d{};
+      d[0] = static_cast<uint8_t>(i + k);
+      kf.descriptors.push_back(d);
+      kf.valid.push_back(i == 0 ? 1 : 0);
+      kf.points.push_back(i == 0 ? Eigen::Vector3f(0.1f, 0.2f, 1.5f) : Eigen::Vector3f::Zero());
+    }
+    f.keyframes.push_back(kf);
+  }
+  features::NodeCloud c;
+  c.node_id = 3;
+  c.stamp = 10.0;
+  c.voxel_m = 0.02f;
+  c.points = {{0.1f, 0.2f, 1.0f}, {-0.3f, 0.0f, 2.5f}};
+  c.colors = {{{1, 2, 3}}, {{200, 100, 50}}};
+  return {
+      {"seed-features.feat", WithSelector(0, File(features::kKind, features::EncodeFeatures(f)))},
+      {"seed-cloud.ncl",
+       WithSelector(1, File(features::kCloudKind, features::EncodeNodeCloud(c)))}};
+}
+
+}  // namespace strata::fuzz
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace strata::fuzz;
+  using namespace strata::features;
+  const Selected in = Select(data, size, 2);
+  std::vector<uint8_t> bytes(in.rest.begin(), in.rest.end());
+  Guard([&] {
+    if (in.selector == 0) {
+      EncodeFeatures(DecodeFeatures(std::move(bytes), "fuzz.feat"));
+    } else {
+      EncodeNodeCloud(DecodeNodeCloud(std::move(bytes), "fuzz.ncl"));
+    }
+  });
+  return 0;
+}
