@@ -36,6 +36,10 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
 
+# Every $(BIN)/*_bench and the laser pipeline on mit-csail, timed: bench/results.json and .txt.
+bench: build
+	bench/run.sh $(BIN) bench
+
 test-sanitize: deps
 	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_SANITIZE=ON -DSTRATA_BUILD_BENCH=OFF
 	cmake --build build-asan -j $(JOBS)
