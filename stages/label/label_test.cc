@@ -116,6 +116,40 @@ TEST(LabelSim, EveryObjectIsOneMarkerWithin10cmAndAbsentObjectsNone) {
   }
   for (const auto& [name, c] : centroid) EXPECT_EQ(count[name], 1) << name;
   EXPECT_TRUE(fs::exists(dir / "labels" / "manifest.json"));
+
+  // The same inputs give the same bytes with one thread or two (every 4th frame, for time).
+  options.every_n = 4;
+  options.threads = 1;
+  options.out = dir / "labels_t1";
+  label::Run(options);
+  options.threads = 2;
+  options.out = dir / "labels_t2";
+  label::Run(options);
+  for (const char* file : {"markers.json", "detections.json", "manifest.json"}) {
+    EXPECT_EQ(ReadFileBytes(dir / "labels_t1" / file), ReadFileBytes(dir / "labels_t2" / file))
+        << file;
+  }
+
+  // Bad input fails with exit 1, names the file and leaves no manifest.
+  const fs::path tool = strata::testing::ToolPath("label");
+  const std::string base = tool.string() + " " + (dir / "log").string() + " ";
+  const std::string traj = (dir / "log" / "truth" / "trajectory.tum").string();
+  WriteFileAtomic(dir / "bad.tum", "# strata.trajectory 1\n0 1 2 3 0 0 0 1\n1 nan 2 3 0 0 0 1\n");
+  const struct {
+    std::string args, message;
+  } bad[] = {
+      {traj + " --db " + (dir / "db").string(), "no manifest.json"},
+      {(dir / "bad.tum").string() + " --db " + (dir / "db_built").string(), "bad.tum:3"},
+      {traj + " --db " + (dir / "missing").string(), "missing"},
+  };
+  for (size_t i = 0; i < std::size(bad); ++i) {
+    const fs::path out = dir / ("bad_out_" + std::to_string(i));
+    const auto b = strata::testing::RunCommand(base + bad[i].args + " --out " + out.string());
+    EXPECT_EQ(b.exit_code, 1) << b.output;
+    EXPECT_NE(b.output.find(bad[i].message), std::string::npos) << b.output;
+    EXPECT_FALSE(fs::exists(out / "manifest.json"));
+    EXPECT_FALSE(fs::exists(out / "markers.json"));
+  }
 }
 
 TEST(LabelCentroid, PlaneInFrontOfTheCameraWithBackground) {
