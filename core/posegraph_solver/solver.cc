@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <ceres/product_manifold.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -295,7 +296,8 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.num_threads = std::max(1, options.threads);
-  solver_options.logging_type = ceres::SILENT;
+  solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = options.verbose;
   ProgressCallback callback(progress);
   solver_options.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
@@ -341,45 +343,77 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     report.iterations = r.iterations;
     report.converged = r.converged;
     report.termination = r.termination;
+    report.full_report = r.full_report;
   } else {
-    // Round 1: odometry start (a chordal start would be bent by the false loops), robust loss.
-    if (options.initialization != Initialization::kNone)
-      initialise(Initialization::kSpanningTree, mask);
-    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
-    auto start = std::chrono::steady_clock::now();
-    LocalResult r = SolveLocal(graph, options.objective, options.robust, options.robust_scale, mask,
-                               options, &progress);
-    report.iterations += r.iterations;
-    // Set aside switchable edges whose robust weight ρ'(s) fell below 1/4.
-    const std::unique_ptr<ceres::LossFunction> loss =
-        MakeLoss(options.robust, options.robust_scale);
+    // Rounds: solve with the robust loss on all edges; set aside the switchable edges whose
+    // robust weight ρ'(s) fell below 1/4; redo the global initialisation on the edges kept;
+    // repeat until the set aside is stable (at most kMaxRounds). The first start is the chordal
+    // estimate over all edges: false loops bend it, but the loss then pulls the estimate back
+    // to the consistent edges, and each round's initialisation no longer sees them.
+    constexpr int kMaxRounds = 8;
+    constexpr double kRelativeGate = 50.0;
+    // χ² gate: the 0.999 quantile of χ² with 3 (SE(2)) or 6 (SE(3)) degrees of freedom.
+    const double gate =
+        options.outlier_chi2 > 0 ? options.outlier_chi2 : (graph.is_se2() ? 16.27 : 22.46);
     const auto ends = EdgeEndpoints(graph);
-    mask.assign(graph.edges.size(), true);
-    for (size_t k = 0; k < graph.edges.size(); ++k) {
-      const Edge& e = graph.edges[k];
-      if (!e.switchable) continue;
-      const auto& a = graph.nodes[ends[k].first];
-      const auto& b = graph.nodes[ends[k].second];
-      const double s = options.objective == Objective::kChi2 ? EdgeChi2(graph, e, a, b)
-                                                             : EdgeSeSync(graph, e, a, b);
-      double rho[3];
-      loss->Evaluate(s, rho);
-      if (rho[1] < 0.25) {
-        mask[k] = false;
-        ++report.outliers;
+    initialise(options.initialization, mask);
+    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
+    std::vector<bool> kept(graph.edges.size(), true);
+    // Default scale: DCS Φ at the gate; Huber/Cauchy at its square root (their scale is a residual
+    // norm).
+    const double base_scale = options.robust_scale > 0         ? options.robust_scale
+                              : options.robust == Robust::kDcs ? gate
+                                                               : std::sqrt(gate);
+    for (int round = 0; round < kMaxRounds; ++round) {
+      // Graduated: the loss scale starts 100 times wider and narrows tenfold per round to the
+      // one asked for, so a start bent by false loops does not make true loops look like outliers.
+      const double scale = base_scale * std::max(1.0, 100.0 / std::pow(10.0, round));
+      const auto start = std::chrono::steady_clock::now();
+      // The robust rounds minimise χ² (the loss scale and the gate are in χ² units).
+      const LocalResult r =
+          SolveLocal(graph, Objective::kChi2, options.robust, scale, {}, options, &progress);
+      report.solve_seconds += Seconds(start);
+      report.iterations += r.iterations;
+      // The gate is the χ² quantile, or 50 times the median χ² of the loop closures when that
+      // is lower: benchmark graphs carry information far from the true noise (intel.g2o's loop
+      // closures have a median χ² of 0.016 and a maximum 38 times that), and a false loop that
+      // bent a weakly held part of the graph would pass the nominal gate there.
+      std::vector<double> chi2(graph.edges.size(), 0.0), loops;
+      for (size_t k = 0; k < graph.edges.size(); ++k) {
+        if (!graph.edges[k].switchable) continue;
+        chi2[k] = EdgeChi2(graph, graph.edges[k], graph.nodes[ends[k].first],
+                           graph.nodes[ends[k].second]);
+        if (kept[k]) loops.push_back(chi2[k]);
       }
+      double round_gate = gate;
+      if (!loops.empty()) {
+        std::nth_element(loops.begin(), loops.begin() + loops.size() / 2, loops.end());
+        round_gate = std::min(gate, kRelativeGate * loops[loops.size() / 2]);
+      }
+      std::vector<bool> next(graph.edges.size(), true);
+      for (size_t k = 0; k < graph.edges.size(); ++k) {
+        if (graph.edges[k].switchable && chi2[k] > round_gate) next[k] = false;
+      }
+      const bool stable = next == kept;
+      kept = next;
+      if (options.initialization == Initialization::kNone) break;
+      if (stable) {
+        if (scale == base_scale) break;
+        continue;
+      }
+      initialise(options.initialization, kept);
     }
-    report.solve_seconds += Seconds(start);
-    // Round 2: global initialisation on the kept edges, robust loss again on all edges.
-    if (options.initialization == Initialization::kChordal)
-      initialise(Initialization::kChordal, mask);
-    start = std::chrono::steady_clock::now();
-    r = SolveLocal(graph, options.objective, options.robust, options.robust_scale, {}, options,
-                   &progress);
+    report.outliers = static_cast<int>(std::count(kept.begin(), kept.end(), false));
+    // Last: the plain objective over the edges kept, so that a correct classification gives
+    // exactly the optimum of the clean graph.
+    const auto start = std::chrono::steady_clock::now();
+    const LocalResult r =
+        SolveLocal(graph, options.objective, Robust::kNone, 1.0, kept, options, &progress);
     report.solve_seconds += Seconds(start);
     report.iterations += r.iterations;
     report.converged = r.converged;
     report.termination = r.termination;
+    report.full_report = r.full_report;
   }
   report.chi2 = Chi2(graph);
   report.sesync = SeSyncObjective(graph);

@@ -28,16 +28,23 @@ struct SolveOptions {
   Objective objective = Objective::kChi2;                    // what is minimised
   Initialization initialization = Initialization::kChordal;  // start of the local solver
   // Robust loss on switchable edges (loop closures); odometry-like edges stay quadratic. With a
-  // robust loss the solve runs in two rounds: from the spanning tree (odometry) start with the
-  // loss, then edges whose robust weight fell below 1/4 are set aside as outliers, the
-  // initialisation is redone on the remaining edges and the loss is applied again.
+  // robust loss the solve runs in rounds: solve with the loss on all edges, set aside the
+  // switchable edges whose χ² exceeds `outlier_chi2`, redo the initialisation on the edges kept,
+  // until the set aside no longer changes (at most 6 rounds); then a last solve of the plain
+  // objective over the edges kept.
   Robust robust = Robust::kNone;
-  double robust_scale = 1.0;  // Huber/Cauchy: residual norm (√χ²) scale; DCS: Φ in χ² units
-  int max_iterations = 100;   // Levenberg-Marquardt iteration cap per round
+  // Huber/Cauchy: residual norm (√χ²) scale; DCS: Φ in χ² units. 0 = automatic: Φ = the χ²
+  // gate below, Huber/Cauchy √gate. The rounds start 100 times wider and narrow tenfold per round.
+  double robust_scale = 0.0;
+  // χ² above which a switchable edge is set aside; 0 = the 0.999 quantile of χ² with 3 (SE(2))
+  // or 6 (SE(3)) degrees of freedom (16.27, 22.46).
+  double outlier_chi2 = 0.0;
+  int max_iterations = 100;  // Levenberg-Marquardt iteration cap per round
   // Relative cost decrease that ends a solve. Near the optimum LM converges linearly on F
   // (rate ≈ 0.7 on sphere2500), so the gap left is a few times this: far below 0.1 %.
   double function_tolerance = 1e-6;
-  int threads = 1;  // Jacobian evaluation threads; results do not depend on it
+  int threads = 1;       // Jacobian evaluation threads; results do not depend on it
+  bool verbose = false;  // print Ceres' per-iteration lines
 };
 
 struct SolveReport {
@@ -51,6 +58,7 @@ struct SolveReport {
   int outliers = 0;                // edges set aside by the robust mode
   bool converged = false;          // Ceres reported convergence in the last round
   std::string termination;         // Ceres' message for the last round
+  std::string full_report;         // Ceres' FullReport() of the last round
 };
 
 // Optimises the node poses of `graph` in place. The first node is held fixed. Throws Error when

@@ -47,7 +47,7 @@ Result Run(const Options& options, Progress& progress) {
   solve.objective = pgo::ParseObjective(options.objective);
   solve.robust = pgo::ParseRobust(options.robust);
   solve.initialization = pgo::ParseInitialization(options.init);
-  if (!(options.robust_scale > 0.0)) throw UsageError("--robust-scale must be positive");
+  if (!(options.robust_scale >= 0.0)) throw UsageError("--robust-scale must not be negative");
   if (options.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
   solve.robust_scale = options.robust_scale;
   solve.max_iterations = options.max_iterations;

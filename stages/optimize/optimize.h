@@ -30,7 +30,7 @@ struct Options {
   std::filesystem::path out;         // output folder; its manifest is written last
   std::string objective = "chi2";    // chi2 (g2o maximum likelihood) or sesync (SE-Sync's F)
   std::string robust = "none";       // loss on loop closures: none, huber, cauchy, dcs
-  double robust_scale = 1.0;         // Huber/Cauchy residual scale (√χ²); DCS Φ (χ² units)
+  double robust_scale = 0.0;         // Huber/Cauchy scale (√χ²); DCS Φ (χ²); 0 = automatic
   std::string init = "chordal";      // chordal (global), tree (odometry chain), none (as given)
   int max_iterations = 100;          // Levenberg-Marquardt iteration cap per round
   double function_tolerance = 1e-6;  // relative cost decrease that ends the solve
