@@ -29,8 +29,8 @@ struct Match {
 };
 
 struct MatchOptions {
-  int max_distance = 64;    // matches farther than this (bits of 256) are dropped
-  double ratio = 0.8;       // Lowe's ratio: best < ratio * second best (1 disables)
+  int max_distance = 80;    // matches farther than this (bits of 256) are dropped
+  double ratio = 0.9;       // Lowe's ratio: best < ratio * second best (1 disables)
   bool cross_check = true;  // keep only mutual nearest neighbours
 };
 

@@ -23,9 +23,7 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   return m;
 }
 
-double RotationAngle(const Eigen::Isometry3d& t) {
-  return Eigen::AngleAxisd(t.rotation()).angle();
-}
+double RotationAngle(const Eigen::Isometry3d& t) { return Eigen::AngleAxisd(t.rotation()).angle(); }
 
 std::string Format(const char* fmt, double a, double b = 0) {
   char buffer[160];
@@ -45,24 +43,6 @@ void CheckOptions(const Options& o) {
       !(o.lost_sigma_rad > 0)) {
     throw UsageError("sigmas and the information scale must be positive");
   }
-}
-
-Eigen::Isometry3d ReadIsometry(const Json& j, const fs::path& file) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  if (!j.contains("translation") || !j.contains("rotation_xyzw")) return t;
-  const auto& tr = j["translation"];
-  const auto& q = j["rotation_xyzw"];
-  if (!tr.is_array() || tr.size() != 3 || !q.is_array() || q.size() != 4) {
-    throw ErrorInFile(file, "/base_from_camera must hold a 3-vector and a quaternion");
-  }
-  t.translation() << tr[0].get<double>(), tr[1].get<double>(), tr[2].get<double>();
-  Eigen::Quaterniond quat(q[3].get<double>(), q[0].get<double>(), q[1].get<double>(),
-                          q[2].get<double>());
-  if (std::abs(quat.norm() - 1.0) > 1e-6) {
-    throw ErrorInFile(file, "/base_from_camera rotation is not a unit quaternion");
-  }
-  t.linear() = quat.toRotationMatrix();
-  return t;
 }
 
 }  // namespace
@@ -148,15 +128,15 @@ PairResult MatchPair(const features::Keyframe& from, const features::Keyframe& t
   for (int i : fit.inliers) inlier_b.push_back(b[i]);
   r.information = FitInformation(inlier_b, fit.a_from_b, fit.rmse_m, options);
   r.accepted = true;
-  r.reason = "accepted: " + std::to_string(r.inliers) + " inliers of " +
-             std::to_string(r.matches) + " matches, rmse " + Format("%.4f m", r.rmse_m);
+  r.reason = "accepted: " + std::to_string(r.inliers) + " inliers of " + std::to_string(r.matches) +
+             " matches, rmse " + Format("%.4f m", r.rmse_m);
   return r;
 }
 
 void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
                 const Options& options, PairResult* pair) {
-  const auto icp = strata::visual::RefineIcp(from.points, to.points, pair->from_from_to,
-                                             options.icp_options);
+  const auto icp =
+      strata::visual::RefineIcp(from.points, to.points, pair->from_from_to, options.icp_options);
   pair->icp_rmse_m = icp.rmse_m;
   pair->icp_overlap = icp.overlap;
   if (!icp.success) {
@@ -184,9 +164,11 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
   g.dimension = posegraph::Dimension::kSE3;
   const auto& kfs = file.keyframes;
   const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
-  auto to_base = [&](const Eigen::Isometry3d& c) { return base_from_camera * c * camera_from_base; };
-  Progress progress = options.progress ? Progress("strata-match", "keyframes", kfs.size())
-                                       : Progress::Silent();
+  auto to_base = [&](const Eigen::Isometry3d& c) {
+    return base_from_camera * c * camera_from_base;
+  };
+  Progress progress =
+      options.progress ? Progress("strata-match", "keyframes", kfs.size()) : Progress::Silent();
   Eigen::Isometry3d last_motion = Eigen::Isometry3d::Identity();  // base frame, previous step
   const bool use_icp = options.icp && !extract_dir.empty();
   std::map<int64_t, features::NodeCloud> clouds;  // the window's clouds only
@@ -215,7 +197,8 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
     const size_t first = j >= static_cast<size_t>(options.window) ? j - options.window : 0;
     for (size_t i = first; i < j; ++i) {
       PairResult p = MatchPair(kfs[i], kfs[j], options);
-      if (p.accepted && use_icp) RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options, &p);
+      if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.icp_max_gap)
+        RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options, &p);
       if (p.accepted) {
         posegraph::Edge e;
         e.from = p.from;
@@ -269,18 +252,9 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
 Result Run(const Options& options) {
   CheckOptions(options);
   const fs::path manifest_path = options.features / "manifest.json";
-  const Manifest in = ReadManifest(manifest_path, features::kManifestFormat,
-                                   {features::kManifestVersion});
-  const ManifestFile& ff = in.File("features", manifest_path);
-  const fs::path feature_path = ResolveInside(options.features, ff.path, manifest_path);
-  if (Sha256OfFile(feature_path) != ff.sha256) {
-    throw ErrorInFile(feature_path, "SHA-256 differs from the manifest (file changed)");
-  }
-  const features::FeatureFile file = features::ReadFeatures(feature_path);
-  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
-  if (in.extra.contains("base_from_camera")) {
-    base_from_camera = ReadIsometry(in.extra["base_from_camera"], manifest_path);
-  }
+  Manifest in;
+  const features::FeatureFile file = features::ReadExtractFolder(options.features, &in);
+  const Eigen::Isometry3d base_from_camera = features::BaseFromCamera(in, manifest_path);
   Result result = MatchKeyframes(file, base_from_camera, options, options.features);
   EnsureWritableDirectory(options.out);
   Json pairs = Json::array();
@@ -326,6 +300,7 @@ Result Run(const Options& options) {
                {"icp_max_correspondence_m", options.icp_options.max_correspondence_m},
                {"icp_max_iterations", options.icp_options.max_iterations},
                {"icp_min_overlap", options.icp_options.min_overlap},
+               {"icp_max_gap", options.icp_max_gap},
                {"icp_information_scale", options.icp_information_scale},
                {"icp_max_change_m", options.icp_max_change_m},
                {"icp_max_change_rad", options.icp_max_change_rad},

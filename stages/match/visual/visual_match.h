@@ -8,9 +8,10 @@
 // a constant-velocity edge with low information, and the pair report says so (never silent).
 //
 // Information of an accepted pair: H = s · Σ_inliers Jᵢᵀ Jᵢ / σ², Jᵢ = ∂(q − (R p + t))/∂(t, θ)
-// = [I, −[p]×] (p in the newer frame, right perturbation of the fit), σ = max(inlier RMSE, sigma_floor_m), mapped to the g2o error (translation,
-// quaternion vector part ≈ θ/2, so the rotation block is ×4, cross terms ×2); s < 1 accounts
-// for the correlation of neighbouring features.
+// = [I, −[p]×] (p in the newer frame, right perturbation of the fit), σ = max(inlier RMSE,
+// sigma_floor_m), mapped to the g2o error (translation, quaternion vector part ≈ θ/2, so the
+// rotation block is ×4, cross terms ×2); s < 1 accounts for the correlation of neighbouring
+// features.
 //
 // Output: a pose-graph folder (formats/posegraph, SE(3), nodes map_from_base, edges
 // from_from_to) plus pairs.json ("strata.visual_pairs" v1: every pair tried, its inliers and
@@ -49,22 +50,23 @@ struct Options {
   double lost_sigma_m = 0.5;                // constant-velocity edge: translation sigma, metres
   double lost_sigma_rad = 0.5;              // constant-velocity edge: rotation sigma, radians
   bool icp = true;                          // refine accepted pairs by ICP on the node clouds
-  strata::visual::IcpOptions icp_options;   // ICP subsampling, distances, overlap
-  double icp_information_scale = 0.05;      // ICP information: point correlation factor
-  double icp_max_change_m = 0.10;           // ICP moving RANSAC's answer farther: ICP refused
-  double icp_max_change_rad = 0.10;         // ... or turning it more than this
-  uint64_t seed = 1;                        // RANSAC seed (outputs are a function of it)
-  bool progress = true;                     // progress lines on stderr
+  strata::visual::IcpOptions icp_options = {0.02};  // ICP subsampling, distances, overlap
+  int icp_max_gap = 3;                  // ICP only for pairs at most this many keyframes apart
+  double icp_information_scale = 0.05;  // ICP information: point correlation factor
+  double icp_max_change_m = 0.10;       // ICP moving RANSAC's answer farther: ICP refused
+  double icp_max_change_rad = 0.10;     // ... or turning it more than this
+  uint64_t seed = 1;                    // RANSAC seed (outputs are a function of it)
+  bool progress = true;                 // progress lines on stderr
 };
 
 struct PairResult {
   int64_t from = 0;  // older keyframe
   int64_t to = 0;    // newer keyframe
   bool accepted = false;
-  std::string reason;    // why it was accepted or refused
-  int matches = 0;       // descriptor matches with 3D points on both sides
-  int inliers = 0;       // RANSAC inliers
-  double rmse_m = 0.0;   // inlier RMS residual
+  std::string reason;   // why it was accepted or refused
+  int matches = 0;      // descriptor matches with 3D points on both sides
+  int inliers = 0;      // RANSAC inliers
+  double rmse_m = 0.0;  // inlier RMS residual
   Eigen::Isometry3d from_from_to = Eigen::Isometry3d::Identity();  // camera frames
   posegraph::Matrix6d information = posegraph::Matrix6d::Zero();
   bool icp_refined = false;  // the transform and information come from ICP
@@ -82,9 +84,9 @@ posegraph::Matrix6d FitInformation(const std::vector<Eigen::Vector3d>& b_points,
                                    const Options& options);
 
 struct Result {
-  posegraph::Graph graph;            // SE(3), front-end poses chained along the best edges
-  std::vector<PairResult> pairs;     // every pair tried, in order
-  std::vector<int64_t> lost;         // keyframes joined by a constant-velocity edge
+  posegraph::Graph graph;         // SE(3), front-end poses chained along the best edges
+  std::vector<PairResult> pairs;  // every pair tried, in order
+  std::vector<int64_t> lost;      // keyframes joined by a constant-velocity edge
 };
 
 // Refines an accepted pair by ICP of `to`'s cloud onto `from`'s (camera frames).
@@ -93,9 +95,8 @@ void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
 
 // The front end on features already read; base_from_camera maps camera edges to base edges.
 // With options.icp and a non-empty `extract_dir`, node clouds are read from there for ICP.
-Result MatchKeyframes(const features::FeatureFile& file,
-                      const Eigen::Isometry3d& base_from_camera, const Options& options,
-                      const std::filesystem::path& extract_dir = {});
+Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d& base_from_camera,
+                      const Options& options, const std::filesystem::path& extract_dir = {});
 
 // Reads the extract folder, runs MatchKeyframes, writes pairs.json then the graph folder.
 Result Run(const Options& options);

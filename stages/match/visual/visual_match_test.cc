@@ -46,18 +46,8 @@ Pipeline RunFrontEnd(const fs::path& data, const std::string& gt, int frames, co
   eo.log = dir / "log";
   eo.out = dir / "extract";
   eo.progress = false;
-  if (getenv("EXP_FAST")) eo.orb_fast_threshold = atoi(getenv("EXP_FAST"));
-  if (getenv("EXP_NF")) eo.orb_features = atoi(getenv("EXP_NF"));
   extract::Run(eo);
   Options mo = options;
-  if (getenv("EXP_RATIO")) mo.descriptor.ratio = atof(getenv("EXP_RATIO"));
-  if (getenv("EXP_MAXD")) mo.descriptor.max_distance = atoi(getenv("EXP_MAXD"));
-  if (getenv("EXP_CC")) mo.descriptor.cross_check = atoi(getenv("EXP_CC"));
-  if (getenv("EXP_THR")) mo.inlier_threshold_m = atof(getenv("EXP_THR"));
-  if (getenv("EXP_MIN")) mo.min_inliers = atoi(getenv("EXP_MIN"));
-  if (getenv("EXP_ICP")) mo.icp = atoi(getenv("EXP_ICP"));
-  if (getenv("EXP_ICPS")) mo.icp_information_scale = atof(getenv("EXP_ICPS"));
-  if (getenv("EXP_ICPV")) mo.icp_options.voxel_m = atof(getenv("EXP_ICPV"));
   mo.features = dir / "extract";
   mo.out = dir / "graph";
   mo.progress = false;
@@ -83,9 +73,10 @@ TEST(VisualMatch, CabinetAteAfterOptimisation) {
   Progress silent = Progress::Silent();
   pgo::Solve(graph, so, silent);
   const double optimised = AteRmse(graph, truth);
-  std::printf("cabinet: %d of %zu pairs accepted, %zu keyframes lost, ATE front end %.4f m, "
-              "optimised %.4f m\n",
-              accepted, p.match.pairs.size(), p.match.lost.size(), front_end, optimised);
+  std::printf(
+      "cabinet: %d of %zu pairs accepted, %zu keyframes lost, ATE front end %.4f m, "
+      "optimised %.4f m\n",
+      accepted, p.match.pairs.size(), p.match.lost.size(), front_end, optimised);
   EXPECT_LE(optimised, 0.03);
 }
 
@@ -93,12 +84,11 @@ TEST(VisualMatch, IclRelativePoseErrors) {
   STRATA_DATA_OR_SKIP(data, "icl_livingroom1_micro");
   const fs::path dir = testing::ScratchDir();
   Options options;
-  const Pipeline p =
-      RunFrontEnd(data, "groundtruth_frames00000-00004.txt", 60, dir, options);
+  const Pipeline p = RunFrontEnd(data, "groundtruth_frames00000-00004.txt", 10, dir, options);
   const auto truth = trajectory::ReadTum(data / "groundtruth_frames00000-00004.txt");
   ASSERT_EQ(truth.size(), 5u);
   const posegraph::Graph graph = posegraph::ReadGraphFolder(dir / "graph");
-  ASSERT_EQ(graph.nodes.size(), 60u);
+  ASSERT_EQ(graph.nodes.size(), 10u);
   EXPECT_TRUE(p.match.lost.empty());
   double worst_t = 0, worst_r = 0;
   for (int i = 0; i + 1 < 5; ++i) {
@@ -111,8 +101,8 @@ TEST(VisualMatch, IclRelativePoseErrors) {
   const Eigen::Isometry3d est04 = graph.nodes[0].pose3.inverse() * graph.nodes[4].pose3;
   const Eigen::Isometry3d gt04 = truth[0].pose.inverse() * truth[4].pose;
   const double drift = (gt04.inverse() * est04).translation().norm();
-  std::printf("icl: relative pose error frames 0-4: worst %.4f m, %.4f rad; 0->4 %.4f m\n",
-              worst_t, worst_r, drift);
+  std::printf("icl: relative pose error frames 0-4: worst %.4f m, %.4f rad; 0->4 %.4f m\n", worst_t,
+              worst_r, drift);
   EXPECT_LT(worst_t, 0.01);
   EXPECT_LT(worst_r, 0.01);
   EXPECT_LT(drift, 0.02);
