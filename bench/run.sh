@@ -61,6 +61,10 @@ seconds_between() { # start_ns end_ns -> seconds with 3 decimals
   local d=$(($2 - $1))
   printf '%d.%03d' $((d / 1000000000)) $(((d / 1000000) % 1000))
 }
+# stage_figures FILE: "wall_s peak_kib cpu_s" from a stage's "%e %M %U %S" line (0 if absent).
+stage_figures() {
+  awk 'NF >= 4 { printf "%s %d %.2f\n", $1, $2, $3 + $4; ok = 1 } END { if (!ok) print "0 0 0" }' "$1"
+}
 loadavg() { cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo "unknown"; }
 
 # ---- the machine -----------------------------------------------------------------------------
@@ -126,11 +130,11 @@ if [[ ${BENCH_PIPELINE:-1} != 0 ]]; then
       cat >"$WRAP/$tool" <<EOF
 #!/usr/bin/env bash
 if [[ -x /usr/bin/time ]]; then
-  exec /usr/bin/time -f '%e %M' -o "$SCRATCH/stage-times/$tool" "$BIN/$tool" "\$@"
+  exec /usr/bin/time -f '%e %M %U %S' -o "$SCRATCH/stage-times/$tool" "$BIN/$tool" "\$@"
 fi
 start=\$(date +%s%N); code=0; "$BIN/$tool" "\$@" || code=\$?
 end=\$(date +%s%N); d=\$((end - start))
-printf '%d.%03d 0\n' \$((d / 1000000000)) \$(((d / 1000000) % 1000)) >"$SCRATCH/stage-times/$tool"
+printf '%d.%03d 0 0 0\n' \$((d / 1000000000)) \$(((d / 1000000) % 1000)) >"$SCRATCH/stage-times/$tool"
 exit \$code
 EOF
       chmod +x "$WRAP/$tool"
@@ -152,6 +156,11 @@ EOF
   fi
 fi
 LOAD_END=$(loadavg)
+# The stages' summed CPU seconds: the steadier figure on a shared, loaded machine.
+PIPE_CPU=null
+if [[ $PIPE_STATUS == ok ]]; then
+  PIPE_CPU=$(cat "$SCRATCH"/stage-times/* | awk 'NF >= 4 { t += $3 + $4 } END { printf "%.2f", t }')
+fi
 
 # ---- 3. results.json -------------------------------------------------------------------------
 J=$SCRATCH/results.json
@@ -176,16 +185,16 @@ J=$SCRATCH/results.json
   printf '\n  },\n'
   printf '  "laser_pipeline": {"data": "carmen/mit-csail/mit-csail.clf", "status": %s, ' \
     "$(printf '%s' "$PIPE_STATUS" | json_string)"
-  printf '"exit_code": %s, "wall_s": %s, "target_s": %d, "stages": {' \
-    "$PIPE_CODE" "$PIPE_WALL" "$PIPELINE_TARGET_S"
+  printf '"exit_code": %s, "wall_s": %s, "cpu_s": %s, "target_s": %d, "stages": {' \
+    "$PIPE_CODE" "$PIPE_WALL" "$PIPE_CPU" "$PIPELINE_TARGET_S"
   first=1
   for tool in "${STAGES[@]}"; do
     f=$SCRATCH/stage-times/$tool
     [[ -s $f ]] || continue
-    read -r s kib <"$f" || true
+    read -r s kib cpu_s <<<"$(stage_figures "$f")"
     [[ $first -eq 1 ]] || printf ', '
     first=0
-    printf '"%s": {"wall_s": %s, "peak_rss_kib": %s}' "${tool#strata-}" "${s:-null}" "${kib:-null}"
+    printf '"%s": {"wall_s": %s, "cpu_s": %s, "peak_rss_kib": %s}' "${tool#strata-}" "$s" "$cpu_s" "$kib"
   done
   printf '}}\n}\n'
 } >"$J"
@@ -203,14 +212,14 @@ T=$SCRATCH/results.txt
     printf '%-28s %-8s %6s %10s\n' "${NAMES[$i]}" "${KINDS[$i]}" "${CODES[$i]}" "${WALLS[$i]}"
   done
   echo
-  echo "laser pipeline on mit-csail.clf: $PIPE_STATUS, $PIPE_WALL s end to end (target < $PIPELINE_TARGET_S s)"
+  echo "laser pipeline on mit-csail.clf: $PIPE_STATUS, $PIPE_WALL s end to end, $PIPE_CPU s CPU (target < $PIPELINE_TARGET_S s)"
   if [[ $PIPE_STATUS == ok ]]; then
-    printf '  %-12s %8s %12s\n' "stage" "wall_s" "peak_MiB"
+    printf '  %-12s %8s %8s %10s\n' "stage" "wall_s" "cpu_s" "peak_MiB"
     for tool in "${STAGES[@]}"; do
       f=$SCRATCH/stage-times/$tool
       [[ -s $f ]] || continue
-      read -r s kib <"$f" || true
-      printf '  %-12s %8s %12s\n' "${tool#strata-}" "$s" "$((${kib:-0} / 1024))"
+      read -r s kib cpu_s <<<"$(stage_figures "$f")"
+      printf '  %-12s %8s %8s %10s\n' "${tool#strata-}" "$s" "$cpu_s" "$((kib / 1024))"
     done
   fi
   for i in "${!NAMES[@]}"; do
