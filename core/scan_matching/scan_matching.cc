@@ -552,6 +552,13 @@ Degeneracy DetectDegeneracy(const Eigen::Matrix3d& hessian, double min_ratio) {
   return d;
 }
 
+Eigen::Matrix3d WithoutWeakAxis(const Eigen::Matrix3d& info, const Eigen::Vector2d& weak) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
+  a.topLeftCorner<2, 2>() -= weak * weak.transpose();
+  const Eigen::Matrix3d out = a.transpose() * info * a;
+  return out + 1e-6 * std::max(1.0, out.trace()) * Eigen::Matrix3d::Identity();
+}
+
 Eigen::Matrix3d InformationInFrame(const Eigen::Matrix3d& map_information, double yaw_rad) {
   // delta_map = A delta_local with A = blockdiag(R(yaw), 1): Omega_local = A^T Omega_map A.
   Eigen::Matrix3d a = Eigen::Matrix3d::Identity();

@@ -169,6 +169,10 @@ struct Degeneracy {
 // Degenerate when the translational block of the Hessian has eigenvalue ratio < min_ratio.
 Degeneracy DetectDegeneracy(const Eigen::Matrix3d& hessian, double min_ratio);
 
+// The information with nothing left along the weak translation axis `weak` (unit, same frame):
+// used for degenerate fits, whose pose along that axis comes from elsewhere (odometry).
+Eigen::Matrix3d WithoutWeakAxis(const Eigen::Matrix3d& information, const Eigen::Vector2d& weak);
+
 // Rotates a map-frame information (x, y, yaw) into the frame of a pose with yaw `yaw_rad`.
 Eigen::Matrix3d InformationInFrame(const Eigen::Matrix3d& map_information, double yaw_rad);
 

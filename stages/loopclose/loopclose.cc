@@ -67,13 +67,6 @@ std::string Fixed(double v, int digits = 3) {
   return buf;
 }
 
-Eigen::Matrix3d DropWeakAxis(const Eigen::Matrix3d& info, const Eigen::Vector2d& weak) {
-  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
-  a.topLeftCorner<2, 2>() -= weak * weak.transpose();
-  Eigen::Matrix3d out = a.transpose() * info * a;
-  return out + 1e-6 * std::max(1.0, out.trace()) * Eigen::Matrix3d::Identity();
-}
-
 }  // namespace
 
 LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibration& laser,
@@ -97,12 +90,7 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
                   " does not have the stamp of its scan: the graph was not built from this log");
     }
   }
-  sm::ScanGeometry geometry;
-  geometry.base_from_laser = laser.base_from_laser;
-  geometry.angle_min_rad = laser.angle_min_rad;
-  geometry.angle_increment_rad = laser.angle_increment_rad;
-  geometry.range_min_m = laser.range_min_m;
-  geometry.range_max_m = laser.range_max_m;
+  const sm::ScanGeometry geometry = match::ScanGeometryOf(laser);
 
   std::vector<sm::Points> points(n);
   std::vector<double> s(n, 0.0);  // trajectory length from the first node
@@ -237,7 +225,7 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     const sm::Degeneracy d = sm::DetectDegeneracy(fine.hessian, o.degenerate_ratio);
     c.degenerate = d.degenerate;
     Eigen::Matrix3d info = sm::MatchInformation(fine, o.information_scale);
-    if (d.degenerate) info = DropWeakAxis(info, d.weak_axis);
+    if (d.degenerate) info = sm::WithoutWeakAxis(info, d.weak_axis);
     c.information = sm::InformationInFrame(info, c.measured.yaw);
   }
 

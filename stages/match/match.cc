@@ -36,6 +36,16 @@ Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp)
           NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
 }
 
+scan_matching::ScanGeometry ScanGeometryOf(const log::LaserCalibration& c) {
+  sm::ScanGeometry g;
+  g.base_from_laser = c.base_from_laser;
+  g.angle_min_rad = c.angle_min_rad;
+  g.angle_increment_rad = c.angle_increment_rad;
+  g.range_min_m = c.range_min_m;
+  g.range_max_m = c.range_max_m;
+  return g;
+}
+
 Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& o) {
   const double d = std::hypot(delta.x, delta.y);
   const double st = std::max(o.odom_min_trans_m, o.odom_trans_per_m * d);
@@ -47,29 +57,7 @@ Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& o) {
   return info;
 }
 
-namespace {
-
-sm::ScanGeometry GeometryOf(const log::LaserCalibration& c) {
-  sm::ScanGeometry g;
-  g.base_from_laser = c.base_from_laser;
-  g.angle_min_rad = c.angle_min_rad;
-  g.angle_increment_rad = c.angle_increment_rad;
-  g.range_min_m = c.range_min_m;
-  g.range_max_m = c.range_max_m;
-  return g;
-}
-
-// Removes the information along the weak translation axis (map frame): the odometry edge
-// alone constrains the pose there.
-Eigen::Matrix3d DropWeakAxis(const Eigen::Matrix3d& info, const Eigen::Vector2d& weak) {
-  Eigen::Matrix3d a = Eigen::Matrix3d::Identity();
-  a.topLeftCorner<2, 2>() -= weak * weak.transpose();
-  Eigen::Matrix3d out = a.transpose() * info * a;
-  const double ridge = 1e-6 * std::max(1.0, out.trace());
-  return out + ridge * Eigen::Matrix3d::Identity();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::vector<log::LaserScan>& scans,
@@ -78,7 +66,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::function<void(size_t)>& on_progress) {
   LaserResult result;
   result.graph.dimension = posegraph::Dimension::kSE2;
-  const sm::ScanGeometry geometry = GeometryOf(calibration);
+  const sm::ScanGeometry geometry = ScanGeometryOf(calibration);
   const size_t n = scans.size();
   result.scan_poses.resize(n);
   result.stats.scans = static_cast<int>(n);
@@ -175,7 +163,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              std::abs(since_kf.yaw) >= o.keyframe_rotation_rad || i + 1 == n;
     if (accepted) {
       Eigen::Matrix3d info = sm::MatchInformation(fine, o.information_scale);
-      if (degeneracy.degenerate) info = DropWeakAxis(info, degeneracy.weak_axis);
+      if (degeneracy.degenerate) info = sm::WithoutWeakAxis(info, degeneracy.weak_axis);
       last_info = info;
       last_info_valid = true;
     }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/geometry/pose2.h"
+#include "core/scan_matching/scan_matching.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
 
@@ -92,6 +93,9 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::vector<log::OdometrySample>& odometry,
                              const LaserOptions& options,
                              const std::function<void(size_t)>& on_progress = {});
+
+// The scan-matching view of a laser calibration (mount, beam angles, valid ranges).
+scan_matching::ScanGeometry ScanGeometryOf(const log::LaserCalibration& calibration);
 
 // Information of the odometry increment `delta` under the noise model of `options`.
 Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& options);

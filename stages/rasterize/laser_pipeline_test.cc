@@ -214,8 +214,8 @@ TEST(LaserPipelineRealData, AcesAndCsailCorrected) {
               << " (occupied recall " << x.agreement.occupied_recall << ", precision "
               << x.agreement.occupied_precision << "), " << x.loops << " loops\n";
   }
-  EXPECT_LT(a.ate_m, 0.2);   // measured 0.139
-  EXPECT_LT(c.ate_m, 1.05);  // measured 1.02 (not good: see the report)
+  EXPECT_LT(a.ate_m, 0.2);                 // measured 0.139
+  EXPECT_LT(c.ate_m, 1.05);                // measured 1.02 (not good: see the report)
   EXPECT_GT(a.agreement.agreement, 0.97);  // measured 0.973
   EXPECT_GT(c.agreement.agreement, 0.93);  // measured 0.938
 }

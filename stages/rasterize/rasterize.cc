@@ -11,6 +11,7 @@
 #include "core/planning/costmap.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
+#include "stages/match/match.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -163,25 +164,6 @@ grid::FloatLayer LogOddsGrid::Probability() const {
   return layer;
 }
 
-namespace {
-
-Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp) {
-  if (stamp <= odometry.front().stamp) return odometry.front().odom_from_base;
-  if (stamp >= odometry.back().stamp) return odometry.back().odom_from_base;
-  const auto it =
-      std::lower_bound(odometry.begin(), odometry.end(), stamp,
-                       [](const log::OdometrySample& s, double t) { return s.stamp < t; });
-  if (it->stamp == stamp) return it->odom_from_base;
-  const log::OdometrySample& a = *(it - 1);
-  const double f = (stamp - a.stamp) / (it->stamp - a.stamp);
-  const Pose2& pa = a.odom_from_base;
-  const Pose2& pb = it->odom_from_base;
-  return {pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y),
-          NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
-}
-
-}  // namespace
-
 std::vector<Pose2> ScanPoses(const std::vector<int64_t>& ids, const std::vector<double>& stamps,
                              const std::vector<Pose2>& poses,
                              const std::vector<log::LaserScan>& scans,
@@ -216,8 +198,8 @@ std::vector<Pose2> ScanPoses(const std::vector<int64_t>& ids, const std::vector<
     if (kf_scan == static_cast<int64_t>(i)) {
       out[i] = poses[kf];
     } else if (!odometry.empty()) {
-      out[i] = poses[kf] * Between(OdometryAt(odometry, scans[kf_scan].stamp),
-                                   OdometryAt(odometry, scans[i].stamp));
+      out[i] = poses[kf] * Between(match::OdometryAt(odometry, scans[kf_scan].stamp),
+                                   match::OdometryAt(odometry, scans[i].stamp));
     } else if (next < order.size() && next > 0) {
       // No odometry: interpolate between the neighbouring keyframes.
       const size_t nk = order[next];
