@@ -121,7 +121,6 @@ std::vector<FusedObject> FuseObservations(const std::vector<Observation>& observ
     // the centre moved to the members' median and the members re-collected (twice). The
     // candidate with most members wins (ties: the earlier seed in the canonical order).
     std::vector<int> best_members;
-    Eigen::Vector3d best_centre = Eigen::Vector3d::Zero();
     for (const Observation& seed : list) {
       Eigen::Vector3d centre = seed.position;
       std::vector<int> members;
@@ -137,10 +136,7 @@ std::vector<FusedObject> FuseObservations(const std::vector<Observation>& observ
         if (points.empty()) break;
         centre = MedianPoint(points);
       }
-      if (members.size() > best_members.size()) {
-        best_members = members;
-        best_centre = centre;
-      }
+      if (members.size() > best_members.size()) best_members = members;
     }
     if (static_cast<int>(best_members.size()) < options.min_observations) continue;
     FusedObject f;
@@ -159,7 +155,6 @@ std::vector<FusedObject> FuseObservations(const std::vector<Observation>& observ
     f.spread_m = std::sqrt(sq / best_members.size());
     std::sort(f.keyframes.begin(), f.keyframes.end());
     f.keyframes.erase(std::unique(f.keyframes.begin(), f.keyframes.end()), f.keyframes.end());
-    (void)best_centre;
     out.push_back(std::move(f));
   }
   return out;

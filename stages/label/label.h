@@ -44,7 +44,13 @@ struct Options {
   int every_n = 1;                   // search every N-th RGB-D frame
   double max_pose_gap_s = 0.5;       // frames farther than this from a trajectory pose: skipped
   int threads = 0;                   // worker threads (0 = all cores); output never depends on it
-  DetectorOptions detector;
+  // The detector; keyframes are searched upsampled 2x (small objects at Kinect resolution:
+  // the five simulated objects are found in about twice as many frames as at 1x).
+  DetectorOptions detector = [] {
+    DetectorOptions d;
+    d.scene.upsample = 2.0;
+    return d;
+  }();
   CentroidOptions centroid;
   FusionOptions fusion;
   // A detection's outline measured on its depth plane must match the object's known face size
