@@ -1,0 +1,234 @@
+#include "stages/cloudfuse/cloudfuse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string_view>
+
+#include <Eigen/Geometry>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/progress.h"
+#include "common/version.h"
+#include "formats/cloud/cloud.h"
+#include "formats/features/features.h"
+#include "formats/posegraph/posegraph.h"
+#include "stages/cloudfuse/cloud_ops.h"
+
+namespace strata::cloudfuse {
+namespace fs = std::filesystem;
+
+namespace {
+
+uint64_t Key(double x, double y, double z, double voxel) {
+  auto axis = [&](double v) {
+    const int64_t i = static_cast<int64_t>(std::floor(v / voxel)) + (int64_t{1} << 20);
+    if (i < 0 || i >= (int64_t{1} << 21))
+      throw Error("cloudfuse: point outside the ±20000 voxel range");
+    return static_cast<uint64_t>(i);
+  };
+  return (axis(x) << 42) | (axis(y) << 21) | axis(z);
+}
+
+void CheckOptions(const Options& o) {
+  if (!(o.voxel_m > 0)) throw UsageError("--voxel-m must be positive");
+  if (!(o.octomap_resolution_m > 0)) throw UsageError("--octomap-resolution-m must be positive");
+  if (o.outlier_k < 1 || o.normal_k < 3) throw UsageError("--outlier-k >= 1, --normal-k >= 3");
+  if (!(o.up.norm() > 0.5)) throw UsageError("--up must be a non-zero direction");
+}
+
+}  // namespace
+
+void VoxelMap::Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
+                      const Eigen::Vector3f& viewpoint) {
+  Cell& c = cells_[Key(p.x(), p.y(), p.z(), voxel_m_)];
+  c.x += p.x();
+  c.y += p.y();
+  c.z += p.z();
+  c.r += rgb[0];
+  c.g += rgb[1];
+  c.b += rgb[2];
+  c.vx += viewpoint.x();
+  c.vy += viewpoint.y();
+  c.vz += viewpoint.z();
+  ++c.n;
+}
+
+std::vector<std::pair<uint64_t, VoxelMap::Cell>> VoxelMap::Sorted() const {
+  std::vector<std::pair<uint64_t, Cell>> out(cells_.begin(), cells_.end());
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
+Summary Run(const Options& input) {
+  Options o = input;
+  CheckOptions(o);
+  o.up.normalize();
+  const posegraph::Graph graph = posegraph::ReadGraphFolder(o.graph);
+  if (graph.is_se2()) throw ErrorInFile(o.graph, "cloudfuse needs an SE(3) pose graph");
+  const fs::path features_manifest = o.features / "manifest.json";
+  const Manifest fm =
+      ReadManifest(features_manifest, features::kManifestFormat, {features::kManifestVersion});
+  const Eigen::Isometry3d base_from_camera = features::BaseFromCamera(fm, features_manifest);
+  std::map<std::string, std::string> cloud_digests;
+  for (const auto& f : fm.files) {
+    if (f.role == "cloud") cloud_digests[f.path] = f.sha256;
+  }
+  Summary s;
+  VoxelMap map(o.voxel_m);
+  std::unique_ptr<cloud::OctoMapBuilder> octo;
+  if (o.octomap) {
+    octo = std::make_unique<cloud::OctoMapBuilder>(o.octomap_resolution_m, o.octomap_max_range_m);
+  }
+  Progress progress =
+      o.progress ? Progress("strata-cloudfuse", "nodes", graph.nodes.size()) : Progress::Silent();
+  for (const posegraph::Node& node : graph.nodes) {
+    const std::string rel = features::NodeCloudPath(node.id);
+    const auto digest = cloud_digests.find(rel);
+    if (digest == cloud_digests.end()) {
+      throw ErrorInFile(features_manifest, "no cloud for graph node " + std::to_string(node.id) +
+                                               " (graph and extract folder disagree)");
+    }
+    const fs::path path = ResolveInside(o.features, rel, features_manifest);
+    std::vector<uint8_t> bytes = ReadFileBytes(path);
+    if (Sha256Hex(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size())) !=
+        digest->second) {
+      throw ErrorInFile(path, "SHA-256 differs from the extract manifest");
+    }
+    const features::NodeCloud c = features::DecodeNodeCloud(std::move(bytes), path);
+    if (c.node_id != node.id) {
+      throw ErrorInFile(path, "holds node " + std::to_string(c.node_id) + ", expected " +
+                                  std::to_string(node.id));
+    }
+    const Eigen::Isometry3f map_from_camera = (node.pose3 * base_from_camera).cast<float>();
+    const Eigen::Vector3f origin = map_from_camera.translation();
+    std::vector<Eigen::Vector3f> moved;
+    moved.reserve(c.points.size());
+    for (size_t i = 0; i < c.points.size(); ++i) {
+      moved.push_back(map_from_camera * c.points[i]);
+      map.Insert(moved.back(), c.colors[i], origin);
+    }
+    if (octo) octo->InsertScan(moved, c.colors, origin);
+    s.input_points += c.points.size();
+    ++s.nodes;
+    progress.Update(s.nodes);
+  }
+  progress.Finish();
+  s.voxels = map.size();
+  // Centroids, then outlier removal, normals, labels.
+  const auto cells = map.Sorted();
+  std::vector<Eigen::Vector3f> points, views;
+  std::vector<std::array<uint8_t, 3>> colors;
+  points.reserve(cells.size());
+  for (const auto& [key, c] : cells) {
+    const double n = c.n;
+    points.emplace_back(static_cast<float>(c.x / n), static_cast<float>(c.y / n),
+                        static_cast<float>(c.z / n));
+    views.emplace_back(c.vx / c.n, c.vy / c.n, c.vz / c.n);
+    colors.push_back({static_cast<uint8_t>((c.r + c.n / 2) / c.n),
+                      static_cast<uint8_t>((c.g + c.n / 2) / c.n),
+                      static_cast<uint8_t>((c.b + c.n / 2) / c.n)});
+  }
+  const auto keep = StatisticalInliers(points, o.outlier_k, o.outlier_std);
+  std::vector<Eigen::Vector3f> kept, kept_views;
+  std::vector<std::array<uint8_t, 3>> kept_colors;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!keep[i]) continue;
+    kept.push_back(points[i]);
+    kept_views.push_back(views[i]);
+    kept_colors.push_back(colors[i]);
+  }
+  const auto normals = EstimateNormals(kept, o.normal_k, kept_views);
+  const Eigen::Vector3f up = o.up.cast<float>();
+  const float cos_limit = static_cast<float>(std::cos(o.ground_normal_deg * M_PI / 180.0));
+  std::vector<float> heights;
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if (std::isfinite(normals[i].x()) && normals[i].dot(up) >= cos_limit) {
+      heights.push_back(kept[i].dot(up));
+    }
+  }
+  double floor = o.floor_height_m;
+  if (!std::isfinite(floor)) {
+    if (heights.empty()) {
+      floor = -std::numeric_limits<double>::infinity();
+    } else {
+      const size_t k = heights.size() * 2 / 100;
+      std::nth_element(heights.begin(), heights.begin() + k, heights.end());
+      floor = heights[k];
+    }
+  }
+  s.floor_height_m = std::isfinite(floor) ? floor : 0.0;
+  cloud::Cloud out;
+  out.points.resize(kept.size());
+  for (size_t i = 0; i < kept.size(); ++i) {
+    cloud::Point& p = out.points[i];
+    p.x = kept[i].x();
+    p.y = kept[i].y();
+    p.z = kept[i].z();
+    p.r = kept_colors[i][0];
+    p.g = kept_colors[i][1];
+    p.b = kept_colors[i][2];
+    if (!std::isfinite(normals[i].x())) {
+      p.label = cloud::kLabelUnknown;
+      ++s.unknown;
+    } else if (normals[i].dot(up) >= cos_limit &&
+               std::abs(kept[i].dot(up) - floor) <= o.ground_band_m) {
+      p.label = cloud::kLabelGround;
+      ++s.ground;
+    } else {
+      p.label = cloud::kLabelObstacle;
+      ++s.obstacle;
+    }
+  }
+  out.width = static_cast<uint32_t>(out.points.size());
+  s.points = out.points.size();
+  EnsureWritableDirectory(o.out);
+  cloud::WritePcd(o.out / "cloud.pcd", out,
+                  "strata-cloudfuse " + std::string(strata::kVersion) +
+                      ": map frame, metres; label 0 unknown, 1 ground, 2 obstacle");
+  Manifest m;
+  m.format = kFormat;
+  m.version = kVersion;
+  m.tool = "strata-cloudfuse";
+  m.tool_version = strata::kVersion;
+  m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
+  m.AddInput(o.out, features_manifest, "features");
+  m.AddFile(o.out, "cloud", "cloud.pcd");
+  if (octo) {
+    octo->WriteBt(o.out / "octomap.bt");
+    octo->WriteOt(o.out / "octomap.ot");
+    s.octomap_leaves = octo->leaf_count();
+    m.AddFile(o.out, "octomap", "octomap.bt");
+    m.AddFile(o.out, "octomap_color", "octomap.ot");
+  }
+  m.options = {
+      {"voxel_m", o.voxel_m},
+      {"octomap", o.octomap},
+      {"octomap_resolution_m", o.octomap_resolution_m},
+      {"octomap_max_range_m", o.octomap_max_range_m},
+      {"outlier_k", o.outlier_k},
+      {"outlier_std", o.outlier_std},
+      {"normal_k", o.normal_k},
+      {"up", {o.up.x(), o.up.y(), o.up.z()}},
+      {"ground_normal_deg", o.ground_normal_deg},
+      {"ground_band_m", o.ground_band_m},
+      {"floor_height_m", std::isfinite(o.floor_height_m) ? Json(o.floor_height_m) : Json("auto")}};
+  m.units = {{"length", "m"}};
+  m.frames = Json::object({{"cloud", "map"}});
+  m.extra = {{"nodes", s.nodes},
+             {"input_points", s.input_points},
+             {"voxels", s.voxels},
+             {"points", s.points},
+             {"ground", s.ground},
+             {"obstacle", s.obstacle},
+             {"unknown", s.unknown},
+             {"floor_height_m", s.floor_height_m},
+             {"labels", {{"0", "unknown"}, {"1", "ground"}, {"2", "obstacle"}}}};
+  WriteManifest(o.out, m);
+  return s;
+}
+
+}  // namespace strata::cloudfuse

@@ -1,0 +1,80 @@
+#pragma once
+// strata-cloudfuse GRAPH_DIR EXTRACT_DIR --out DIR: the 3D map. Each node's coloured cloud
+// (formats/features, camera frame) is moved by its optimised pose (map_from_base ·
+// base_from_camera) and fused into a voxel map (centroid and mean colour per voxel) and into an
+// OctoMap by ray casting from the camera. Node clouds are read one at a time, so memory grows
+// with the map, not with the number of frames. Then: statistical outlier removal (PCL), normals
+// (PCL, oriented towards the sensors), and a label per point — ground when its normal is within
+// ground_normal_deg of `up` and its height is within ground_band_m of the floor, else obstacle.
+//
+// Output: cloud.pcd (formats/cloud: binary_compressed x y z rgba label, map frame),
+// octomap.bt (occupancy), octomap.ot (colour), manifest.json ("strata.cloudmap" v1).
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace strata::cloudfuse {
+
+inline constexpr const char* kFormat = "strata.cloudmap";
+inline constexpr int kVersion = 1;
+
+struct Options {
+  std::filesystem::path graph;         // optimised pose graph folder (SE(3), map_from_base)
+  std::filesystem::path features;      // extract folder with the node clouds
+  std::filesystem::path out;           // folder to write; its manifest is written last
+  double voxel_m = 0.02;               // voxel edge of the fused cloud, metres
+  double octomap_resolution_m = 0.05;  // OctoMap leaf size, metres
+  double octomap_max_range_m = 4.0;    // rays longer than this are cut (free space only)
+  bool octomap = true;                 // build and write octomap.bt / octomap.ot
+  int outlier_k = 20;                  // statistical outlier removal: neighbours
+  double outlier_std = 2.0;            // ... and the standard-deviation multiplier
+  int normal_k = 15;                   // neighbours for the normals
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // map "up" (base frames: z up)
+  double ground_normal_deg = 20.0;                // ground: normal within this of `up`
+  double ground_band_m = 0.05;                    // ... and height within this of the floor
+  // Floor height along `up`; NaN: estimated as the 2nd percentile of the heights of points
+  // whose normal is near `up`.
+  double floor_height_m = std::numeric_limits<double>::quiet_NaN();
+  bool progress = true;  // progress lines on stderr
+};
+
+struct Summary {
+  size_t nodes = 0;
+  size_t input_points = 0;  // node cloud points read
+  size_t voxels = 0;        // fused voxels before outlier removal
+  size_t points = 0;        // written to cloud.pcd
+  size_t ground = 0;
+  size_t obstacle = 0;
+  size_t unknown = 0;  // no normal
+  double floor_height_m = 0;
+  size_t octomap_leaves = 0;
+};
+
+// Incremental voxel map: centroid, mean colour and mean viewpoint per voxel.
+class VoxelMap {
+ public:
+  explicit VoxelMap(double voxel_m) : voxel_m_(voxel_m) {}
+  void Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
+              const Eigen::Vector3f& viewpoint);
+  size_t size() const { return cells_.size(); }
+  struct Cell {
+    double x = 0, y = 0, z = 0;
+    uint32_t r = 0, g = 0, b = 0, n = 0;
+    float vx = 0, vy = 0, vz = 0;
+  };
+  // Cells in increasing key order (deterministic output).
+  std::vector<std::pair<uint64_t, Cell>> Sorted() const;
+
+ private:
+  double voxel_m_;
+  std::unordered_map<uint64_t, Cell> cells_;
+};
+
+Summary Run(const Options& options);
+
+}  // namespace strata::cloudfuse

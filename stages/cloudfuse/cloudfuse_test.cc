@@ -1,0 +1,153 @@
+#include "stages/cloudfuse/cloudfuse.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <unordered_set>
+
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "formats/cloud/cloud.h"
+#include "formats/features/features.h"
+#include "formats/posegraph/posegraph.h"
+#include "stages/extract/extract.h"
+#include "stages/extract/rgbd_testing.h"
+#include "stages/match/visual/visual_match.h"
+#include "tests/support/testing.h"
+
+namespace strata::cloudfuse {
+namespace {
+namespace fs = std::filesystem;
+
+// Share of b's points within `radius` (approximately: same or neighbouring cell of a grid of
+// that size) of a point of a.
+double Overlap(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b,
+               float radius) {
+  auto key = [&](int x, int y, int z) {
+    return (static_cast<uint64_t>(x + (1 << 20)) << 42) |
+           (static_cast<uint64_t>(y + (1 << 20)) << 21) | static_cast<uint64_t>(z + (1 << 20));
+  };
+  std::unordered_set<uint64_t> cells;
+  for (const auto& p : a) {
+    cells.insert(key(int(std::floor(p.x() / radius)), int(std::floor(p.y() / radius)),
+                     int(std::floor(p.z() / radius))));
+  }
+  size_t hit = 0;
+  for (const auto& p : b) {
+    const int x = int(std::floor(p.x() / radius)), y = int(std::floor(p.y() / radius)),
+              z = int(std::floor(p.z() / radius));
+    bool found = false;
+    for (int dx = -1; dx <= 1 && !found; ++dx)
+      for (int dy = -1; dy <= 1 && !found; ++dy)
+        for (int dz = -1; dz <= 1 && !found; ++dz) found = cells.count(key(x + dx, y + dy, z + dz));
+    hit += found;
+  }
+  return b.empty() ? 0.0 : static_cast<double>(hit) / b.size();
+}
+
+TEST(CloudFuse, IclFusedFramesOverlapAndToolsOpenOutputs) {
+  STRATA_DATA_OR_SKIP(data, "icl_livingroom1_micro");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 60);
+  extract::Options eo;
+  eo.log = dir / "log";
+  eo.out = dir / "extract";
+  eo.progress = false;
+  extract::Run(eo);
+  match::visual::Options mo;
+  mo.features = dir / "extract";
+  mo.out = dir / "graph";
+  mo.progress = false;
+  mo.icp = false;  // RANSAC poses only: keeps this test fast (ICP is tested in visual_match_test)
+  match::visual::Run(mo);
+  const posegraph::Graph graph = posegraph::ReadGraphFolder(dir / "graph");
+  // Consecutive node clouds, moved by the front-end poses, overlap; without poses they do less.
+  double worst = 1.0, worst_identity = 1.0, mean = 0, mean_identity = 0;
+  for (size_t i = 0; i + 1 < graph.nodes.size(); ++i) {
+    const auto a = features::ReadNodeCloud(dir / "extract" / features::NodeCloudPath(i));
+    const auto b = features::ReadNodeCloud(dir / "extract" / features::NodeCloudPath(i + 1));
+    std::vector<Eigen::Vector3f> pa, pb;
+    for (const auto& p : a.points) pa.push_back((graph.nodes[i].pose3.cast<float>()) * p);
+    for (const auto& p : b.points) pb.push_back((graph.nodes[i + 1].pose3.cast<float>()) * p);
+    const double o = Overlap(pa, pb, 0.01f), oi = Overlap(a.points, b.points, 0.01f);
+    worst = std::min(worst, o);
+    worst_identity = std::min(worst_identity, oi);
+    mean += o / (graph.nodes.size() - 1);
+    mean_identity += oi / (graph.nodes.size() - 1);
+  }
+  std::printf(
+      "icl overlap at 1 cm of consecutive node clouds: mean %.3f worst %.3f "
+      "(identity poses: mean %.3f worst %.3f)\n",
+      mean, worst, mean_identity, worst_identity);
+  EXPECT_GT(worst, 0.85);
+  EXPECT_GT(mean, 0.93);
+  EXPECT_GT(mean - mean_identity, 0.05);
+
+  Options o;
+  o.graph = dir / "graph";
+  o.features = dir / "extract";
+  o.out = dir / "map";
+  o.progress = false;
+  o.up = Eigen::Vector3d(0, -1, 0);  // map = first camera frame (optical, y down)
+  const Summary s = cloudfuse::Run(o);
+  std::printf(
+      "icl fused: %zu nodes, %zu points in, %zu voxels, %zu written (%zu ground, %zu "
+      "obstacle, %zu unknown), floor %.3f m, %zu octomap leaves\n",
+      s.nodes, s.input_points, s.voxels, s.points, s.ground, s.obstacle, s.unknown,
+      s.floor_height_m, s.octomap_leaves);
+  EXPECT_EQ(s.nodes, 60u);
+  EXPECT_LT(s.voxels, s.input_points / 5);  // overlapping frames fuse into the same voxels
+  EXPECT_GT(s.points, s.voxels * 9 / 10);
+  const cloud::Cloud c = cloud::ReadPcd(dir / "map/cloud.pcd");
+  EXPECT_EQ(c.points.size(), s.points);
+  EXPECT_TRUE(c.has_label);
+  // Deterministic.
+  o.out = dir / "map2";
+  cloudfuse::Run(o);
+  for (const char* f : {"cloud.pcd", "octomap.bt", "octomap.ot", "manifest.json"}) {
+    EXPECT_EQ(ReadFileBytes(dir / "map" / f), ReadFileBytes(dir / "map2" / f)) << f;
+  }
+  // PCL's and OctoMap's own tools open the outputs.
+  const auto ply =
+      testing::RunCommand("/usr/bin/pcl_pcd2ply -format 0 " + (dir / "map/cloud.pcd").string() +
+                          " " + (dir / "map/cloud.ply").string());
+  EXPECT_EQ(ply.exit_code, 0) << ply.output;
+  EXPECT_NE(ReadFileText(dir / "map/cloud.ply").find("element vertex " + std::to_string(s.points)),
+            std::string::npos);
+  const auto bt =
+      testing::RunCommand("/usr/bin/convert_octree " + (dir / "map/octomap.bt").string() + " " +
+                          (dir / "map/check.ot").string());
+  EXPECT_EQ(bt.exit_code, 0) << bt.output;
+  EXPECT_NE(bt.output.find("Reading binary octree type OcTree"), std::string::npos) << bt.output;
+  const auto ot =
+      testing::RunCommand("/usr/bin/convert_octree " + (dir / "map/octomap.ot").string() + " " +
+                          (dir / "map/check2.ot").string());
+  EXPECT_NE(ot.output.find("ColorOcTree"), std::string::npos) << ot.output;
+}
+
+TEST(CloudFuse, MissingNodeCloudFailsWithoutOutput) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 3);
+  extract::Options eo;
+  eo.log = dir / "log";
+  eo.out = dir / "extract";
+  eo.progress = false;
+  extract::Run(eo);
+  match::visual::Options mo;
+  mo.features = dir / "extract";
+  mo.out = dir / "graph";
+  mo.progress = false;
+  mo.icp = false;
+  match::visual::Run(mo);
+  fs::remove(dir / "extract/clouds/000002.ncl");
+  const auto r =
+      testing::RunCommand(testing::ToolPath("cloudfuse").string() + " " + (dir / "graph").string() +
+                          " " + (dir / "extract").string() + " --out " + (dir / "map").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("000002.ncl"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "map/manifest.json"));
+}
+
+}  // namespace
+}  // namespace strata::cloudfuse
