@@ -57,7 +57,10 @@ Graph ExactGraph(Dimension d, int n, unsigned seed) {
       e.information2 << 50, 10, 2, 10, 40, 3, 2, 3, 500;
     } else {
       e.measurement3 = graph.nodes[a].pose3.inverse() * graph.nodes[b].pose3;
-      Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Random();
+      Eigen::Matrix<double, 6, 6> m;
+      for (int r = 0; r < 6; ++r) {
+        for (int c = 0; c < 6; ++c) m(r, c) = g(rng);
+      }
       e.information3 = m * m.transpose() + 10 * Eigen::Matrix<double, 6, 6>::Identity();
     }
     graph.edges.push_back(e);
@@ -145,7 +148,13 @@ TEST(Solver, BothObjectivesReachZeroOnExactGraphs) {
       std::mt19937 rng(9);
       for (size_t i = 1; i < g.nodes.size(); ++i) {  // a perturbed start
         g.nodes[i].pose2 = g.nodes[i].pose2 * Pose2{0.1, -0.1, 0.05};
-        g.nodes[i].pose3 = g.nodes[i].pose3 * RandomPose(rng, 0.01);
+        std::normal_distribution<double> n(0.0, 1.0);
+        Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+        delta.linear() =
+            Eigen::AngleAxisd(0.05, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized())
+                .toRotationMatrix();
+        delta.translation() = 0.1 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+        g.nodes[i].pose3 = g.nodes[i].pose3 * delta;
       }
       SolveOptions options;
       options.objective = o;
