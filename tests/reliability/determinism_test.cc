@@ -1,0 +1,83 @@
+// Every stage with a --threads option gives byte-identical outputs with 1 and 2 threads
+// (SHA-256 of every file but resources.json), on small inputs: a 1.5-second simulated ward log
+// (strata-sim), its keyframes (strata-extract), its markers (strata-label), and a benchmark
+// pose graph (strata-optimize).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "tests/reliability/reliability_util.h"
+#include "tests/support/testing.h"
+
+namespace strata::reliability {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Runs `stage args --threads N --out DIR` for N = 1 and 2 into sibling folders (so relative
+// input paths in the manifests are the same) and expects identical trees. Returns the 1-thread
+// folder.
+fs::path ExpectSameForThreads(const std::string& stage, const std::string& args,
+                              const fs::path& base) {
+  std::map<std::string, std::string> trees[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const fs::path out = base / (stage + "-t" + std::to_string(threads));
+    const testing::CommandResult r =
+        testing::RunCommand(Q(testing::ToolPath(stage)) + " " + args + " --threads " +
+                            std::to_string(threads) + " --out " + Q(out) + " 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << stage << " --threads " << threads << ":\n" << r.output;
+    trees[threads - 1] = HashTree(out);
+    EXPECT_TRUE(fs::exists(out / "manifest.json")) << out;
+  }
+  EXPECT_GE(trees[0].size(), 2u);
+  const std::vector<std::string> diff = TreeDifferences(trees[0], trees[1]);
+  EXPECT_TRUE(diff.empty()) << stage << ": --threads 1 and 2 differ in " << diff.size()
+                            << " files, first " << (diff.empty() ? "" : diff.front());
+  return base / (stage + "-t1");
+}
+
+class Determinism : public ::testing::Test {
+ protected:
+  // The simulated log, made once (and checked for thread independence) by the first test.
+  static const fs::path& SimLog() {
+    static const fs::path log = [] {
+      const fs::path base = testing::ScratchDir().parent_path() / "determinism-sim";
+      fs::remove_all(base);
+      fs::create_directories(base);
+      return ExpectSameForThreads(
+          "sim", Q(testing::SourceDir() / "examples/ward.json") + " --seed 3 --max-duration 1.5",
+          base);
+    }();
+    return log;
+  }
+};
+
+TEST_F(Determinism, Sim) { EXPECT_TRUE(fs::exists(SimLog() / "manifest.json")); }
+
+TEST_F(Determinism, Extract) {
+  ASSERT_TRUE(fs::exists(SimLog() / "manifest.json"));
+  ExpectSameForThreads("extract", Q(SimLog()) + " --every-n 2", testing::ScratchDir());
+}
+
+TEST_F(Determinism, Label) {
+  ASSERT_TRUE(fs::exists(SimLog() / "manifest.json"));
+  const fs::path scratch = testing::ScratchDir();
+  const fs::path db = scratch / "db";
+  const testing::CommandResult built =
+      testing::RunCommand(Q(testing::ToolPath("label")) + " build-db " + Q(SimLog() / "objects") +
+                          " --out " + Q(db) + " 2>&1");
+  ASSERT_EQ(built.exit_code, 0) << built.output;
+  ExpectSameForThreads(
+      "label",
+      Q(SimLog()) + " " + Q(SimLog() / "groundtruth.tum") + " --db " + Q(db) + " --every-n 4",
+      scratch);
+}
+
+TEST_F(Determinism, Optimize) {
+  STRATA_DATA_OR_SKIP(graph, "posegraphs/sesync/intel.g2o");
+  ExpectSameForThreads("optimize", Q(graph), testing::ScratchDir());
+}
+
+}  // namespace
+}  // namespace strata::reliability
