@@ -35,13 +35,21 @@ function(strata_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} strata_testing GTest::gtest GTest::gtest_main)
-  # CMake 3.25's gtest_discover_tests flattens list-valued PROPERTIES, so a second label or a
-  # second ENVIRONMENT entry shifted every later property (TIMEOUT, ENVIRONMENT were lost and data
-  # tests skipped silently). Single-valued properties first; the labels last, where extra items
-  # only add ignored names; the paths are also compiled into strata_testing (tests/CMakeLists.txt).
+  # CMake 3.25's gtest_discover_tests flattens list-valued PROPERTIES (no escaping survives its
+  # cmake_parse_arguments), so a second label or a second ENVIRONMENT entry shifted every later
+  # property. Only single-valued properties go through it; the labels are set by a script of our
+  # own that CTest includes after the discovered tests (it walks the ${name}_TESTS list), so every
+  # label applies. The paths are also compiled into strata_testing (tests/CMakeLists.txt).
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     PROPERTIES TIMEOUT ${ARG_TIMEOUT}
-    ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin"
-    LABELS "${ARG_LABELS}")
+    ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin")
+  if(ARG_LABELS)
+    set(labels_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+    file(WRITE "${labels_script}"
+      "foreach(test IN LISTS ${name}_TESTS)\n"
+      "  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+      "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_script}")
+  endif()
 endfunction()
