@@ -4,5 +4,5 @@ strata_library(strata_loopclose SOURCES loopclose.cc
   DEPS strata_common strata_geometry strata_scan_matching strata_match strata_format_log
        strata_format_posegraph)
 strata_add_modules()
-strata_tool(loopclose SOURCES main.cc DEPS strata_loopclose)
+strata_tool(loopclose SOURCES main.cc DEPS strata_loopclose strata_loopclose_visual)
 strata_test(loopclose_test SOURCES loopclose_test.cc DEPS strata_loopclose LABELS unit e2e)

@@ -1,6 +1,7 @@
 // strata-loopclose GRAPH LOG --out DIR: loop closures (branch-and-bound scan-to-submap).
 #include "common/cli.h"
 #include "stages/loopclose/loopclose.h"
+#include "stages/loopclose/visual/visual_loopclose.h"
 
 int main(int argc, char** argv) {
   strata::cli::Tool tool(
@@ -34,5 +35,15 @@ int main(int argc, char** argv) {
   app.add_option("--degenerate-ratio", l.degenerate_ratio,
                  "Hessian eigenvalue ratio below which a loop is degenerate (rejected)");
   app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
-  return tool.Run(argc, argv, [&] { strata::loopclose::Run(options, tool.name()); });
+  return tool.Run(argc, argv, [&] {
+    if (options.sensor == "visual") {  // RGB-D: LOG is the strata-extract folder
+      strata::loopclose::visual::Options v;
+      v.graph = options.graph;
+      v.features = options.log;
+      v.out = options.out;
+      strata::loopclose::visual::Run(v);
+      return;
+    }
+    strata::loopclose::Run(options, tool.name());
+  });
 }

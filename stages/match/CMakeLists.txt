@@ -3,5 +3,5 @@
 strata_library(strata_match SOURCES match.cc
   DEPS strata_common strata_geometry strata_scan_matching strata_format_log strata_format_posegraph)
 strata_add_modules()
-strata_tool(match SOURCES main.cc DEPS strata_match)
+strata_tool(match SOURCES main.cc DEPS strata_match strata_match_visual)
 strata_test(match_test SOURCES match_test.cc DEPS strata_match LABELS unit e2e)

@@ -1,6 +1,7 @@
 // strata-match LOG_DIR --out DIR: the front end (keyframes, scan matching, pose graph).
 #include "common/cli.h"
 #include "stages/match/match.h"
+#include "stages/match/visual/visual_match.h"
 
 int main(int argc, char** argv) {
   strata::cli::Tool tool("strata-match",
@@ -33,5 +34,14 @@ int main(int argc, char** argv) {
   app.add_option("--odom-trans-per-m", l.odom_trans_per_m, "Odometry sigma per metre");
   app.add_option("--odom-rot-per-rad", l.odom_rot_per_rad, "Odometry yaw sigma per radian");
   app.add_option("--odom-rot-per-m", l.odom_rot_per_m, "Odometry yaw sigma per metre, rad/m");
-  return tool.Run(argc, argv, [&] { strata::match::Run(options, tool.name()); });
+  return tool.Run(argc, argv, [&] {
+    if (options.sensor == "visual") {  // RGB-D front end: LOG is a strata-extract folder
+      strata::match::visual::Options v;
+      v.features = options.log;
+      v.out = options.out;
+      strata::match::visual::Run(v);
+      return;
+    }
+    strata::match::Run(options, tool.name());
+  });
 }
