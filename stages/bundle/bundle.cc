@@ -130,51 +130,65 @@ void Run(const Options& options) {
                       stage.manifest["format"].get<std::string>());
   }
 
-  Json layers = Json::array();
-  for (const LayerSpec& spec : Layers()) {
-    const auto it = sources.find(spec.file);
-    if (it == sources.end()) continue;
-    WriteFileAtomic(options.out / spec.file, ReadFileText(it->second));
-    manifest.AddFile(options.out, spec.layer, spec.file);
-    layers.push_back({{"layer", spec.layer},
-                      {"file", spec.file},
-                      {"format", spec.format},
-                      {"description", spec.description},
-                      {"frame", "map"},
-                      {"units", "m"},
-                      {"sha256", manifest.files.back().sha256}});
-  }
+  // Every layer is read (and so checked) before anything is written. All files are made in a
+  // staging folder inside the bundle and moved into place only when every one succeeded, so a
+  // failure leaves no new file behind; the manifest comes last.
+  const LayersView view = LoadLayersView(sources);
+  const fs::path staging = options.out / ".staging";
+  fs::remove_all(staging, ec);
+  EnsureWritableDirectory(staging);
+  try {
+    Json layers = Json::array();
+    for (const LayerSpec& spec : Layers()) {
+      const auto it = sources.find(spec.file);
+      if (it == sources.end()) continue;
+      WriteFileAtomic(staging / spec.file, ReadFileText(it->second));
+      manifest.AddFile(staging, spec.layer, spec.file);
+      layers.push_back({{"layer", spec.layer},
+                        {"file", spec.file},
+                        {"format", spec.format},
+                        {"description", spec.description},
+                        {"frame", "map"},
+                        {"units", "m"},
+                        {"sha256", manifest.files.back().sha256}});
+    }
+    // Derived views: the glTF scene, the previews and the report.
+    for (const DerivedFile& derived : WriteDerivedFiles(view, options, metrics, staging)) {
+      manifest.AddFile(staging, derived.role, derived.file);
+      layers.push_back({{"layer", derived.role},
+                        {"file", derived.file},
+                        {"format", derived.format},
+                        {"description", derived.description},
+                        {"frame", derived.frame},
+                        {"units", "m"},
+                        {"sha256", manifest.files.back().sha256}});
+    }
 
-  // Derived views: the glTF scene, the previews and the report.
-  const LayersView view = LoadLayersView(options.out);
-  for (const DerivedFile& derived : WriteDerivedFiles(view, options, metrics)) {
-    manifest.AddFile(options.out, derived.role, derived.file);
-    layers.push_back({{"layer", derived.role},
-                      {"file", derived.file},
-                      {"format", derived.format},
-                      {"description", derived.description},
-                      {"frame", derived.frame},
-                      {"units", "m"},
-                      {"sha256", manifest.files.back().sha256}});
-  }
+    Json provenance = Json::array();
+    for (const StageOutput& stage : stages) provenance.push_back(Provenance(stage, options.out));
+    manifest.extra["name"] = options.name;
+    manifest.extra["layers"] = layers;
+    manifest.extra["stages"] = provenance;
+    manifest.extra["metrics"] = metrics;
 
-  Json provenance = Json::array();
-  for (const StageOutput& stage : stages) provenance.push_back(Provenance(stage, options.out));
-  manifest.extra["name"] = options.name;
-  manifest.extra["layers"] = layers;
-  manifest.extra["stages"] = provenance;
-  manifest.extra["metrics"] = metrics;
-
-  // resources.json and report.html are the only files outside the byte-identical promise.
-  Json resources = Json::array();
-  for (const StageOutput& stage : stages) {
-    const fs::path r = stage.dir / "resources.json";
-    if (fs::exists(r)) resources.push_back(ReadJsonFile(r));
+    // resources.json and report.html are the only files outside the byte-identical promise.
+    Json resources = Json::array();
+    for (const StageOutput& stage : stages) {
+      const fs::path r = stage.dir / "resources.json";
+      if (fs::exists(r)) resources.push_back(ReadJsonFile(r));
+    }
+    WriteJsonFile(
+        staging / "resources.json",
+        Json{{"format", "strata.resources_summary"}, {"version", 1}, {"stages", resources}});
+    WriteReport(view, options, metrics, resources, staging);
+    for (const auto& entry : fs::directory_iterator(staging)) {
+      fs::rename(entry.path(), options.out / entry.path().filename());
+    }
+    fs::remove(staging);
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
   }
-  WriteJsonFile(
-      options.out / "resources.json",
-      Json{{"format", "strata.resources_summary"}, {"version", 1}, {"stages", resources}});
-  WriteReport(view, options, metrics, resources);
   WriteManifest(options.out, manifest);
 }
 

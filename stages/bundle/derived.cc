@@ -132,12 +132,12 @@ cv::Mat CloudPanel(const LayersView& view, const Canvas& c) {
 }  // namespace
 
 std::vector<DerivedFile> WriteDerivedFiles(const LayersView& view, const Options& options,
-                                           const Json& metrics) {
+                                           const Json& metrics, const fs::path& dir) {
   std::vector<DerivedFile> written;
   gltf::GlbOptions glb;
   glb.max_scene_points = options.max_scene_points;
   glb.generator = std::string("strata-bundle ") + strata::kVersion;
-  gltf::WriteGlb(options.out / "map.glb", SceneOf(view, metrics), glb);
+  gltf::WriteGlb(dir / "map.glb", SceneOf(view, metrics), glb);
   written.push_back({"scene", "map.glb", "glTF 2.0 binary",
                      "all layers in one scene (grid, cloud, markers, trajectory, loop closures)",
                      "gltf"});
@@ -147,7 +147,7 @@ std::vector<DerivedFile> WriteDerivedFiles(const LayersView& view, const Options
   if (!view.points.empty()) cv::hconcat(preview, CloudPanel(view, canvas), preview);
   std::vector<uint8_t> png;
   if (!cv::imencode(".png", preview, png)) throw Error("cannot encode preview.png");
-  WriteFileAtomic(options.out / "preview.png",
+  WriteFileAtomic(dir / "preview.png",
                   std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   written.push_back({"preview", "preview.png", "PNG",
                      "grid with trajectory, loop closures and markers; top-down cloud", "map"});

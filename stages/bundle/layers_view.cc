@@ -14,16 +14,19 @@ Eigen::Vector3d NodePosition(const posegraph::Graph& graph, const posegraph::Nod
 
 }  // namespace
 
-LayersView LoadLayersView(const fs::path& dir) {
+LayersView LoadLayersView(const std::map<std::string, fs::path>& files) {
   LayersView view;
-  if (fs::exists(dir / "grid.yaml")) view.grid = grid::ReadMap(dir / "grid.yaml");
-  if (fs::exists(dir / "markers.json")) view.markers = markers::ReadMarkers(dir / "markers.json");
-  if (fs::exists(dir / "trajectory.tum"))
-    view.trajectory = trajectory::ReadTum(dir / "trajectory.tum");
-  if (fs::exists(dir / "graph.g2o")) {
+  auto find = [&](const char* name) -> const fs::path* {
+    const auto it = files.find(name);
+    return it == files.end() ? nullptr : &it->second;
+  };
+  if (const fs::path* p = find("grid.yaml")) view.grid = grid::ReadMap(*p);
+  if (const fs::path* p = find("markers.json")) view.markers = markers::ReadMarkers(*p);
+  if (const fs::path* p = find("trajectory.tum")) view.trajectory = trajectory::ReadTum(*p);
+  if (const fs::path* p = find("graph.g2o")) {
     // g2o carries no edge kinds; its importer marks every edge between non-consecutive ids as
     // a loop closure, which is what the pipeline's loop edges are.
-    const posegraph::Graph graph = posegraph::ReadG2oFile(dir / "graph.g2o");
+    const posegraph::Graph graph = posegraph::ReadG2oFile(*p);
     for (const posegraph::Edge& edge : graph.edges) {
       if (edge.kind != posegraph::EdgeKind::kLoop) continue;
       view.loop_closures.emplace_back(NodePosition(graph, graph.nodes[graph.IndexOf(edge.from)]),

@@ -2,6 +2,7 @@
 // The bundle's layers read back into memory, for the views derived from them: the glTF scene,
 // the previews and the report. Every reader is the format's own (formats/…).
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -32,21 +33,21 @@ struct LayersView {
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;
 };
 
-// Reads whatever layers `dir` holds (grid.yaml, cloud.pcd, markers.json, trajectory.tum,
-// graph.g2o + loops.json).
-LayersView LoadLayersView(const std::filesystem::path& dir);
+// Reads the layers among `files` (bundle file name -> where it is now): grid.yaml (with its
+// grid.pgm beside it), markers.json, trajectory.tum, graph.g2o.
+LayersView LoadLayersView(const std::map<std::string, std::filesystem::path>& files);
 
 // A file the bundle derives from its layers.
 struct DerivedFile {
   std::string role, file, format, description, frame;
 };
 
-// Writes map.glb and preview.png into options.out; returns what was written.
+// Writes map.glb and preview.png into `dir`; returns what was written.
 std::vector<DerivedFile> WriteDerivedFiles(const LayersView& view, const Options& options,
-                                           const Json& metrics);
+                                           const Json& metrics, const std::filesystem::path& dir);
 
 // Writes report.html (pictures, metrics, timings) — outside the byte-identical promise.
 void WriteReport(const LayersView& view, const Options& options, const Json& metrics,
-                 const Json& resources);
+                 const Json& resources, const std::filesystem::path& dir);
 
 }  // namespace strata::bundle

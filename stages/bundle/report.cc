@@ -37,7 +37,7 @@ std::string Cell(const Json& v) { return Escape(v.is_string() ? v.get<std::strin
 }  // namespace
 
 void WriteReport(const LayersView& view, const Options& options, const Json& metrics,
-                 const Json& resources) {
+                 const Json& resources, const std::filesystem::path& dir) {
   std::ostringstream html;
   const std::string name = options.name;
   html
@@ -77,7 +77,7 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
          << "</td><td>" << Cell(r.value("peak_rss_mib", Json(0))) << "</td></tr>\n";
   }
   html << "</table>\n</body></html>\n";
-  WriteFileAtomic(options.out / "report.html", html.str());
+  WriteFileAtomic(dir / "report.html", html.str());
 }
 
 }  // namespace strata::bundle
