@@ -142,7 +142,8 @@ EOF
     echo "bench: laser pipeline on $CLF, load average $(loadavg)"
     start=$(now_ns)
     PIPE_CODE=0
-    (cd "$SRC" && make --no-print-directory -f pipelines/run.mk BIN="$WRAP" OUT="$SCRATCH/laser" \
+    # Run alone: no flags or jobserver inherited from a calling make (`make -j bench`).
+    (cd "$SRC" && env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory -f pipelines/run.mk BIN="$WRAP" OUT="$SCRATCH/laser" \
       DATA="$CLF" PIPELINE=laser bundle) >"$SCRATCH/pipeline.txt" 2>&1 || PIPE_CODE=$?
     end=$(now_ns)
     PIPE_WALL=$(seconds_between "$start" "$end")
