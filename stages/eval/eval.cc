@@ -257,6 +257,83 @@ GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* sol
   return score;
 }
 
+namespace {
+// 0 free, 1 occupied, -1 unknown.
+int CellState(int8_t v) {
+  if (v < 0) return -1;
+  if (v <= grid::kSaveFreeCell) return 0;
+  if (v >= grid::kSaveOccupiedCell) return 1;
+  return -1;
+}
+}  // namespace
+
+GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b) {
+  GridAgreement r;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < a.width; ++x) {
+      const int sa = CellState(a.at(x, y));
+      if (sa < 0) continue;
+      const Eigen::Vector2d centre =
+          a.origin_m + a.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
+      const Eigen::Vector2d cell = (centre - b.origin_m) / b.resolution_m;
+      const int bx = static_cast<int>(std::floor(cell.x())),
+                by = static_cast<int>(std::floor(cell.y()));
+      if (bx < 0 || by < 0 || bx >= b.width || by >= b.height) continue;
+      const int sb = CellState(b.at(bx, by));
+      if (sb < 0) continue;
+      ++r.known_both;
+      if (sa == sb) ++r.agree;
+      if (sa == 1 && sb == 1) ++r.occupied_both;
+      if (sa == 1 || sb == 1) ++r.occupied_either;
+    }
+  }
+  r.agreement = r.known_both ? static_cast<double>(r.agree) / r.known_both : 0.0;
+  r.occupied_iou =
+      r.occupied_either ? static_cast<double>(r.occupied_both) / r.occupied_either : 0.0;
+  return r;
+}
+
+MarkerErrors CompareMarkers(const markers::MarkerSet& estimate,
+                            const markers::MarkerSet& reference) {
+  MarkerErrors r;
+  r.estimate = estimate.markers.size();
+  r.reference = reference.markers.size();
+  std::vector<double> errors;
+  for (const markers::Marker& ref : reference.markers) {
+    const auto it = std::find_if(estimate.markers.begin(), estimate.markers.end(),
+                                 [&](const markers::Marker& m) { return m.name == ref.name; });
+    if (it == estimate.markers.end()) {
+      r.missing.push_back(ref.name);
+      continue;
+    }
+    errors.push_back((it->position - ref.position).norm());
+  }
+  r.position_m = Stats(std::move(errors));
+  return r;
+}
+
+Json ToJson(const GridAgreement& r) {
+  return {{"format", kMetricsFormat},
+          {"version", kMetricsVersion},
+          {"metric", "grid"},
+          {"known_both", r.known_both},
+          {"agree", r.agree},
+          {"agreement", r.agreement},
+          {"occupied_both", r.occupied_both},
+          {"occupied_either", r.occupied_either},
+          {"occupied_iou", r.occupied_iou}};
+}
+
+Json ToJson(const MarkerErrors& r) {
+  return {{"format", kMetricsFormat},
+          {"version", kMetricsVersion},
+          {"metric", "markers"},
+          {"estimate", r.estimate},
+          {"reference", r.reference},
+          {"missing", r.missing},
+          {"position_m", ToJson(r.position_m)}};
+}
+
 Json ToJson(const ErrorStats& s) {
   return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
           {"std", s.std},     {"min", s.min},   {"max", s.max}};

@@ -6,6 +6,8 @@
 //   strata-eval rpe EST.tum GT.tum [--delta S] [--max-dt S]     relative pose error
 //   strata-eval relations TRAJ.tum FILE.relations [--max-dt S] [--stamp-offset S]
 //   strata-eval graph GRAPH [--solution G]                      g2o χ² and SE-Sync F
+//   strata-eval grid A.yaml B.yaml                              occupancy agreement
+//   strata-eval markers EST.json REF.json                       marker position errors
 //
 // each printing a JSON object on stdout ("format": "strata.metrics", "version": 1) and, with
 // --out DIR, writing it to DIR/metrics.json (then DIR/manifest.json).
@@ -18,6 +20,8 @@
 #include <Eigen/Geometry>
 
 #include "common/manifest.h"
+#include "formats/grid/grid.h"
+#include "formats/markers/markers.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
 
@@ -102,7 +106,30 @@ struct GraphScore {
 GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* solution,
                       const std::filesystem::path& solution_name = {});
 
+// Occupancy agreement: every cell of `a` is compared with the cell of `b` under its centre (so the
+// grids may differ in origin and size; same resolution expected for a meaningful figure). A cell
+// is free (0..25), occupied (65..100) or unknown (-1 or between), as nav2's map_saver thresholds.
+struct GridAgreement {
+  size_t known_both = 0;  // cells known in both
+  size_t agree = 0;       // of those, same state
+  size_t occupied_both = 0, occupied_either = 0;
+  double agreement = 0;     // agree / known_both
+  double occupied_iou = 0;  // occupied in both / occupied in either (among cells known in both)
+};
+GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b);
+
+// Marker position errors, matched by name: ‖p_estimate − p_reference‖.
+struct MarkerErrors {
+  size_t estimate = 0, reference = 0;
+  std::vector<std::string> missing;  // reference names without an estimate
+  ErrorStats position_m;
+};
+MarkerErrors CompareMarkers(const markers::MarkerSet& estimate,
+                            const markers::MarkerSet& reference);
+
 Json ToJson(const ErrorStats& s);
+Json ToJson(const GridAgreement& r);
+Json ToJson(const MarkerErrors& r);
 Json ToJson(const AteResult& r);
 Json ToJson(const RpeResult& r);
 Json ToJson(const RelationsResult& r);

@@ -160,6 +160,53 @@ TEST(RelationsRealData, BadLinesNameTheLine) {
   EXPECT_THROW(ReadRelations(file), Error);
 }
 
+TEST(Grid, AgreementCountsCellsKnownInBoth) {
+  grid::OccupancyGrid a;
+  a.resolution_m = 0.5;
+  a.width = 4;
+  a.height = 2;
+  a.cells = {0, 0, 100, -1, 0, 100, 100, 50};
+  grid::OccupancyGrid b = a;
+  b.origin_m = Eigen::Vector2d(0.5, 0.0);  // shifted one cell: b's cell x is a's x + 1
+  b.cells = {0, 100, -1, 0, 100, 100, 0, 0};
+  const GridAgreement r = CompareGrids(a, b);
+  // a(0,0)=free ↔ b(-1,0) outside; a(1,0)=free ↔ b(0,0)=free; a(2,0)=occ ↔ b(1,0)=occ;
+  // a(0,1)=free outside; a(1,1)=occ ↔ b(0,1)=occ; a(2,1)=occ ↔ b(1,1)=occ; a(3,1) unknown (50).
+  EXPECT_EQ(r.known_both, 4u);
+  EXPECT_EQ(r.agree, 4u);
+  EXPECT_DOUBLE_EQ(r.agreement, 1.0);
+  b.cells[1] = 0;  // b(1,0) now free: a(2,0) disagrees
+  const GridAgreement s = CompareGrids(a, b);
+  EXPECT_EQ(s.agree, 3u);
+  EXPECT_DOUBLE_EQ(s.agreement, 0.75);
+  EXPECT_DOUBLE_EQ(s.occupied_iou, 2.0 / 3.0);
+  // Through the tool, from nav2 files.
+  const fs::path dir = testing::ScratchDir();
+  grid::WriteMap(a, dir, "a");
+  grid::WriteMap(b, dir, "b");
+  const auto run = testing::RunCommand(testing::ToolPath("eval").string() + " grid " +
+                                       (dir / "a.yaml").string() + " " + (dir / "b.yaml").string() +
+                                       " --out " + (dir / "m").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const Json m = ReadJsonFile(dir / "m" / "metrics.json");
+  EXPECT_EQ(m["metric"], "grid");
+  EXPECT_EQ(m["agree"], 3);
+  EXPECT_EQ(m["known_both"], 4);
+}
+
+TEST(Markers, ErrorsByName) {
+  markers::MarkerSet ref, est;
+  ref.markers = {{.name = "kitchen", .position = {1, 2, 0}},
+                 {.name = "door", .position = {0, 0, 0}}};
+  est.markers = {{.name = "kitchen", .position = {1, 2.3, 0}},
+                 {.name = "bed", .position = {5, 5, 0}}};
+  const MarkerErrors r = CompareMarkers(est, ref);
+  EXPECT_EQ(r.position_m.count, 1u);
+  EXPECT_NEAR(r.position_m.mean, 0.3, 1e-12);
+  ASSERT_EQ(r.missing.size(), 1u);
+  EXPECT_EQ(r.missing[0], "door");
+}
+
 TEST(EvalTool, GraphScoresMatchTheOptimizer) {
   STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
   const fs::path out = testing::ScratchDir();

@@ -57,6 +57,17 @@ int main(int argc, char** argv) {
   graph_cmd->add_option("--solution", solution, "Poses to score the graph's edges at (same ids)");
   graph_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
+  CLI::App* grid_cmd =
+      app.add_subcommand("grid", "Occupancy agreement of two nav2 maps (cells known in both)");
+  grid_cmd->add_option("a", a, "Map YAML (nav2)")->required();
+  grid_cmd->add_option("b", b, "Reference map YAML (nav2)")->required();
+  grid_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
+  CLI::App* markers_cmd = app.add_subcommand("markers", "Marker position errors, matched by name");
+  markers_cmd->add_option("estimate", a, "Estimated markers (strata.markers JSON)")->required();
+  markers_cmd->add_option("reference", b, "Reference markers (strata.markers JSON)")->required();
+  markers_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
   return tool.Run(argc, argv, [&] {
     Json metrics;
     Json options = Json::object();
@@ -75,6 +86,14 @@ int main(int argc, char** argv) {
       metrics = strata::eval::ToJson(strata::eval::ScoreRelations(
           strata::trajectory::ReadTum(a), strata::eval::ReadRelations(b), rel));
       options = {{"max_dt", rel.max_dt}, {"stamp_offset", rel.stamp_offset}};
+      inputs.push_back(b);
+    } else if (grid_cmd->parsed()) {
+      metrics = strata::eval::ToJson(
+          strata::eval::CompareGrids(strata::grid::ReadMap(a), strata::grid::ReadMap(b)));
+      inputs.push_back(b);
+    } else if (markers_cmd->parsed()) {
+      metrics = strata::eval::ToJson(strata::eval::CompareMarkers(strata::markers::ReadMarkers(a),
+                                                                  strata::markers::ReadMarkers(b)));
       inputs.push_back(b);
     } else {
       const strata::posegraph::Graph graph = strata::posegraph::ReadAnyGraph(a);
