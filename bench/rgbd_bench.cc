@@ -1,0 +1,145 @@
+// RGB-D stage throughput on the real TUM fr3_cabinet keyframes (29 frames, 640x480). Prints
+// figures; asserts nothing. Set STRATA_DATA to ../shared/data (default: that path).
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "stages/cloudfuse/cloud_ops.h"
+#include "stages/cloudfuse/cloudfuse.h"
+#include "stages/extract/extract.h"
+#include "stages/loopclose/visual/visual_loopclose.h"
+#include "stages/match/visual/visual_match.h"
+
+namespace {
+namespace fs = std::filesystem;
+using namespace strata;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a) {
+  return std::chrono::duration<double>(Clock::now() - a).count();
+}
+
+double PeakMiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+}  // namespace
+
+int main() {
+  const char* env = std::getenv("STRATA_DATA");
+  const fs::path data = (env ? fs::path(env) : fs::path("../shared/data")) / "tum_fr3_cabinet_kf";
+  if (!fs::exists(data / "associations.txt")) {
+    std::fprintf(stderr, "rgbd_bench: %s not found (set STRATA_DATA)\n", data.c_str());
+    return 1;
+  }
+  std::vector<cv::Mat> colors, depths;
+  std::vector<double> stamps;
+  std::ifstream in(data / "associations.txt");
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    double t1, t2;
+    std::string rgb, depth;
+    if (!(s >> t1 >> rgb >> t2 >> depth)) continue;
+    colors.push_back(cv::imread((data / rgb).string(), cv::IMREAD_COLOR));
+    depths.push_back(cv::imread((data / depth).string(), cv::IMREAD_UNCHANGED));
+    stamps.push_back(t1);
+  }
+  const size_t n = colors.size();
+  const features::Intrinsics k{640, 480, 535.4, 539.2, 320.1, 247.6};
+  extract::Options eo;
+  cv::setNumThreads(1);
+  // Bare OpenCV ORB on the same decoded images, same settings.
+  auto start = Clock::now();
+  for (size_t i = 0; i < n; ++i) {
+    cv::Mat gray;
+    cv::cvtColor(colors[i], gray, cv::COLOR_BGR2GRAY);
+    auto orb = cv::ORB::create(eo.orb_features, static_cast<float>(eo.orb_scale), eo.orb_levels, 31,
+                               0, 2, cv::ORB::HARRIS_SCORE, 31, eo.orb_fast_threshold);
+    std::vector<cv::KeyPoint> kp;
+    cv::Mat d;
+    orb->detectAndCompute(gray, cv::noArray(), kp, d);
+  }
+  const double orb_s = Seconds(start);
+  features::FeatureFile file;
+  file.intrinsics = k;
+  std::vector<features::NodeCloud> clouds;
+  start = Clock::now();
+  for (size_t i = 0; i < n; ++i) {
+    auto r = extract::ExtractFrame(colors[i], depths[i], k, 5000.0, eo);
+    r.keyframe.node_id = static_cast<int64_t>(i);
+    r.keyframe.stamp = stamps[i];
+    r.cloud.node_id = static_cast<int64_t>(i);
+    file.keyframes.push_back(std::move(r.keyframe));
+    clouds.push_back(std::move(r.cloud));
+  }
+  const double extract_s = Seconds(start);
+  std::printf(
+      "extract (1 thread, decoded images): %.1f keyframes/s; bare OpenCV ORB %.1f "
+      "keyframes/s; time ratio extract/ORB %.2f\n",
+      n / extract_s, n / orb_s, extract_s / orb_s);
+  // Match: RANSAC only, then with GICP.
+  match::visual::Options mo;
+  mo.progress = false;
+  start = Clock::now();
+  const auto ransac = match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo);
+  const double match_s = Seconds(start);
+  std::printf("visual match, window %d, RANSAC only: %.1f keyframes/s (%zu pairs)\n", mo.window,
+              n / match_s, ransac.pairs.size());
+  std::printf("extract + match (RANSAC): %.1f keyframes/s\n", n / (extract_s + match_s));
+  start = Clock::now();
+  int refined = 0;
+  for (size_t i = 0; i + 1 < n; ++i) {
+    auto p = match::visual::MatchPair(file.keyframes[i], file.keyframes[i + 1], mo);
+    if (!p.accepted) continue;
+    match::visual::RefinePair(clouds[i], clouds[i + 1], mo, &p);
+    refined += p.icp_refined;
+  }
+  const double icp_s = Seconds(start);
+  std::printf("visual match + GICP (voxel %.2f m), consecutive pairs: %.2f pairs/s (%d refined)\n",
+              mo.icp_options.voxel_m, (n - 1) / icp_s, refined);
+  // Loop closure detection and verification.
+  posegraph::Graph chain;
+  chain.dimension = posegraph::Dimension::kSE3;
+  for (size_t i = 0; i < n; ++i) {
+    posegraph::Node node;
+    node.id = static_cast<int64_t>(i);
+    chain.nodes.push_back(node);
+  }
+  loopclose::visual::Options lo;
+  lo.progress = false;
+  start = Clock::now();
+  const auto loops = loopclose::visual::DetectLoops(file, chain, Eigen::Isometry3d::Identity(), lo);
+  const double loop_s = Seconds(start);
+  std::printf("visual loopclose: %.1f keyframes/s (%d accepted)\n", n / loop_s, loops.accepted);
+  // Cloudfuse voxel map against PCL VoxelGrid on the same points (identity poses).
+  std::vector<Eigen::Vector3f> all;
+  for (const auto& c : clouds) all.insert(all.end(), c.points.begin(), c.points.end());
+  start = Clock::now();
+  cloudfuse::VoxelMap map(0.02);
+  for (const auto& c : clouds) {
+    for (size_t i = 0; i < c.points.size(); ++i) map.Insert(c.points[i], c.colors[i], {0, 0, 0});
+  }
+  const auto cells = map.Sorted();
+  const double fuse_s = Seconds(start);
+  start = Clock::now();
+  const size_t pcl_count = cloudfuse::PclVoxelGridCount(all, 0.02f);
+  const double pcl_s = Seconds(start);
+  std::printf(
+      "cloudfuse voxel map: %.2f Mpoints/s (%zu voxels); PCL VoxelGrid %.2f Mpoints/s "
+      "(%zu voxels); time ratio ours/PCL %.2f\n",
+      all.size() / fuse_s / 1e6, cells.size(), all.size() / pcl_s / 1e6, pcl_count, fuse_s / pcl_s);
+  std::printf("peak RSS of this process: %.0f MiB\n", PeakMiB());
+  return 0;
+}
