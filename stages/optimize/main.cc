@@ -20,9 +20,11 @@ int main(int argc, char** argv) {
                  "Robust loss on loop closures: none, huber, cauchy, dcs")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
       ->capture_default_str();
-  app.add_option("--robust-scale", options.robust_scale,
-                 "Huber/Cauchy scale (sqrt chi2); DCS Phi (chi2)")
-      ->check(CLI::PositiveNumber)
+  app.add_option(
+         "--robust-scale", options.robust_scale,
+         "Huber/Cauchy scale (sqrt chi2); DCS Phi (chi2); 0 = automatic (Phi = the chi2 gate "
+         "16.27 in 2D, 22.46 in 3D)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--init", options.init,
                  "Initialisation: chordal (global), tree (odometry chain), none")
