@@ -21,8 +21,9 @@ else
 LOG := $(W)/log
 IMPORT_KIND := $(strip \
   $(if $(filter %.clf %.log %.log.gz %.clf.gz,$(DATA)),carmen,\
+  $(if $(wildcard $(DATA)/rgb.txt),tum,\
   $(if $(wildcard $(DATA)/intrinsics.txt),icl,\
-  $(if $(wildcard $(DATA)/rgb.txt $(DATA)/associations.txt $(DATA)/rgb),tum,))))
+  $(if $(wildcard $(DATA)/associations.txt),tum,)))))
 ifeq ($(IMPORT_KIND),)
 $(error DATA=$(DATA) is neither a strata log folder, a CARMEN log, nor a TUM/ICL RGB-D folder)
 endif
