@@ -1,5 +1,8 @@
 #include "stages/bundle/layers_view.h"
 
+#include <cmath>
+
+#include "formats/cloud/cloud.h"
 #include "formats/posegraph/posegraph.h"
 
 namespace strata::bundle {
@@ -23,6 +26,18 @@ LayersView LoadLayersView(const std::map<std::string, fs::path>& files) {
   if (const fs::path* p = find("grid.yaml")) view.grid = grid::ReadMap(*p);
   if (const fs::path* p = find("markers.json")) view.markers = markers::ReadMarkers(*p);
   if (const fs::path* p = find("trajectory.tum")) view.trajectory = trajectory::ReadTum(*p);
+  if (const fs::path* p = find("cloud.pcd")) {
+    const cloud::Cloud c = cloud::ReadPcd(*p);
+    view.points.reserve(c.points.size());
+    for (const cloud::Point& q : c.points) {
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
+      // The scene's labels: 0 ground, 1 obstacle, anything else unlabelled.
+      const uint8_t label = q.label == cloud::kLabelGround     ? 0
+                            : q.label == cloud::kLabelObstacle ? 1
+                                                               : 2;
+      view.points.push_back({Eigen::Vector3f(q.x, q.y, q.z), q.r, q.g, q.b, label});
+    }
+  }
   if (const fs::path* p = find("graph.g2o")) {
     // g2o carries no edge kinds; its importer marks every edge between non-consecutive ids as
     // a loop closure, which is what the pipeline's loop edges are.

@@ -21,7 +21,7 @@ namespace strata::bundle {
 struct ViewPoint {
   Eigen::Vector3f p;
   uint8_t r, g, b;
-  uint8_t label;  // 0 ground, 1 obstacle
+  uint8_t label;  // 0 ground, 1 obstacle, 2 unlabelled (formats/gltf's scene labels)
 };
 
 struct LayersView {
@@ -34,7 +34,7 @@ struct LayersView {
 };
 
 // Reads the layers among `files` (bundle file name -> where it is now): grid.yaml (with its
-// grid.pgm beside it), markers.json, trajectory.tum, graph.g2o.
+// grid.pgm beside it), cloud.pcd, markers.json, trajectory.tum, graph.g2o.
 LayersView LoadLayersView(const std::map<std::string, std::filesystem::path>& files);
 
 // A file the bundle derives from its layers.
