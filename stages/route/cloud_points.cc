@@ -38,7 +38,7 @@ std::vector<Eigen::Vector3f> ReadObstaclePoints(const std::filesystem::path& pcd
       throw ErrorInFile(pcd, "expected FLOAT32 fields x, y and z");
     }
   }
-  if (fl == nullptr) throw ErrorInFile(pcd, "no 'label' field (0 ground, 1 obstacle)");
+  if (fl == nullptr) throw ErrorInFile(pcd, "no 'label' field (formats/cloud labels)");
   const uint8_t t = fl->datatype;
   if (t != pcl::PCLPointField::UINT8 && t != pcl::PCLPointField::UINT16 &&
       t != pcl::PCLPointField::UINT32 && t != pcl::PCLPointField::INT32) {

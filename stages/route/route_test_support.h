@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the route tests: the exact footprint clearance of a path on an occupancy
-// grid, and a labelled ASCII PCD writer (label 1 obstacle, 0 ground).
+// grid, and a labelled ASCII PCD writer (labels as formats/cloud: cloud::kLabelObstacle,
+// cloud::kLabelGround).
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +12,7 @@
 
 #include "common/file_io.h"
 #include "core/geometry/pose2.h"
+#include "formats/cloud/cloud.h"
 #include "formats/grid/grid.h"
 
 namespace strata::route::test {
@@ -49,8 +51,10 @@ inline void WritePcd(const std::filesystem::path& path,
   s << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb label\n"
        "SIZE 4 4 4 4 4\nTYPE F F F U U\nCOUNT 1 1 1 1 1\nWIDTH "
     << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA ascii\n";
-  for (const auto& p : obstacles) s << p.x() << " " << p.y() << " " << p.z() << " 0 1\n";
-  for (const auto& p : ground) s << p.x() << " " << p.y() << " " << p.z() << " 0 0\n";
+  for (const auto& p : obstacles)
+    s << p.x() << " " << p.y() << " " << p.z() << " 0 " << cloud::kLabelObstacle << "\n";
+  for (const auto& p : ground)
+    s << p.x() << " " << p.y() << " " << p.z() << " 0 " << cloud::kLabelGround << "\n";
   WriteFileAtomic(path, s.str());
 }
 
