@@ -39,10 +39,13 @@ fs::path ExpectSameForThreads(const std::string& stage, const std::string& args,
 
 class Determinism : public ::testing::Test {
  protected:
-  // The simulated log, made once (and checked for thread independence) by the first test.
+  // The simulated log, made once per test process (and checked for thread independence). CTest
+  // runs each test in its own process, possibly at the same time (-j2), so the folder is named
+  // after the test, never shared between processes.
   static const fs::path& SimLog() {
     static const fs::path log = [] {
-      const fs::path base = testing::ScratchDir().parent_path() / "determinism-sim";
+      const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+      const fs::path base = testing::ScratchDir().parent_path() / ("determinism-sim-" + test);
       fs::remove_all(base);
       fs::create_directories(base);
       return ExpectSameForThreads(
