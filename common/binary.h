@@ -96,6 +96,32 @@ class ByteReader {
   uint64_t base_offset_;
 };
 
+// Length-prefixed (u64) records, so a later minor version can append fields to a record and
+// older readers skip them. WriteRecord: `body` fills the record.
+template <typename F>
+void WriteRecord(ByteWriter& w, F&& body) {
+  ByteWriter inner;
+  body(inner);
+  w.U64(inner.bytes().size());
+  w.Bytes(inner.bytes().data(), inner.bytes().size());
+}
+
+// ReadRecord: `body` gets a reader over exactly the record's bytes (`payload` is the buffer `r`
+// reads, starting at file offset `payload_offset`). Bytes it leaves are fields of a newer minor
+// and are skipped; with `strict` (a file of the minor this build writes) they are an error.
+template <typename F>
+void ReadRecord(ByteReader& r, const uint8_t* payload, uint64_t payload_offset, bool strict,
+                const char* what, F&& body) {
+  const uint64_t size = r.Count(what, 1);
+  const uint64_t start = r.offset();
+  ByteReader inner(payload + (start - payload_offset), size, r.file(), start);
+  body(inner);
+  if (strict && inner.remaining() != 0) {
+    inner.Fail(std::to_string(inner.remaining()) + " unexpected bytes at the end of the " + what);
+  }
+  r.Skip(size, what);
+}
+
 // Serialises header + payload into one buffer (header_size = 32, payload_size = payload.size()).
 std::vector<uint8_t> EncodeBinaryFile(const BinaryHeader& header,
                                       const std::vector<uint8_t>& payload);

@@ -27,28 +27,6 @@ float FiniteF32(ByteReader& r, const char* what) {
   return v;
 }
 
-// Records are length-prefixed (u64) so a later minor can append fields; older readers skip them.
-template <typename F>
-void WriteRecord(ByteWriter& w, F&& body) {
-  ByteWriter inner;
-  body(inner);
-  w.U64(inner.bytes().size());
-  w.Bytes(inner.bytes().data(), inner.bytes().size());
-}
-
-template <typename F>
-void ReadRecord(ByteReader& r, const uint8_t* payload, uint64_t payload_offset, bool strict,
-                const char* what, F&& body) {
-  const uint64_t size = r.Count(what, 1);
-  const uint64_t start = r.offset();
-  ByteReader inner(payload + (start - payload_offset), size, r.file(), start);
-  body(inner);
-  if (strict && inner.remaining() != 0) {
-    inner.Fail(std::to_string(inner.remaining()) + " unexpected bytes at the end of the " + what);
-  }
-  r.Skip(size, what);
-}
-
 void CheckEnd(const ByteReader& r, bool strict) {
   if (strict && r.remaining() != 0) {
     r.Fail(std::to_string(r.remaining()) + " unexpected bytes after the last record");

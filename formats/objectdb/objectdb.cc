@@ -19,32 +19,6 @@ void Check(bool ok, const std::filesystem::path& name, uint64_t offset, const st
   if (!ok) throw ErrorAtOffset(name, offset, what);
 }
 
-// Records are length-prefixed (U64) so a later minor version can append fields to a record and
-// older readers skip them.
-template <typename F>
-void WriteRecord(ByteWriter& w, F&& body) {
-  ByteWriter inner;
-  body(inner);
-  w.U64(inner.bytes().size());
-  w.Bytes(inner.bytes().data(), inner.bytes().size());
-}
-
-// Reads a record: `body` gets a reader over exactly the record's bytes; bytes it leaves are
-// fields of a newer minor version and are skipped.
-// A file of the minor version this build writes must have no such bytes.
-template <typename F>
-void ReadRecord(ByteReader& r, const uint8_t* payload, uint64_t payload_offset, bool strict,
-                const char* what, F&& body) {
-  const uint64_t size = r.Count(what, 1);
-  const uint64_t start = r.offset();
-  ByteReader inner(payload + (start - payload_offset), size, r.file(), start);
-  body(inner);
-  if (strict && inner.remaining() != 0) {
-    inner.Fail(std::to_string(inner.remaining()) + " unexpected bytes at the end of the " + what);
-  }
-  r.Skip(size, what);
-}
-
 void CheckName(const std::string& s, const char* what, const ByteReader& r, uint64_t at) {
   Check(!s.empty(), r.file(), at, std::string(what) + " is empty");
   for (const char c : s) {
