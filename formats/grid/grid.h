@@ -108,6 +108,7 @@ struct MapYaml {
   double free_thresh = kFreeThresh;
   std::string format;  // our "# strata.grid 1" comment line, if any
   int version = 0;
+  int image_line = 0;  // line of the `image` key (for error messages), 0 when not parsed
 };
 std::string EncodeMapYaml(const MapYaml& yaml);
 // Parses the map_server keys (unknown keys ignored, as map_server does); each missing or
@@ -122,7 +123,8 @@ int8_t LoadPixel(uint8_t pixel, const MapYaml& yaml);
 
 // Writes `stem`.pgm and `stem`.yaml (e.g. out/grid.pgm + out/grid.yaml), each atomically.
 void WriteMap(const OccupancyGrid& grid, const std::filesystem::path& dir, const std::string& stem);
-// Loads a map YAML and its image under map_server's rules (only yaw 0 origins).
+// Loads a map YAML and its image under map_server's rules (only yaw 0 origins). The image path
+// must be relative and stay inside the YAML's folder (no absolute path, no '..' escape).
 OccupancyGrid ReadMap(const std::filesystem::path& yaml_path);
 
 // Costmap as `stem`.pgm (pixel = cost, top row first) + `stem`.yaml in nav2's raw mode.

@@ -10,6 +10,7 @@
 
 namespace strata::grid {
 namespace {
+namespace fs = std::filesystem;
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {
@@ -120,6 +121,28 @@ TEST(GridPgm, RefusesBadFiles) {
             std::string::npos);
 }
 
+TEST(GridYaml, ImagePathMustStayInsideTheMapFolder) {
+  // Issue 9: paths inside manifests are relative and stay inside their folder.
+  const fs::path dir = testing::ScratchDir();
+  fs::create_directories(dir / "inner");
+  WriteMap(SmallGrid(), dir / "inner", "grid");
+  WriteMap(SmallGrid(), dir, "outside");
+  const fs::path yaml = dir / "inner/grid.yaml";
+  auto with_image = [&](const std::string& image) {
+    WriteFileAtomic(
+        yaml, "# strata.grid 1\nimage: " + image + "\nresolution: 0.05\norigin: [0, 0, 0.0]\n");
+    return ErrorOf([&] { ReadMap(yaml); });
+  };
+  EXPECT_EQ(with_image((dir / "outside.pgm").string()),
+            yaml.string() + ":2: image path '" + (dir / "outside.pgm").string() +
+                "' is absolute; paths must be relative");
+  EXPECT_EQ(with_image("../outside.pgm"),
+            yaml.string() + ":2: image path '../outside.pgm' leaves its folder ('..' escape)");
+  EXPECT_NE(with_image("sub/../../outside.pgm").find(":2: image path"), std::string::npos);
+  EXPECT_EQ(with_image("./sub/../grid.pgm"), "");
+  EXPECT_EQ(with_image("missing.pgm"), (dir / "inner/missing.pgm").string() + ": no such file");
+}
+
 TEST(GridYaml, RefusesBadYaml) {
   EXPECT_NE(ErrorOf([] {
               DecodeMapYaml("image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n", "m.yaml");
@@ -167,7 +190,85 @@ TEST(GridExr, RoundTripWithAttributesAndIsDeterministic) {
   EXPECT_EQ(back.geometry, layer.geometry);
   EXPECT_EQ(back.channel, "probability");
   WriteFileAtomic(dir / "bad.exr", std::string("v/1\x01 not exr"));
-  EXPECT_NE(ErrorOf([&] { ReadLayerExr(dir / "bad.exr"); }).find("not a readable OpenEXR layer"),
+  EXPECT_NE(ErrorOf([&] {
+              ReadLayerExr(dir / "bad.exr");
+            }).find("offset 4: OpenEXR file version 32 is not supported"),
+            std::string::npos);
+  WriteFileAtomic(dir / "bad.exr", std::string("P5\n1 1\n255\n\0"));
+  EXPECT_NE(ErrorOf([&] {
+              ReadLayerExr(dir / "bad.exr");
+            }).find("offset 0: not a readable OpenEXR layer: expected the magic"),
+            std::string::npos);
+}
+
+// The header of a valid layer, to be broken by the tests below.
+class GridExrHeader : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::ScratchDir();
+    FloatLayer layer{{0.05, {0.0, 0.0}, 4, 3}, "probability", std::vector<float>(12, 0.5f)};
+    WriteLayerExr(layer, dir_ / "valid.exr");
+    bytes_ = ReadFileText(dir_ / "valid.exr");
+  }
+  // Offset of the 4-byte size of attribute `name` (name NUL type NUL size).
+  size_t SizeOffset(const std::string& name) const {
+    const size_t at = bytes_.find(name + '\0');
+    EXPECT_NE(at, std::string::npos) << name;
+    return bytes_.find('\0', at + name.size() + 1) + 1;
+  }
+  void PutI32(std::string& b, size_t at, int32_t v) const {
+    for (int i = 0; i < 4; ++i)
+      b[at + i] = static_cast<char>((static_cast<uint32_t>(v) >> (8 * i)) & 0xff);
+  }
+  std::string ReadError(const std::string& bytes) const {
+    WriteFileAtomic(dir_ / "bad.exr", bytes);
+    return ErrorOf([&] { ReadLayerExr(dir_ / "bad.exr"); });
+  }
+  fs::path dir_;
+  std::string bytes_;
+};
+
+TEST_F(GridExrHeader, AttributeDeclaringMoreBytesThanTheFileIsRefusedWithItsOffset) {
+  // The fuzz finding (tests/fuzz/corpus/grid/bad-oom-exr-attribute-declares-1.6GB): OpenEXR 3.1
+  // allocated the declared 1.6 GB before checking anything.
+  std::string b = bytes_;
+  const size_t at = SizeOffset("strata.format");
+  PutI32(b, at, 1650000000);
+  EXPECT_EQ(ReadError(b), (dir_ / "bad.exr").string() + ": offset " + std::to_string(at) +
+                              ": attribute 'strata.format' declares 1650000000 bytes; " +
+                              std::to_string(b.size() - at - 4) +
+                              " bytes are left in the file (at most 1048576 accepted)");
+  PutI32(b, at, -5);
+  EXPECT_NE(ReadError(b).find("declares -5 bytes"), std::string::npos);
+}
+
+TEST_F(GridExrHeader, HugeDataWindowInASmallFileIsRefusedBeforeAllocating) {
+  std::string b = bytes_;
+  const size_t at = SizeOffset("dataWindow") + 4;
+  PutI32(b, at + 8, 65535);   // x max: 65536 columns
+  PutI32(b, at + 12, 16383);  // y max: 2^30 cells, within the limits, 4 GiB of floats
+  const std::string e = ReadError(b);
+  EXPECT_NE(e.find(": offset "), std::string::npos) << e;
+  EXPECT_NE(e.find("truncated: the offset table of 1024 chunks"), std::string::npos) << e;
+  PutI32(b, at + 12, 1 << 20);  // 2^20 rows: outside the limits
+  EXPECT_NE(ReadError(b).find("offset " + std::to_string(at) +
+                              ": data window 65536 x 1048577 is outside"),
+            std::string::npos);
+}
+
+TEST_F(GridExrHeader, TruncatedTiledAndDuplicatedAreRefused) {
+  EXPECT_NE(ReadError(bytes_.substr(0, 200)).find("truncated"), std::string::npos);
+  EXPECT_NE(ReadError(bytes_.substr(0, bytes_.size() - 20)).find("cannot hold 4 x 3 FLOAT pixels"),
+            std::string::npos);
+  std::string tiled = bytes_;
+  tiled[5] = 0x02;
+  EXPECT_NE(ReadError(tiled).find("offset 4: expected a single-part scanline OpenEXR image"),
+            std::string::npos);
+  std::string twice = bytes_;
+  const size_t at = twice.find("strata.origin_y_m");
+  twice.replace(at, 17, "strata.origin_x_m");
+  EXPECT_NE(ReadError(twice).find("offset " + std::to_string(at) +
+                                  ": attribute 'strata.origin_x_m' appears twice"),
             std::string::npos);
 }
 
