@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "common/error.h"
+#include "common/file_io.h"
 #include "common/manifest.h"
 #include "common/version.h"
 
@@ -20,7 +21,8 @@ Tool::Tool(std::string name, std::string description)
 
 void Tool::AddOutOption(std::filesystem::path* out) {
   out_ = out;
-  app_.add_option("--out", *out, "Folder to write (created if missing); its manifest is written last")
+  app_.add_option("--out", *out,
+                  "Folder to write (created if missing); its manifest is written last")
       ->required();
 }
 
@@ -60,12 +62,40 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& body) {
     const int code = app_.exit(e);  // prints help, version or the error
     return code == 0 ? kExitOk : kExitUsage;
   }
+  const bool has_out = out_ != nullptr && !out_->empty();
+  // resources.json is written just before the --out folder's manifest (WriteManifest's hook), so
+  // the manifest stays the last file written and a failed resources.json leaves no manifest.
+  bool resources_written = false;
+  auto write_resources = [&] {
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    WriteResources(name_, *out_, wall_s);
+    resources_written = true;
+  };
+  struct HookGuard {
+    ~HookGuard() { SetBeforeManifestWrite({}); }
+  } hook_guard;
   try {
+    if (has_out) {
+      // Temporaries of an atomic write cut short by a kill of an earlier run (never an output).
+      RemoveStaleTemporaries(*out_);
+      SetBeforeManifestWrite([&](const std::filesystem::path& dir) {
+        std::error_code ec1, ec2;
+        const auto a = std::filesystem::weakly_canonical(dir, ec1);
+        const auto b = std::filesystem::weakly_canonical(*out_, ec2);
+        if (!ec1 && !ec2 && a == b) write_resources();
+      });
+    }
     body();
-    if (out_ != nullptr && !out_->empty()) {
-      const double wall_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      WriteResources(name_, *out_, wall_s);
+    if (has_out && !resources_written) {
+      // A tool whose --out folder has no manifest of its own.
+      try {
+        write_resources();
+      } catch (...) {
+        std::error_code ec;
+        std::filesystem::remove(*out_ / "manifest.json", ec);
+        throw;
+      }
     }
     return kExitOk;
   } catch (const UsageError& e) {

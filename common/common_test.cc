@@ -3,7 +3,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
+#include <algorithm>
+
 #include "common/binary.h"
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
@@ -37,10 +42,9 @@ TEST(BinaryFile, RoundTripAndExactHeaderBytes) {
   h.minor = 3;
   const std::vector<uint8_t> bytes = EncodeBinaryFile(h, w.bytes());
   ASSERT_EQ(bytes.size(), 32u + 4 + 8 + 4 + 2);
-  const std::vector<uint8_t> expected_header = {0x89, 'S', 'T', 'R', 1, '\r', '\n', 0x1a,
-                                                'T', 'E', 'S', 'T', 3, 0, 0, 0,
-                                                32, 0, 0, 0, 0, 0, 0, 0,
-                                                18, 0, 0, 0, 0, 0, 0, 0};
+  const std::vector<uint8_t> expected_header = {
+      0x89, 'S', 'T', 'R', 1, '\r', '\n', 0x1a, 'T', 'E', 'S', 'T', 3, 0, 0, 0,
+      32,   0,   0,   0,   0, 0,    0,    0,    18,  0,   0,   0,   0, 0, 0, 0};
   EXPECT_EQ(std::vector<uint8_t>(bytes.begin(), bytes.begin() + 32), expected_header);
   const BinaryFile file = DecodeBinaryFile(bytes, "mem", "TEST", 1);
   EXPECT_EQ(file.header.minor, 3);
@@ -89,10 +93,11 @@ TEST(ByteReader, RefusesNonFiniteValues) {
 TEST(AtomicWrite, FailureLeavesNoFile) {
   const fs::path dir = testing::ScratchDir();
   const fs::path target = dir / "out.txt";
-  EXPECT_THROW(WriteFileAtomic(target, [](std::ostream& out) {
-                 out << "partial";
-                 throw Error("writer failed");
-               }),
+  EXPECT_THROW(WriteFileAtomic(target,
+                               [](std::ostream& out) {
+                                 out << "partial";
+                                 throw Error("writer failed");
+                               }),
                Error);
   EXPECT_FALSE(fs::exists(target));
   EXPECT_TRUE(fs::is_empty(dir));  // no temporary file left behind
@@ -131,6 +136,97 @@ TEST(Manifest, RefusesPathsThatLeaveTheFolder) {
   EXPECT_NE(ErrorOf([] { ResolveInside("/a", "x/../../y", "m.json"); }).find("'..' escape"),
             std::string::npos);
   EXPECT_EQ(ResolveInside("/a", "x/../y", "m.json"), fs::path("/a/y"));
+}
+
+// A process id that no process has (above the kernel's pid_max).
+long long DeadPid() {
+  std::ifstream in("/proc/sys/kernel/pid_max");
+  long long pid_max = 4194304;
+  in >> pid_max;
+  return pid_max + 1;
+}
+
+TEST(StaleTemporaries, OnlyAtomicWriteNamesOfDeadProcessesAreRemoved) {
+  const fs::path dir = testing::ScratchDir();
+  const std::string dead = std::to_string(DeadPid());
+  const std::string live = std::to_string(::getppid());  // the test's parent is running
+  fs::create_directories(dir / "sub");
+  const std::vector<std::string> stale = {"grid.pgm.tmp." + dead + ".0.pgm",
+                                          "sub/scans.bin.tmp." + dead + ".17.bin",
+                                          "sub/keyframes.tmp." + dead + ".2"};
+  const std::vector<std::string> kept = {"grid.pgm",
+                                         "grid.pgm.tmp." + live + ".0.pgm",  // a live writer
+                                         "grid.pgm.tmp." + dead + ".0.png",  // not our form
+                                         "grid.pgm.tmp." + dead + ".pgm",    // no counter
+                                         "notes.tmp.txt",                    // a user's file
+                                         ".tmp." + dead + ".0",              // no name
+                                         "sub/a.tmp.x." + dead + ".0"};
+  for (const auto& f : stale) WriteFileAtomic(dir / f, "x");
+  for (const auto& f : kept) WriteFileAtomic(dir / f, "x");
+  std::vector<fs::path> removed = RemoveStaleTemporaries(dir);
+  std::vector<std::string> names;
+  for (const auto& p : removed) names.push_back(p.lexically_relative(dir).string());
+  std::sort(names.begin(), names.end());
+  std::vector<std::string> expected = stale;
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(names, expected);
+  for (const auto& f : stale) EXPECT_FALSE(fs::exists(dir / f)) << f;
+  for (const auto& f : kept) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  EXPECT_TRUE(RemoveStaleTemporaries(dir / "missing").empty());
+}
+
+// Runs a cli::Tool with --out `out` whose body writes data.txt and then its manifest.
+int RunToolWritingAManifest(const fs::path& out) {
+  cli::Tool tool("strata-test", "test tool");
+  fs::path out_option;
+  tool.AddOutOption(&out_option);
+  std::string a0 = "strata-test", a1 = "--out", a2 = out.string();
+  char* argv[] = {a0.data(), a1.data(), a2.data()};
+  return tool.Run(3, argv, [&] {
+    EnsureWritableDirectory(out_option);
+    WriteFileAtomic(out_option / "data.txt", "abc");
+    Manifest m;
+    m.format = "strata.test";
+    m.tool = "strata-test";
+    m.AddFile(out_option, "data", "data.txt");
+    WriteManifest(out_option, m);
+  });
+}
+
+TEST(CliTool, ResourcesAreWrittenBeforeTheManifest) {
+  const fs::path out = testing::ScratchDir() / "out";
+  ASSERT_EQ(RunToolWritingAManifest(out), cli::kExitOk);
+  EXPECT_TRUE(fs::exists(out / "manifest.json"));
+  const Json resources = ReadJsonFile(out / "resources.json");
+  EXPECT_EQ(resources["format"], "strata.resources");
+  EXPECT_EQ(resources["tool"], "strata-test");
+}
+
+TEST(CliTool, FailedResourcesWriteLeavesNoManifest) {
+  // resources.json cannot be written (a non-empty folder has its name): exit 1, and nothing
+  // claims the output is complete.
+  const fs::path out = testing::ScratchDir() / "out";
+  fs::create_directories(out / "resources.json/x");
+  ::testing::internal::CaptureStderr();
+  const int code = RunToolWritingAManifest(out);
+  const std::string message = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, cli::kExitFailed);
+  EXPECT_NE(message.find((out / "resources.json").string()), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(out / "manifest.json"));
+  // The hook is cleared with the tool: a later WriteManifest is unaffected.
+  Manifest m;
+  m.format = "strata.test";
+  WriteManifest(out, m);
+  EXPECT_TRUE(fs::exists(out / "manifest.json"));
+}
+
+TEST(CliTool, StaleTemporariesOfTheOutFolderAreRemovedBeforeTheRun) {
+  const fs::path out = testing::ScratchDir() / "out";
+  const fs::path stale = out / ("data.txt.tmp." + std::to_string(DeadPid()) + ".0.txt");
+  fs::create_directories(out);
+  WriteFileAtomic(stale, "cut by a kill");
+  ASSERT_EQ(RunToolWritingAManifest(out), cli::kExitOk);
+  EXPECT_FALSE(fs::exists(stale));
 }
 
 TEST(Json, ParseErrorNamesFileAndOffset) {

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <openssl/evp.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <array>
@@ -114,6 +115,51 @@ void WriteFileAtomicVia(const fs::path& path,
   }
 }
 
+bool IsAtomicTemporaryName(const std::string& name, long long* pid) {
+  // NAME + ".tmp." + PID + "." + N + extension(NAME), as TemporaryNameFor makes it.
+  auto digits = [](std::string_view s) {
+    return !s.empty() && s.size() <= 18 && s.find_first_not_of("0123456789") == std::string::npos;
+  };
+  for (size_t at = name.find(".tmp."); at != std::string::npos; at = name.find(".tmp.", at + 1)) {
+    if (at == 0) continue;
+    const std::string stem = name.substr(0, at);
+    const std::string ext = fs::path(stem).extension().string();
+    std::string_view rest = std::string_view(name).substr(at + 5);
+    if (rest.size() < ext.size() || rest.substr(rest.size() - ext.size()) != ext) continue;
+    rest.remove_suffix(ext.size());
+    const size_t dot = rest.find('.');
+    if (dot == std::string_view::npos) continue;
+    const std::string_view pid_text = rest.substr(0, dot), counter = rest.substr(dot + 1);
+    if (!digits(pid_text) || !digits(counter)) continue;
+    *pid = std::stoll(std::string(pid_text));
+    return true;
+  }
+  return false;
+}
+
+std::vector<fs::path> RemoveStaleTemporaries(const fs::path& dir) {
+  std::vector<fs::path> removed;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return removed;
+  std::vector<fs::path> stale;
+  for (auto it =
+           fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (!it->is_regular_file(ec) || it->is_symlink(ec)) continue;
+    long long pid = 0;
+    if (!IsAtomicTemporaryName(it->path().filename().string(), &pid)) continue;
+    // A running process (ESRCH means none; EPERM means it exists under another user).
+    if (pid == ::getpid()) continue;
+    if (pid > 0 && pid <= INT32_MAX && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM))
+      continue;
+    stale.push_back(it->path());
+  }
+  for (const fs::path& p : stale) {
+    if (fs::remove(p, ec)) removed.push_back(p);
+  }
+  return removed;
+}
+
 void EnsureWritableDirectory(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -147,7 +193,8 @@ std::string Sha256OfFile(const fs::path& path) {
   return HexOf(digest.data(), length);
 }
 
-fs::path ResolveInside(const fs::path& base, const std::string& relative, const fs::path& manifest) {
+fs::path ResolveInside(const fs::path& base, const std::string& relative,
+                       const fs::path& manifest) {
   const fs::path rel(relative);
   if (relative.empty()) throw ErrorInFile(manifest, "empty path");
   if (rel.is_absolute()) {
@@ -155,8 +202,10 @@ fs::path ResolveInside(const fs::path& base, const std::string& relative, const 
   }
   int depth = 0;
   for (const fs::path& part : rel.lexically_normal()) {
-    if (part == "..") --depth;
-    else if (part != "." && !part.empty()) ++depth;
+    if (part == "..")
+      --depth;
+    else if (part != "." && !part.empty())
+      ++depth;
     if (depth < 0) {
       throw ErrorInFile(manifest, "path '" + relative + "' leaves its folder ('..' escape)");
     }

@@ -37,6 +37,15 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view bytes);
 void WriteFileAtomicVia(const std::filesystem::path& path,
                         const std::function<void(const std::filesystem::path& temp)>& write);
 
+// Removes the temporary files that atomic writes of a killed process left under `dir` (and its
+// sub-folders): only names of the exact form WriteFileAtomic* uses, NAME.tmp.PID.N.EXT (EXT the
+// extension of NAME, possibly empty), and only when process PID is no longer running, so a live
+// writer's temporary is never touched. Returns the paths removed. cli::Tool calls it on a
+// stage's --out folder before the stage runs. Missing `dir`: nothing to do.
+std::vector<std::filesystem::path> RemoveStaleTemporaries(const std::filesystem::path& dir);
+// True when `name` (a file name) has the form of an atomic write's temporary; *pid receives PID.
+bool IsAtomicTemporaryName(const std::string& name, long long* pid);
+
 // Creates `dir` (and parents) or throws Error if it cannot be created or is not writable.
 void EnsureWritableDirectory(const std::filesystem::path& dir);
 

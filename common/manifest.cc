@@ -16,7 +16,8 @@ std::string Where(const std::string& where, const char* key) {
 
 const Json& Field(const Json& json, const char* key, const fs::path& file,
                   const std::string& where) {
-  if (!json.is_object()) throw ErrorInFile(file, "expected an object at " + (where.empty() ? "/" : where));
+  if (!json.is_object())
+    throw ErrorInFile(file, "expected an object at " + (where.empty() ? "/" : where));
   const auto it = json.find(key);
   if (it == json.end()) throw ErrorInFile(file, "missing field " + Where(where, key));
   return *it;
@@ -62,8 +63,8 @@ void Manifest::AddInput(const fs::path& out_dir, const fs::path& input, const st
 }
 
 const ManifestFile& Manifest::File(const std::string& role, const fs::path& manifest) const {
-  const auto it =
-      std::find_if(files.begin(), files.end(), [&](const ManifestFile& f) { return f.role == role; });
+  const auto it = std::find_if(files.begin(), files.end(),
+                               [&](const ManifestFile& f) { return f.role == role; });
   if (it == files.end()) throw ErrorInFile(manifest, "no file with role '" + role + "'");
   return *it;
 }
@@ -82,7 +83,8 @@ Json ManifestToJson(const Manifest& m) {
   return json;
 }
 
-Manifest ManifestFromJson(const Json& json, const fs::path& name, const std::string& expected_format,
+Manifest ManifestFromJson(const Json& json, const fs::path& name,
+                          const std::string& expected_format,
                           const std::vector<int>& supported_versions) {
   Manifest m;
   m.format = JsonString(json, "format", name);
@@ -107,8 +109,8 @@ Manifest ManifestFromJson(const Json& json, const fs::path& name, const std::str
   if (json.contains("options")) m.options = JsonObject(json, "options", name);
   if (json.contains("units")) m.units = JsonObject(json, "units", name);
   if (json.contains("frames")) m.frames = JsonObject(json, "frames", name);
-  static const char* kCommon[] = {"format", "version", "producer", "inputs",
-                                  "options", "units", "frames", "files"};
+  static const char* kCommon[] = {"format",  "version", "producer", "inputs",
+                                  "options", "units",   "frames",   "files"};
   for (const auto& [key, value] : json.items()) {
     if (std::find(std::begin(kCommon), std::end(kCommon), key) == std::end(kCommon)) {
       m.extra[key] = value;
@@ -123,8 +125,21 @@ fs::path ManifestDir(const fs::path& dir_or_file) {
   return fs::is_directory(dir_or_file, ec) ? dir_or_file : dir_or_file.parent_path();
 }
 
+namespace {
+std::function<void(const fs::path&)>& BeforeManifestWrite() {
+  static std::function<void(const fs::path&)> hook;
+  return hook;
+}
+}  // namespace
+
+void SetBeforeManifestWrite(std::function<void(const fs::path& dir)> hook) {
+  BeforeManifestWrite() = std::move(hook);
+}
+
 void WriteManifest(const fs::path& dir, const Manifest& manifest) {
-  WriteJsonFile(dir / "manifest.json", ManifestToJson(manifest));
+  const Json json = ManifestToJson(manifest);
+  if (BeforeManifestWrite()) BeforeManifestWrite()(dir);
+  WriteJsonFile(dir / "manifest.json", json);
 }
 
 Manifest ReadManifest(const fs::path& dir_or_file, const std::string& expected_format,
@@ -154,7 +169,8 @@ void WriteJsonFile(const fs::path& path, const Json& json) {
   WriteFileAtomic(path, json.dump(2) + "\n");
 }
 
-double JsonNumber(const Json& json, const char* key, const fs::path& file, const std::string& where) {
+double JsonNumber(const Json& json, const char* key, const fs::path& file,
+                  const std::string& where) {
   const Json& v = Field(json, key, file, where);
   if (!v.is_number()) throw ErrorInFile(file, Where(where, key) + " must be a number");
   return v.get<double>();

@@ -17,6 +17,7 @@
 // Manifests hold nothing that changes between identical runs (no times, hosts or absolute
 // paths), so the same inputs give byte-identical manifests.
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -62,8 +63,13 @@ Manifest ManifestFromJson(const Json& json, const std::filesystem::path& name,
                           const std::string& expected_format,
                           const std::vector<int>& supported_versions);
 
-// Writes DIR/manifest.json atomically (2-space indented, trailing newline).
+// Writes DIR/manifest.json atomically (2-space indented, trailing newline). The hook set by
+// SetBeforeManifestWrite runs first; if it throws, no manifest is written.
 void WriteManifest(const std::filesystem::path& dir, const Manifest& manifest);
+// Sets (or, with an empty function, clears) a process-wide hook WriteManifest calls with DIR just
+// before writing DIR/manifest.json. cli::Tool uses it to write the tool's resources.json first,
+// so that the manifest is the last file of a stage and a failed write leaves no manifest.
+void SetBeforeManifestWrite(std::function<void(const std::filesystem::path& dir)> hook);
 // Reads DIR/manifest.json (or a manifest file path) and checks format and version.
 Manifest ReadManifest(const std::filesystem::path& dir_or_file, const std::string& expected_format,
                       const std::vector<int>& supported_versions);

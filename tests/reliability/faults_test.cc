@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -65,7 +66,7 @@ const fs::path& ScanPoses() {
 
 // Kills `argv` (its last two items are "--out DIR") `kills` times at seeded random moments of an
 // undisturbed run's duration; after each kill the folder's manifests are consistent and a re-run
-// into it gives the undisturbed bytes.
+// into it gives the undisturbed bytes, stale temporaries of the killed run removed.
 void KillAndRerun(std::vector<std::string> argv, const fs::path& base, int kills, uint32_t seed) {
   auto command = [&](const fs::path& out) {
     std::string c;
@@ -101,20 +102,18 @@ void KillAndRerun(std::vector<std::string> argv, const fs::path& base, int kills
         EXPECT_EQ(d.find("only in the first"), std::string::npos) << "manifest present but " << d;
       }
     }
+    // Whether or not the kill cut an atomic write (leaving NAME.tmp.PID.N.EXT), one such stale
+    // temporary of a dead process is planted; the re-run must remove every one of them.
+    fs::create_directories(out);
+    std::ifstream pid_max_file("/proc/sys/kernel/pid_max");
+    long long pid_max = 4194304;
+    pid_max_file >> pid_max;
+    const fs::path planted = out / ("manifest.json.tmp." + std::to_string(pid_max + 1) + ".0.json");
+    { std::ofstream(planted) << "{\"cut\": "; }
     const testing::CommandResult rerun = testing::RunCommand(command(out));
     ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
-    // A temporary file of an atomic write cut by the kill (NAME.tmp.PID.N.EXT) survives the
-    // re-run: no stage removes them (reported to the owners of common/file_io and the stages).
-    // It can never be taken for an output; every other file must match the undisturbed run.
-    std::vector<std::string> diff;
-    for (const std::string& d : TreeDifferences(expected, HashTree(out))) {
-      if (d.find(".tmp.") != std::string::npos &&
-          d.find("only in the second") != std::string::npos) {
-        std::printf("KNOWN: stale temporary file after a kill: %s\n", d.c_str());
-      } else {
-        diff.push_back(d);
-      }
-    }
+    EXPECT_FALSE(fs::exists(planted));
+    const std::vector<std::string> diff = TreeDifferences(expected, HashTree(out));
     EXPECT_TRUE(diff.empty()) << "re-run after a kill differs from an undisturbed run in "
                               << diff.size() << " files, first " << diff.front();
   }
