@@ -3,7 +3,9 @@
 // reach the whole reader; then every file of the folders given, in sorted order. An exception
 // other than strata::Error or a crash fails the run. Corpus files named "seed-*" must be
 // accepted, files named "bad-*" must be refused with a strata::Error; any other file (a fuzzer
-// finding kept as a regression) only has to be handled without a crash.
+// finding kept as a regression) only has to be handled without a crash. A file NAME.expect
+// beside an input NAME lists lines (the file name, the byte offset, what was expected) that must
+// all appear in the Error the input gets; .expect files are not inputs.
 //
 //   fuzz_<target>_replay CORPUS_DIR_OR_FILE...
 //   fuzz_<target>_replay --write-seeds DIR      (writes DIR/seed-* from Seeds())
@@ -22,8 +24,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Feeds one input; returns false (after printing why) when the verdict is wrong.
-bool Feed(const std::string& label, const std::string& bytes, char expect) {
+// Feeds one input; returns false (after printing why) when the verdict is wrong or the Error
+// lacks one of `expected_lines`.
+bool Feed(const std::string& label, const std::string& bytes, char expect,
+          const std::vector<std::string>& expected_lines = {}) {
   try {
     LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   } catch (const std::exception& e) {
@@ -39,6 +43,13 @@ bool Feed(const std::string& label, const std::string& bytes, char expect) {
   if (expect == 'b' && error.empty()) {
     std::fprintf(stderr, "FAIL %s: bad input was accepted\n", label.c_str());
     return false;
+  }
+  for (const std::string& line : expected_lines) {
+    if (error.find(line) == std::string::npos) {
+      std::fprintf(stderr, "FAIL %s: expected '%s' in the message: %s\n", label.c_str(),
+                   line.c_str(), error.c_str());
+      return false;
+    }
   }
   return true;
 }
@@ -65,7 +76,9 @@ int main(int argc, char** argv) {
     const fs::path arg = argv[i];
     if (fs::is_directory(arg)) {
       for (const auto& entry : fs::recursive_directory_iterator(arg)) {
-        if (entry.is_regular_file()) files.push_back(entry.path());
+        if (entry.is_regular_file() && entry.path().extension() != ".expect") {
+          files.push_back(entry.path());
+        }
       }
     } else if (fs::is_regular_file(arg)) {
       files.push_back(arg);
@@ -80,7 +93,12 @@ int main(int argc, char** argv) {
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const std::string name = file.filename().string();
     const char expect = name.rfind("seed-", 0) == 0 ? 'v' : name.rfind("bad-", 0) == 0 ? 'b' : '-';
-    failures += Feed(file.string(), bytes, expect) ? 0 : 1;
+    std::vector<std::string> expected_lines;
+    std::ifstream expect_file(file.string() + ".expect");
+    for (std::string line; std::getline(expect_file, line);) {
+      if (!line.empty()) expected_lines.push_back(line);
+    }
+    failures += Feed(file.string(), bytes, expect, expected_lines) ? 0 : 1;
   }
   std::printf("%zu seeds and %zu corpus files replayed, %d failures\n", seeds.size(), files.size(),
               failures);
