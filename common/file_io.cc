@@ -178,6 +178,8 @@ std::string Sha256Hex(std::string_view bytes) {
 }
 
 std::string Sha256OfFile(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw ErrorInFile(path, "no such file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ErrorInFile(path, "cannot open to hash");
   std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);

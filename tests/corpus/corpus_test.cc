@@ -129,6 +129,7 @@ TEST(Corpus, Trajectories) { RunReader("trajectory"); }
 TEST(Corpus, Logs) { RunReader("log"); }
 TEST(Corpus, BundleStageFolders) { RunReader("bundle"); }
 TEST(Corpus, Worlds) { RunReader("world"); }
+TEST(Corpus, ExtractFolders) { RunReader("features"); }
 
 }  // namespace
 }  // namespace strata
