@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -98,9 +99,9 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
     c->match_from_query = fit.a_from_b;
     for (int idx : fit.inliers) inlier_points.push_back(b[idx]);
     c->accepted = true;
-    c->reason = "accepted: posterior " + Format("%.3f", c->posterior) + " >= H, 3D-3D RANSAC " +
-                std::to_string(c->inliers) + " inliers of " + std::to_string(c->matches) +
-                " >= I, rmse " + Format("%.4f m", fit.rmse_m);
+    c->reason = "accepted: loop probability " + Format("%.3f", c->loop_probability) +
+                " >= H, 3D-3D RANSAC " + std::to_string(c->inliers) + " inliers of " +
+                std::to_string(c->matches) + " >= I, rmse " + Format("%.4f m", fit.rmse_m);
     return inlier_points;
   }
   // 3D-2D: the side with depth gives the object points, the other its pixels.
@@ -156,8 +157,9 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
     inlier_points.push_back(i_has_3d ? query_from_match * p : p);
   }
   c->accepted = true;
-  c->reason = "accepted: posterior " + Format("%.3f", c->posterior) + " >= H, 3D-2D PnP RANSAC " +
-              std::to_string(c->inliers) + " inliers of " + std::to_string(c->matches) + " >= I";
+  c->reason = "accepted: loop probability " + Format("%.3f", c->loop_probability) +
+              " >= H, 3D-2D PnP RANSAC " + std::to_string(c->inliers) + " inliers of " +
+              std::to_string(c->matches) + " >= I";
   return inlier_points;
 }
 
@@ -170,17 +172,22 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
   strata::visual::Vocabulary vocabulary(o.vocabulary);
   const auto& kfs = file.keyframes;
   // Posterior of the previous step: hypothesis index (into kfs) -> probability; -1 = no loop.
-  std::map<int, double> previous = {{-1, 1.0}};
-  // Discrete Gaussian weights over |i - j| <= neighbours, summing to 1.
-  std::vector<double> kernel(o.neighbours + 1);
+  std::map<int, double> previous;
+  // RTAB-Map's loop-closure prediction (Bayes/PredictionLC without its first, "no loop", value):
+  // the weight of each margin |i - j| = 0, 1, 2, ..., one side summing to 1 (× p_stay).
+  static constexpr double kPredictionLc[] = {0.36,    0.30,     0.16,    0.062,  0.0151,
+                                             0.00255, 0.000324, 2.5e-05, 1.3e-06};
+  constexpr int kMargins = static_cast<int>(sizeof kPredictionLc / sizeof kPredictionLc[0]);
+  std::vector<double> kernel(std::min(o.neighbours, kMargins - 1) + 1);
   {
-    const double sigma = std::max(0.5, o.neighbours / 2.0);
-    double sum = 0;
-    for (int d = 0; d <= o.neighbours; ++d) {
-      kernel[d] = std::exp(-0.5 * d * d / (sigma * sigma));
-      sum += d == 0 ? kernel[d] : 2 * kernel[d];
-    }
-    for (double& w : kernel) w /= sum;
+    double one_side = 0;
+    for (double v : kPredictionLc) one_side += v;
+    for (size_t d = 0; d < kernel.size(); ++d) kernel[d] = kPredictionLc[d] / one_side;
+  }
+  // Pairs the input graph already joins (the front end's window): no loop edge duplicates them.
+  std::set<std::pair<int64_t, int64_t>> joined;
+  for (const posegraph::Edge& e : graph.edges) {
+    joined.insert({std::min(e.from, e.to), std::max(e.from, e.to)});
   }
   const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
   Progress progress =
@@ -192,12 +199,28 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
       const auto scores = vocabulary.Score(words);  // images 0 .. t-1, by index
       std::vector<double> s(n_hyp);
       for (int i = 0; i < n_hyp; ++i) s[i] = scores[i].second;
+      // RTAB-Map's adjustLikelihood: mean and standard deviation of the non-zero scores.
       double mean = 0, var = 0;
-      for (double v : s) mean += v;
-      mean /= n_hyp;
-      for (double v : s) var += (v - mean) * (v - mean);
-      const double sd = std::sqrt(var / n_hyp);
-      // Prediction.
+      int nonzero = 0;
+      for (double v : s) {
+        if (v > 0) {
+          mean += v;
+          ++nonzero;
+        }
+      }
+      if (nonzero > 0) mean /= nonzero;
+      for (double v : s) {
+        if (v > 0) var += (v - mean) * (v - mean);
+      }
+      const double sd = nonzero > 0 ? std::sqrt(var / nonzero) : 0.0;
+      constexpr double kEpsilon = 1e-4;
+      // Prediction (RTAB-Map's BayesFilter::generatePrediction): from "no loop" p_stay stays
+      // and the rest spreads evenly; from a hypothesis j, 1 - p_stay goes to "no loop" and p_stay
+      // to its neighbours, the share of a neighbour that is not a hypothesis (before 0, or in
+      // the recent keyframes) added to j itself, as RTAB-Map's normalize() does.
+      if (previous.empty()) {
+        for (int i = -1; i < n_hyp; ++i) previous[i] = 1.0 / (n_hyp + 1);
+      }
       std::map<int, double> prior;
       prior[-1] = 0;
       for (int i = 0; i < n_hyp; ++i) prior[i] = 0;
@@ -207,27 +230,36 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
           prior[-1] += o.p_stay * pj;
           for (int i = 0; i < n_hyp; ++i) prior[i] += (1 - o.p_stay) / n_hyp * pj;
         } else {
+          // RTAB-Map's BayesFilter::normalize: the neighbours that are hypotheses get their
+          // margin's weight; a sum below p_stay is made up on j itself, one above is scaled
+          // down to p_stay.
           prior[-1] += (1 - o.p_stay) * pj;
-          for (int d = -o.neighbours; d <= o.neighbours; ++d) {
-            const int i = j + d;
-            if (i >= 0 && i < n_hyp) prior[i] += o.p_stay * kernel[std::abs(d)] * pj;
-          }
+          const int lo = std::max(0, j - static_cast<int>(kernel.size()) + 1);
+          const int hi = std::min(n_hyp - 1, j + static_cast<int>(kernel.size()) - 1);
+          double sum = 0;
+          for (int i = lo; i <= hi; ++i) sum += o.p_stay * kernel[std::abs(i - j)];
+          const double scale = sum > o.p_stay ? o.p_stay / sum : 1.0;
+          for (int i = lo; i <= hi; ++i)
+            prior[i] += scale * o.p_stay * kernel[std::abs(i - j)] * pj;
+          if (sum < o.p_stay) prior[j] += (o.p_stay - sum) * pj;
         }
       }
-      // Likelihood and update.
+      // Likelihood (RTAB-Map's adjustLikelihood, virtual-place likelihood ratio 0): a hypothesis
+      // scoring above mean + std gets (s - std + eps) / mean, every other one 1; "no loop" gets
+      // mean / std + 1 when some hypothesis stood out, else 2.
+      std::map<int, double> likelihood;
+      bool stood_out = false;
+      for (int i = 0; i < n_hyp; ++i) {
+        const bool out = mean > 0 && s[i] > mean + sd;
+        likelihood[i] = out ? (s[i] - (sd - kEpsilon)) / mean : 1.0;
+        stood_out = stood_out || out;
+      }
+      likelihood[-1] = sd > kEpsilon && stood_out ? mean / sd + 1.0 : 2.0;
       std::map<int, double> posterior;
       double total = 0;
       for (const auto& [i, p] : prior) {
-        double l;
-        if (sd <= 1e-12) {
-          l = 1.0;
-        } else if (i < 0) {
-          l = mean / sd + 1.0;
-        } else {
-          l = s[i] >= mean + sd ? (s[i] - mean) / sd : 1.0;
-        }
-        posterior[i] = l * p;
-        total += l * p;
+        posterior[i] = likelihood[i] * p;
+        total += likelihood[i] * p;
       }
       for (auto& [i, p] : posterior) p /= total;
       int best = -1;
@@ -237,18 +269,25 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
       Candidate c;
       c.query = kfs[t].node_id;
       c.no_loop = posterior[-1];
+      // RTAB-Map's hypothesis: the most probable loop, valued by the sum of the loop
+      // probabilities (1 - p(no loop)), which is what must reach H.
+      c.loop_probability = 1.0 - c.no_loop;
       if (best >= 0) {
         c.match = kfs[best].node_id;
         c.score = s[best];
         c.posterior = posterior[best];
       }
-      const bool evidence = best >= 0 && sd > 1e-12 && s[best] >= mean + sd;
-      if (best < 0 || c.posterior < o.threshold_h) {
-        c.reason = "no candidate: best hypothesis posterior " + Format("%.3f", c.posterior) +
+      const bool evidence = best >= 0 && mean > 0 && s[best] > mean + sd;
+      if (best < 0 || c.loop_probability < o.threshold_h) {
+        c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
                    " < H = " + Format("%.3f", o.threshold_h);
       } else if (!evidence) {
-        c.reason = "no candidate: posterior " + Format("%.3f", c.posterior) +
-                   " >= H from the prior alone (score not above mean + std of the hypotheses)";
+        c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
+                   " >= H from the prior alone (score of the best hypothesis not above mean + "
+                   "std of the hypotheses)";
+      } else if (joined.count({c.match, c.query})) {
+        c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
+                   " >= H, but the front end already joins these keyframes";
       } else {
         const auto points = Verify(kfs[t], kfs[best], file.intrinsics, o, &c);
         if (c.accepted) {
@@ -294,8 +333,10 @@ Result Run(const Options& o) {
   EnsureWritableDirectory(o.out);
   Json candidates = Json::array();
   for (const Candidate& c : result.candidates) {
-    Json j = {{"query", c.query},         {"match", c.match},     {"score", c.score},
-              {"posterior", c.posterior}, {"no_loop", c.no_loop}, {"verified", c.verified}};
+    Json j = {{"query", c.query},      {"match", c.match},
+              {"score", c.score},      {"posterior", c.posterior},
+              {"no_loop", c.no_loop},  {"loop_probability", c.loop_probability},
+              {"verified", c.verified}};
     if (c.verified) {
       j["method"] = c.method;
       j["matches"] = c.matches;

@@ -7,13 +7,16 @@
 //  1. its ORB descriptors are quantised into the incremental vocabulary (core/visual), new words
 //     created as needed, and scored by TF-IDF against the earlier keyframes; the `recent`
 //     keyframes just before t (RTAB-Map's short-term memory) are not loop hypotheses;
-//  2. Bayesian filter over the hypotheses S_t ∈ {no loop, i}: prediction with RTAB-Map's
-//     transition model — p(no loop | no loop) = p_stay, p(i | no loop) = (1 − p_stay)/N,
-//     p(no loop | j) = 1 − p_stay, p(i | j) a discrete Gaussian over |i − j| ≤ neighbours that
-//     sums to p_stay — then the likelihood from the scores normalised by their mean μ and
-//     standard deviation σ: L(i) = (s_i − μ)/σ when s_i ≥ μ + σ, else 1; L(no loop) = μ/σ + 1;
-//  3. if the most probable loop hypothesis i has posterior ≥ H (threshold_h) and its own score
-//     is evidence (s_i ≥ μ + σ: a posterior reached from the prior alone is no detection), it is
+//  2. Bayesian filter over the hypotheses S_t ∈ {no loop, i}, as RTAB-Map's BayesFilter:
+//     prediction with its transition model — p(no loop | no loop) = p_stay (the virtual-place
+//     prior), p(i | no loop) = (1 − p_stay)/N, p(no loop | j) = 1 − p_stay, p(i | j) a discrete
+//     Gaussian over |i − j| ≤ neighbours that sums to p_stay, the share of a neighbour that is
+//     no hypothesis going to j itself — then the likelihood of RTAB-Map's adjustLikelihood from
+//     the mean μ and standard deviation σ of the non-zero scores: L(i) = (s_i − σ + ε)/μ when
+//     s_i > μ + σ, else 1; L(no loop) = μ/σ + 1 (2 when no score stands out);
+//  3. the hypothesis is the most probable loop i, valued as in RTAB-Map by the sum of the loop
+//     probabilities 1 − p(no loop); if that reaches H (threshold_h) and i's own score is
+//     evidence (s_i > μ + σ: a probability reached from the prior alone is no detection), it is
 //     a candidate:
 //     descriptors of t and i are matched and the transform verified by RANSAC with at least I
 //     inliers (min_inliers) — 3D-3D (Umeyama) when both keyframes have depth, else 3D-2D PnP
@@ -41,11 +44,10 @@ struct Options {
   strata::visual::VocabularyOptions vocabulary;  // word radius and ratio
   int recent = 2;             // keyframes just before the query that are not hypotheses
   double threshold_h = 0.11;  // H: posterior a loop hypothesis needs (RTAB-Map's default)
-  // Transition: probability of staying in the same state class (RTAB-Map: 0.9). With N
-  // hypotheses one frame's likelihood ratio is at most about sqrt(N - 1), so short sequences
-  // (tens of keyframes) need a lower value to detect a loop seen in a single frame.
+  // Transition: probability of staying in the same state class (RTAB-Map's virtual-place
+  // prior, 0.9).
   double p_stay = 0.9;
-  int neighbours = 2;    // transition: spread of p(i | j) over |i − j| ≤ this
+  int neighbours = 8;    // transition: p(i | j) over |i − j| ≤ this (RTAB-Map: its 8 margins)
   int min_inliers = 20;  // I: RANSAC inliers a loop needs
   strata::visual::MatchOptions descriptor;  // descriptor matching for the verification
   double inlier_threshold_m = 0.03;         // 3D-3D RANSAC inlier distance, metres
@@ -58,14 +60,15 @@ struct Options {
 };
 
 struct Candidate {
-  int64_t query = 0;       // node t
-  int64_t match = -1;      // node i of the best hypothesis (-1: none)
-  double score = 0.0;      // TF-IDF score s_i
-  double posterior = 0.0;  // p(S_t = i)
-  double no_loop = 0.0;    // p(S_t = no loop)
-  bool verified = false;   // reached the geometric check
-  std::string method;      // "3d-3d", "3d-2d" or ""
-  int matches = 0;         // descriptor matches used by the check
+  int64_t query = 0;              // node t
+  int64_t match = -1;             // node i of the best hypothesis (-1: none)
+  double score = 0.0;             // TF-IDF score s_i
+  double posterior = 0.0;         // p(S_t = i)
+  double no_loop = 0.0;           // p(S_t = no loop)
+  double loop_probability = 0.0;  // 1 - no_loop: the value that must reach H (RTAB-Map)
+  bool verified = false;          // reached the geometric check
+  std::string method;             // "3d-3d", "3d-2d" or ""
+  int matches = 0;                // descriptor matches used by the check
   int inliers = 0;
   bool accepted = false;
   std::string reason;

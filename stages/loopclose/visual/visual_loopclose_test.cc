@@ -59,15 +59,33 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
   o.features = dir / "extract";
   o.out = dir / "loops";
   o.progress = false;
-  // Ten views give at most 7 hypotheses: one frame's likelihood ratio is at most sqrt(6), so
-  // RTAB-Map's p_stay = 0.9 (tuned for hundreds of nodes) cannot reach H on a single revisit.
-  o.p_stay = 0.5;
-  const Result r = visual::Run(o);
-  for (const auto& c : r.candidates) {
-    std::printf("query %lld best %lld score %.3f posterior %.3f: %s\n",
-                static_cast<long long>(c.query), static_cast<long long>(c.match), c.score,
-                c.posterior, c.reason.c_str());
+  auto print = [](const Result& r) {
+    for (const auto& c : r.candidates) {
+      std::printf("query %lld best %lld score %.3f posterior %.3f loop %.4f: %s\n",
+                  static_cast<long long>(c.query), static_cast<long long>(c.match), c.score,
+                  c.posterior, c.loop_probability, c.reason.c_str());
+    }
+  };
+  // RTAB-Map's defaults (p_stay 0.9, H 0.11, I 20): with 7 hypotheses a loop seen in a single
+  // view peaks near H (one view's likelihood ratio is at most about N - sqrt(N)): measured 0.109
+  // for 10 -> 1, the highest of the run, and no pair is accepted.
+  {
+    const Result d = DetectLoops(f, chain, Eigen::Isometry3d::Identity(), o);
+    print(d);
+    EXPECT_EQ(d.accepted, 0);
+    ASSERT_EQ(d.candidates.size(), 7u);
+    const Candidate& last = d.candidates.back();
+    EXPECT_EQ(last.query, 9);
+    EXPECT_EQ(last.match, 0);
+    EXPECT_GT(last.loop_probability, 0.10);
+    for (const auto& c : d.candidates) {
+      if (c.query != 9 && c.query > 4) EXPECT_LT(c.loop_probability, last.loop_probability);
+    }
   }
+  // A transition that leaves "no loop" a little more easily (p_stay 0.85) detects it.
+  o.p_stay = 0.85;
+  const Result r = visual::Run(o);
+  print(r);
   EXPECT_EQ(r.accepted, 1);
   int accepted_9_0 = 0;
   for (const auto& c : r.candidates) {
