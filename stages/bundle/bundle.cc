@@ -1,12 +1,14 @@
 #include "stages/bundle/bundle.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/version.h"
 #include "stages/bundle/layers_view.h"
+#include "stages/bundle/viewer_files.h"
 
 namespace strata::bundle {
 namespace fs = std::filesystem;
@@ -162,6 +164,24 @@ void Run(const Options& options) {
                         {"frame", derived.frame},
                         {"units", "m"},
                         {"sha256", manifest.files.back().sha256}});
+    }
+
+    // The viewer page (compiled into this tool): index.html opens the map.glb beside it and
+    // fetches nothing else. Its files are part of the byte-identical promise.
+    Json viewer_files = Json::array();
+    for (const EmbeddedFile& f : ViewerFiles()) {
+      WriteFileAtomic(staging / f.name, f.bytes);
+      manifest.AddFile(staging, "viewer", f.name);
+      viewer_files.push_back(f.name);
+    }
+    if (ViewerFiles().empty()) {
+      std::fprintf(stderr,
+                   "strata-bundle: built without the viewer page (node or viewer/node_modules "
+                   "missing at configure time): the bundle has no index.html\n");
+      manifest.extra["viewer"] = nullptr;
+    } else {
+      manifest.extra["viewer"] = {
+          {"page", "index.html"}, {"opens", "map.glb"}, {"files", viewer_files}};
     }
 
     Json provenance = Json::array();

@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "common/error.h"
 #include "common/file_io.h"
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
+#include "stages/bundle/viewer_files.h"
 #include "tests/support/testing.h"
 
 namespace strata::bundle {
@@ -75,6 +78,35 @@ TEST(Bundle, GathersLayersWithHashesAndIsByteIdentical) {
   EXPECT_EQ(ReadFileText(root / "a/manifest.json"), ReadFileText(root / "b/manifest.json"));
   EXPECT_TRUE(fs::exists(root / "a/report.html"));
   EXPECT_TRUE(fs::exists(root / "a/resources.json"));
+}
+
+// The viewer page compiled into strata-bundle lands beside map.glb, byte for byte, listed in the
+// manifest; it loads its own script and no page from anywhere else.
+TEST(Bundle, ShipsTheViewerPageBesideMapGlb) {
+  if (ViewerFiles().empty()) GTEST_SKIP() << "strata-bundle was built without the viewer page";
+  const fs::path root = testing::ScratchDir();
+  Options options;
+  options.stages = {MakeStage(root / "work/stage")};
+  options.out = root / "out";
+  bundle::Run(options);
+  const Json manifest = ReadJsonFile(root / "out/manifest.json");
+  std::vector<std::string> names;
+  for (const EmbeddedFile& f : ViewerFiles()) {
+    names.push_back(f.name);
+    EXPECT_EQ(ReadFileText(root / "out" / f.name), std::string(f.bytes)) << f.name;
+    const auto listed = std::find_if(manifest["files"].begin(), manifest["files"].end(),
+                                     [&](const Json& e) { return e["path"] == f.name; });
+    ASSERT_NE(listed, manifest["files"].end()) << f.name;
+    EXPECT_EQ((*listed)["sha256"], Sha256OfFile(root / "out" / f.name));
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"index.html", "viewer.css", "viewer.js"}));
+  EXPECT_EQ(manifest["viewer"]["page"], "index.html");
+  EXPECT_EQ(manifest["viewer"]["opens"], "map.glb");
+  const std::string html = ReadFileText(root / "out/index.html");
+  EXPECT_NE(html.find("src=\"viewer.js\""), std::string::npos);
+  EXPECT_EQ(html.find("http"), std::string::npos);
+  EXPECT_GT(ViewerFiles()[2].bytes.size(), 100000u);  // three.js is inside
+  EXPECT_NE(ViewerFiles()[2].bytes.find("map.glb"), std::string::npos);
 }
 
 TEST(Bundle, RefusesAStageWhoseFileChangedAfterItsManifest) {

@@ -46,11 +46,12 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
       << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 10px;"
       << "text-align:left}img{max-width:100%;border:1px solid #888}</style></head><body>\n";
   html << "<h1>Strata map: " << Escape(name) << "</h1>\n";
-  html
-      << "<p>Grid with the optimised trajectory (blue), loop closures (yellow) and semantic "
-         "markers "
-         "(magenta); right: the point cloud seen from above. Open <code>map.glb</code> in any glTF "
-         "viewer for the 3D scene.</p>\n<img src=\"preview.png\" alt=\"map preview\">\n";
+  html << "<p>Grid with the optimised trajectory (blue), loop closures (yellow) and semantic "
+          "markers "
+          "(magenta); right: the point cloud seen from above. The 3D scene: <a href=\"index.html\">"
+          "index.html</a>, the viewer shipped in this folder (serve the folder over HTTP, e.g. "
+          "<code>python3 -m http.server -b 127.0.0.1 -d BUNDLE</code>), or <code>map.glb</code> "
+          "in any glTF viewer.</p>\n<img src=\"preview.png\" alt=\"map preview\">\n";
   html << "<h2>Contents</h2>\n<table><tr><th>layer</th><th>count</th></tr>\n";
   if (view.grid) {
     html << "<tr><td>grid</td><td>" << view.grid->width << " x " << view.grid->height
