@@ -32,8 +32,11 @@ class Tool {
   const std::string& name() const { return name_; }
 
   // Registers the required `--out DIR` option. The tool's wall time and peak memory are
-  // written to DIR/resources.json after a successful run (outside the manifest, which stays
-  // deterministic).
+  // written to DIR/resources.json (outside the manifest, which stays deterministic) just before
+  // DIR/manifest.json, so the manifest stays the last file written and a failed resources write
+  // leaves no manifest (after the run for a tool that writes no manifest in DIR). Before the run,
+  // temporaries that atomic writes of a killed earlier run left under DIR are removed
+  // (RemoveStaleTemporaries).
   void AddOutOption(std::filesystem::path* out);
   // Registers `--threads N` (default: all cores). Outputs never depend on it.
   void AddThreadsOption(int* threads);
