@@ -16,36 +16,41 @@ namespace {
 
 struct KnnResult {
   std::vector<int> best, best_distance, second_distance;  // per query
-  std::vector<int> best_for_train;  // nearest query of each train descriptor (first on ties)
+  std::vector<int> best_for_train;  // nearest query of each train (mutual check only)
 };
 
 // Brute-force Hamming k=2 search of 256-bit descriptors, ties to the lower index. The hardware
-// popcount (every x86-64 since 2008) is about 7x faster than cv::BFMatcher here; the generic
-// path gives the same distances where it is missing.
-template <bool kHardware>
+// popcount (every x86-64 since 2008) is several times faster than cv::BFMatcher here; the
+// generic path gives the same distances where it is missing. The nearest query of each train
+// descriptor (for the mutual check) is tracked only when asked: it costs a load and a store
+// per pair. Train descriptors are read four at a time from one contiguous copy.
+template <bool kHardware, bool kMutual>
 void KnnLoop(const cv::Mat& query, const cv::Mat& train, KnnResult* r) {
   constexpr int kMax = 1 << 20;
   const int nq = query.rows, nt = train.rows;
   r->best.assign(nq, -1);
   r->best_distance.assign(nq, kMax);
   r->second_distance.assign(nq, kMax);
-  r->best_for_train.assign(nt, -1);
-  std::vector<int> train_best(nt, kMax);
+  r->best_for_train.assign(kMutual ? nt : 0, -1);
+  std::vector<int> train_best(kMutual ? nt : 0, kMax);
+  std::vector<uint64_t> words(static_cast<size_t>(nt) * 4);
+  for (int j = 0; j < nt; ++j) std::memcpy(&words[4 * static_cast<size_t>(j)], train.ptr(j), 32);
+  auto distance = [](const uint64_t* a, const uint64_t* b) {
+    if constexpr (kHardware) {
+      return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
+             __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+    } else {
+      return std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) + std::popcount(a[2] ^ b[2]) +
+             std::popcount(a[3] ^ b[3]);
+    }
+  };
   for (int i = 0; i < nq; ++i) {
     uint64_t a[4];
     std::memcpy(a, query.ptr<uint8_t>(i), 32);
     int b1 = kMax, b2 = kMax, bi = -1;
-    for (int j = 0; j < nt; ++j) {
-      uint64_t b[4];
-      std::memcpy(b, train.ptr<uint8_t>(j), 32);
-      int d;
-      if constexpr (kHardware) {
-        d = __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
-            __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
-      } else {
-        d = std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) + std::popcount(a[2] ^ b[2]) +
-            std::popcount(a[3] ^ b[3]);
-      }
+    const uint64_t* b = words.data();
+    for (int j = 0; j < nt; ++j, b += 4) {
+      const int d = distance(a, b);
       if (d < b2) {
         if (d < b1) {
           b2 = b1;
@@ -55,9 +60,11 @@ void KnnLoop(const cv::Mat& query, const cv::Mat& train, KnnResult* r) {
           b2 = d;
         }
       }
-      if (d < train_best[j]) {
-        train_best[j] = d;
-        r->best_for_train[j] = i;
+      if constexpr (kMutual) {
+        if (d < train_best[j]) {
+          train_best[j] = d;
+          r->best_for_train[j] = i;
+        }
       }
     }
     r->best[i] = bi;
@@ -66,18 +73,24 @@ void KnnLoop(const cv::Mat& query, const cv::Mat& train, KnnResult* r) {
   }
 }
 
-__attribute__((target("popcnt"))) void KnnHardware(const cv::Mat& q, const cv::Mat& t,
+__attribute__((target("popcnt"))) void KnnHardware(const cv::Mat& q, const cv::Mat& t, bool mutual,
                                                    KnnResult* r) {
-  KnnLoop<true>(q, t, r);
+  if (mutual) {
+    KnnLoop<true, true>(q, t, r);
+  } else {
+    KnnLoop<true, false>(q, t, r);
+  }
 }
 
-KnnResult MatchKnn(const cv::Mat& query, const cv::Mat& train) {
+KnnResult MatchKnn(const cv::Mat& query, const cv::Mat& train, bool mutual) {
   KnnResult r;
   static const bool hardware = __builtin_cpu_supports("popcnt");
   if (hardware) {
-    KnnHardware(query, train, &r);
+    KnnHardware(query, train, mutual, &r);
+  } else if (mutual) {
+    KnnLoop<false, true>(query, train, &r);
   } else {
-    KnnLoop<false>(query, train, &r);
+    KnnLoop<false, false>(query, train, &r);
   }
   return r;
 }
@@ -133,7 +146,7 @@ std::optional<Detection> DetectView(const objectdb::View& view, const SceneFeatu
   if (view.keypoints.empty() || scene.keypoints.empty()) return reject("no keypoints");
   // Nearest and second-nearest scene descriptor of every reference descriptor, then the ratio
   // test (and the mutual check when asked).
-  const KnnResult knn = MatchKnn(view.descriptors, scene.descriptors);
+  const KnnResult knn = MatchKnn(view.descriptors, scene.descriptors, options.cross_check);
   // One match per scene keypoint: the closest (reference keypoints of several levels may pick
   // the same scene keypoint). Ties go to the lower reference index.
   struct Pair {

@@ -85,22 +85,71 @@ std::optional<Centroid> ObjectCentroid(const cv::Mat& depth, const Intrinsics& k
     return reject(std::to_string(points.size()) + " of " + std::to_string(area) +
                   " outline pixels have a depth on the surface");
   }
+  // A least-squares plane (mean and smallest principal axis) of `pts`.
+  auto fit_plane = [](const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* mean,
+                      Eigen::Vector3d* normal) {
+    *mean = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& p : pts) *mean += p;
+    *mean /= static_cast<double>(pts.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3d& p : pts) cov += (p - *mean) * (p - *mean).transpose();
+    cov /= static_cast<double>(pts.size());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    *normal = eig.eigenvectors().col(0);
+    if (normal->dot(-*mean) < 0) *normal = -*normal;  // towards the camera
+    return std::sqrt(std::max(eig.eigenvalues()[0], 0.0));
+  };
+  Eigen::Vector3d mean, normal;
+  double rms = fit_plane(points, &mean, &normal);
+  // One refit without the points off the plane (background or clutter inside the depth band).
+  {
+    const double keep = std::max(options.plane_inlier_m, 3.0 * rms);
+    std::vector<Eigen::Vector3d> on_plane;
+    for (const Eigen::Vector3d& p : points) {
+      if (std::abs(normal.dot(p - mean)) <= keep) on_plane.push_back(p);
+    }
+    if (on_plane.size() < points.size() &&
+        static_cast<int>(on_plane.size()) >= options.min_pixels) {
+      points = std::move(on_plane);
+      rms = fit_plane(points, &mean, &normal);
+    }
+  }
   Centroid c;
   c.pixels = static_cast<int>(points.size());
   c.median_depth_m = median;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : points) mean += p;
-  mean /= static_cast<double>(points.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& p : points) cov += (p - mean) * (p - mean).transpose();
-  cov /= static_cast<double>(points.size());
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  Eigen::Vector3d normal = eig.eigenvectors().col(0);
-  if (normal.dot(-mean) < 0) normal = -normal;  // towards the camera
-  c.face_camera = mean;
+  c.surface_mean_camera = mean;
   c.normal_camera = normal;
-  c.plane_rms_m = std::sqrt(std::max(eig.eigenvalues()[0], 0.0));
-  c.object_camera = mean - 0.5 * object_depth_m * normal;
+  c.plane_rms_m = rms;
+  c.face_camera = mean;
+  // The face's centre: the image of the reference centre is where the projected outline's
+  // diagonals cross (a homography keeps lines and incidence); its ray meets the plane there.
+  // The mean of the depth pixels is not it: pixels sample the face unevenly (more of the near
+  // part) and only where it is inside the image.
+  if (options.centre_on_outline) {
+    const Eigen::Vector2d a(outline[0].x, outline[0].y), b(outline[1].x, outline[1].y),
+        cc(outline[2].x, outline[2].y), d(outline[3].x, outline[3].y);
+    const Eigen::Vector2d r = cc - a, s = d - b;
+    const double cross = r.x() * s.y() - r.y() * s.x();
+    if (std::abs(cross) > 1e-9) {
+      const double t = ((b - a).x() * s.y() - (b - a).y() * s.x()) / cross;
+      const Eigen::Vector2d centre_px = a + t * r;
+      const Eigen::Vector3d ray((centre_px.x() - k.cx) / k.fx, (centre_px.y() - k.cy) / k.fy, 1.0);
+      const double denom = normal.dot(ray);
+      // Not for grazing views, where a small normal error moves the point far along the ray.
+      if (std::abs(denom) > 0.2 * ray.norm()) {
+        const double depth_along = normal.dot(mean) / denom;
+        const Eigen::Vector3d hit = depth_along * ray;
+        // The hit must stay near the surface that was measured (within the outline's size).
+        const double reach = std::max(0.05, 0.5 * (median / k.fx) * (cc - a).norm()) +
+                             std::max(0.05, 0.5 * (median / k.fx) * (d - b).norm());
+        if (depth_along > 0 && (hit - mean).norm() <= reach) {
+          c.face_camera = hit;
+          c.centred_on_outline = true;
+        }
+      }
+    }
+  }
+  c.object_camera = c.face_camera - 0.5 * object_depth_m * normal;
   return c;
 }
 

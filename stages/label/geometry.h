@@ -23,21 +23,29 @@ struct CentroidOptions {
   double min_band_m = 0.05;         // depths within max(min_band_m, 3 robust sigmas) of the median
   int min_pixels = 30;              // fewer valid depth pixels: no centroid
   double min_valid_fraction = 0.2;  // of the shrunk outline's pixels with a kept depth
+  double plane_inlier_m = 0.02;     // refit: points within max(this, 3 rms) of the first plane
+  // The face centre is where the ray through the outline's centre (its diagonals' crossing)
+  // meets the depth plane; false: the mean of the kept depth points.
+  bool centre_on_outline = true;
 };
 
 struct Centroid {
-  Eigen::Vector3d face_camera;    // mean of the kept depth points (camera frame, metres)
-  Eigen::Vector3d normal_camera;  // plane normal of the kept points, pointing to the camera
-  Eigen::Vector3d object_camera;  // face_camera pushed back by half the object's depth
-  int pixels = 0;                 // depth pixels kept
+  Eigen::Vector3d face_camera;          // centre of the visible face (camera frame, metres)
+  Eigen::Vector3d surface_mean_camera;  // mean of the kept depth points
+  Eigen::Vector3d normal_camera;        // plane normal of the kept points, pointing to the camera
+  Eigen::Vector3d object_camera;        // face_camera pushed back by half the object's depth
+  bool centred_on_outline = false;      // face_camera from the outline's centre ray
+  int pixels = 0;                       // depth pixels kept
   double median_depth_m = 0.0;
   double plane_rms_m = 0.0;  // RMS distance of the kept points to their plane
 };
 
 // The centroid of the surface inside `outline` (scene pixels) from a CV_16UC1 depth image:
-// depths within a band around the median (background and foreground pixels dropped), back-
-// projected and averaged; `object_depth_m` (0 = unknown) moves it from the visible face to the
-// middle of the object along the face normal. nullopt when too few depth pixels survive.
+// depths within a band around the median (background and foreground pixels dropped) are back-
+// projected and a plane fitted to them (refitted without the points off it); the face centre is
+// where the ray through the outline's centre meets that plane (the mean of the points when the
+// ray grazes it). `object_depth_m` (0 = unknown) moves it from the visible face to the middle of
+// the object along the face normal. nullopt when too few depth pixels survive.
 std::optional<Centroid> ObjectCentroid(const cv::Mat& depth, const Intrinsics& intrinsics,
                                        const std::array<cv::Point2f, 4>& outline,
                                        double object_depth_m, const CentroidOptions& options,

@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 
+#include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/error.h"
@@ -152,6 +154,61 @@ TEST(LabelSim, EveryObjectIsOneMarkerWithin10cmAndAbsentObjectsNone) {
   }
 }
 
+// Issue 6 acceptance 2 on the bundled ward (examples/ward.json, seed 1), the label stage alone
+// on the log's true trajectory. The log is cut after 30 s: the chair has turned once in place in
+// Ward 1, where it sees Baxter, the robot dog and the fly robot; the fox and the fish (kitchen)
+// are in the database but not in view, so they must make no marker. Every second keyframe, for
+// time. (The full 130 s log, all frames: all five within 2 cm, see README.md; with the SLAM
+// trajectory the figure belongs to tests/e2e.)
+TEST(LabelWard, ObjectsSeenInWard1AreOneMarkerEachWithin10cmOthersNone) {
+  const fs::path sim = strata::testing::ToolPath("sim");
+  if (!fs::exists(sim)) GTEST_SKIP() << "strata-sim is not built";
+  const fs::path dir = strata::testing::ScratchDir();
+  const auto r = strata::testing::RunCommand(
+      sim.string() + " " + (strata::testing::SourceDir() / "examples" / "ward.json").string() +
+      " --seed 1 --max-duration 30 --threads 2 --out " + (dir / "log").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  BuildDbOptions build;
+  build.folder = dir / "log" / "objects";
+  build.out = dir / "db";
+  ASSERT_EQ(RunBuildDb(build).objects.size(), 5u);
+
+  Options options;
+  options.log = dir / "log";
+  options.trajectory = dir / "log" / "truth" / "trajectory.tum";
+  options.db = dir / "db";
+  options.out = dir / "labels";
+  options.every_n = 2;
+  options.threads = 2;
+  options.progress = false;
+  const Summary s = label::Run(options);
+  EXPECT_EQ(s.skipped, 0);
+
+  const Json truth = ReadJsonFile(dir / "log" / "truth" / "objects.json");
+  std::map<std::string, Eigen::Vector3d> centroid;
+  for (const Json& o : truth["objects"]) {
+    centroid[o["name"].get<std::string>()] =
+        Eigen::Vector3d(o["centroid_m"][0], o["centroid_m"][1], o["centroid_m"][2]);
+  }
+  ASSERT_EQ(centroid.size(), 5u);
+  const std::set<std::string> in_view = {"Baxter", "Robot dog", "Fly robot"};
+  std::map<std::string, int> count;
+  for (const markers::Marker& m : markers::ReadMarkers(dir / "labels" / "markers.json").markers) {
+    ++count[m.name];
+    ASSERT_TRUE(in_view.count(m.name)) << "marker for " << m.name << ", not in view";
+    const double error = (m.position - centroid[m.name]).norm();
+    std::printf("ward %-10s error %.4f m, spread %.3f m, %d observations\n", m.name.c_str(), error,
+                m.spread_m, m.observations);
+    EXPECT_LT(error, 0.10) << m.name;  // the acceptance
+    // Measured at most 3 mm; the face centre from the pixel mean (before the outline's centre
+    // ray) put Baxter 4.2 cm too high on the full log.
+    EXPECT_LT(error, 0.02) << m.name;
+    EXPECT_GE(m.observations, 2);
+  }
+  for (const std::string& name : in_view) EXPECT_EQ(count[name], 1) << name;
+  EXPECT_EQ(count.size(), in_view.size());
+}
+
 TEST(LabelCentroid, PlaneInFrontOfTheCameraWithBackground) {
   // A fronto-parallel face at 2 m filling the outline, background at 4 m around it and a
   // few foreground pixels at 1 m: the centroid is the face's, pushed back 0.1 m.
@@ -171,6 +228,52 @@ TEST(LabelCentroid, PlaneInFrontOfTheCameraWithBackground) {
   std::string why;
   EXPECT_FALSE(ObjectCentroid(cv::Mat::zeros(480, 640, CV_16UC1), k, outline, 0, {}, &why));
   EXPECT_NE(why.find("depth pixels"), std::string::npos);
+}
+
+TEST(LabelCentroid, TiltedFaceCentreFromTheOutlineNotThePixelMean) {
+  // A 0.8 m square face 2 m ahead, tilted 35 degrees (its lower half farther), background at
+  // 4 m: the outline's centre ray meets the depth plane at the true centre, while the mean of
+  // the depth pixels leans towards the near half (more pixels per square metre there).
+  const Intrinsics k{500, 500, 320, 240, 1000, 0};
+  const double tilt = 35.0 * M_PI / 180.0;
+  const Eigen::Vector3d centre(0.1, 0.3, 2.0), u(1, 0, 0), v(0, std::cos(tilt), std::sin(tilt));
+  const Eigen::Vector3d normal = u.cross(v);
+  cv::Mat depth(480, 640, CV_16UC1, cv::Scalar(4000));
+  for (int row = 0; row < depth.rows; ++row) {
+    for (int col = 0; col < depth.cols; ++col) {
+      const Eigen::Vector3d ray((col - k.cx) / k.fx, (row - k.cy) / k.fy, 1.0);
+      const Eigen::Vector3d p = normal.dot(centre) / normal.dot(ray) * ray;
+      if (std::abs((p - centre).dot(u)) <= 0.4 && std::abs((p - centre).dot(v)) <= 0.4) {
+        depth.at<uint16_t>(row, col) = static_cast<uint16_t>(std::lround(p.z() * 1000));
+      }
+    }
+  }
+  std::array<cv::Point2f, 4> outline;
+  const double su[4] = {-1, 1, 1, -1}, sv[4] = {-1, -1, 1, 1};
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d p = centre + 0.4 * su[i] * u + 0.4 * sv[i] * v;
+    outline[i] = cv::Point2f(static_cast<float>(k.fx * p.x() / p.z() + k.cx),
+                             static_cast<float>(k.fy * p.y() / p.z() + k.cy));
+  }
+  const std::optional<Centroid> c = ObjectCentroid(depth, k, outline, 0.16, CentroidOptions{});
+  ASSERT_TRUE(c.has_value());
+  const double face_error = (c->face_camera - centre).norm();
+  const double mean_error = (c->surface_mean_camera - centre).norm();
+  std::printf("tilted face: centre ray error %.4f m, pixel mean error %.4f m\n", face_error,
+              mean_error);
+  EXPECT_TRUE(c->centred_on_outline);
+  EXPECT_LT(face_error, 0.003);
+  EXPECT_GT(mean_error, 3 * face_error);
+  EXPECT_LT(std::abs(c->normal_camera.dot(normal)), 1.0 + 1e-9);
+  EXPECT_GT(std::abs(c->normal_camera.dot(normal)), 0.999);
+  EXPECT_NEAR((c->object_camera - c->face_camera).norm(), 0.08, 1e-9);
+  // With the option off, the face is the pixel mean (the earlier behaviour).
+  CentroidOptions mean_only;
+  mean_only.centre_on_outline = false;
+  const std::optional<Centroid> m = ObjectCentroid(depth, k, outline, 0.16, mean_only);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_FALSE(m->centred_on_outline);
+  EXPECT_NEAR((m->face_camera - c->surface_mean_camera).norm(), 0.0, 1e-12);
 }
 
 TEST(LabelFusion, ClustersDropOutliersAndNeedTwoObservations) {
