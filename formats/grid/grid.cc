@@ -470,6 +470,45 @@ struct ExrCompression {
 constexpr ExrCompression kExrCompressions[] = {
     {"NONE", 1, 1}, {"RLE", 1, 64}, {"ZIPS", 1, 1032}, {"ZIP", 16, 1032}};
 
+// OpenEXR 3.1 reads an attribute of a type it knows by that type's own layout, whatever size the
+// file declares (a float declared as 68 bytes is read as 4, and the next attribute is then read
+// from the middle of this one). So a known fixed-size type must declare exactly its size.
+// Variable-size types whose values hold their own lengths (OpenEXR allocates those unchecked)
+// are refused; unknown types are read as opaque bytes of the declared size, bounded above.
+int64_t ExrFixedSize(const std::string& type) {
+  static const std::pair<const char*, int64_t> kSizes[] = {{"box2i", 16},
+                                                           {"box2f", 16},
+                                                           {"chromaticities", 32},
+                                                           {"compression", 1},
+                                                           {"deepImageState", 1},
+                                                           {"double", 8},
+                                                           {"envmap", 1},
+                                                           {"float", 4},
+                                                           {"int", 4},
+                                                           {"keycode", 28},
+                                                           {"lineOrder", 1},
+                                                           {"m33f", 36},
+                                                           {"m33d", 72},
+                                                           {"m44f", 64},
+                                                           {"m44d", 128},
+                                                           {"rational", 8},
+                                                           {"tiledesc", 9},
+                                                           {"timecode", 8},
+                                                           {"v2i", 8},
+                                                           {"v2f", 8},
+                                                           {"v2d", 16},
+                                                           {"v3i", 12},
+                                                           {"v3f", 12},
+                                                           {"v3d", 24}};
+  for (const auto& [name, size] : kSizes) {
+    if (type == name) return size;
+  }
+  return -1;
+}
+bool ExrRefusedType(const std::string& type) {
+  return type == "preview" || type == "stringvector" || type == "idmanifest";
+}
+
 std::string ExrName(ByteReader& r, uint32_t max_length, const char* what) {
   std::string name;
   while (true) {
@@ -529,6 +568,18 @@ void CheckLayerExrHeader(const std::vector<uint8_t>& bytes, const fs::path& path
     }
     if (!seen.insert(name).second) {
       throw ErrorAtOffset(path, at, "attribute '" + name + "' appears twice");
+    }
+    if (const int64_t fixed = ExrFixedSize(type); fixed >= 0 && size != fixed) {
+      throw ErrorAtOffset(path, size_at,
+                          "attribute '" + name + "' of type " + type + " declares " +
+                              std::to_string(size) + " bytes; the type has " +
+                              std::to_string(fixed));
+    }
+    if (ExrRefusedType(type)) {
+      throw ErrorAtOffset(path, at,
+                          "attribute '" + name + "' has type " + type +
+                              ", which strata layers do not use (refused: OpenEXR would "
+                              "allocate the sizes inside it unchecked)");
     }
     const uint64_t value_at = r.offset();
     ByteReader value(bytes.data() + value_at, static_cast<size_t>(size), path, value_at);

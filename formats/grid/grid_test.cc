@@ -242,6 +242,17 @@ TEST_F(GridExrHeader, AttributeDeclaringMoreBytesThanTheFileIsRefusedWithItsOffs
   EXPECT_NE(ReadError(b).find("declares -5 bytes"), std::string::npos);
 }
 
+TEST_F(GridExrHeader, KnownTypeWithAnotherSizeIsRefused) {
+  // Fuzz finding: OpenEXR reads a float as 4 bytes whatever size is declared, then takes the
+  // middle of the value for the next attribute's header (a 1.9 GB size).
+  std::string b = bytes_;
+  const size_t at = SizeOffset("pixelAspectRatio");
+  PutI32(b, at, 68);
+  EXPECT_EQ(ReadError(b), (dir_ / "bad.exr").string() + ": offset " + std::to_string(at) +
+                              ": attribute 'pixelAspectRatio' of type float declares 68 bytes; "
+                              "the type has 4");
+}
+
 TEST_F(GridExrHeader, HugeDataWindowInASmallFileIsRefusedBeforeAllocating) {
   std::string b = bytes_;
   const size_t at = SizeOffset("dataWindow") + 4;
