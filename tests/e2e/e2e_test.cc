@@ -1,25 +1,44 @@
-// The regression suite (issue 7): the whole pipeline runs once per input, as `make map` runs it
-// (pipelines/run.mk), and its accuracy figures are asserted against the reviewed thresholds in
-// tests/e2e/thresholds.json. Each run's figures are printed and written to
-// e2e_<input>_figures.json in the test's working folder (the build tree).
+// The regression suite (issues 7 and 8) on real `make map` bundles. Each bundle is made once per
+// ctest run by a fixture (tests/e2e/make_map.sh, tests/e2e/CMakeLists.txt) into
+// STRATA_E2E_BUNDLES/<name>: the simulated ward twice (ward-j1 with make -j1, ward-j2 with -j2),
+// the real MIT CSAIL CARMEN log (laser only) and the real TUM fr3_cabinet keyframes (RGB-D only).
+// The tests read those folders only:
+//   - accuracy figures against tests/e2e/thresholds.json (the only place thresholds live);
+//   - every layer in the manifest present with its SHA-256, the viewer page in the bundle;
+//   - the exports opened by their users' tools: nav2 map_server's loader rules, evo's and the TUM
+//     scripts' trajectory readers, Open3D and PCL on cloud.pcd, OctoMap on octomap.bt,
+//     strata-optimize on graph.g2o, Khronos' glTF validator on map.glb (check_exports.py and the
+//     tools themselves);
+//   - the bundle's own viewer in headless Chromium (view_bundle.mjs);
+//   - strata-route to every marker of the ward bundle, checked on the simulator's true grid;
+//   - -j1 and -j2 ward bundles byte-identical but for resources.json and report.html.
+// Each test prints its figures and writes them to e2e_<test>_figures.json in its working folder.
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "formats/cloud/cloud.h"
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/eval/eval.h"
+#include "stages/route/route.h"
+#include "stages/route/route_test_support.h"
 #include "tests/support/testing.h"
 
 namespace fs = std::filesystem;
@@ -27,6 +46,10 @@ using strata::Json;
 using strata::testing::RunCommand;
 
 namespace {
+
+constexpr const char* kChromium = "/usr/bin/chromium";
+constexpr const char* kPython = "/usr/bin/python3";  // Debian's, with python3-open3d
+const char* const kViewerFiles[] = {"index.html", "viewer.css", "viewer.js"};
 
 Json Thresholds() {
   return strata::ReadJsonFile(strata::testing::SourceDir() / "tests/e2e/thresholds.json");
@@ -36,25 +59,42 @@ double Limit(const Json& section, const std::string& key) {
   return section.contains(key) ? section.at(key).at("value").get<double>() : 0.0;
 }
 
-// Runs pipelines/run.mk from the source tree: `goal` with `vars`, `jobs` parallel jobs.
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+fs::path BundleDir(const std::string& name) { return fs::path(STRATA_E2E_BUNDLES) / name; }
+
+// The bundle a fixture made, or a failure that says where its make log is.
+#define BUNDLE_OR_FAIL(var, name)                                                             \
+  const fs::path var = BundleDir(name);                                                       \
+  ASSERT_TRUE(fs::exists(var / "manifest.json"))                                              \
+      << var << " holds no bundle: run through ctest, whose fixture e2e_make_map_* makes it " \
+      << "(make log: " << var.string() << ".log)"
+
+bool ToolsRequired() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string(ci) == "true";
+}
+// Skips (fails on CI) when a user's tool the check needs is missing.
+#define TOOL_OR_SKIP(path, package)                                               \
+  if (!fs::exists(path)) {                                                        \
+    if (ToolsRequired()) FAIL() << (path) << " missing (make deps: " package ")"; \
+    GTEST_SKIP() << (path) << " missing (make deps installs " package ")";        \
+  }
+
+std::string Quote(const fs::path& p) {
+  std::string quoted = "'";
+  quoted += p.string();
+  quoted += "'";
+  return quoted;
 }
 
-void RunPipeline(const fs::path& out, const std::string& vars, const std::string& goal, int jobs) {
-  const std::string bin = strata::testing::ToolPath("x").parent_path().string();
-  const std::string cmd = "cd '" + strata::testing::SourceDir().string() +
-                          "' && make --no-print-directory -j" + std::to_string(jobs) +
-                          " -f pipelines/run.mk BIN='" + bin + "' OUT='" + out.string() + "' " +
-                          vars + " " + goal;
-  const auto r = RunCommand(cmd);
-  ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
+void WriteFigures(const std::string& test, const Json& figures) {
+  std::printf("e2e figures (%s): %s\n", test.c_str(), figures.dump(2).c_str());
+  strata::WriteJsonFile(fs::current_path() / ("e2e_" + test + "_figures.json"), figures);
 }
 
 // strata-eval ate EST GT, read back from its metrics.json.
 Json EvalAte(const fs::path& est, const fs::path& gt, const fs::path& dir) {
-  const std::string cmd = "'" + strata::testing::ToolPath("eval").string() + "' ate '" +
-                          est.string() + "' '" + gt.string() + "' --out '" + dir.string() + "'";
+  const std::string cmd = Quote(strata::testing::ToolPath("eval")) + " ate " + Quote(est) + " " +
+                          Quote(gt) + " --out " + Quote(dir);
   const auto r = RunCommand(cmd);
   EXPECT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
   return strata::ReadJsonFile(dir / "metrics.json");
@@ -69,32 +109,305 @@ std::map<std::string, std::string> HashFiles(const fs::path& dir) {
   return hashes;
 }
 
-// Every layer and file the bundle's manifest lists exists with the SHA-256 it states.
-void CheckBundleManifest(const fs::path& out, const std::set<std::string>& required_layers) {
+// The manifest: format and version; every layer and file it lists exists with the SHA-256 it
+// states; every file of the folder (but the manifest and the two run-dependent files) is listed;
+// the viewer page is there. Returns the layer names.
+std::set<std::string> CheckBundleManifest(const fs::path& out) {
   const Json m = strata::ReadJsonFile(out / "manifest.json");
-  ASSERT_EQ(m.at("format"), "strata.bundle");
-  ASSERT_EQ(m.at("version"), 1);
+  EXPECT_EQ(m.at("format"), "strata.bundle");
+  EXPECT_EQ(m.at("version"), 1);
   std::set<std::string> layers;
   for (const Json& l : m.at("layers")) {
     const fs::path file = out / l.at("file").get<std::string>();
     layers.insert(l.at("layer").get<std::string>());
-    ASSERT_TRUE(fs::is_regular_file(file)) << file;
-    EXPECT_EQ(strata::Sha256OfFile(file), l.at("sha256").get<std::string>()) << file;
+    EXPECT_TRUE(fs::is_regular_file(file)) << file;
+    if (fs::is_regular_file(file))
+      EXPECT_EQ(strata::Sha256OfFile(file), l.at("sha256").get<std::string>()) << file;
+    for (const char* key : {"format", "frame", "units", "description"})
+      EXPECT_TRUE(l.contains(key)) << file << " layer entry lacks " << key;
   }
   std::set<std::string> listed;
   for (const Json& f : m.at("files")) {
     const fs::path file = out / f.at("path").get<std::string>();
     listed.insert(f.at("path").get<std::string>());
-    ASSERT_TRUE(fs::is_regular_file(file)) << file;
-    EXPECT_EQ(strata::Sha256OfFile(file), f.at("sha256").get<std::string>()) << file;
+    EXPECT_TRUE(fs::is_regular_file(file)) << file;
+    if (fs::is_regular_file(file))
+      EXPECT_EQ(strata::Sha256OfFile(file), f.at("sha256").get<std::string>()) << file;
   }
-  for (const std::string& l : required_layers) EXPECT_TRUE(layers.count(l)) << "no layer " << l;
-  // Every file of the bundle but its manifest and the run-dependent files is listed.
   for (const auto& [name, hash] : HashFiles(out)) {
     if (name == "manifest.json" || name == "resources.json" || name == "report.html") continue;
     EXPECT_TRUE(listed.count(name)) << name << " is in the bundle but not in its manifest";
   }
+  for (const char* f : {"resources.json", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  // The viewer page ships with every bundle, byte for byte the page the viewer tests build.
+  EXPECT_TRUE(m.contains("viewer") && m["viewer"].is_object()) << "manifest has no viewer";
+  for (const char* f : kViewerFiles) {
+    EXPECT_TRUE(listed.count(f)) << f << " not in the manifest";
+    const fs::path built = fs::path(STRATA_VIEWER_OUT) / f;
+    if (fs::exists(built) && fs::exists(out / f))
+      EXPECT_EQ(strata::Sha256OfFile(out / f), strata::Sha256OfFile(built)) << f;
+  }
+  // Every stage of the pipeline is in the provenance, each with its producer.
+  EXPECT_FALSE(m.at("stages").empty());
+  for (const Json& s : m.at("stages")) EXPECT_TRUE(s.contains("producer")) << s.dump();
+  return layers;
 }
+
+// ---- the exports, opened as their users' tools open them -------------------------------------
+
+// The int8 cells check_exports.py decoded with nav2 map_server's rules (row 0 = lowest y).
+std::vector<int8_t> Nav2Cells(const fs::path& file) {
+  const std::string bytes = strata::ReadFileText(file);
+  return std::vector<int8_t>(bytes.begin(), bytes.end());
+}
+
+size_t CountLines(const fs::path& file, const std::string& prefix) {
+  std::ifstream in(file);
+  size_t n = 0;
+  for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0;
+  return n;
+}
+
+// The PLY header pcl_pcd2ply wrote: vertex count and property names.
+std::pair<size_t, std::vector<std::string>> PlyHeader(const fs::path& ply) {
+  std::ifstream in(ply, std::ios::binary);
+  size_t vertices = 0;
+  bool in_vertex = false;
+  std::vector<std::string> properties;
+  for (std::string line; std::getline(in, line) && line != "end_header";) {
+    std::istringstream s(line);
+    std::string word;
+    s >> word;
+    if (word == "element") {
+      std::string what;
+      size_t count = 0;
+      s >> what >> count;
+      in_vertex = what == "vertex";
+      if (in_vertex) vertices = count;
+    } else if (word == "property" && in_vertex) {
+      std::string type, name;
+      s >> type >> name;
+      properties.push_back(name);
+    }
+  }
+  return {vertices, properties};
+}
+
+// Runs every check whose file the bundle holds; `fig` receives the figures. `layers` are the
+// manifest's layer names.
+void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, Json& fig) {
+  const fs::path dir = strata::testing::ScratchDir();
+  // nav2 map_server, evo, the TUM scripts and Open3D (check_exports.py, Debian's python3).
+  if (fs::exists(kPython)) {
+    const std::string cmd = std::string(kPython) + " " +
+                            Quote(strata::testing::SourceDir() / "tests/e2e/check_exports.py") +
+                            " " + Quote(bundle) + " " + Quote(dir) + " > " +
+                            Quote(dir / "exports.json");
+    const auto r = RunCommand(cmd);
+    ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
+    const Json ex = strata::ReadJsonFile(dir / "exports.json");
+    ASSERT_EQ(ex.at("format"), "strata.e2e_exports");
+
+    if (layers.count("grid")) {
+      // The occupancy grid: nav2's decode of every pixel is our reader's cell, the pixels are
+      // only map_saver's three values, and nothing decodes to a value between.
+      const Json& g = ex.at("grid");
+      const auto ours = strata::grid::ReadMap(bundle / "grid.yaml");
+      EXPECT_EQ(g.at("mode"), "trinary");
+      EXPECT_EQ(g.at("width"), ours.width);
+      EXPECT_EQ(g.at("height"), ours.height);
+      EXPECT_DOUBLE_EQ(g.at("resolution").get<double>(), ours.resolution_m);
+      EXPECT_DOUBLE_EQ(g.at("origin")[0].get<double>(), ours.origin_m.x());
+      EXPECT_DOUBLE_EQ(g.at("origin")[1].get<double>(), ours.origin_m.y());
+      EXPECT_DOUBLE_EQ(g.at("origin")[2].get<double>(), 0.0);
+      for (const auto& [v, n] : g.at("pixel_values").items())
+        EXPECT_TRUE(v == "0" || v == "205" || v == "254") << "grid pixel value " << v;
+      for (const auto& [v, n] : g.at("cell_values").items())
+        EXPECT_TRUE(v == "0" || v == "100" || v == "-1") << "grid decodes to " << v;
+      const auto nav2 = Nav2Cells(dir / "grid.nav2");
+      ASSERT_EQ(nav2.size(), ours.cells.size());
+      size_t differ = 0, occupied = 0, free = 0, unknown = 0;
+      for (size_t i = 0; i < nav2.size(); ++i) {
+        const int8_t c = ours.cells[i];
+        const int8_t intended = c < 0 ? -1 : (c >= 65 ? 100 : (c <= 25 ? 0 : -1));
+        differ += nav2[i] != intended;
+        occupied += nav2[i] == 100;
+        free += nav2[i] == 0;
+        unknown += nav2[i] == -1;
+      }
+      EXPECT_EQ(differ, 0u) << "cells nav2 decodes differently from the grid";
+      EXPECT_GT(occupied, 0u);
+      EXPECT_GT(free, 0u);
+      fig["nav2_grid"] = {
+          {"free", free}, {"occupied", occupied}, {"unknown", unknown}, {"differ", differ}};
+      // The probability layer says the same where it is certain.
+      if (fs::exists(bundle / "grid.exr")) {
+        const auto p = strata::grid::ReadLayerExr(bundle / "grid.exr");
+        ASSERT_EQ(p.values.size(), nav2.size());
+        size_t contradict = 0;
+        for (size_t i = 0; i < nav2.size(); ++i) {
+          if (p.values[i] >= 0.65f && nav2[i] == 0) ++contradict;
+          if (p.values[i] >= 0.0f && p.values[i] <= 0.25f && nav2[i] == 100) ++contradict;
+        }
+        EXPECT_EQ(contradict, 0u) << "grid.exr and grid.pgm disagree";
+      }
+    }
+    if (layers.count("costmap")) {
+      // The costmap in raw mode: map_server keeps a pixel 0..100 as it is and loads every other
+      // value as unknown (-1). Our reader's cost for each cell, and the same geometry as the grid.
+      const Json& c = ex.at("costmap");
+      const auto ours = strata::grid::ReadCostmap(bundle / "costmap.yaml");
+      EXPECT_EQ(c.at("mode"), "raw");
+      EXPECT_EQ(c.at("width"), ours.geometry.width);
+      EXPECT_EQ(c.at("height"), ours.geometry.height);
+      EXPECT_DOUBLE_EQ(c.at("origin")[2].get<double>(), 0.0);
+      const auto nav2 = Nav2Cells(dir / "costmap.nav2");
+      ASSERT_EQ(nav2.size(), ours.costs.size());
+      size_t differ = 0, above_100 = 0, lethal = 0, lethal_unknown = 0;
+      for (size_t i = 0; i < nav2.size(); ++i) {
+        const int cost = ours.costs[i];
+        if (cost <= 100) differ += nav2[i] != cost;
+        if (cost > 100) {
+          ++above_100;
+          differ += nav2[i] != -1;
+        }
+        if (cost == strata::grid::kCostLethal) {
+          ++lethal;
+          lethal_unknown += nav2[i] == -1;
+        }
+      }
+      EXPECT_EQ(differ, 0u) << "cells nav2's raw mode decodes differently from the cost";
+      EXPECT_GT(lethal, 0u);
+      // Known gap (reported to the lead): nav2's raw mode loads costs 101..254 as unknown, so a
+      // nav2 user sees the lethal cells as unknown. Recorded here, not hidden.
+      fig["nav2_costmap"] = {{"cells", nav2.size()},
+                             {"cost_above_100_loaded_unknown", above_100},
+                             {"lethal", lethal},
+                             {"lethal_loaded_unknown", lethal_unknown}};
+    }
+    if (layers.count("trajectory")) {
+      const auto ours = strata::trajectory::ReadTum(bundle / "trajectory.tum");
+      const Json& evo = ex.at("trajectory_evo");
+      EXPECT_EQ(evo.at("poses"), ours.size());
+      EXPECT_TRUE(evo.at("strictly_increasing").get<bool>());
+      EXPECT_TRUE(evo.at("finite").get<bool>());
+      EXPECT_LT(evo.at("max_quaternion_norm_error").get<double>(), 1e-6);
+      ASSERT_FALSE(ours.empty());
+      EXPECT_DOUBLE_EQ(evo.at("first")[0].get<double>(), ours.front().stamp);
+      EXPECT_NEAR(evo.at("last")[1].get<double>(), ours.back().pose.translation().x(), 1e-8);
+      // associate.py keys poses by stamp: every stamp distinct, 7 values each.
+      EXPECT_EQ(ex.at("trajectory_associate").at("stamps"), ours.size());
+      EXPECT_EQ(ex.at("trajectory_associate").at("fields_per_row"), Json::array({7}));
+      fig["trajectory_poses"] = ours.size();
+    }
+    if (layers.count("cloud")) {
+      const auto ours = strata::cloud::ReadPcd(bundle / "cloud.pcd");
+      const Json& o3d = ex.at("cloud_open3d");
+      EXPECT_EQ(o3d.at("points"), ours.points.size()) << "Open3D read another point count";
+      EXPECT_TRUE(o3d.at("has_colors").get<bool>());
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo,
+                      mean = Eigen::Vector3d::Zero();
+      for (const auto& p : ours.points) {
+        const Eigen::Vector3d q(p.x, p.y, p.z);
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+        mean += q;
+      }
+      mean /= std::max<size_t>(1, ours.points.size());
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(o3d.at("min")[k].get<double>(), lo[k], 1e-5);
+        EXPECT_NEAR(o3d.at("max")[k].get<double>(), hi[k], 1e-5);
+        EXPECT_NEAR(o3d.at("mean")[k].get<double>(), mean[k], 1e-4);
+      }
+      fig["cloud_points_open3d"] = o3d.at("points");
+    }
+  } else {
+    ADD_FAILURE() << kPython << " missing";
+  }
+
+  if (layers.count("cloud") && fs::exists("/usr/bin/pcl_pcd2ply")) {
+    const auto ours = strata::cloud::ReadPcd(bundle / "cloud.pcd");
+    const auto r = RunCommand("/usr/bin/pcl_pcd2ply -format 0 " + Quote(bundle / "cloud.pcd") +
+                              " " + Quote(dir / "cloud.ply"));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const auto [vertices, properties] = PlyHeader(dir / "cloud.ply");
+    EXPECT_EQ(vertices, ours.points.size()) << r.output;
+    for (const char* p : {"x", "y", "z", "red", "green", "blue", "label"})
+      EXPECT_NE(std::find(properties.begin(), properties.end(), p), properties.end()) << p;
+  }
+  if (layers.count("octomap") && fs::exists("/usr/bin/convert_octree")) {
+    // OctoMap's own reader: convert_octree loads the .bt as an OcTree; bt2vrml draws its
+    // occupied leaves, as many as our reader finds.
+    const auto r = RunCommand("/usr/bin/convert_octree " + Quote(bundle / "octomap.bt") + " " +
+                              Quote(dir / "octomap.ot"));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("Reading binary octree type OcTree"), std::string::npos) << r.output;
+    fs::copy_file(bundle / "octomap.bt", dir / "octomap.bt");
+    const auto v = RunCommand("/usr/bin/bt2vrml " + Quote(dir / "octomap.bt"));
+    EXPECT_EQ(v.exit_code, 0) << v.output;
+    double resolution = 0;
+    const size_t occupied =
+        strata::cloud::ReadBtOccupied(bundle / "octomap.bt", &resolution).size();
+    EXPECT_GT(occupied, 0u);
+    const size_t boxes = CountLines(dir / "octomap.bt.wrl", "Transform");
+    fig["octomap_occupied_leaves"] = occupied;
+    fig["octomap_vrml_boxes"] = boxes;
+    EXPECT_GT(boxes, 0u) << v.output;
+  }
+  if (layers.count("graph")) {
+    // graph.g2o reloads into strata-optimize: started from the file's poses (--init none), it
+    // has the vertices and edges and the chi2 the optimize stage recorded, and a second solve
+    // finds it at the optimum already (the g2o text lost nothing that matters).
+    const fs::path g2o = bundle / "graph.g2o";
+    const Json bm = strata::ReadJsonFile(bundle / "manifest.json");
+    double stage_chi2 = -1;
+    for (const Json& st : bm.at("stages")) {
+      const fs::path sm = bundle / st.at("folder").get<std::string>() / "manifest.json";
+      if (!fs::exists(sm)) continue;
+      const Json m = strata::ReadJsonFile(sm);
+      bool lists = false;
+      for (const Json& f : m.value("files", Json::array()))
+        lists |= f.value("path", "") == "graph.g2o";
+      if (lists) stage_chi2 = m.contains("chi2") ? m["chi2"].get<double>() : -1;
+    }
+    const auto r = RunCommand(Quote(strata::testing::ToolPath("optimize")) + " " + Quote(g2o) +
+                              " --init none --out " + Quote(dir / "reopt"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const size_t vertices = CountLines(g2o, "VERTEX_"), edges = CountLines(g2o, "EDGE_");
+    EXPECT_GT(vertices, 0u);
+    EXPECT_NE(
+        r.output.find(std::to_string(vertices) + " nodes, " + std::to_string(edges) + " edges"),
+        std::string::npos)
+        << r.output;
+    double before = -1, after = -1;
+    const size_t at = r.output.find("; chi2 ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    ASSERT_EQ(std::sscanf(r.output.c_str() + at, "; chi2 %lf -> %lf", &before, &after), 2)
+        << r.output;
+    fig["g2o_reload"] = {{"vertices", vertices},
+                         {"edges", edges},
+                         {"stage_chi2", stage_chi2},
+                         {"reloaded_chi2", before},
+                         {"resolved_chi2", after}};
+    if (stage_chi2 > 0) EXPECT_NEAR(before, stage_chi2, 1e-5 * stage_chi2) << r.output;
+    EXPECT_LE(after, before * (1 + 1e-9)) << r.output;
+    EXPECT_GE(after, before * (1 - 1e-3)) << "a second solve still lowers the cost: " << r.output;
+  }
+  // Khronos' validator on the bundle's own map.glb.
+  const fs::path validate = strata::testing::SourceDir() / "tests/gltf/validate.mjs";
+  if (layers.count("scene") &&
+      fs::exists(strata::testing::SourceDir() / "viewer/node_modules/gltf-validator")) {
+    const auto r = RunCommand("node " + Quote(validate) + " " + Quote(bundle / "map.glb"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const Json v = Json::parse(r.output.substr(r.output.find('{')));
+    EXPECT_EQ(v.at("errors"), 0) << v.dump(1);
+    EXPECT_EQ(v.at("warnings"), 0) << v.dump(1);
+    fig["gltf_validator"] = {{"errors", v["errors"]}, {"warnings", v["warnings"]}};
+  }
+}
+
+// ---- the ward (simulated, full pipeline) -----------------------------------------------------
 
 // 2D rigid part of `t` (the planar trajectory's alignment): p ↦ R p + c.
 struct Rigid2 {
@@ -106,11 +419,19 @@ struct Rigid2 {
     const Eigen::Vector2d d(q.x() - x, q.y() - y);
     return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
   }
+  double yaw() const { return std::atan2(s, c); }
 };
 Rigid2 Planar(const Eigen::Isometry3d& t) {
   const Eigen::Matrix3d r = t.rotation();
   const double yaw = std::atan2(r(1, 0), r(0, 0));
   return {std::cos(yaw), std::sin(yaw), t.translation().x(), t.translation().y()};
+}
+
+// The alignment ATE uses (same library call): truth frame from the bundle's map frame.
+strata::eval::AteResult AlignToTruth(const fs::path& bundle) {
+  return strata::eval::ComputeAte(
+      strata::trajectory::ReadTum(bundle / "trajectory.tum"),
+      strata::trajectory::ReadTum(bundle / "work/log/truth/trajectory.tum"), {});
 }
 
 struct GridAgreement {
@@ -143,44 +464,23 @@ GridAgreement Agreement(const strata::grid::OccupancyGrid& truth,
   return a;
 }
 
-void WriteFigures(const std::string& input, const Json& figures) {
-  std::printf("e2e figures (%s): %s\n", input.c_str(), figures.dump(2).c_str());
-  strata::WriteJsonFile(fs::current_path() / ("e2e_" + input + "_figures.json"), figures);
-}
-
-// The bundled simulated log (examples/ward.json, seed 1, the default duration): the full
-// pipeline with -j1, its figures against the log's truth, then a second run with -j2 that must
-// give byte-identical bundle files (all but resources.json and report.html).
-TEST(E2E, SimulatedWardFullPipelineAccurateAndDeterministic) {
+// The simulated ward (examples/ward.json, seed 1, the default duration) through `make map`
+// (the full pipeline): ATE, occupancy agreement, loops and markers against the log's truth.
+TEST(E2E, WardBundleAccurate) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
   const Json th = Thresholds().at("sim");
-  const fs::path root = strata::testing::ScratchDir();
-  const std::string vars =
-      "DATA= WORLD='" + (strata::testing::SourceDir() / "examples/ward.json").string() + "' SEED=1";
-  // STRATA_E2E_RUNS=DIR re-scores the runs already in DIR/j1 and DIR/j2 instead of making them
-  // (to check new thresholds or metrics without waiting for the pipeline).
-  const char* runs = std::getenv("STRATA_E2E_RUNS");
-  const bool reuse = runs != nullptr && *runs != '\0';
-  const fs::path a = (reuse ? fs::path(runs) : root) / "j1";
-  const fs::path b = (reuse ? fs::path(runs) : root) / "j2";
-  const auto start = std::chrono::steady_clock::now();
-  if (!reuse) {
-    RunPipeline(a, vars, "log", 1);
-    RunPipeline(a, vars + " PIPELINE=full", "bundle", 1);
-    if (HasFatalFailure()) return;
-  }
-
   const fs::path truth = a / "work/log/truth";
+  const std::set<std::string> layers = CheckBundleManifest(a);
+  for (const char* l : {"grid", "grid_probability", "costmap", "markers", "trajectory", "graph",
+                        "loop_audit", "scene", "preview"})
+    EXPECT_TRUE(layers.count(l)) << "no layer " << l;
   Json fig;
-  fig["run_j1_wall_s"] = Seconds(start);
-  const Json ate = EvalAte(a / "trajectory.tum", truth / "trajectory.tum", root / "ate");
+  const Json ate = EvalAte(a / "trajectory.tum", truth / "trajectory.tum",
+                           strata::testing::ScratchDir() / "ate");
   fig["ate_rmse_m"] = ate.at("translation_m").at("rmse");
   fig["ate_max_m"] = ate.at("translation_m").at("max");
   fig["ate_matched"] = ate.at("matched");
-
-  // The alignment that ATE used (same library call), to bring the grid and markers over.
-  const auto est_traj = strata::trajectory::ReadTum(a / "trajectory.tum");
-  const auto align =
-      strata::eval::ComputeAte(est_traj, strata::trajectory::ReadTum(truth / "trajectory.tum"), {});
+  const auto align = AlignToTruth(a);
   EXPECT_NEAR(align.translation_m.rmse, fig["ate_rmse_m"].get<double>(), 1e-9);
   const Rigid2 t2 = Planar(align.reference_from_estimate);
 
@@ -225,26 +525,7 @@ TEST(E2E, SimulatedWardFullPipelineAccurateAndDeterministic) {
   fig["markers_spurious"] = spurious;
   fig["marker_error_m"] = per;
   fig["marker_error_m_worst"] = worst;
-
-  CheckBundleManifest(a, {"grid", "grid_probability", "costmap", "markers", "trajectory", "graph",
-                          "loop_audit", "scene", "preview"});
-
-  const auto start_b = std::chrono::steady_clock::now();
-  if (!reuse) {
-    RunPipeline(b, vars, "log", 2);
-    RunPipeline(b, vars + " PIPELINE=full", "bundle", 2);
-    if (HasFatalFailure()) return;
-  }
-  fig["run_j2_wall_s"] = Seconds(start_b);
-  auto ha = HashFiles(a), hb = HashFiles(b);
-  for (const char* skip : {"resources.json", "report.html"}) {
-    ha.erase(skip);
-    hb.erase(skip);
-  }
-  EXPECT_EQ(ha, hb) << "-j1 and -j2 bundles differ";
-  fig["determinism_files_compared"] = ha.size();
-  fig["determinism_identical"] = ha == hb;
-  WriteFigures("sim", fig);
+  WriteFigures("ward", fig);
 
   EXPECT_LE(fig["ate_rmse_m"].get<double>(), Limit(th, "ate_rmse_m_max"));
   EXPECT_GE(g.agreement(), Limit(th, "grid_agreement_min"));
@@ -254,18 +535,200 @@ TEST(E2E, SimulatedWardFullPipelineAccurateAndDeterministic) {
   EXPECT_LE(spurious, Limit(th, "markers_spurious_max"));
 }
 
-// The real MIT CSAIL CARMEN log, laser pipeline: completes with a bundle, a grid and accepted
-// loop closures.
-TEST(E2E, MitCsailLaserPipeline) {
+TEST(E2E, WardBundleExportsOpenInTheirTools) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
+  Json fig;
+  CheckExports(a, CheckBundleManifest(a), fig);
+  WriteFigures("ward_exports", fig);
+}
+
+// Two runs of `make map` on the same log, -j1 and -j2: every file of the bundle but
+// resources.json and report.html is byte-identical, the viewer page and every stage's manifest
+// (which holds the SHA-256 of each file the stage wrote) included.
+TEST(E2E, WardBundlesDeterministicAcrossRunsAndJobs) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(b, "ward-j2");
+  auto ha = HashFiles(a), hb = HashFiles(b);
+  for (const char* skip : {"resources.json", "report.html"}) {
+    EXPECT_TRUE(ha.count(skip)) << skip;
+    ha.erase(skip);
+    hb.erase(skip);
+  }
+  EXPECT_EQ(ha, hb) << "-j1 and -j2 bundles differ";
+  const Json m = strata::ReadJsonFile(a / "manifest.json");
+  for (const Json& f : m.at("files")) EXPECT_TRUE(ha.count(f.at("path").get<std::string>()));
+  for (const char* f : kViewerFiles) EXPECT_TRUE(ha.count(f)) << f;
+  size_t stages = 0;
+  for (const auto& e : fs::directory_iterator(a / "work")) {
+    if (!fs::exists(e.path() / "manifest.json")) continue;
+    const fs::path other = b / "work" / e.path().filename() / "manifest.json";
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(strata::Sha256OfFile(e.path() / "manifest.json"), strata::Sha256OfFile(other))
+        << e.path().filename() << "'s manifest differs between -j1 and -j2";
+    ++stages;
+  }
+  EXPECT_GE(stages, 5u);
+  WriteFigures("ward_determinism", {{"bundle_files_compared", ha.size()},
+                                    {"stage_manifests_compared", stages},
+                                    {"identical", ha == hb}});
+}
+
+// The bundle's own viewer (index.html beside map.glb) in headless Chromium: it opens the map,
+// fetches nothing but the bundle's files, offers a checkbox per layer of the scene, each of which
+// changes the picture, and clicking them back restores it exactly.
+TEST(E2E, WardBundleViewerOpensItsOwnMap) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
+  TOOL_OR_SKIP(fs::path(kChromium), "chromium");
+  TOOL_OR_SKIP(strata::testing::SourceDir() / "viewer/node_modules/playwright-core", "npm ci");
+  const fs::path shots = strata::testing::ScratchDir();
+  const std::string cmd =
+      "node " + Quote(strata::testing::SourceDir() / "tests/e2e/view_bundle.mjs") + " --root " +
+      Quote(a) + " --out " + Quote(shots) + " --chromium " + kChromium;
+  const auto r = RunCommand(cmd);
+  const Json report = strata::ReadJsonFile(shots / "report.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output << report.dump(1);
+  EXPECT_TRUE(report["blocked"].empty()) << report["blocked"].dump();
+  EXPECT_TRUE(report["page_errors"].empty()) << report["page_errors"].dump();
+  for (const auto& line : report["console"])
+    EXPECT_NE(line.get<std::string>().rfind("error", 0), 0u) << line;
+  std::set<std::string> served;
+  for (const auto& p : report["served"]) served.insert(p.get<std::string>());
+  for (const std::string& p : served) {
+    EXPECT_TRUE(p == "/" || p == "/index.html" || p == "/viewer.js" || p == "/viewer.css" ||
+                p == "/map.glb" || p == "/favicon.ico")
+        << p;
+  }
+  EXPECT_TRUE(served.count("/map.glb")) << "the page did not open the bundle's map.glb";
+  EXPECT_TRUE(served.count("/viewer.js"));
+
+  // The scene's layers (map.glb's JSON chunk: the root nodes' names) each have a checkbox.
+  const std::string glb = strata::ReadFileText(a / "map.glb");
+  ASSERT_GE(glb.size(), 20u);
+  uint32_t json_length = 0;
+  for (int i = 0; i < 4; ++i) json_length |= uint32_t(uint8_t(glb[12 + i])) << (8 * i);
+  const Json gltf = Json::parse(glb.substr(20, json_length));
+  std::set<std::string> nodes;
+  for (const Json& n : gltf["nodes"]) nodes.insert(n.value("name", ""));
+  std::set<std::string> offered;
+  for (const auto& l : report["layers"]) offered.insert(l.get<std::string>());
+  for (const char* l : {"grid", "trajectory", "loop_closures"}) {
+    EXPECT_TRUE(nodes.count(l)) << "map.glb has no " << l << " node";
+    EXPECT_TRUE(offered.count(l)) << "the viewer offers no " << l << " layer";
+  }
+  const auto markers = strata::markers::ReadMarkers(a / "markers.json");
+  EXPECT_EQ(report["markers"].size(), markers.markers.size());
+  if (!markers.markers.empty()) EXPECT_TRUE(offered.count("markers"));
+
+  const cv::Mat all = cv::imread((shots / "all.png").string(), cv::IMREAD_COLOR);
+  const cv::Mat again = cv::imread((shots / "all_again.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(all.empty());
+  ASSERT_FALSE(again.empty());
+  // Right of the panel (8 + 236 px, viewer/src/viewer.css).
+  const cv::Rect view(250, 0, all.cols - 250, all.rows);
+  auto differing = [&](const cv::Mat& x, const cv::Mat& y) {
+    cv::Mat d;
+    cv::absdiff(x(view), y(view), d);
+    cv::Mat gray;
+    cv::cvtColor(d, gray, cv::COLOR_BGR2GRAY);
+    return cv::countNonZero(gray);
+  };
+  EXPECT_EQ(differing(all, again), 0) << "the picture changed after the layers were restored";
+  Json fig;
+  fig["layers"] = report["layers"];
+  fig["status"] = report["status"];
+  for (const auto& name : report["shots"]) {
+    const std::string n = name.get<std::string>();
+    if (n.rfind("without_", 0) != 0) continue;
+    const cv::Mat shot = cv::imread((shots / (n + ".png")).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(shot.empty()) << n;
+    const int changed = differing(all, shot);
+    fig["pixels_changed"][n] = changed;
+    // A layer that is drawn changes the picture when it is hidden (the labels are HTML, drawn
+    // on the page but not in the WebGL canvas alone: they too show in the screenshot).
+    EXPECT_GT(changed, 50) << n << " changed nothing: the layer is not drawn";
+  }
+  WriteFigures("ward_viewer", fig);
+}
+
+// Issue 8's acceptance on the bundle `make map` made: strata-route to every marker, each path
+// collision-free for the footprint on the simulator's true obstacle grid (the path brought into
+// the truth frame by the ATE alignment) and within 5 % of the shortest footprint-safe path on
+// that true grid between the same start and goal; the store room (no door) unreachable.
+TEST(E2E, WardBundleRouteToEveryMarker) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
+  const fs::path truth = a / "work/log/truth";
+  const auto obstacles = strata::grid::ReadMap(truth / "obstacles.yaml");
+  const Rigid2 t2 = Planar(AlignToTruth(a).reference_from_estimate);
+  const auto markers = strata::markers::ReadMarkers(a / "markers.json");
+  ASSERT_FALSE(markers.markers.empty()) << "the ward bundle has no marker to route to";
+
+  // The true grid as a map to plan the reference on: shortest (cost weight 0) footprint-safe.
+  strata::route::Map truth_map;
+  truth_map.frame = {obstacles.resolution_m, obstacles.origin_m, obstacles.width, obstacles.height};
+  truth_map.occupancy = obstacles.cells;
+  strata::route::Options shortest;
+  shortest.planner.cost_weight = 0.0;
+  const auto truth_costmap = strata::route::MakeCostmap(truth_map, shortest);
+
+  const fs::path dir = strata::testing::ScratchDir();
+  Json fig = Json::object();
+  for (const auto& m : markers.markers) {
+    const fs::path out = dir / ("to_" + std::to_string(&m - markers.markers.data()));
+    const auto r = RunCommand(Quote(strata::testing::ToolPath("route")) + " " + Quote(a) +
+                              " --to " + Quote(m.name) + " --out " + Quote(out));
+    ASSERT_EQ(r.exit_code, 0) << m.name << ": " << r.output;
+    const Json path = strata::ReadJsonFile(out / "path.json");
+    EXPECT_EQ(path.at("format"), "strata.path");
+    EXPECT_EQ(path.at("destination").at("marker").at("name"), m.name);
+    std::vector<strata::Pose2> in_truth;
+    for (const Json& p : path.at("poses")) {
+      const Eigen::Vector2d q = t2.Apply({p[0].get<double>(), p[1].get<double>()});
+      in_truth.push_back({q.x(), q.y(), p[2].get<double>() + t2.yaw()});
+    }
+    ASSERT_GE(in_truth.size(), 2u);
+    const double clearance = strata::route::test::Clearance(obstacles, in_truth);
+    // The reference between the same two points on the true grid.
+    strata::route::Options o = shortest;
+    const auto& s = in_truth.front();
+    const auto& g = in_truth.back();
+    o.from = std::to_string(s.x) + "," + std::to_string(s.y) + "," + std::to_string(s.yaw);
+    o.to = std::to_string(g.x) + "," + std::to_string(g.y);
+    const auto ref = strata::route::PlanRoute(truth_map, truth_costmap, o);
+    const double length = path.at("length_m").get<double>();
+    std::printf(
+        "ward bundle route to %-12s %.3f m, shortest safe on the true grid %.3f m (%+.2f %%), "
+        "clearance on the true grid %.3f m\n",
+        m.name.c_str(), length, ref.length_m, 100.0 * (length / ref.length_m - 1.0), clearance);
+    fig[m.name] = {{"length_m", length},
+                   {"shortest_safe_true_grid_m", ref.length_m},
+                   {"clearance_true_grid_m", clearance}};
+    EXPECT_GT(clearance, shortest.costmap.footprint_radius_m) << m.name;
+    EXPECT_LE(length, 1.05 * ref.length_m) << m.name;
+  }
+  // The store room in the middle of the corridor loop (truth frame 9.0, 6.5) has no door.
+  const Eigen::Vector2d room = t2.Inverse({9.0, 6.5});
+  const auto closed = RunCommand(Quote(strata::testing::ToolPath("route")) + " " + Quote(a) +
+                                 " --to " + std::to_string(room.x()) + "," +
+                                 std::to_string(room.y()) + " --out " + Quote(dir / "room"));
+  EXPECT_EQ(closed.exit_code, 1) << closed.output;
+  EXPECT_NE(closed.output.find("is unreachable"), std::string::npos) << closed.output;
+  EXPECT_FALSE(fs::exists(dir / "room/manifest.json"));
+  WriteFigures("ward_route", fig);
+}
+
+// ---- real logs -------------------------------------------------------------------------------
+
+// The real MIT CSAIL CARMEN log through `make map DATA=` (laser only, chosen from the log).
+TEST(E2E, MitCsailBundleComplete) {
   STRATA_DATA_OR_SKIP(clf, "carmen/mit-csail/mit-csail.clf");
+  BUNDLE_OR_FAIL(out, "mit-csail");
   const Json th = Thresholds().at("mit_csail");
-  const fs::path out = strata::testing::ScratchDir() / "out";
-  const std::string vars = "DATA='" + clf.string() + "'";
-  const auto start = std::chrono::steady_clock::now();
-  RunPipeline(out, vars, "log", 1);
-  RunPipeline(out, vars + " PIPELINE=laser", "bundle", 1);
-  if (HasFatalFailure()) return;
-  CheckBundleManifest(out, {"grid", "trajectory", "graph", "loop_audit", "scene"});
+  const std::set<std::string> layers = CheckBundleManifest(out);
+  for (const char* l : {"grid", "grid_probability", "costmap", "trajectory", "graph", "loop_audit",
+                        "scene", "preview"})
+    EXPECT_TRUE(layers.count(l)) << "no layer " << l;
+  EXPECT_NE(strata::ReadFileText(fs::path(out.string() + ".log")).find("with the laser pipeline"),
+            std::string::npos);
   const auto grid = strata::grid::ReadMap(out / "grid.yaml");
   size_t known = 0, occupied = 0;
   for (int8_t c : grid.cells) {
@@ -274,15 +737,40 @@ TEST(E2E, MitCsailLaserPipeline) {
   }
   const Json loops = strata::ReadJsonFile(out / "work/loopclose/manifest.json").at("loops");
   Json fig;
-  fig["run_wall_s"] = Seconds(start);
   fig["loops_accepted"] = loops.at("accepted");
   fig["loops_candidates"] = loops.at("candidates");
   fig["grid_known_m2"] = known * grid.resolution_m * grid.resolution_m;
   fig["grid_occupied_cells"] = occupied;
-  fig["trajectory_poses"] = strata::trajectory::ReadTum(out / "trajectory.tum").size();
+  CheckExports(out, layers, fig);
   WriteFigures("mit_csail", fig);
   EXPECT_GE(loops.at("accepted").get<double>(), Limit(th, "loops_accepted_min"));
   EXPECT_GE(fig["grid_known_m2"].get<double>(), Limit(th, "grid_known_m2_min"));
+}
+
+// The real TUM fr3_cabinet keyframes through `make map DATA=` (RGB-D only): a complete bundle
+// whose trajectory is scored against the motion-capture ground truth (issue 5: ATE <= 3 cm).
+TEST(E2E, CabinetBundleComplete) {
+  STRATA_DATA_OR_SKIP(cabinet, "tum_fr3_cabinet_kf");
+  BUNDLE_OR_FAIL(out, "cabinet");
+  const Json th = Thresholds().at("cabinet");
+  const std::set<std::string> layers = CheckBundleManifest(out);
+  for (const char* l :
+       {"cloud", "octomap", "trajectory", "graph", "loop_audit", "scene", "preview"})
+    EXPECT_TRUE(layers.count(l)) << "no layer " << l;
+  EXPECT_NE(strata::ReadFileText(fs::path(out.string() + ".log")).find("with the rgbd pipeline"),
+            std::string::npos);
+  Json fig;
+  const Json ate = EvalAte(out / "trajectory.tum", cabinet / "groundtruth.txt",
+                           strata::testing::ScratchDir() / "ate");
+  fig["ate_rmse_m"] = ate.at("translation_m").at("rmse");
+  fig["ate_max_m"] = ate.at("translation_m").at("max");
+  fig["ate_matched"] = ate.at("matched");
+  fig["cloud_points"] = strata::cloud::ReadPcd(out / "cloud.pcd").points.size();
+  CheckExports(out, layers, fig);
+  WriteFigures("cabinet", fig);
+  EXPECT_GE(fig["ate_matched"].get<double>(), Limit(th, "ate_matched_min"));
+  EXPECT_LE(fig["ate_rmse_m"].get<double>(), Limit(th, "ate_rmse_m_max"));
+  EXPECT_GE(fig["cloud_points"].get<double>(), Limit(th, "cloud_points_min"));
 }
 
 }  // namespace
