@@ -12,6 +12,7 @@
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "common/progress.h"
+#include "common/text.h"
 #include "common/version.h"
 #include "formats/cloud/cloud.h"
 #include "formats/features/features.h"
@@ -38,6 +39,7 @@ void CheckOptions(const Options& o) {
   if (!(o.octomap_resolution_m > 0)) throw UsageError("--octomap-resolution-m must be positive");
   if (o.outlier_k < 1 || o.normal_k < 3) throw UsageError("--outlier-k >= 1, --normal-k >= 3");
   if (!(o.up.norm() > 0.5)) throw UsageError("--up must be a non-zero direction");
+  if (!(o.max_pose_gap_s >= 0)) throw UsageError("--max-pose-gap-s must be non-negative");
 }
 
 }  // namespace
@@ -63,12 +65,47 @@ std::vector<std::pair<uint64_t, VoxelMap::Cell>> VoxelMap::Sorted() const {
   return out;
 }
 
+bool PoseAt(const trajectory::Trajectory& t, double stamp, double max_gap_s,
+            Eigen::Isometry3d* pose) {
+  if (t.empty()) return false;
+  const auto after = std::lower_bound(t.begin(), t.end(), stamp,
+                                      [](const auto& p, double s) { return p.stamp < s; });
+  if (after != t.end() && after->stamp == stamp) {
+    *pose = after->pose;
+    return true;
+  }
+  if (after == t.begin() || after == t.end()) {
+    const auto& end = after == t.begin() ? t.front() : t.back();
+    if (std::abs(end.stamp - stamp) > max_gap_s) return false;
+    *pose = end.pose;
+    return true;
+  }
+  const auto& a = *(after - 1);
+  const auto& b = *after;
+  if (stamp - a.stamp > max_gap_s || b.stamp - stamp > max_gap_s) return false;
+  const double f = b.stamp > a.stamp ? (stamp - a.stamp) / (b.stamp - a.stamp) : 0.0;
+  const Eigen::Quaterniond qa(a.pose.linear()), qb(b.pose.linear());
+  pose->setIdentity();
+  pose->translation() = (1 - f) * a.pose.translation() + f * b.pose.translation();
+  pose->linear() = qa.slerp(f, qb).normalized().toRotationMatrix();
+  return true;
+}
+
 Summary Run(const Options& input) {
   Options o = input;
   CheckOptions(o);
   o.up.normalize();
-  const posegraph::Graph graph = posegraph::ReadGraphFolder(o.graph);
-  if (graph.is_se2()) throw ErrorInFile(o.graph, "cloudfuse needs an SE(3) pose graph");
+  // Poses: an SE(3) graph (node id -> pose), or a trajectory the keyframes are placed on.
+  const bool from_trajectory = o.graph.extension() == ".tum";
+  posegraph::Graph graph;
+  trajectory::Trajectory base_trajectory;
+  if (from_trajectory) {
+    base_trajectory = trajectory::ReadTum(o.graph);
+    if (base_trajectory.empty()) throw ErrorInFile(o.graph, "the trajectory has no poses");
+  } else {
+    graph = posegraph::ReadGraphFolder(o.graph);
+    if (graph.is_se2()) throw ErrorInFile(o.graph, "cloudfuse needs an SE(3) pose graph");
+  }
   const fs::path features_manifest = o.features / "manifest.json";
   const Manifest fm =
       ReadManifest(features_manifest, features::kManifestFormat, {features::kManifestVersion});
@@ -77,6 +114,26 @@ Summary Run(const Options& input) {
   for (const auto& f : fm.files) {
     if (f.role == "cloud") cloud_digests[f.path] = f.sha256;
   }
+  // The nodes to fuse: the graph's, or every keyframe cloud of the extract folder (by id).
+  std::vector<int64_t> node_ids;
+  std::map<int64_t, Eigen::Isometry3d> graph_poses;
+  if (from_trajectory) {
+    for (const auto& f : fm.files) {
+      if (f.role != "cloud") continue;
+      const std::string stem = fs::path(f.path).stem().string();
+      int64_t id = 0;
+      if (!text::ParseInt64(stem, &id) || f.path != features::NodeCloudPath(id)) {
+        throw ErrorInFile(features_manifest,
+                          "cloud file '" + f.path + "' is not named clouds/<node id>.ncl");
+      }
+      node_ids.push_back(id);
+    }
+  } else {
+    for (const posegraph::Node& node : graph.nodes) {
+      node_ids.push_back(node.id);
+      graph_poses[node.id] = node.pose3;
+    }
+  }
   Summary s;
   VoxelMap map(o.voxel_m);
   std::unique_ptr<cloud::OctoMapBuilder> octo;
@@ -84,12 +141,13 @@ Summary Run(const Options& input) {
     octo = std::make_unique<cloud::OctoMapBuilder>(o.octomap_resolution_m, o.octomap_max_range_m);
   }
   Progress progress =
-      o.progress ? Progress("strata-cloudfuse", "nodes", graph.nodes.size()) : Progress::Silent();
-  for (const posegraph::Node& node : graph.nodes) {
-    const std::string rel = features::NodeCloudPath(node.id);
+      o.progress ? Progress("strata-cloudfuse", "nodes", node_ids.size()) : Progress::Silent();
+  size_t done = 0;
+  for (const int64_t id : node_ids) {
+    const std::string rel = features::NodeCloudPath(id);
     const auto digest = cloud_digests.find(rel);
     if (digest == cloud_digests.end()) {
-      throw ErrorInFile(features_manifest, "no cloud for graph node " + std::to_string(node.id) +
+      throw ErrorInFile(features_manifest, "no cloud for graph node " + std::to_string(id) +
                                                " (graph and extract folder disagree)");
     }
     const fs::path path = ResolveInside(o.features, rel, features_manifest);
@@ -99,11 +157,21 @@ Summary Run(const Options& input) {
       throw ErrorInFile(path, "SHA-256 differs from the extract manifest");
     }
     const features::NodeCloud c = features::DecodeNodeCloud(std::move(bytes), path);
-    if (c.node_id != node.id) {
-      throw ErrorInFile(path, "holds node " + std::to_string(c.node_id) + ", expected " +
-                                  std::to_string(node.id));
+    if (c.node_id != id) {
+      throw ErrorInFile(
+          path, "holds node " + std::to_string(c.node_id) + ", expected " + std::to_string(id));
     }
-    const Eigen::Isometry3f map_from_camera = (node.pose3 * base_from_camera).cast<float>();
+    progress.Update(++done);
+    Eigen::Isometry3d map_from_base;
+    if (from_trajectory) {
+      if (!PoseAt(base_trajectory, c.stamp, o.max_pose_gap_s, &map_from_base)) {
+        ++s.unplaced;
+        continue;
+      }
+    } else {
+      map_from_base = graph_poses.at(id);
+    }
+    const Eigen::Isometry3f map_from_camera = (map_from_base * base_from_camera).cast<float>();
     const Eigen::Vector3f origin = map_from_camera.translation();
     std::vector<Eigen::Vector3f> moved;
     moved.reserve(c.points.size());
@@ -114,7 +182,11 @@ Summary Run(const Options& input) {
     if (octo) octo->InsertScan(moved, c.colors, origin);
     s.input_points += c.points.size();
     ++s.nodes;
-    progress.Update(s.nodes);
+  }
+  if (s.nodes == 0) {
+    throw ErrorInFile(o.graph, "no keyframe of " + features_manifest.string() + " has a pose (" +
+                                   std::to_string(s.unplaced) +
+                                   " outside the trajectory by more than --max-pose-gap-s)");
   }
   progress.Finish();
   s.voxels = map.size();
@@ -194,7 +266,11 @@ Summary Run(const Options& input) {
   m.version = kVersion;
   m.tool = "strata-cloudfuse";
   m.tool_version = strata::kVersion;
-  m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
+  if (from_trajectory) {
+    m.AddInput(o.out, o.graph, "trajectory");
+  } else {
+    m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
+  }
   m.AddInput(o.out, features_manifest, "features");
   m.AddFile(o.out, "cloud", "cloud.pcd");
   if (octo) {
@@ -215,10 +291,13 @@ Summary Run(const Options& input) {
       {"up", {o.up.x(), o.up.y(), o.up.z()}},
       {"ground_normal_deg", o.ground_normal_deg},
       {"ground_band_m", o.ground_band_m},
-      {"floor_height_m", std::isfinite(o.floor_height_m) ? Json(o.floor_height_m) : Json("auto")}};
+      {"floor_height_m", std::isfinite(o.floor_height_m) ? Json(o.floor_height_m) : Json("auto")},
+      {"poses", from_trajectory ? "trajectory" : "graph"}};
+  if (from_trajectory) m.options["max_pose_gap_s"] = o.max_pose_gap_s;
   m.units = {{"length", "m"}};
   m.frames = Json::object({{"cloud", "map"}});
   m.extra = {{"nodes", s.nodes},
+             {"unplaced", s.unplaced},
              {"input_points", s.input_points},
              {"voxels", s.voxels},
              {"points", s.points},

@@ -1,11 +1,17 @@
 #pragma once
-// strata-cloudfuse GRAPH_DIR EXTRACT_DIR --out DIR: the 3D map. Each node's coloured cloud
+// strata-cloudfuse POSES EXTRACT_DIR --out DIR: the 3D map. Each node's coloured cloud
 // (formats/features, camera frame) is moved by its optimised pose (map_from_base ·
 // base_from_camera) and fused into a voxel map (centroid and mean colour per voxel) and into an
 // OctoMap by ray casting from the camera. Node clouds are read one at a time, so memory grows
 // with the map, not with the number of frames. Then: statistical outlier removal (PCL), normals
 // (PCL, oriented towards the sensors), and a label per point — ground when its normal is within
 // ground_normal_deg of `up` and its height is within ground_band_m of the floor, else obstacle.
+//
+// POSES is either an SE(3) pose graph folder whose node ids are the extract's keyframes (the
+// RGB-D pipeline), or a TUM trajectory of the base (map_from_base, e.g. the laser pipeline's
+// dense trajectory, z up): each keyframe is then placed at the trajectory's pose interpolated at
+// its stamp (linear in position, slerp in rotation); keyframes farther than max_pose_gap_s from
+// the trajectory's poses are left out and counted (never silently).
 //
 // Output: cloud.pcd (formats/cloud: binary_compressed x y z rgba label, map frame),
 // octomap.bt (occupancy), octomap.ot (colour), manifest.json ("strata.cloudmap" v1).
@@ -17,6 +23,9 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "formats/trajectory/tum.h"
 
 namespace strata::cloudfuse {
 
@@ -24,27 +33,33 @@ inline constexpr const char* kFormat = "strata.cloudmap";
 inline constexpr int kVersion = 1;
 
 struct Options {
-  std::filesystem::path graph;         // optimised pose graph folder (SE(3), map_from_base)
-  std::filesystem::path features;      // extract folder with the node clouds
-  std::filesystem::path out;           // folder to write; its manifest is written last
-  double voxel_m = 0.02;               // voxel edge of the fused cloud, metres
-  double octomap_resolution_m = 0.05;  // OctoMap leaf size, metres
-  double octomap_max_range_m = 4.0;    // rays longer than this are cut (free space only)
-  bool octomap = true;                 // build and write octomap.bt / octomap.ot
-  int outlier_k = 20;                  // statistical outlier removal: neighbours
-  double outlier_std = 2.0;            // ... and the standard-deviation multiplier
-  int normal_k = 15;                   // neighbours for the normals
+  // Optimised pose graph folder (SE(3), map_from_base), or a TUM trajectory file (*.tum,
+  // map_from_base) along which the keyframes are placed by their stamps.
+  std::filesystem::path graph;
+  std::filesystem::path features;                 // extract folder with the node clouds
+  std::filesystem::path out;                      // folder to write; its manifest is written last
+  double voxel_m = 0.02;                          // voxel edge of the fused cloud, metres
+  double octomap_resolution_m = 0.05;             // OctoMap leaf size, metres
+  double octomap_max_range_m = 4.0;               // rays longer than this are cut (free space only)
+  bool octomap = true;                            // build and write octomap.bt / octomap.ot
+  int outlier_k = 20;                             // statistical outlier removal: neighbours
+  double outlier_std = 2.0;                       // ... and the standard-deviation multiplier
+  int normal_k = 15;                              // neighbours for the normals
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // map "up" (base frames: z up)
   double ground_normal_deg = 20.0;                // ground: normal within this of `up`
   double ground_band_m = 0.05;                    // ... and height within this of the floor
   // Floor height along `up`; NaN: estimated as the 2nd percentile of the heights of points
   // whose normal is near `up`.
   double floor_height_m = std::numeric_limits<double>::quiet_NaN();
+  // Trajectory input: a keyframe is placed only when the trajectory has poses at most this far
+  // (seconds) before and after its stamp (or, at an end, one pose this close).
+  double max_pose_gap_s = 0.25;
   bool progress = true;  // progress lines on stderr
 };
 
 struct Summary {
   size_t nodes = 0;
+  size_t unplaced = 0;      // trajectory input: keyframes without a pose (left out)
   size_t input_points = 0;  // node cloud points read
   size_t voxels = 0;        // fused voxels before outlier removal
   size_t points = 0;        // written to cloud.pcd
@@ -74,6 +89,12 @@ class VoxelMap {
   double voxel_m_;
   std::unordered_map<uint64_t, Cell> cells_;
 };
+
+// map_from_base at `stamp` from a trajectory sorted by stamp: linear in position, slerp in
+// rotation between the poses around it. False when the neighbours are more than `max_gap_s`
+// from the stamp (off either end: the end pose if within max_gap_s).
+bool PoseAt(const trajectory::Trajectory& trajectory, double stamp, double max_gap_s,
+            Eigen::Isometry3d* pose);
 
 Summary Run(const Options& options);
 

@@ -10,6 +10,7 @@
 #include "formats/cloud/cloud.h"
 #include "formats/features/features.h"
 #include "formats/posegraph/posegraph.h"
+#include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
 #include "stages/extract/rgbd_testing.h"
 #include "stages/match/visual/visual_match.h"
@@ -147,6 +148,89 @@ TEST(CloudFuse, MissingNodeCloudFailsWithoutOutput) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("000002.ncl"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "map/manifest.json"));
+}
+
+TEST(CloudFuse, PoseAtInterpolatesAndRefusesGaps) {
+  trajectory::Trajectory t;
+  Eigen::Isometry3d a = Eigen::Isometry3d::Identity(), b = Eigen::Isometry3d::Identity();
+  b.translation() = Eigen::Vector3d(1, 2, 0);
+  b.linear() = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  t.push_back({10.0, a});
+  t.push_back({10.2, b});
+  Eigen::Isometry3d p;
+  ASSERT_TRUE(PoseAt(t, 10.05, 0.25, &p));
+  EXPECT_NEAR((p.translation() - Eigen::Vector3d(0.25, 0.5, 0)).norm(), 0, 1e-12);
+  EXPECT_NEAR(Eigen::AngleAxisd(p.linear()).angle(), 0.25, 1e-12);
+  ASSERT_TRUE(PoseAt(t, 10.2, 0.0, &p));  // an exact stamp gives the pose itself
+  EXPECT_TRUE(p.isApprox(b, 0));
+  EXPECT_TRUE(PoseAt(t, 10.3, 0.15, &p));  // past the end, within the gap: the end pose
+  EXPECT_TRUE(p.isApprox(b, 0));
+  EXPECT_FALSE(PoseAt(t, 10.5, 0.25, &p));  // too far past the end
+  EXPECT_FALSE(PoseAt(t, 9.7, 0.25, &p));   // too far before the start
+  EXPECT_FALSE(PoseAt(t, 10.1, 0.05, &p));  // neighbours 0.1 s away, gap 0.05 s
+}
+
+// A TUM trajectory of the base with a pose at each keyframe's stamp fuses exactly the same
+// cloud as an SE(3) graph holding those poses; keyframes far from any pose are left out and
+// counted, and a trajectory that places none fails without output.
+TEST(CloudFuse, TrajectoryInputPlacesKeyframesByStamp) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 3);
+  extract::Options eo;
+  eo.log = dir / "log";
+  eo.out = dir / "extract";
+  eo.progress = false;
+  extract::Run(eo);
+  posegraph::Graph g;
+  g.dimension = posegraph::Dimension::kSE3;
+  trajectory::Trajectory t;
+  for (int64_t id = 0; id < 3; ++id) {
+    const auto c = features::ReadNodeCloud(dir / "extract" / features::NodeCloudPath(id));
+    posegraph::Node n;
+    n.id = id;
+    n.stamp = c.stamp;
+    n.pose3.translation() = Eigen::Vector3d(0.1 * id, -0.05 * id, 0);
+    n.pose3.linear() = Eigen::AngleAxisd(0.1 * id, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    g.nodes.push_back(n);
+    t.push_back({c.stamp, n.pose3});
+  }
+  Manifest gm;
+  gm.tool = "cloudfuse_test";
+  posegraph::WriteGraphFolder(dir / "graph", g, gm);
+  trajectory::WriteTum(dir / "base.tum", t);
+  Options o;
+  o.graph = dir / "graph";
+  o.features = dir / "extract";
+  o.out = dir / "from_graph";
+  o.progress = false;
+  o.octomap = false;
+  const Summary sg = cloudfuse::Run(o);
+  o.graph = dir / "base.tum";
+  o.out = dir / "from_trajectory";
+  const Summary st = cloudfuse::Run(o);
+  EXPECT_EQ(st.nodes, 3u);
+  EXPECT_EQ(st.unplaced, 0u);
+  EXPECT_EQ(st.points, sg.points);
+  EXPECT_EQ(ReadFileBytes(dir / "from_graph/cloud.pcd"),
+            ReadFileBytes(dir / "from_trajectory/cloud.pcd"));
+  // Only the first keyframe's stamp is covered.
+  trajectory::WriteTum(dir / "short.tum", {t.front()});
+  o.graph = dir / "short.tum";
+  o.out = dir / "short";
+  o.max_pose_gap_s = 1e-3;
+  const Summary ss = cloudfuse::Run(o);
+  EXPECT_EQ(ss.nodes, 1u);
+  EXPECT_EQ(ss.unplaced, 2u);
+  EXPECT_EQ(ReadJsonFile(dir / "short/manifest.json")["unplaced"], 2);
+  // None covered: an error naming the trajectory, nothing written.
+  trajectory::WriteTum(dir / "far.tum", {{t.back().stamp + 100, t.back().pose}});
+  o.graph = dir / "far.tum";
+  o.out = dir / "far";
+  const std::string message = testing::ErrorMessage([&] { cloudfuse::Run(o); });
+  EXPECT_NE(message.find("far.tum"), std::string::npos) << message;
+  EXPECT_NE(message.find("3 outside the trajectory"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(dir / "far/manifest.json"));
 }
 
 }  // namespace

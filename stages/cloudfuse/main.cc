@@ -9,7 +9,10 @@ int main(int argc, char** argv) {
                          "map and an OctoMap, outliers removed, ground/obstacle labels.");
   strata::cloudfuse::Options o;
   auto& app = tool.app();
-  app.add_option("graph", o.graph, "Optimised pose graph folder (SE(3))")->required();
+  app.add_option("graph", o.graph,
+                 "Optimised pose graph folder (SE(3)), or a TUM trajectory of the base (*.tum) "
+                 "the keyframes are placed on by their stamps")
+      ->required();
   app.add_option("features", o.features, "Extract folder with the node clouds")->required();
   tool.AddOutOption(&o.out);
   app.add_option("--voxel-m", o.voxel_m, "Voxel edge of the fused cloud, metres");
@@ -25,10 +28,14 @@ int main(int argc, char** argv) {
   app.add_option("--ground-band-m", o.ground_band_m, "Ground: height within this of the floor");
   app.add_option("--floor-height-m", o.floor_height_m,
                  "Floor height along up (default: estimated)");
+  app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
+                 "Trajectory input: largest gap (s) to the poses around a keyframe's stamp");
   return tool.Run(argc, argv, [&] {
     o.up = Eigen::Vector3d(up[0], up[1], up[2]);
     const auto s = strata::cloudfuse::Run(o);
     std::cerr << "strata-cloudfuse: " << s.nodes << " nodes, " << s.input_points << " points -> "
-              << s.points << " (" << s.ground << " ground, " << s.obstacle << " obstacle)\n";
+              << s.points << " (" << s.ground << " ground, " << s.obstacle << " obstacle)";
+    if (s.unplaced > 0) std::cerr << "; " << s.unplaced << " keyframes without a pose left out";
+    std::cerr << "\n";
   });
 }
