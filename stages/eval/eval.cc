@@ -208,7 +208,7 @@ RelationsResult ScoreRelations(const Trajectory& input, const std::vector<Relati
   for (auto& p : t) p.stamp += options.stamp_offset;
   RelationsResult result;
   result.relations = relations.size();
-  std::vector<double> tr, tr2, ro, ro2;
+  std::vector<double> tr, tr2, ro, ro2, floor_t, floor_r, distinct_t, distinct_r;
   for (const Relation& r : relations) {
     const int64_t a = Nearest(t, r.t1, options.max_dt);
     const int64_t b = Nearest(t, r.t2, options.max_dt);
@@ -221,12 +221,26 @@ RelationsResult ScoreRelations(const Trajectory& input, const std::vector<Relati
     tr2.push_back(et * et);
     ro.push_back(er);
     ro2.push_back(er * er);
+    if (a == b) {
+      ++result.same_pose;
+      floor_t.push_back(r.motion.translation().norm());
+      floor_r.push_back(RotationAngleDeg(r.motion.linear()));
+    } else {
+      floor_t.push_back(0.0);
+      floor_r.push_back(0.0);
+      distinct_t.push_back(et);
+      distinct_r.push_back(er);
+    }
   }
   result.matched = tr.size();
   result.translation_m = Stats(std::move(tr));
   result.translation2_m2 = Stats(std::move(tr2));
   result.rotation_deg = Stats(std::move(ro));
   result.rotation2_deg2 = Stats(std::move(ro2));
+  result.floor_translation_m = Stats(std::move(floor_t));
+  result.floor_rotation_deg = Stats(std::move(floor_r));
+  result.distinct_translation_m = Stats(std::move(distinct_t));
+  result.distinct_rotation_deg = Stats(std::move(distinct_r));
   return result;
 }
 
@@ -265,21 +279,47 @@ int CellState(int8_t v) {
   if (v >= grid::kSaveOccupiedCell) return 1;
   return -1;
 }
+
+// The cell of `to` under the centre of `from`'s cell (x, y), possibly outside `to`.
+Eigen::Vector2i CellUnder(const grid::OccupancyGrid& from, const grid::OccupancyGrid& to, int x,
+                          int y) {
+  const Eigen::Vector2d centre =
+      from.origin_m + from.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
+  const Eigen::Vector2d cell = (centre - to.origin_m) / to.resolution_m;
+  return {static_cast<int>(std::floor(cell.x())), static_cast<int>(std::floor(cell.y()))};
+}
+
+int StateAt(const grid::OccupancyGrid& g, int x, int y) {
+  if (x < 0 || y < 0 || x >= g.width || y >= g.height) return -1;
+  return CellState(g.at(x, y));
+}
+
+bool OccupiedNear(const grid::OccupancyGrid& g, const Eigen::Vector2i& c, int tolerance) {
+  for (int dy = -tolerance; dy <= tolerance; ++dy) {
+    for (int dx = -tolerance; dx <= tolerance; ++dx) {
+      if (StateAt(g, c.x() + dx, c.y() + dy) == 1) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
-GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b) {
+GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b,
+                           int tolerance_cells) {
   GridAgreement r;
+  r.tolerance_cells = std::max(0, tolerance_cells);
+  size_t a_hit = 0, b_hit = 0;
   for (int y = 0; y < a.height; ++y) {
     for (int x = 0; x < a.width; ++x) {
       const int sa = CellState(a.at(x, y));
       if (sa < 0) continue;
-      const Eigen::Vector2d centre =
-          a.origin_m + a.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
-      const Eigen::Vector2d cell = (centre - b.origin_m) / b.resolution_m;
-      const int bx = static_cast<int>(std::floor(cell.x())),
-                by = static_cast<int>(std::floor(cell.y()));
-      if (bx < 0 || by < 0 || bx >= b.width || by >= b.height) continue;
-      const int sb = CellState(b.at(bx, by));
+      const Eigen::Vector2i cb = CellUnder(a, b, x, y);
+      if (sa == 1) {
+        ++r.occupied_a;
+        if (OccupiedNear(b, cb, r.tolerance_cells)) ++a_hit;
+      }
+      const int sb = StateAt(b, cb.x(), cb.y());
       if (sb < 0) continue;
       ++r.known_both;
       if (sa == sb) ++r.agree;
@@ -287,9 +327,18 @@ GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGr
       if (sa == 1 || sb == 1) ++r.occupied_either;
     }
   }
+  for (int y = 0; y < b.height; ++y) {
+    for (int x = 0; x < b.width; ++x) {
+      if (CellState(b.at(x, y)) != 1) continue;
+      ++r.occupied_b;
+      if (OccupiedNear(a, CellUnder(b, a, x, y), r.tolerance_cells)) ++b_hit;
+    }
+  }
   r.agreement = r.known_both ? static_cast<double>(r.agree) / r.known_both : 0.0;
   r.occupied_iou =
       r.occupied_either ? static_cast<double>(r.occupied_both) / r.occupied_either : 0.0;
+  r.occupied_recall = r.occupied_b ? static_cast<double>(b_hit) / r.occupied_b : 0.0;
+  r.occupied_precision = r.occupied_a ? static_cast<double>(a_hit) / r.occupied_a : 0.0;
   return r;
 }
 
@@ -321,7 +370,12 @@ Json ToJson(const GridAgreement& r) {
           {"agreement", r.agreement},
           {"occupied_both", r.occupied_both},
           {"occupied_either", r.occupied_either},
-          {"occupied_iou", r.occupied_iou}};
+          {"occupied_iou", r.occupied_iou},
+          {"tolerance_cells", r.tolerance_cells},
+          {"occupied_a", r.occupied_a},
+          {"occupied_b", r.occupied_b},
+          {"occupied_recall", r.occupied_recall},
+          {"occupied_precision", r.occupied_precision}};
 }
 
 Json ToJson(const MarkerErrors& r) {
@@ -368,7 +422,18 @@ Json ToJson(const RelationsResult& r) {
           {"translation_m", ToJson(r.translation_m)},
           {"translation2_m2", ToJson(r.translation2_m2)},
           {"rotation_deg", ToJson(r.rotation_deg)},
-          {"rotation2_deg2", ToJson(r.rotation2_deg2)}};
+          {"rotation2_deg2", ToJson(r.rotation2_deg2)},
+          {"floor",
+           {{"comment",
+             "score of an exact trajectory at the same poses: relations with both ends at one "
+             "pose keep their whole motion as error"},
+            {"same_pose", r.same_pose},
+            {"translation_m", ToJson(r.floor_translation_m)},
+            {"rotation_deg", ToJson(r.floor_rotation_deg)}}},
+          {"distinct_ends",
+           {{"relations", r.matched - r.same_pose},
+            {"translation_m", ToJson(r.distinct_translation_m)},
+            {"rotation_deg", ToJson(r.distinct_rotation_deg)}}}};
 }
 
 Json ToJson(const GraphScore& r) {

@@ -90,8 +90,17 @@ struct RelationsResult {
   ErrorStats translation2_m2;  // ε_trans²
   ErrorStats rotation_deg;     // |ε_rot|, wrapped
   ErrorStats rotation2_deg2;   // ε_rot²
+  // Beside the metric (which is unchanged): relations whose two stamps have the SAME nearest pose
+  // score their whole motion whatever the estimate (x(t1)⁻¹ x(t2) = I).
+  size_t same_pose = 0;               // matched relations with both ends at one pose
+  ErrorStats floor_translation_m;     // per matched relation: ‖t(δ_ref)‖ if same pose, else 0
+  ErrorStats floor_rotation_deg;      // per matched relation: angle(δ_ref) if same pose, else 0
+  ErrorStats distinct_translation_m;  // |ε_trans| over the relations with distinct ends
+  ErrorStats distinct_rotation_deg;   // |ε_rot| over the relations with distinct ends
 };
 // ε = δ_ref⁻¹ · (x(t1)⁻¹ x(t2)) with x the nearest pose; translational ‖t(ε)‖, rotational angle(ε).
+// The floor is the score an exact trajectory sampled at the same poses would get: every relation
+// with distinct ends could score 0, those with one pose at both ends cannot score below ‖δ_ref‖.
 RelationsResult ScoreRelations(const trajectory::Trajectory& trajectory,
                                const std::vector<Relation>& relations,
                                const RelationsOptions& options);
@@ -109,14 +118,23 @@ GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* sol
 // Occupancy agreement: every cell of `a` is compared with the cell of `b` under its centre (so the
 // grids may differ in origin and size; same resolution expected for a meaningful figure). A cell
 // is free (0..25), occupied (65..100) or unknown (-1 or between), as nav2's map_saver thresholds.
+// Also, with a tolerance of `tolerance_cells` (a square window): the share of b's occupied cells
+// that have an occupied cell of a nearby (recall of a against the reference b) and the share of
+// a's occupied cells that have one of b nearby (precision). The one grid comparison of the project
+// (rasterize's tests and the laser pipeline tests use it too).
 struct GridAgreement {
   size_t known_both = 0;  // cells known in both
   size_t agree = 0;       // of those, same state
   size_t occupied_both = 0, occupied_either = 0;
   double agreement = 0;     // agree / known_both
   double occupied_iou = 0;  // occupied in both / occupied in either (among cells known in both)
+  int tolerance_cells = 1;
+  size_t occupied_a = 0, occupied_b = 0;  // occupied cells of each grid
+  double occupied_recall = 0;     // b's occupied cells with an occupied cell of a within tolerance
+  double occupied_precision = 0;  // a's occupied cells with an occupied cell of b within tolerance
 };
-GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b);
+GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b,
+                           int tolerance_cells = 1);
 
 // Marker position errors, matched by name: ‖p_estimate − p_reference‖.
 struct MarkerErrors {

@@ -137,6 +137,35 @@ TEST(Relations, WrappedAnglesAndSampleStd) {
   EXPECT_NEAR(s.std, std::sqrt(5.0 / 3.0), 1e-12);  // sample std, n − 1
 }
 
+TEST(Relations, FloorAndDistinctEndsBesideTheMetric) {
+  // Poses 1 s apart; relation A spans two poses (exactly reproduced, error 0), relation B has both
+  // stamps nearest to the pose at 2 s (a 0.3 m motion the metric must score as error whatever the
+  // trajectory), relation C spans poses with a 0.1 m error.
+  const Trajectory t = {{0.0, Planar(0, 0, 0)},
+                        {1.0, Planar(1, 0, 0)},
+                        {2.0, Planar(2, 0, 0)},
+                        {3.0, Planar(3.1, 0, 0)}};
+  const std::vector<Relation> rel = {
+      {0.0, 1.0, Planar(1, 0, 0)}, {1.96, 2.04, Planar(0.3, 0, 0.2)}, {2.0, 3.0, Planar(1, 0, 0)}};
+  const RelationsResult r = ScoreRelations(t, rel, {});
+  ASSERT_EQ(r.matched, 3u);
+  EXPECT_EQ(r.same_pose, 1u);
+  // The metric is unchanged: mean over all three.
+  EXPECT_NEAR(r.translation_m.mean, (0 + 0.3 + 0.1) / 3, 1e-9);
+  EXPECT_NEAR(r.rotation_deg.mean, 0.2 * 180 / std::numbers::pi / 3, 1e-9);
+  // Floor: only the same-pose relation keeps its whole motion.
+  EXPECT_EQ(r.floor_translation_m.count, 3u);
+  EXPECT_NEAR(r.floor_translation_m.mean, 0.3 / 3, 1e-9);
+  EXPECT_NEAR(r.floor_rotation_deg.mean, 0.2 * 180 / std::numbers::pi / 3, 1e-9);
+  // Distinct ends: A and C.
+  EXPECT_EQ(r.distinct_translation_m.count, 2u);
+  EXPECT_NEAR(r.distinct_translation_m.mean, 0.05, 1e-9);
+  EXPECT_NEAR(r.distinct_rotation_deg.max, 0.0, 1e-9);
+  const Json j = ToJson(r);
+  EXPECT_EQ(j["floor"]["same_pose"], 1);
+  EXPECT_EQ(j["distinct_ends"]["relations"], 2);
+}
+
 TEST(RelationsRealData, IntelRelationsParse) {
   STRATA_DATA_OR_SKIP(path, "carmen/intel/intel.relations");
   const std::vector<Relation> r = ReadRelations(path);
@@ -180,6 +209,13 @@ TEST(Grid, AgreementCountsCellsKnownInBoth) {
   EXPECT_EQ(s.agree, 3u);
   EXPECT_DOUBLE_EQ(s.agreement, 0.75);
   EXPECT_DOUBLE_EQ(s.occupied_iou, 2.0 / 3.0);
+  // Recall and precision of occupied cells, exact and with a one-cell tolerance.
+  const GridAgreement exact = CompareGrids(a, b, 0);
+  EXPECT_EQ(exact.occupied_a, 3u);
+  EXPECT_EQ(exact.occupied_b, 2u);
+  EXPECT_DOUBLE_EQ(exact.occupied_precision, 2.0 / 3.0);  // a(2,0) has no occupied b cell under it
+  EXPECT_DOUBLE_EQ(exact.occupied_recall, 1.0);
+  EXPECT_DOUBLE_EQ(CompareGrids(a, b, 1).occupied_precision, 1.0);  // b(1,1) is a neighbour
   // Through the tool, from nav2 files.
   const fs::path dir = testing::ScratchDir();
   grid::WriteMap(a, dir, "a");

@@ -61,6 +61,11 @@ int main(int argc, char** argv) {
       app.add_subcommand("grid", "Occupancy agreement of two nav2 maps (cells known in both)");
   grid_cmd->add_option("a", a, "Map YAML (nav2)")->required();
   grid_cmd->add_option("b", b, "Reference map YAML (nav2)")->required();
+  int tolerance_cells = 1;
+  grid_cmd
+      ->add_option("--tolerance", tolerance_cells,
+                   "Cells around an occupied cell searched for occupied recall/precision")
+      ->capture_default_str();
   grid_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   CLI::App* markers_cmd = app.add_subcommand("markers", "Marker position errors, matched by name");
@@ -88,8 +93,9 @@ int main(int argc, char** argv) {
       options = {{"max_dt", rel.max_dt}, {"stamp_offset", rel.stamp_offset}};
       inputs.push_back(b);
     } else if (grid_cmd->parsed()) {
-      metrics = strata::eval::ToJson(
-          strata::eval::CompareGrids(strata::grid::ReadMap(a), strata::grid::ReadMap(b)));
+      metrics = strata::eval::ToJson(strata::eval::CompareGrids(
+          strata::grid::ReadMap(a), strata::grid::ReadMap(b), tolerance_cells));
+      options = {{"tolerance_cells", tolerance_cells}};
       inputs.push_back(b);
     } else if (markers_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::CompareMarkers(strata::markers::ReadMarkers(a),

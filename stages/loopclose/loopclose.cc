@@ -1,10 +1,14 @@
 #include "stages/loopclose/loopclose.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <list>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <thread>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -104,9 +108,18 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
   // Submaps.
   std::vector<Submap> submaps;
   const size_t per = static_cast<size_t>(std::max(2, o.submap_nodes));
-  for (size_t first = 0; first < n; first += per) {
+  // A submap ends after `submap_nodes` keyframes or `submap_length_m` of trajectory (at least
+  // two keyframes): the front-end poses it is built from bend over long stretches, and a query
+  // matched to a bent submap's far end inherits the bend relative to the anchor.
+  for (size_t first = 0; first < n;) {
     Submap m;
-    for (size_t k = first; k < std::min(n, first + per); ++k) m.nodes.push_back(k);
+    size_t end = first;
+    while (end < n && end - first < per &&
+           (end - first < 2 || o.submap_length_m <= 0 || s[end] - s[first] <= o.submap_length_m)) {
+      ++end;
+    }
+    for (size_t k = first; k < end; ++k) m.nodes.push_back(k);
+    first = end;
     m.anchor = m.nodes[m.nodes.size() / 2];
     for (size_t k : m.nodes) m.center += nodes[k]->pose2.translation();
     m.center /= static_cast<double>(m.nodes.size());
@@ -124,16 +137,9 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     max_extent = std::max(max_extent, submaps[j].extent_m);
   }
 
-  // Multi-resolution stacks on demand, least recently used evicted.
-  std::list<int> lru;
-  std::map<int, std::unique_ptr<sm::MultiResolutionField>> cache;
-  auto stack_of = [&](int j) -> const sm::MultiResolutionField& {
-    auto it = cache.find(j);
-    if (it != cache.end()) {
-      lru.remove(j);
-      lru.push_front(j);
-      return *it->second;
-    }
+  // Multi-resolution stacks on demand, least recently used evicted (one cache per worker: a
+  // stack depends only on the submap, so results do not depend on which worker built it).
+  auto build_stack = [&](int j) {
     const Submap& m = submaps[j];
     const Pose2 anchor_pose = nodes[m.anchor]->pose2;
     std::vector<sm::Points> scans_anchor;
@@ -141,13 +147,26 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       scans_anchor.push_back(sm::Transform(Between(anchor_pose, nodes[k]->pose2), points[k]));
     }
     const sm::LikelihoodField field(scans_anchor, o.resolution_m, o.sigma_m, 1.0, o.max_gap_m);
-    auto stack = std::make_unique<sm::MultiResolutionField>(field, o.branch_and_bound_depth);
+    return std::make_unique<sm::MultiResolutionField>(field, o.branch_and_bound_depth);
+  };
+  struct StackCache {
+    std::list<int> lru;
+    std::map<int, std::unique_ptr<sm::MultiResolutionField>> stacks;
+  };
+  auto stack_of = [&](StackCache& cache, int j) -> const sm::MultiResolutionField& {
+    auto it = cache.stacks.find(j);
+    if (it != cache.stacks.end()) {
+      cache.lru.remove(j);
+      cache.lru.push_front(j);
+      return *it->second;
+    }
+    auto stack = build_stack(j);
     const sm::MultiResolutionField& ref = *stack;
-    cache[j] = std::move(stack);
-    lru.push_front(j);
-    while (static_cast<int>(lru.size()) > std::max(1, o.cache_submaps)) {
-      cache.erase(lru.back());
-      lru.pop_back();
+    cache.stacks[j] = std::move(stack);
+    cache.lru.push_front(j);
+    while (static_cast<int>(cache.lru.size()) > std::max(1, o.cache_submaps)) {
+      cache.stacks.erase(cache.lru.back());
+      cache.lru.pop_back();
     }
     return ref;
   };
@@ -191,16 +210,16 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       cand_query_index.push_back(k);
     }
   }
-  for (size_t ci = 0; ci < result.candidates.size(); ++ci) {
+  auto match_candidate = [&](StackCache& cache, size_t ci) {
     Candidate& c = result.candidates[ci];
     const size_t k = cand_query_index[ci];
     const sm::Points search_points = sm::VoxelFilter(points[k], o.search_voxel_m);
     const sm::Points refine_points = sm::VoxelFilter(points[k], o.refine_voxel_m);
     if (refine_points.size() < 20) {
       c.reason = "rejected: fewer than 20 points in the query scan";
-      continue;
+      return;
     }
-    const sm::MultiResolutionField& stack = stack_of(c.submap);
+    const sm::MultiResolutionField& stack = stack_of(cache, c.submap);
     sm::BranchAndBoundStats stats;
     const sm::MatchResult coarse =
         sm::BranchAndBoundMatch(stack, search_points, c.initial,
@@ -208,7 +227,7 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     c.scored = stats.scored_candidates;
     if (!coarse.found) {
       c.reason = "rejected: no pose scores " + Fixed(o.min_score, 2) + " or more in the window";
-      continue;
+      return;
     }
     c.found = true;
     const sm::LikelihoodField& field = stack.base();
@@ -224,23 +243,58 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     c.hit_ratio = sm::HitRatio(field, refine_points, c.measured);
     const sm::Degeneracy d = sm::DetectDegeneracy(fine.hessian, o.degenerate_ratio);
     c.degenerate = d.degenerate;
+    if (d.degenerate) c.weak_axis = d.weak_axis;
     Eigen::Matrix3d info = sm::MatchInformation(fine, o.information_scale);
-    if (d.degenerate) info = sm::WithoutWeakAxis(info, d.weak_axis);
+    if (d.degenerate && o.degenerate != "accept") info = sm::WithoutWeakAxis(info, d.weak_axis);
     c.information = sm::InformationInFrame(info, c.measured.yaw);
-  }
+  };
+  // Candidates in chunks of consecutive ones (they share submaps) on `threads` workers; each
+  // candidate's result depends only on its own inputs, so the output is the same for any count.
+  constexpr size_t kChunk = 16;
+  const size_t total = result.candidates.size();
+  std::atomic<size_t> next_chunk{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    StackCache cache;
+    try {
+      for (;;) {
+        const size_t first = next_chunk.fetch_add(1) * kChunk;
+        if (first >= total) break;
+        for (size_t ci = first; ci < std::min(total, first + kChunk); ++ci) {
+          match_candidate(cache, ci);
+        }
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  };
+  const int threads =
+      std::max(1, std::min<int>(o.threads, static_cast<int>((total + kChunk - 1) / kChunk)));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
 
   // Acceptance: thresholds, then strong score or a consistent partner.
   std::unordered_map<int64_t, size_t> node_index;
   for (size_t k = 0; k < n; ++k) node_index[nodes[k]->id] = k;
+  const bool reject_degenerate = o.degenerate == "reject";
+  const bool weak_axis_only = o.degenerate == "weak-axis";
   auto passes = [&](const Candidate& c) {
     return c.found && c.score >= o.min_score && c.hit_ratio >= o.min_hit_ratio &&
-           (o.accept_degenerate || !c.degenerate);
+           !(reject_degenerate && c.degenerate);
   };
   for (Candidate& c1 : result.candidates) {
     if (!passes(c1)) continue;
     const size_t q1 = node_index[c1.query], a1 = node_index[c1.anchor];
     for (const Candidate& c2 : result.candidates) {
       if (&c1 == &c2 || !passes(c2)) continue;
+      // A degenerate loop's cycle is checked across its axis only: too weak to vouch for a
+      // loop that claims the full pose (a parallel corridor would).
+      if (weak_axis_only && c2.degenerate && !c1.degenerate) continue;
       const size_t q2 = node_index[c2.query], a2 = node_index[c2.anchor];
       if (std::abs(static_cast<int64_t>(q1) - static_cast<int64_t>(q2)) > o.consistency_nodes ||
           std::abs(static_cast<int64_t>(a1) - static_cast<int64_t>(a2)) > o.consistency_nodes) {
@@ -250,8 +304,19 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       // anchor1 (front end) should be the identity.
       const Pose2 cycle = c1.measured * Between(nodes[q1]->pose2, nodes[q2]->pose2) *
                           c2.measured.Inverse() * Between(nodes[a2]->pose2, nodes[a1]->pose2);
-      if (std::hypot(cycle.x, cycle.y) <= o.consistency_m &&
-          std::abs(cycle.yaw) <= o.consistency_rad) {
+      // A degenerate loop says nothing along its weak axis: that part of the cycle (anchor 1's
+      // frame) is not checked. Two different weak axes leave nothing translational to check.
+      Eigen::Vector2d gap(cycle.x, cycle.y);
+      if (weak_axis_only) {
+        if (c1.degenerate) gap -= gap.dot(c1.weak_axis) * c1.weak_axis;
+        if (c2.degenerate) {
+          const Eigen::Vector2d w2 =
+              Eigen::Rotation2Dd(NormalizeAngle(nodes[a2]->pose2.yaw - nodes[a1]->pose2.yaw)) *
+              c2.weak_axis;
+          gap -= gap.dot(w2) * w2;
+        }
+      }
+      if (gap.norm() <= o.consistency_m && std::abs(cycle.yaw) <= o.consistency_rad) {
         ++c1.consistent_partners;
       }
     }
@@ -262,8 +327,13 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       c.reason = "rejected: refined score " + Fixed(c.score) + " < " + Fixed(o.min_score, 2);
     } else if (c.hit_ratio < o.min_hit_ratio) {
       c.reason = "rejected: hit ratio " + Fixed(c.hit_ratio) + " < " + Fixed(o.min_hit_ratio, 2);
-    } else if (c.degenerate && !o.accept_degenerate) {
+    } else if (c.degenerate && reject_degenerate) {
       c.reason = "rejected: degenerate fit (corridor), ambiguous along its axis";
+    } else if (c.degenerate && weak_axis_only &&
+               c.consistent_partners < o.degenerate_min_partners) {
+      c.reason = "rejected: degenerate fit (corridor) with " +
+                 std::to_string(c.consistent_partners) + " consistent partner(s), fewer than " +
+                 std::to_string(o.degenerate_min_partners) + " (score " + Fixed(c.score) + ")";
     } else if (c.consistent_partners > 0) {
       c.accepted = true;
       c.reason = "accepted: score " + Fixed(c.score) + ", hit ratio " + Fixed(c.hit_ratio) +
@@ -275,6 +345,9 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     } else {
       c.reason = "rejected: score " + Fixed(c.score) + " < strong " + Fixed(o.strong_score, 2) +
                  " and no consistent partner";
+    }
+    if (c.accepted && c.degenerate && weak_axis_only) {
+      c.reason += "; degenerate (corridor): no information along its axis";
     }
     if (!c.accepted) continue;
     posegraph::Edge e;
@@ -313,6 +386,7 @@ Json AuditJson(const LaserResult& r, const LaserOptions& o) {
       j["hit_ratio"] = c.hit_ratio;
       j["inliers"] = c.hit_ratio;
       j["degenerate"] = c.degenerate;
+      if (c.degenerate) j["weak_axis"] = Json::array({c.weak_axis.x(), c.weak_axis.y()});
       j["consistent_partners"] = c.consistent_partners;
     }
     j["branch_and_bound_scored"] = c.scored;
@@ -333,6 +407,7 @@ Json AuditJson(const LaserResult& r, const LaserOptions& o) {
 
 Json LaserOptionsJson(const LaserOptions& o) {
   return Json{{"submap_nodes", o.submap_nodes},
+              {"submap_length_m", o.submap_length_m},
               {"max_range_m", o.max_range_m},
               {"resolution_m", o.resolution_m},
               {"sigma_m", o.sigma_m},
@@ -358,7 +433,8 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"consistency_rad", o.consistency_rad},
               {"information_scale", o.information_scale},
               {"degenerate_ratio", o.degenerate_ratio},
-              {"accept_degenerate", o.accept_degenerate},
+              {"degenerate", o.degenerate},
+              {"degenerate_min_partners", o.degenerate_min_partners},
               {"cache_submaps", o.cache_submaps}};
 }
 
@@ -371,6 +447,10 @@ LaserResult Run(const Options& options, const std::string& tool) {
   if (sensor != "laser") {
     throw UsageError("this build of strata-loopclose has no visual loop closure (--sensor " +
                      sensor + ")");
+  }
+  const std::string& dg = options.laser.degenerate;
+  if (dg != "weak-axis" && dg != "reject" && dg != "accept") {
+    throw UsageError("--degenerate-loops must be weak-axis, reject or accept, not '" + dg + "'");
   }
   const posegraph::Graph graph = posegraph::ReadGraphFolder(options.graph);
   const std::vector<log::LaserScan> scans = reader.ReadScans();

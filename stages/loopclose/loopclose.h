@@ -32,7 +32,8 @@ inline constexpr const char* kAuditFormat = "strata.loop_audit";
 inline constexpr int kAuditVersion = 1;
 
 struct LaserOptions {
-  int submap_nodes = 20;             // keyframes per submap
+  int submap_nodes = 20;             // keyframes per submap, at most...
+  double submap_length_m = 0.0;      // ...and at most this much trajectory (0: no limit)
   double max_range_m = 20.0;         // beams beyond are not used, metres
   double resolution_m = 0.05;        // likelihood field cell size, metres
   double sigma_m = 0.05;             // likelihood field kernel, metres
@@ -58,8 +59,15 @@ struct LaserOptions {
   double consistency_rad = 0.05;     // cycle rotation tolerance, radians
   double information_scale = 0.05;   // fit curvature -> information
   double degenerate_ratio = 0.15;    // Hessian eigenvalue ratio below which a match is degenerate
-  bool accept_degenerate = false;    // degenerate (corridor) loops are ambiguous along the axis
-  int cache_submaps = 8;             // multi-resolution stacks kept in memory
+  // Degenerate (corridor) loops are ambiguous along the corridor's axis: "weak-axis" keeps them
+  // with no information along that axis (the rest of the graph places the pose there), their
+  // consistency checked across it only; "reject" drops them; "accept" keeps them as they are.
+  std::string degenerate = "weak-axis";
+  // Weak-axis degenerate loops are checked across the corridor only, so a parallel corridor can
+  // look consistent: they need this many consistent partners, whatever their score.
+  int degenerate_min_partners = 2;
+  int cache_submaps = 8;  // multi-resolution stacks kept in memory (per thread)
+  int threads = 1;        // candidates matched in parallel; the output does not depend on it
 };
 
 struct Options {
@@ -83,6 +91,7 @@ struct Candidate {
   double score = 0.0;  // at the refined pose (nearest cell, like the search)
   double hit_ratio = 0.0;
   bool degenerate = false;
+  Eigen::Vector2d weak_axis = Eigen::Vector2d::Zero();    // degenerate: unit, the anchor's frame
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();  // over the g2o error (query frame)
   int consistent_partners = 0;
   bool accepted = false;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -43,18 +44,35 @@ TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
   const LaserResult r = CloseLoops(fe.graph, tw::Laser(), s.scans, {});
   ASSERT_GT(r.candidates.size(), 5u);
   EXPECT_GE(r.accepted, 3);
-  int loop_edges = 0;
+  int loop_edges = 0, degenerate = 0;
   for (const auto& e : r.graph.edges) {
     if (e.kind != posegraph::EdgeKind::kLoop) continue;
     ++loop_edges;
     EXPECT_TRUE(e.switchable);
-    // The measured anchor_from_query against the truth (node ids are scan indices).
-    const Pose2 t = Between(s.truth[e.from], s.truth[e.to]);
-    EXPECT_NEAR(e.measurement2.x, t.x, 0.06) << e.from << " -> " << e.to;
-    EXPECT_NEAR(e.measurement2.y, t.y, 0.06) << e.from << " -> " << e.to;
-    EXPECT_NEAR(NormalizeAngle(e.measurement2.yaw - t.yaw), 0.0, 0.01);
     EXPECT_GT(e.information2.determinant(), 0.0);
   }
+  for (const Candidate& c : r.candidates) {
+    if (!c.accepted) continue;
+    // The measured anchor_from_query against the truth (node ids are scan indices).
+    const Pose2 t = Between(s.truth[c.anchor], s.truth[c.query]);
+    const Eigen::Vector2d error(c.measured.x - t.x, c.measured.y - t.y);
+    EXPECT_NEAR(NormalizeAngle(c.measured.yaw - t.yaw), 0.0, 0.01);
+    if (!c.degenerate) {
+      EXPECT_LT(error.norm(), 0.06) << c.anchor << " -> " << c.query;
+      continue;
+    }
+    // A corridor loop is kept without information along the corridor: only the error across
+    // it must be small, and the edge must carry (almost) nothing along it.
+    ++degenerate;
+    const Eigen::Vector2d across(-c.weak_axis.y(), c.weak_axis.x());
+    EXPECT_LT(std::abs(error.dot(across)), 0.06) << c.anchor << " -> " << c.query;
+    const Eigen::Vector2d weak_in_query = Eigen::Rotation2Dd(-c.measured.yaw) * c.weak_axis;
+    const Eigen::Vector2d across_in_query = Eigen::Rotation2Dd(-c.measured.yaw) * across;
+    const Eigen::Matrix2d info = c.information.topLeftCorner<2, 2>();
+    EXPECT_LT(weak_in_query.dot(info * weak_in_query),
+              1e-3 * across_in_query.dot(info * across_in_query));
+  }
+  std::cout << r.accepted << " loops accepted, " << degenerate << " of them degenerate\n";
   EXPECT_EQ(loop_edges, r.accepted);
   // Every candidate has a reason; the first lap's submaps only (earlier submaps, far enough).
   for (const Candidate& c : r.candidates) {
@@ -73,10 +91,14 @@ TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
   narrow.max_angle_rad = 0.15;
   const LaserResult bad = CloseLoops(displaced, tw::Laser(), s.scans, narrow);
   int wrong_accepted = 0;
-  for (const auto& e : bad.graph.edges) {
-    if (e.kind != posegraph::EdgeKind::kLoop) continue;
-    const Pose2 t = Between(s.truth[e.from], s.truth[e.to]);
-    if (std::hypot(e.measurement2.x - t.x, e.measurement2.y - t.y) > 0.2) ++wrong_accepted;
+  for (const Candidate& c : bad.candidates) {
+    if (!c.accepted) continue;
+    const Pose2 t = Between(s.truth[c.anchor], s.truth[c.query]);
+    Eigen::Vector2d error(c.measured.x - t.x, c.measured.y - t.y);
+    if (c.degenerate) error -= error.dot(c.weak_axis) * c.weak_axis;  // no information there
+    if (error.norm() > 0.2 || std::abs(NormalizeAngle(c.measured.yaw - t.yaw)) > 0.02) {
+      ++wrong_accepted;
+    }
   }
   EXPECT_EQ(wrong_accepted, 0);
 }

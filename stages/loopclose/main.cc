@@ -15,7 +15,11 @@ int main(int argc, char** argv) {
   app.add_option("log", options.log, "Log folder the graph was built from")->required();
   tool.AddOutOption(&options.out);
   app.add_option("--sensor", options.sensor, "laser|visual|auto (auto: what the log holds)");
-  app.add_option("--submap-nodes", l.submap_nodes, "Keyframes per submap");
+  app.add_option("--submap-nodes", l.submap_nodes, "Keyframes per submap, at most")
+      ->capture_default_str();
+  app.add_option("--submap-length", l.submap_length_m,
+                 "Trajectory length a submap spans, at most, m (0: no limit)")
+      ->capture_default_str();
   app.add_option("--max-range", l.max_range_m, "Beams beyond are not used, m");
   app.add_option("--query-stride", l.query_stride, "Every n-th keyframe is a query");
   app.add_option("--min-travel", l.min_travel_m,
@@ -33,9 +37,19 @@ int main(int argc, char** argv) {
   app.add_option("--consistency-rad", l.consistency_rad, "Cycle tolerance between loops, rad");
   app.add_option("--information-scale", l.information_scale, "Fit curvature to information factor");
   app.add_option("--degenerate-ratio", l.degenerate_ratio,
-                 "Hessian eigenvalue ratio below which a loop is degenerate (rejected)");
+                 "Hessian eigenvalue ratio below which a loop is degenerate");
+  app.add_option("--degenerate-loops", l.degenerate,
+                 "Degenerate (corridor) loops: weak-axis (kept without information along the "
+                 "corridor), reject, accept")
+      ->capture_default_str();
+  app.add_option("--degenerate-min-partners", l.degenerate_min_partners,
+                 "Consistent partners a weak-axis (degenerate) loop needs, whatever its score")
+      ->capture_default_str();
   app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
+  l.threads = 0;
+  tool.AddThreadsOption(&l.threads);
   return tool.Run(argc, argv, [&] {
+    if (l.threads == 0) l.threads = strata::cli::DefaultThreads();
     if (options.sensor == "visual") {  // RGB-D: LOG is the strata-extract folder
       strata::loopclose::visual::Options v;
       v.graph = options.graph;

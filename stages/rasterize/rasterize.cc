@@ -214,57 +214,6 @@ std::vector<Pose2> ScanPoses(const std::vector<int64_t>& ids, const std::vector<
   return out;
 }
 
-Agreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& ref,
-                       int tolerance_cells) {
-  Agreement result;
-  auto cls = [](int8_t v) { return v < 0 ? -1 : (v <= 25 ? 0 : (v >= 65 ? 1 : -1)); };
-  auto ref_cell = [&](const grid::OccupancyGrid& from, const grid::OccupancyGrid& to, int x,
-                      int y) {
-    const Eigen::Vector2d c = from.origin_m + from.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
-    return Eigen::Vector2i(
-        static_cast<int>(std::floor((c.x() - to.origin_m.x()) / to.resolution_m)),
-        static_cast<int>(std::floor((c.y() - to.origin_m.y()) / to.resolution_m)));
-  };
-  auto get = [](const grid::OccupancyGrid& g, int x, int y) -> int8_t {
-    if (x < 0 || y < 0 || x >= g.width || y >= g.height) return -1;
-    return g.at(x, y);
-  };
-  auto near_occupied = [&](const grid::OccupancyGrid& g, const Eigen::Vector2i& c) {
-    for (int dy = -tolerance_cells; dy <= tolerance_cells; ++dy) {
-      for (int dx = -tolerance_cells; dx <= tolerance_cells; ++dx) {
-        if (cls(get(g, c.x() + dx, c.y() + dy)) == 1) return true;
-      }
-    }
-    return false;
-  };
-  int64_t same = 0, ref_occ = 0, ref_occ_hit = 0, occ = 0, occ_hit = 0;
-  for (int y = 0; y < a.height; ++y) {
-    for (int x = 0; x < a.width; ++x) {
-      const int ca = cls(a.at(x, y));
-      const Eigen::Vector2i r = ref_cell(a, ref, x, y);
-      const int cr = cls(get(ref, r.x(), r.y()));
-      if (ca == 1) {
-        ++occ;
-        if (near_occupied(ref, r)) ++occ_hit;
-      }
-      if (ca < 0 || cr < 0) continue;
-      ++result.compared;
-      if (ca == cr) ++same;
-    }
-  }
-  for (int y = 0; y < ref.height; ++y) {
-    for (int x = 0; x < ref.width; ++x) {
-      if (cls(ref.at(x, y)) != 1) continue;
-      ++ref_occ;
-      if (near_occupied(a, ref_cell(ref, a, x, y))) ++ref_occ_hit;
-    }
-  }
-  result.agreement = result.compared ? static_cast<double>(same) / result.compared : 0.0;
-  result.occupied_recall = ref_occ ? static_cast<double>(ref_occ_hit) / ref_occ : 0.0;
-  result.occupied_precision = occ ? static_cast<double>(occ_hit) / occ : 0.0;
-  return result;
-}
-
 namespace {
 
 Eigen::Isometry3d ToIsometry(const Pose2& p) {

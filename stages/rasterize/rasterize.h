@@ -84,18 +84,7 @@ std::vector<Pose2> ScanPoses(const std::vector<int64_t>& node_ids,
                              const std::vector<log::OdometrySample>& odometry,
                              const std::filesystem::path& graph_name);
 
-// Agreement of two grids over the cells known (not -1) in both, compared as free (<= 25) or
-// occupied (>= 65) after aligning the world positions of cell centres; cells in between are
-// skipped. Also the fraction of `reference`'s occupied cells that `grid` has occupied within
-// `tolerance_cells`.
-struct Agreement {
-  double agreement = 0.0;           // same class / compared
-  int64_t compared = 0;             // cells known and classified in both
-  double occupied_recall = 0.0;     // reference occupied cells matched by grid (with tolerance)
-  double occupied_precision = 0.0;  // grid occupied cells matched by reference (with tolerance)
-};
-Agreement CompareGrids(const grid::OccupancyGrid& grid, const grid::OccupancyGrid& reference,
-                       int tolerance_cells = 1);
+// Grid comparison (occupancy agreement, occupied recall/precision): eval::CompareGrids.
 
 struct Stats {
   int64_t scans = 0;

@@ -7,6 +7,7 @@
 #include "core/scan_matching/test_world.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
+#include "stages/eval/eval.h"
 #include "tests/support/testing.h"
 
 namespace strata::rasterize {
@@ -61,6 +62,7 @@ TEST(Rasterize, WallsAreOccupiedAndSingleFromTruePoses) {
   EXPECT_LE(at(8.0, -1.2), 5);
   EXPECT_EQ(at(8.0, 4.0), -1);
   // The grid agrees with itself, and a shifted copy of it much less.
+  using eval::CompareGrids;
   EXPECT_DOUBLE_EQ(CompareGrids(occ, occ).agreement, 1.0);
   grid::OccupancyGrid shifted = occ;
   shifted.origin_m += Eigen::Vector2d(0.3, 0.3);
