@@ -130,6 +130,7 @@ TEST(Corpus, Logs) { RunReader("log"); }
 TEST(Corpus, BundleStageFolders) { RunReader("bundle"); }
 TEST(Corpus, Worlds) { RunReader("world"); }
 TEST(Corpus, ExtractFolders) { RunReader("features"); }
+TEST(Corpus, ObjectDatabases) { RunReader("objectdb"); }
 
 }  // namespace
 }  // namespace strata
