@@ -295,6 +295,14 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
   solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
+  // Without a robust loss the start is a global initialisation (or the caller's own estimate)
+  // near the optimum: a wide first trust region takes (nearly) Gauss-Newton steps at once
+  // instead of growing the region from Ceres' 1e4 over several iterations (parking-garage: 23
+  // iterations -> 6, city10000: 9 -> 2, same optimum). A step that raises the cost is still
+  // rejected and the region shrunk, so this changes the path, not the result.
+  if (robust == Robust::kNone) {
+    solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
+  }
   solver_options.num_threads = std::max(1, options.threads);
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = options.verbose;

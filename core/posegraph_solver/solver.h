@@ -43,6 +43,9 @@ struct SolveOptions {
   // Relative cost decrease that ends a solve. Near the optimum LM converges linearly on F
   // (rate ≈ 0.7 on sphere2500), so the gap left is a few times this: far below 0.1 %.
   double function_tolerance = 1e-6;
+  // Levenberg-Marquardt's first trust region for the solves without a robust loss (their start
+  // is the global initialisation); the robust rounds keep Ceres' default (1e4).
+  double initial_trust_region_radius = 1e12;
   int threads = 1;       // Jacobian evaluation threads; results do not depend on it
   bool verbose = false;  // print Ceres' per-iteration lines
 };
