@@ -1,0 +1,8 @@
+# The full pipeline (laser + RGB-D + odometry) on short simulated logs: the fused cloud against
+# the true world, visual constraints merged into the laser graph (issues 5 and 7).
+strata_library(strata_fullpipe_truth SOURCES cloud_truth.cc
+  DEPS strata_sim strata_eval strata_format_cloud strata_format_trajectory Eigen3::Eigen)
+add_executable(fullpipe_score_cloud score_cloud_main.cc)
+target_link_libraries(fullpipe_score_cloud PRIVATE strata_fullpipe_truth strata_common)
+strata_test(fullpipe_test SOURCES fullpipe_test.cc
+  DEPS strata_fullpipe_truth strata_eval strata_common LABELS e2e TIMEOUT 600)
