@@ -269,7 +269,8 @@ TEST(LabelDetector, DeskCropsInOtherKinectFramesRecallAndPrecision) {
                                 "plain (pyramid, 1x)");
   // Improved: affine-simulated reference views (tilts sqrt 2, 2, 2 sqrt 2 in 4 directions), a
   // lower FAST threshold, the keyframe upsampled 3x with more keypoints, a looser ratio test
-  // and a stricter inlier count (at 10 inliers a false teddy appears in loop/8).
+  // (0.9: MAGSAC copes with the extra outliers) and a stricter inlier count (with cv::RANSAC
+  // at 10 inliers a false teddy appeared in loop/8).
   ReferenceFeatureOptions reference;
   reference.tilts = {1.0, std::sqrt(2.0), 2.0, 2.0 * std::sqrt(2.0)};
   reference.fast_threshold = 7;
@@ -277,15 +278,16 @@ TEST(LabelDetector, DeskCropsInOtherKinectFramesRecallAndPrecision) {
   options.scene.upsample = 3.0;
   options.scene.features = 8000;
   options.scene.fast_threshold = 7;
-  options.ratio = 0.85;
+  options.ratio = 0.9;
   options.min_inliers = 12;
   const Score improved = ScoreDesk(objects, frames, reference, options, "tilts + 3x");
   // No detection where an object is absent, none in the wrong place.
   EXPECT_EQ(plain.fp, 0);
   EXPECT_EQ(improved.fp, 0);
-  // Measured: plain finds none of the 12 visible cases, the improved detector 1 (the tissue box
-  // in loop/3, 52 inliers). The other crops are small, blurred and seen from another side.
-  EXPECT_GE(improved.tp, 1);
+  // Measured: plain finds none of the 12 visible cases, the improved detector 3 (the tissue box
+  // in loop/3, 66 inliers; the book in loop/10, 38, and in pair/2, 31); 1 with cv::RANSAC and
+  // ratio 0.85. The other crops are small, blurred and seen from another side.
+  EXPECT_GE(improved.tp, 3);
   EXPECT_GE(improved.tp, plain.tp);
 }
 

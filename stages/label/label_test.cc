@@ -158,7 +158,7 @@ TEST(LabelSim, EveryObjectIsOneMarkerWithin10cmAndAbsentObjectsNone) {
 // on the log's true trajectory. The log is cut after 30 s: the chair has turned once in place in
 // Ward 1, where it sees Baxter, the robot dog and the fly robot; the fox and the fish (kitchen)
 // are in the database but not in view, so they must make no marker. Every second keyframe, for
-// time. (The full 130 s log, all frames: all five within 2 cm, see README.md; with the SLAM
+// time. (The full 130 s log, all frames: all five within 3 mm, see README.md; with the SLAM
 // trajectory the figure belongs to tests/e2e.)
 TEST(LabelWard, ObjectsSeenInWard1AreOneMarkerEachWithin10cmOthersNone) {
   const fs::path sim = strata::testing::ToolPath("sim");
