@@ -1,13 +1,16 @@
 // RGB-D stage throughput on the real TUM fr3_cabinet keyframes (29 frames, 640x480). Prints
 // figures; asserts nothing. Set STRATA_DATA to ../shared/data (default: that path).
 #include <sys/resource.h>
+#include <time.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -26,6 +29,13 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a) {
   return std::chrono::duration<double>(Clock::now() - a).count();
+}
+
+// CPU seconds of the whole process (every thread): the figure that holds on a loaded machine.
+double CpuNow() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 double PeakMiB() {
@@ -62,6 +72,7 @@ int main() {
   cv::setNumThreads(1);
   // Bare OpenCV ORB on the same decoded images, same settings.
   auto start = Clock::now();
+  double cpu0 = CpuNow();
   for (size_t i = 0; i < n; ++i) {
     cv::Mat gray;
     cv::cvtColor(colors[i], gray, cv::COLOR_BGR2GRAY);
@@ -71,11 +82,12 @@ int main() {
     cv::Mat d;
     orb->detectAndCompute(gray, cv::noArray(), kp, d);
   }
-  const double orb_s = Seconds(start);
+  const double orb_s = Seconds(start), orb_cpu = CpuNow() - cpu0;
   features::FeatureFile file;
   file.intrinsics = k;
   std::vector<features::NodeCloud> clouds;
   start = Clock::now();
+  cpu0 = CpuNow();
   for (size_t i = 0; i < n; ++i) {
     auto r = extract::ExtractFrame(colors[i], depths[i], k, 5000.0, eo);
     r.keyframe.node_id = static_cast<int64_t>(i);
@@ -84,20 +96,55 @@ int main() {
     file.keyframes.push_back(std::move(r.keyframe));
     clouds.push_back(std::move(r.cloud));
   }
-  const double extract_s = Seconds(start);
+  const double extract_s = Seconds(start), extract_cpu = CpuNow() - cpu0;
   std::printf(
-      "extract (1 thread, decoded images): %.1f keyframes/s; bare OpenCV ORB %.1f "
-      "keyframes/s; time ratio extract/ORB %.2f\n",
-      n / extract_s, n / orb_s, extract_s / orb_s);
-  // Match: RANSAC only, then with GICP.
+      "extract (1 thread, decoded images): %.1f keyframes/s wall, %.1f per CPU-s; bare OpenCV ORB "
+      "%.1f keyframes/s wall, %.1f per CPU-s; ratio extract/ORB %.2f wall, %.2f CPU\n",
+      n / extract_s, n / extract_cpu, n / orb_s, n / orb_cpu, extract_s / orb_s,
+      extract_cpu / orb_cpu);
+  // The same frames on every core (strata-extract's --threads): one frame per task.
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  start = Clock::now();
+  cpu0 = CpuNow();
+  {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      for (size_t i; (i = next.fetch_add(1)) < n;) {
+        extract::ExtractFrame(colors[i], depths[i], k, 5000.0, eo);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < cores; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
+  const double extract_par_s = Seconds(start), extract_par_cpu = CpuNow() - cpu0;
+  std::printf("extract (%d threads, decoded images): %.1f keyframes/s wall (%.2f CPU-s)\n", cores,
+              n / extract_par_s, extract_par_cpu);
+  // Match: RANSAC only (one thread, then every core), then with GICP.
   match::visual::Options mo;
   mo.progress = false;
+  mo.threads = 1;
   start = Clock::now();
+  cpu0 = CpuNow();
   const auto ransac = match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo);
-  const double match_s = Seconds(start);
-  std::printf("visual match, window %d, RANSAC only: %.1f keyframes/s (%zu pairs)\n", mo.window,
-              n / match_s, ransac.pairs.size());
-  std::printf("extract + match (RANSAC): %.1f keyframes/s\n", n / (extract_s + match_s));
+  const double match_s = Seconds(start), match_cpu = CpuNow() - cpu0;
+  std::printf(
+      "visual match, window %d, RANSAC only, 1 thread: %.1f keyframes/s wall, %.1f per CPU-s "
+      "(%zu pairs)\n",
+      mo.window, n / match_s, n / match_cpu, ransac.pairs.size());
+  mo.threads = cores;
+  start = Clock::now();
+  cpu0 = CpuNow();
+  match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo);
+  const double match_par_s = Seconds(start), match_par_cpu = CpuNow() - cpu0;
+  std::printf("visual match, RANSAC only, %d threads: %.1f keyframes/s wall (%.2f CPU-s)\n", cores,
+              n / match_par_s, match_par_cpu);
+  std::printf(
+      "extract + match (RANSAC): 1 thread %.1f keyframes/s wall, %.1f per CPU-s; %d threads "
+      "%.1f keyframes/s wall (the CPU rate on %d idle cores: %.1f)\n",
+      n / (extract_s + match_s), n / (extract_cpu + match_cpu), cores,
+      n / (extract_par_s + match_par_s), cores, cores * n / (extract_par_cpu + match_par_cpu));
   start = Clock::now();
   int refined = 0;
   for (size_t i = 0; i + 1 < n; ++i) {

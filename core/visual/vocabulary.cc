@@ -7,7 +7,9 @@
 
 namespace strata::visual {
 
-std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors, bool create) {
+// Cloned with and without POPCNT, as MatchDescriptors (core/visual/matching.cc).
+[[gnu::target_clones("popcnt", "default")]] std::vector<int> Vocabulary::Quantize(
+    const std::vector<Descriptor>& descriptors, bool create) {
   std::vector<int> words;
   words.reserve(descriptors.size());
   for (const Descriptor& d : descriptors) {

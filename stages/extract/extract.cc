@@ -6,6 +6,7 @@
 #include <mutex>
 #include <thread>
 #include <tuple>
+#include <unordered_map>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -56,20 +57,26 @@ bool BackProject(const cv::Mat& depth, float u, float v, const features::Intrins
 
 namespace {
 
-// Averages points per voxel; voxels are output in increasing (x, y, z) key order.
+// Averages points per voxel; voxels are output in increasing (x, y, z) key order. The sums
+// run over a voxel's samples in scan order, so the result does not depend on the container.
 features::NodeCloud VoxelCloud(const cv::Mat& color_bgr, const cv::Mat& depth,
                                const features::Intrinsics& in, double depth_scale,
                                const Options& options) {
   struct Cell {
-    std::tuple<int, int, int> key;
-    double x, y, z;
-    int r, g, b, n;
+    double x = 0, y = 0, z = 0;
+    int r = 0, g = 0, b = 0, n = 0;
   };
-  std::vector<std::pair<std::tuple<int, int, int>, int>> order;  // key -> pixel sample index
-  std::vector<std::array<float, 3>> samples;
-  std::vector<std::array<uint8_t, 3>> sample_colors;
+  // Voxel (x, y, z) packed into 63 bits, each offset by 2^20 so that the integer order is the
+  // lexicographic order of the triples (|index| < 2^20 voxels: ±2 km at 2 mm).
+  constexpr int64_t kBias = int64_t{1} << 20;
+  auto pack = [&](int64_t x, int64_t y, int64_t z) {
+    return static_cast<uint64_t>(((x + kBias) << 42) | ((y + kBias) << 21) | (z + kBias));
+  };
   const int stride = std::max(1, options.cloud_stride);
   const double voxel = options.cloud_voxel_m;
+  std::unordered_map<uint64_t, Cell> cells;
+  cells.reserve(static_cast<size_t>(depth.rows / stride) * (depth.cols / stride) / 4 + 16);
+  uint64_t sequence = 0;  // voxel 0 (no voxel size): every sample is its own cell, in order
   for (int v = 0; v < depth.rows; v += stride) {
     const uint16_t* drow = depth.ptr<uint16_t>(v);
     const cv::Vec3b* crow = color_bgr.ptr<cv::Vec3b>(v);
@@ -80,43 +87,41 @@ features::NodeCloud VoxelCloud(const cv::Mat& color_bgr, const cv::Mat& depth,
       const float x = static_cast<float>((u - in.cx) * z / in.fx);
       const float y = static_cast<float>((v - in.cy) * z / in.fy);
       const float zf = static_cast<float>(z);
-      std::tuple<int, int, int> key{0, 0, 0};
+      uint64_t key;
       if (voxel > 0) {
-        key = {static_cast<int>(std::floor(x / voxel)), static_cast<int>(std::floor(y / voxel)),
-               static_cast<int>(std::floor(zf / voxel))};
+        key = pack(static_cast<int64_t>(std::floor(x / voxel)),
+                   static_cast<int64_t>(std::floor(y / voxel)),
+                   static_cast<int64_t>(std::floor(zf / voxel)));
       } else {
-        key = {static_cast<int>(samples.size()), 0, 0};
+        key = sequence++;
       }
-      order.emplace_back(key, static_cast<int>(samples.size()));
-      samples.push_back({x, y, zf});
-      sample_colors.push_back({crow[u][2], crow[u][1], crow[u][0]});
+      Cell& c = cells[key];
+      c.x += x;
+      c.y += y;
+      c.z += zf;
+      c.r += crow[u][2];
+      c.g += crow[u][1];
+      c.b += crow[u][0];
+      ++c.n;
     }
   }
-  std::sort(order.begin(), order.end());
+  std::vector<std::pair<uint64_t, const Cell*>> order;
+  order.reserve(cells.size());
+  for (const auto& [key, cell] : cells) order.emplace_back(key, &cell);
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   features::NodeCloud cloud;
   cloud.voxel_m = static_cast<float>(voxel);
-  for (size_t i = 0; i < order.size();) {
-    size_t j = i;
-    double sx = 0, sy = 0, sz = 0;
-    int sr = 0, sg = 0, sb = 0;
-    for (; j < order.size() && order[j].first == order[i].first; ++j) {
-      const auto& p = samples[order[j].second];
-      const auto& c = sample_colors[order[j].second];
-      sx += p[0];
-      sy += p[1];
-      sz += p[2];
-      sr += c[0];
-      sg += c[1];
-      sb += c[2];
-    }
-    const double n = static_cast<double>(j - i);
-    cloud.points.emplace_back(static_cast<float>(sx / n), static_cast<float>(sy / n),
-                              static_cast<float>(sz / n));
-    const int ni = static_cast<int>(j - i);
-    cloud.colors.push_back({static_cast<uint8_t>((sr + ni / 2) / ni),
-                            static_cast<uint8_t>((sg + ni / 2) / ni),
-                            static_cast<uint8_t>((sb + ni / 2) / ni)});
-    i = j;
+  cloud.points.reserve(order.size());
+  cloud.colors.reserve(order.size());
+  for (const auto& [key, c] : order) {
+    const double n = static_cast<double>(c->n);
+    cloud.points.emplace_back(static_cast<float>(c->x / n), static_cast<float>(c->y / n),
+                              static_cast<float>(c->z / n));
+    const int ni = c->n;
+    cloud.colors.push_back({static_cast<uint8_t>((c->r + ni / 2) / ni),
+                            static_cast<uint8_t>((c->g + ni / 2) / ni),
+                            static_cast<uint8_t>((c->b + ni / 2) / ni)});
   }
   return cloud;
 }
