@@ -5,7 +5,9 @@
 //   BM_Smooth2000       line-of-sight smoothing of that path
 //   BM_Route2000        the whole query: costmap, reachability, goal cell, Dijkstra, smoothing
 //   BM_BundleRoute      the whole query on the bundle in $STRATA_ROUTE_BUNDLE to each of its
-//                       markers in turn (skipped when the variable is not set)
+//                       markers in turn (skipped when the variable is not set); the `make map`
+//                       bundle of the simulated ward is the e2e suite's fixture:
+//                       STRATA_ROUTE_BUNDLE=BUILD/tests/e2e/bundles/ward-j1
 // The 2000 x 2000 building: 10 m x 10 m rooms in a 10 x 10 block, 1 m doors in every wall at
 // seeded positions, one seeded 0.6 m box per room.
 #include <benchmark/benchmark.h>

@@ -12,10 +12,12 @@ SEED ?= 1
 RUN_MK = $(MAKE) --no-print-directory -f pipelines/run.mk BIN=$(BIN) OUT=$(OUT) DATA=$(DATA) \
          WORLD=$(WORLD) SEED=$(SEED)
 
+# `+`: these lines run make through $(RUN_MK), which GNU make does not see as $(MAKE), so without
+# it the inner make gets no jobserver and `make -j2 map` ran every stage one at a time.
 .PHONY: map
 map: build
-	@$(RUN_MK) log
-	@log=$$($(RUN_MK) -s print-log); \
+	+@$(RUN_MK) log
+	+@log=$$($(RUN_MK) -s print-log); \
 	 pipeline=$(PIPELINE); \
 	 if [ "$$pipeline" = auto ]; then \
 	   laser=$$(grep -c '"laser": true' "$$log/manifest.json" || true); \

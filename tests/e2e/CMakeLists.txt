@@ -20,7 +20,7 @@ foreach(spec IN ITEMS "ward_j1|ward-j1|1|" "ward_j2|ward-j2|2|"
   add_test(NAME e2e_make_map_${fixture}
     COMMAND ${e2e_script} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${e2e_bundles}/${folder} ${jobs} ${data})
   set_tests_properties(e2e_make_map_${fixture} PROPERTIES
-    FIXTURES_SETUP e2e_${fixture} LABELS "e2e;slow" TIMEOUT 1200)
+    FIXTURES_SETUP e2e_${fixture} LABELS "e2e;slow" TIMEOUT 1200 PROCESSORS ${jobs})
 endforeach()
 
 strata_test(e2e_test SOURCES e2e_test.cc

@@ -542,6 +542,19 @@ TEST(E2E, WardBundleExportsOpenInTheirTools) {
   WriteFigures("ward_exports", fig);
 }
 
+// Known gap, disabled so that it is visible rather than silently loosened: nav2 map_server's raw
+// mode keeps only pixel values 0..100 (map_io.cpp) and loads every other value as unknown, so
+// the bundle's costmap.pgm (nav2 costmap_2d costs, lethal 254, formats/grid) reaches a nav2 user
+// with every lethal and inscribed cell unknown (ward: 66010 of 66010 lethal cells). Enable when
+// the costmap export is written in values map_server keeps (e.g. costmap_2d's published
+// OccupancyGrid scale: 254 -> 100, 253 -> 99, 1..252 -> 1..98, unknown 255 -> -1).
+TEST(E2E, DISABLED_WardCostmapLethalCellsLoadAsOccupiedUnderNav2) {
+  BUNDLE_OR_FAIL(a, "ward-j1");
+  Json fig;
+  CheckExports(a, {"costmap"}, fig);
+  EXPECT_EQ(fig["nav2_costmap"]["lethal_loaded_unknown"], 0) << fig.dump(1);
+}
+
 // Two runs of `make map` on the same log, -j1 and -j2: every file of the bundle but
 // resources.json and report.html is byte-identical, the viewer page and every stage's manifest
 // (which holds the SHA-256 of each file the stage wrote) included.
