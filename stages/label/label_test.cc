@@ -56,6 +56,17 @@ void Link(const fs::path& target, const fs::path& link) {
   fs::create_symlink(target, link);
 }
 
+// The true object centroids of a strata-sim log (truth/objects.json), by name.
+std::map<std::string, Eigen::Vector3d> TrueCentroids(const fs::path& log) {
+  std::map<std::string, Eigen::Vector3d> centroid;
+  const Json truth = ReadJsonFile(log / "truth" / "objects.json");
+  for (const Json& o : truth["objects"]) {
+    centroid[o["name"].get<std::string>()] =
+        Eigen::Vector3d(o["centroid_m"][0], o["centroid_m"][1], o["centroid_m"][2]);
+  }
+  return centroid;
+}
+
 TEST(LabelSim, EveryObjectIsOneMarkerWithin10cmAndAbsentObjectsNone) {
   const fs::path sim = strata::testing::ToolPath("sim");
   if (!fs::exists(sim)) GTEST_SKIP() << "strata-sim is not built";
@@ -96,12 +107,7 @@ TEST(LabelSim, EveryObjectIsOneMarkerWithin10cmAndAbsentObjectsNone) {
   const Summary s = label::Run(options);
   EXPECT_EQ(s.skipped, 0);
 
-  const Json truth = ReadJsonFile(dir / "log" / "truth" / "objects.json");
-  std::map<std::string, Eigen::Vector3d> centroid;
-  for (const Json& o : truth["objects"]) {
-    centroid[o["name"].get<std::string>()] =
-        Eigen::Vector3d(o["centroid_m"][0], o["centroid_m"][1], o["centroid_m"][2]);
-  }
+  std::map<std::string, Eigen::Vector3d> centroid = TrueCentroids(dir / "log");
   ASSERT_EQ(centroid.size(), 5u);
   const markers::MarkerSet set = markers::ReadMarkers(dir / "labels" / "markers.json");
   std::map<std::string, int> count;
@@ -184,12 +190,7 @@ TEST(LabelWard, ObjectsSeenInWard1AreOneMarkerEachWithin10cmOthersNone) {
   const Summary s = label::Run(options);
   EXPECT_EQ(s.skipped, 0);
 
-  const Json truth = ReadJsonFile(dir / "log" / "truth" / "objects.json");
-  std::map<std::string, Eigen::Vector3d> centroid;
-  for (const Json& o : truth["objects"]) {
-    centroid[o["name"].get<std::string>()] =
-        Eigen::Vector3d(o["centroid_m"][0], o["centroid_m"][1], o["centroid_m"][2]);
-  }
+  std::map<std::string, Eigen::Vector3d> centroid = TrueCentroids(dir / "log");
   ASSERT_EQ(centroid.size(), 5u);
   const std::set<std::string> in_view = {"Baxter", "Robot dog", "Fly robot"};
   std::map<std::string, int> count;
