@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <thread>
 #include <tuple>
@@ -17,6 +18,7 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/visual/plane.h"
 #include "formats/log/log.h"
 
 namespace strata::extract {
@@ -157,6 +159,63 @@ Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp)
           NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
 }
 
+// The map frame of an RGB-D-only log: z up with the floor at z = 0 when a floor plane is found
+// in the first keyframe's cloud (RANSAC planes whose normal is within floor_max_tilt_rad of the
+// camera's up, −y optical; of those with enough inliers and 0.2–3 m below the camera, the
+// lowest), else the first camera's optical frame.
+struct MapFrame {
+  Eigen::Isometry3d map_from_first_camera = Eigen::Isometry3d::Identity();
+  std::string description;
+  bool floor = false;
+};
+
+MapFrame FloorFrame(const features::NodeCloud& cloud, const Options& options) {
+  MapFrame frame;
+  frame.description = "optical frame of the first camera (no floor plane in keyframe 0)";
+  visual::PlaneOptions po;
+  po.axis = Eigen::Vector3d(0, -1, 0);
+  po.max_angle_rad = options.floor_max_tilt_rad;
+  po.inlier_threshold_m = options.floor_threshold_m;
+  po.iterations = 500;
+  const size_t min_inliers =
+      std::max<size_t>(200, static_cast<size_t>(0.05 * static_cast<double>(cloud.points.size())));
+  std::vector<uint8_t> used(cloud.points.size(), 0);
+  double best_h = -1;
+  visual::Plane best;
+  for (int round = 0; round < 3; ++round) {
+    po.seed = 1 + round;
+    const visual::Plane plane = visual::FitPlaneRansac(cloud.points, po, used);
+    if (plane.inliers.size() < min_inliers) break;
+    for (int i : plane.inliers) used[i] = 1;
+    const double h = plane.offset;  // signed distance of the camera (origin) above the plane
+    if (plane.found && h >= 0.2 && h <= 3.0 && h > best_h) {
+      best_h = h;
+      best = plane;
+    }
+  }
+  if (best_h < 0) return frame;
+  const Eigen::Vector3d z = best.normal;
+  Eigen::Vector3d x = Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ().dot(z) * z;
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z) * z;
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d r;
+  r.row(0) = x.transpose();
+  r.row(1) = y.transpose();
+  r.row(2) = z.transpose();
+  frame.map_from_first_camera.linear() = r;
+  frame.map_from_first_camera.translation() = Eigen::Vector3d(0, 0, best_h);
+  frame.floor = true;
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "z up, floor at z = 0: plane of %zu points in keyframe 0, camera %.3f m above it, "
+                "tilted %.1f deg from its up",
+                best.inliers.size(), best_h,
+                std::acos(std::clamp(z.dot(Eigen::Vector3d(0, -1, 0)), -1.0, 1.0)) * 180 / M_PI);
+  frame.description = text;
+  return frame;
+}
+
 }  // namespace
 
 FrameResult ExtractFrame(const cv::Mat& color_bgr, const cv::Mat& depth,
@@ -283,6 +342,19 @@ Summary Run(const Options& input_options) {
   if (failure) std::rethrow_exception(failure);
   progress.Finish();
 
+  // The map frame (see FloorFrame): chosen here for RGB-D-only logs, whose base is the camera;
+  // logs with odometry or a camera mount keep their base frame (z up by the log's convention).
+  MapFrame map_frame;
+  const bool rgbd_only = !reader.info().has_odometry && !reader.info().laser &&
+                         camera.base_from_camera.isApprox(Eigen::Isometry3d::Identity());
+  if (!rgbd_only) {
+    map_frame.description = "base frame of the first keyframe (the log's base_from_camera)";
+  } else if (!options.floor) {
+    map_frame.description = "optical frame of the first camera (floor detection off)";
+  } else if (!selected.empty()) {
+    map_frame = FloorFrame(features::ReadNodeCloud(options.out / cloud_paths[0]), options);
+  }
+
   features::WriteFeatures(options.out / features::kFileName, file);
   Manifest m;
   m.format = features::kManifestFormat;
@@ -301,7 +373,10 @@ Summary Run(const Options& input_options) {
                {"depth_min_m", options.depth_min_m},
                {"depth_max_m", options.depth_max_m},
                {"cloud_voxel_m", options.cloud_voxel_m},
-               {"cloud_stride", options.cloud_stride}};
+               {"cloud_stride", options.cloud_stride},
+               {"floor", options.floor},
+               {"floor_max_tilt_rad", options.floor_max_tilt_rad},
+               {"floor_threshold_m", options.floor_threshold_m}};
   m.units = {{"length", "m"}, {"time", "s"}, {"pixel", "px (centres at integers)"}};
   m.frames = Json::object({{"camera", "optical: z forward, x right, y down"}});
   m.AddFile(options.out, "features", features::kFileName);
@@ -324,7 +399,9 @@ Summary Run(const Options& input_options) {
              {"keypoints", total},
              {"valid_keypoints", valid},
              {"depth_scale", camera.depth_scale},
-             {"base_from_camera", features::IsometryToJson(camera.base_from_camera)}};
+             {"base_from_camera", features::IsometryToJson(camera.base_from_camera)},
+             {"map_frame", map_frame.description},
+             {"map_from_first_base", features::IsometryToJson(map_frame.map_from_first_camera)}};
   WriteManifest(options.out, m);
   return summary;
 }

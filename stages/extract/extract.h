@@ -30,8 +30,14 @@ struct Options {
   double depth_max_m = 4.0;              // depths beyond are invalid (and the log's limit if lower)
   double cloud_voxel_m = 0.02;           // voxel edge of the per-node cloud
   int cloud_stride = 2;                  // pixel stride when building the per-node cloud
-  int threads = 0;       // worker threads (0 = all cores); output never depends on it
-  bool progress = true;  // progress lines on stderr
+  // RGB-D-only logs (no odometry, no laser, no camera mount): the map frame is z up with the
+  // floor at z = 0 when a floor plane is found in keyframe 0 (manifest: map_frame and
+  // map_from_first_base, the first node's pose for strata-match).
+  bool floor = true;
+  double floor_max_tilt_rad = 0.6;  // floor normal within this of the camera's up (−y optical)
+  double floor_threshold_m = 0.02;  // RANSAC inlier distance to the floor plane
+  int threads = 0;                  // worker threads (0 = all cores); output never depends on it
+  bool progress = true;             // progress lines on stderr
 };
 
 struct FrameResult {

@@ -10,6 +10,7 @@
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "formats/features/features.h"
+#include "formats/trajectory/tum.h"
 #include "stages/extract/rgbd_testing.h"
 #include "tests/support/testing.h"
 
@@ -103,6 +104,49 @@ TEST(ExtractRun, CabinetLogIsDeterministicAcrossThreads) {
   options.every_n = 2;
   options.out = dir / "half";
   EXPECT_EQ(extract::Run(options).keyframes, 5);
+}
+
+// An RGB-D-only log gets a z-up map frame on the floor of keyframe 0. Checked against the
+// motion-capture frame of the cabinet ground truth (z up): the detected floor normal, moved by
+// the true pose of camera 0, is within 10 degrees of the truth's z (measured 8.8).
+TEST(ExtractRun, CabinetMapFrameIsZUpOnTheFloor) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "groundtruth.txt", 1);
+  Options options;
+  options.log = dir / "log";
+  options.progress = false;
+  options.out = dir / "out";
+  extract::Run(options);
+  Manifest m = ReadManifest(dir / "out", features::kManifestFormat, {1});
+  const std::string frame = m.extra.at("map_frame");
+  std::printf("map frame: %s\n", frame.c_str());
+  EXPECT_NE(frame.find("z up, floor at z = 0"), std::string::npos) << frame;
+  Manifest view;
+  view.extra["base_from_camera"] = m.extra.at("map_from_first_base");
+  const Eigen::Isometry3d map_from_camera = features::BaseFromCamera(view, dir / "out");
+  // The floor normal in camera 0's frame is the map's z axis seen from the camera.
+  const Eigen::Vector3d up_in_camera = map_from_camera.linear().row(2).transpose();
+  const auto truth = trajectory::ReadTum(data / "groundtruth.txt");
+  const Eigen::Vector3d up_in_truth = truth.at(0).pose.linear() * up_in_camera;
+  const double tilt_deg = std::acos(std::min(1.0, up_in_truth.z())) * 180.0 / M_PI;
+  std::printf("floor normal vs the truth's z: %.2f deg; camera height %.3f m\n", tilt_deg,
+              map_from_camera.translation().z());
+  EXPECT_LT(tilt_deg, 10.0);
+  EXPECT_GT(map_from_camera.translation().z(), 0.2);
+  // A floor point of the first cloud lands at z = 0 in the map: its points reach down to it.
+  const auto cloud = features::ReadNodeCloud(dir / "out" / features::NodeCloudPath(0));
+  size_t near_floor = 0;
+  for (const auto& p : cloud.points)
+    near_floor += std::abs((map_from_camera * p.cast<double>()).z()) < 0.02;
+  EXPECT_GT(near_floor, 200u);
+  // Off: the first camera's optical frame.
+  options.floor = false;
+  options.out = dir / "off";
+  extract::Run(options);
+  m = ReadManifest(dir / "off", features::kManifestFormat, {1});
+  view.extra["base_from_camera"] = m.extra.at("map_from_first_base");
+  EXPECT_TRUE(features::BaseFromCamera(view, dir / "off").isApprox(Eigen::Isometry3d::Identity()));
 }
 
 TEST(ExtractTool, BadLogFailsWithoutOutput) {

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.add_option("log", o.log, "Input log folder (strata.log)")->required();
   tool.AddOutOption(&o.out);
   tool.AddThreadsOption(&o.threads);
+  app.add_flag("--floor,!--no-floor", o.floor,
+               "RGB-D-only logs: z-up map frame on the floor plane of keyframe 0 (default on)");
   app.add_option("--every-n", o.every_n, "Without odometry: keep every N-th frame");
   app.add_option("--by-motion", o.by_motion,
                  "With odometry: keyframes by motion (else every N-th)");
