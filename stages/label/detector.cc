@@ -298,14 +298,38 @@ std::optional<Detection> DetectView(const objectdb::View& view, const SceneFeatu
   return d;
 }
 
-std::vector<Detection> DetectObjects(const objectdb::Database& database, const SceneFeatures& scene,
+std::vector<SceneFeatures> ComputeScenes(const cv::Mat& image, const DetectorOptions& options) {
+  std::vector<SceneFeatures> scenes = {ComputeSceneFeatures(image, options.scene)};
+  for (const double upsample : options.extra_upsample) {
+    SceneFeatureOptions o = options.scene;
+    o.upsample = upsample;
+    scenes.push_back(ComputeSceneFeatures(image, o));
+  }
+  return scenes;
+}
+
+std::optional<Detection> DetectViewAtScales(const objectdb::View& view,
+                                            const std::vector<SceneFeatures>& scenes,
+                                            const DetectorOptions& options, std::string* why_not) {
+  std::optional<Detection> best;
+  for (size_t i = 0; i < scenes.size(); ++i) {
+    std::string why;
+    std::optional<Detection> d = DetectView(view, scenes[i], options, &why);
+    if (i == 0 && why_not != nullptr) *why_not = why;
+    if (d && (!best || d->inliers > best->inliers)) best = std::move(d);
+  }
+  return best;
+}
+
+std::vector<Detection> DetectObjects(const objectdb::Database& database,
+                                     const std::vector<SceneFeatures>& scenes,
                                      const DetectorOptions& options) {
   std::vector<Detection> out;
   for (size_t o = 0; o < database.objects.size(); ++o) {
     std::optional<Detection> best;
     const objectdb::Object& object = database.objects[o];
     for (size_t v = 0; v < object.views.size(); ++v) {
-      std::optional<Detection> d = DetectView(object.views[v], scene, options);
+      std::optional<Detection> d = DetectViewAtScales(object.views[v], scenes, options);
       if (d && (!best || d->inliers > best->inliers)) {
         d->object = static_cast<int>(o);
         d->view = static_cast<int>(v);
@@ -317,9 +341,14 @@ std::vector<Detection> DetectObjects(const objectdb::Database& database, const S
   return out;
 }
 
+std::vector<Detection> DetectObjects(const objectdb::Database& database, const SceneFeatures& scene,
+                                     const DetectorOptions& options) {
+  return DetectObjects(database, std::vector<SceneFeatures>{scene}, options);
+}
+
 std::vector<Detection> DetectObjects(const objectdb::Database& database, const cv::Mat& image,
                                      const DetectorOptions& options) {
-  return DetectObjects(database, ComputeSceneFeatures(image, options.scene), options);
+  return DetectObjects(database, ComputeScenes(image, options), options);
 }
 
 }  // namespace strata::label

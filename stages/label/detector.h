@@ -19,9 +19,12 @@ enum class HomographyMethod { kRansac, kMagsac };
 
 struct DetectorOptions {
   SceneFeatureOptions scene;  // ORB on the scene image
-  double ratio = 0.8;         // Lowe ratio: best < ratio * second best scene neighbour
-  int max_distance = 80;      // matches farther than this (bits of 256) are dropped
-  bool cross_check = false;   // keep only mutual nearest neighbours
+  // Further upsampling factors of the scene searched too (multi-scale search for small
+  // objects): per view, the detection with the most inliers over all scales is kept.
+  std::vector<double> extra_upsample;
+  double ratio = 0.8;        // Lowe ratio: best < ratio * second best scene neighbour
+  int max_distance = 80;     // matches farther than this (bits of 256) are dropped
+  bool cross_check = false;  // keep only mutual nearest neighbours
   // Robust estimator of the homography. MAGSAC (OpenCV's USAC, fixed seed) is as fast on a
   // miss as RANSAC is on a hit: cv::RANSAC runs its 4000 iterations, each with a 9x9 eigen
   // decomposition, for every object not in view, about half of a keyframe's time. MAGSAC also
@@ -63,10 +66,24 @@ struct Detection {
 std::optional<Detection> DetectView(const objectdb::View& view, const SceneFeatures& scene,
                                     const DetectorOptions& options, std::string* why_not = nullptr);
 
+// The scene's features at `options.scene.upsample`, then at each of `options.extra_upsample`.
+std::vector<SceneFeatures> ComputeScenes(const cv::Mat& image, const DetectorOptions& options);
+
+// DetectView on each scene of `scenes` (one image at several scales): the detection with the
+// most inliers (the first scale on ties); nullopt with the first scale's reason.
+std::optional<Detection> DetectViewAtScales(const objectdb::View& view,
+                                            const std::vector<SceneFeatures>& scenes,
+                                            const DetectorOptions& options,
+                                            std::string* why_not = nullptr);
+
 // Every object of the database found in the scene (at most one detection per object: its view
 // with the most inliers), in database order.
 std::vector<Detection> DetectObjects(const objectdb::Database& database, const SceneFeatures& scene,
                                      const DetectorOptions& options);
+std::vector<Detection> DetectObjects(const objectdb::Database& database,
+                                     const std::vector<SceneFeatures>& scenes,
+                                     const DetectorOptions& options);
+// ComputeScenes, then DetectObjects over them.
 std::vector<Detection> DetectObjects(const objectdb::Database& database, const cv::Mat& image,
                                      const DetectorOptions& options);
 

@@ -200,14 +200,15 @@ Score ScoreDesk(const std::filesystem::path& objects, const std::filesystem::pat
         ComputeView(cv::imread((objects / (std::string(name) + ".png")).string()), reference);
   }
   Score score;
-  std::map<std::string, SceneFeatures> scenes;
+  std::map<std::string, std::vector<SceneFeatures>> scenes;
   for (const Truth& t : DeskTruth()) {
     if (!scenes.count(t.frame)) {
-      scenes[t.frame] = ComputeSceneFeatures(
-          cv::imread((frames / (std::string(t.frame) + ".png")).string()), options.scene);
+      scenes[t.frame] =
+          ComputeScenes(cv::imread((frames / (std::string(t.frame) + ".png")).string()), options);
     }
     std::string why;
-    const std::optional<Detection> d = DetectView(views[t.object], scenes[t.frame], options, &why);
+    const std::optional<Detection> d =
+        DetectViewAtScales(views[t.object], scenes[t.frame], options, &why);
     if (getenv("LABEL_DEBUG"))
       std::printf("  %s %s %s: %s\n", label, t.frame, t.object, why.c_str());
     cv::Point2f centre(0, 0);
@@ -281,13 +282,19 @@ TEST(LabelDetector, DeskCropsInOtherKinectFramesRecallAndPrecision) {
   options.ratio = 0.9;
   options.min_inliers = 12;
   const Score improved = ScoreDesk(objects, frames, reference, options, "tilts + 3x");
+  // Multi-scale: the keyframe searched at 3x and at 4x, the better detection kept.
+  options.extra_upsample = {4.0};
+  const Score multi = ScoreDesk(objects, frames, reference, options, "tilts + 3x and 4x");
   // No detection where an object is absent, none in the wrong place.
   EXPECT_EQ(plain.fp, 0);
   EXPECT_EQ(improved.fp, 0);
+  EXPECT_EQ(multi.fp, 0);
   // Measured: plain finds none of the 12 visible cases, the improved detector 3 (the tissue box
   // in loop/3, 66 inliers; the book in loop/10, 38, and in pair/2, 31); 1 with cv::RANSAC and
   // ratio 0.85. The other crops are small, blurred and seen from another side.
   EXPECT_GE(improved.tp, 3);
+  // Searching at 4x as well adds the book in loop/1 (25 inliers): 4/12, precision 4/4.
+  EXPECT_GE(multi.tp, 4);
   EXPECT_GE(improved.tp, plain.tp);
 }
 

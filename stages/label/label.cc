@@ -326,6 +326,7 @@ Summary Run(const Options& options) {
                {"max_pose_gap_s", options.max_pose_gap_s},
                {"scene_features", d.scene.features},
                {"scene_upsample", d.scene.upsample},
+               {"scene_extra_upsample", d.extra_upsample},
                {"scene_fast_threshold", d.scene.fast_threshold},
                {"ratio", d.ratio},
                {"max_distance", d.max_distance},
