@@ -1,6 +1,7 @@
 // Figures for strata-label's detector (printed, never asserted):
 //   BM_Keyframe/N/U   one keyframe searched for N objects: ORB on the keyframe (upsampled U
-//                     times), matching, RANSAC and the checks; items/s = keyframes per second.
+//                     times), matching, MAGSAC and the checks; items/s = keyframes per second
+//                     (CPU time).
 // Keyframes: the 10 real Kinect views of tum_fr2_desk_slambook2/loop, in turn. Objects (up to
 // 15, in this order): the 5 strata-sim objects of examples/objects, OpenCV's box, the 5
 // rtabmap book covers, the 4 fr2_desk crops; each with the default reference pyramid.
