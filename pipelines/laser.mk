@@ -45,9 +45,12 @@ $(W)/loopclose/manifest.json: $(W)/match/manifest.json $(LOG)/manifest.json \
                               $(BIN)/strata-loopclose $(W)/loopclose.opts
 	$(BIN)/strata-loopclose $(W)/match $(LOG) --sensor laser $(OPTS_loopclose) --out $(W)/loopclose
 
-$(W)/optimize/manifest.json: $(W)/loopclose/manifest.json $(BIN)/strata-optimize \
+# The graph optimize reads: loopclose's, or one a including pipeline sets before including this
+# file (full.mk: the laser graph with the visual edges merged in).
+OPTIMIZE_INPUT ?= $(W)/loopclose
+$(W)/optimize/manifest.json: $(OPTIMIZE_INPUT)/manifest.json $(BIN)/strata-optimize \
                              $(W)/optimize.opts
-	$(BIN)/strata-optimize $(W)/loopclose $(OPTS_optimize) --out $(W)/optimize
+	$(BIN)/strata-optimize $(OPTIMIZE_INPUT) $(OPTS_optimize) --out $(W)/optimize
 
 $(W)/rasterize/manifest.json: $(W)/optimize/manifest.json $(LOG)/manifest.json \
                               $(BIN)/strata-rasterize $(W)/rasterize.opts

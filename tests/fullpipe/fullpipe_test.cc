@@ -1,7 +1,9 @@
 // The full pipeline (pipelines/full.mk: laser graph SLAM + RGB-D keyframes placed on its
 // trajectory) on a short simulated ward log, run through make as `make map` runs it, scored
 // against the simulator's truth (issue 5 acceptance 4): the fused cloud's share of points within
-// 5 cm of a true surface, and the ground/obstacle labels' precision and recall.
+// 5 cm of a true surface, and the ground/obstacle labels' precision and recall; and the
+// trajectory with the visual edges merged into the laser graph (stages/merge) against the laser
+// graph alone.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -58,13 +60,14 @@ TEST(FullPipeline, WardCloudAgainstTheTrueWorld) {
                                   WorldFromMap(w / "rasterize/trajectory.tum", truth));
   std::printf("ward 30 s, laser trajectory ATE %.4f m: %s\n", ate,
               Describe(t, kToleranceM).c_str());
-  // Measured (seed 1, 30 s): 0.912 within 5 cm; ground precision 0.998 recall 0.964, obstacle
-  // precision 0.990 recall 0.999 (trajectory ATE 0.020 m).
+  // Measured (seed 1, 30 s, visual edges merged): 0.986 within 5 cm; ground precision 0.998
+  // recall 0.974, obstacle precision 0.992 recall 0.999 (trajectory ATE 0.017 m; laser graph
+  // alone: 0.912 within 5 cm, ATE 0.020 m).
   EXPECT_GT(t.points, 100000u);
   EXPECT_EQ(t.labelled, t.points);
-  EXPECT_GT(t.within_share, 0.85);
+  EXPECT_GT(t.within_share, 0.95);
   EXPECT_GT(t.ground.precision(), 0.97);
-  EXPECT_GT(t.ground.recall(), 0.92);
+  EXPECT_GT(t.ground.recall(), 0.94);
   EXPECT_GT(t.obstacle.precision(), 0.97);
   EXPECT_GT(t.obstacle.recall(), 0.99);
 
@@ -81,6 +84,23 @@ TEST(FullPipeline, WardCloudAgainstTheTrueWorld) {
   EXPECT_GT(c.within_share, 0.98);
   EXPECT_GT(c.ground.precision(), 0.98);
   EXPECT_GT(c.ground.recall(), 0.95);
+
+  // Visual and laser constraints in one graph (stages/merge, on by default in full.mk): the
+  // trajectory against the laser graph alone, optimised and rasterised the same way.
+  const Json merge = ReadJsonFile(w / "merge/manifest.json");
+  EXPECT_GT(merge["visual_edges"].get<int>(), 100);
+  for (const auto& [tool, args] :
+       {std::pair<std::string, std::string>{
+            "optimize", Quote(w / "loopclose") + " --out " + Quote(out / "laser_only_optimize")},
+        {"rasterize", Quote(out / "laser_only_optimize") + " " + Quote(w / "log") + " --out " +
+                          Quote(out / "laser_only")}}) {
+    const auto run = testing::RunCommand(Quote(testing::ToolPath(tool)) + " " + args + " 2>&1");
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+  }
+  const double laser_only = AteRmse(out / "laser_only/trajectory.tum", truth);
+  std::printf("ward 30 s, ATE RMSE: %.4f m with the visual edges (%d merged), %.4f m laser only\n",
+              ate, merge["visual_edges"].get<int>(), laser_only);
+  EXPECT_LT(ate, laser_only);
 }
 
 }  // namespace

@@ -1,0 +1,33 @@
+#include <iostream>
+
+#include "common/cli.h"
+#include "stages/merge/visual_merge.h"
+
+int main(int argc, char** argv) {
+  strata::cli::Tool tool("strata-merge",
+                         "Visual and laser constraints in one graph: RGB-D keyframe pairs "
+                         "matched, moved to the base frame, projected to SE(2) with their "
+                         "covariance and attached to the laser keyframes nearest in stamp.");
+  strata::merge::Options o;
+  auto& app = tool.app();
+  app.add_option("laser_graph", o.laser_graph, "Laser pose graph folder (SE(2), e.g. loopclose)")
+      ->required();
+  app.add_option("features", o.features, "Extract folder (RGB-D keyframes)")->required();
+  app.add_option("log", o.log, "The log (wheel odometry)")->required();
+  tool.AddOutOption(&o.out);
+  o.visual.icp = false;  // RANSAC only by default: ICP costs ~10x more (see the README)
+  app.add_option("--visual-window", o.visual.window, "Keyframes each keyframe is matched with");
+  app.add_option("--icp", o.visual.icp, "Refine pairs by ICP on the node clouds");
+  app.add_option("--ransac-iterations", o.visual.ransac_iterations, "RANSAC samples at most");
+  app.add_option("--min-inliers", o.visual.min_inliers, "Fewer RANSAC inliers: pair refused");
+  app.add_option("--inlier-threshold-m", o.visual.inlier_threshold_m, "RANSAC inlier distance");
+  app.add_option("--max-stamp-gap-s", o.max_stamp_gap_s,
+                 "A keyframe farther than this from every laser node is not merged");
+  app.add_option("--visual-information-scale", o.information_scale,
+                 "Extra factor on the merged edges' information");
+  return tool.Run(argc, argv, [&] {
+    const auto r = strata::merge::Run(o);
+    std::cerr << "strata-merge: " << r.pairs.size() << " visual pairs, " << r.visual_edges
+              << " edges merged into " << r.graph.nodes.size() << " laser nodes\n";
+  });
+}
