@@ -248,10 +248,17 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     if (d.degenerate && o.degenerate != "accept") info = sm::WithoutWeakAxis(info, d.weak_axis);
     c.information = sm::InformationInFrame(info, c.measured.yaw);
   };
-  // Candidates in chunks of consecutive ones (they share submaps) on `threads` workers; each
-  // candidate's result depends only on its own inputs, so the output is the same for any count.
+  // Candidates in submap order (a stack is built once per chunk instead of once per lap that
+  // revisits the place: with many laps the nearest submaps of consecutive queries come from
+  // different laps), in chunks of 16, on `threads` workers; each candidate's result depends
+  // only on its own inputs, so the output is the same for any count and any order.
   constexpr size_t kChunk = 16;
   const size_t total = result.candidates.size();
+  std::vector<size_t> order(total);
+  for (size_t i = 0; i < total; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return result.candidates[a].submap < result.candidates[b].submap;
+  });
   std::atomic<size_t> next_chunk{0};
   std::exception_ptr error;
   std::mutex error_mutex;
@@ -261,8 +268,8 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       for (;;) {
         const size_t first = next_chunk.fetch_add(1) * kChunk;
         if (first >= total) break;
-        for (size_t ci = first; ci < std::min(total, first + kChunk); ++ci) {
-          match_candidate(cache, ci);
+        for (size_t i = first; i < std::min(total, first + kChunk); ++i) {
+          match_candidate(cache, order[i]);
         }
       }
     } catch (...) {

@@ -46,25 +46,31 @@ std::vector<Beam> ScanBeams(const log::LaserScan& scan, const log::LaserCalibrat
   return beams;
 }
 
-grid::GridGeometry BoundsOf(const std::vector<std::vector<Beam>>& scans, const Options& o) {
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector2d hi = -lo;
-  for (const auto& beams : scans) {
-    for (const Beam& b : beams) {
-      lo = lo.cwiseMin(b.origin).cwiseMin(b.end);
-      hi = hi.cwiseMax(b.origin).cwiseMax(b.end);
-    }
+void Bounds::Add(const std::vector<Beam>& beams) {
+  for (const Beam& b : beams) {
+    lo = lo.cwiseMin(b.origin).cwiseMin(b.end);
+    hi = hi.cwiseMax(b.origin).cwiseMax(b.end);
   }
-  if (!std::isfinite(lo.x())) lo = hi = Eigen::Vector2d::Zero();
-  lo -= Eigen::Vector2d::Constant(o.margin_m);
-  hi += Eigen::Vector2d::Constant(o.margin_m);
+}
+
+grid::GridGeometry Bounds::Geometry(const Options& o) const {
+  Eigen::Vector2d a = lo, b = hi;
+  if (!std::isfinite(a.x())) a = b = Eigen::Vector2d::Zero();
+  a -= Eigen::Vector2d::Constant(o.margin_m);
+  b += Eigen::Vector2d::Constant(o.margin_m);
   grid::GridGeometry g;
   g.resolution_m = o.resolution_m;
-  g.origin_m = {std::floor(lo.x() / o.resolution_m) * o.resolution_m,
-                std::floor(lo.y() / o.resolution_m) * o.resolution_m};
-  g.width = static_cast<int>(std::ceil((hi.x() - g.origin_m.x()) / o.resolution_m)) + 1;
-  g.height = static_cast<int>(std::ceil((hi.y() - g.origin_m.y()) / o.resolution_m)) + 1;
+  g.origin_m = {std::floor(a.x() / o.resolution_m) * o.resolution_m,
+                std::floor(a.y() / o.resolution_m) * o.resolution_m};
+  g.width = static_cast<int>(std::ceil((b.x() - g.origin_m.x()) / o.resolution_m)) + 1;
+  g.height = static_cast<int>(std::ceil((b.y() - g.origin_m.y()) / o.resolution_m)) + 1;
   return g;
+}
+
+grid::GridGeometry BoundsOf(const std::vector<std::vector<Beam>>& scans, const Options& o) {
+  Bounds bounds;
+  for (const auto& beams : scans) bounds.Add(beams);
+  return bounds.Geometry(o);
 }
 
 LogOddsGrid::LogOddsGrid(const grid::GridGeometry& geometry, const Options& options)
@@ -288,16 +294,19 @@ Stats Run(const Options& options, const std::string& tool) {
     poses = ScanPoses(ids, stamps, node_poses, scans, odometry, graph_input);
   }
 
+  // Two passes over the scans, the beams of one scan at a time: the bounds, then the grid (the
+  // beams of a whole log would be ~27 MB a minute, 1 GB for an hour).
   Stats stats;
-  std::vector<std::vector<Beam>> beams(scans.size());
+  Bounds bounds;
   for (size_t i = 0; i < scans.size(); ++i) {
-    beams[i] = ScanBeams(scans[i], *info.laser, poses[i], options);
-    stats.rays += static_cast<int64_t>(beams[i].size());
+    const std::vector<Beam> beams = ScanBeams(scans[i], *info.laser, poses[i], options);
+    stats.rays += static_cast<int64_t>(beams.size());
+    bounds.Add(beams);
   }
-  LogOddsGrid grid(BoundsOf(beams, options), options);
+  LogOddsGrid grid(bounds.Geometry(options), options);
   Progress progress(tool, "scans", scans.size());
   for (size_t i = 0; i < scans.size(); ++i) {
-    stats.cells_visited += grid.AddScan(beams[i]);
+    stats.cells_visited += grid.AddScan(ScanBeams(scans[i], *info.laser, poses[i], options));
     if (i % 100 == 0) progress.Update(i);
   }
   progress.Finish();

@@ -15,6 +15,7 @@
 // manifest.json (format "strata.grid", version 1) last.
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 #include "core/geometry/pose2.h"
@@ -69,6 +70,15 @@ class LogOddsGrid {
   std::vector<uint8_t> observed_;
   std::vector<uint32_t> last_scan_;  // scan counter of the last update, for once-per-scan
   uint32_t scan_counter_ = 0;
+};
+
+// The extent of beams added one scan at a time (so a log's beams need not be held at once).
+struct Bounds {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity());
+  void Add(const std::vector<Beam>& beams);
+  // The smallest geometry (aligned to the resolution) holding every beam added, plus the margin.
+  grid::GridGeometry Geometry(const Options& options) const;
 };
 
 // The smallest geometry (aligned to the resolution) holding every beam, plus the margin.
