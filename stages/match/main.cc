@@ -34,9 +34,11 @@ int main(int argc, char** argv) {
   app.add_option("--odom-trans-per-m", l.odom_trans_per_m, "Odometry sigma per metre");
   app.add_option("--odom-rot-per-rad", l.odom_rot_per_rad, "Odometry yaw sigma per radian");
   app.add_option("--odom-rot-per-m", l.odom_rot_per_m, "Odometry yaw sigma per metre, rad/m");
+  strata::match::visual::Options v;
+  app.add_flag("--icp,!--no-icp", v.icp, "visual: refine pairs by GICP on the node clouds");
+  app.add_option("--threads", v.threads, "visual: pairs matched in parallel (0 = all cores)");
   return tool.Run(argc, argv, [&] {
     if (options.sensor == "visual") {  // RGB-D front end: LOG is a strata-extract folder
-      strata::match::visual::Options v;
       v.features = options.log;
       v.out = options.out;
       strata::match::visual::Run(v);

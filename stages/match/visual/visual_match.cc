@@ -1,10 +1,14 @@
 #include "stages/match/visual/visual_match.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <mutex>
+#include <thread>
 
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
@@ -171,79 +175,121 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
       options.progress ? Progress("strata-match", "keyframes", kfs.size()) : Progress::Silent();
   Eigen::Isometry3d last_motion = Eigen::Isometry3d::Identity();  // base frame, previous step
   const bool use_icp = options.icp && !extract_dir.empty();
-  std::map<int64_t, features::NodeCloud> clouds;  // the window's clouds only
-  auto cloud = [&](int64_t id) -> const features::NodeCloud& {
-    auto it = clouds.find(id);
-    if (it == clouds.end()) {
-      it = clouds.emplace(id, features::ReadNodeCloud(extract_dir / features::NodeCloudPath(id)))
-               .first;
+  const int threads = std::max(1, options.threads > 0 ? options.threads : cli::DefaultThreads());
+  // Keyframes are taken in blocks: the pairs of a block (each a pure function of its two
+  // keyframes and the seed) are matched in parallel, then joined in order, so the graph does not
+  // depend on the thread count. Only the clouds of a block and its window are in memory.
+  const size_t block = static_cast<size_t>(std::max(8, 4 * threads));
+  std::map<int64_t, features::NodeCloud> clouds;
+  for (size_t j0 = 0; j0 < kfs.size(); j0 += block) {
+    const size_t j1 = std::min(kfs.size(), j0 + block);
+    struct Job {
+      size_t i, j;
+    };
+    std::vector<Job> jobs;
+    for (size_t j = std::max<size_t>(j0, 1); j < j1; ++j) {
+      const size_t first = j >= static_cast<size_t>(options.window) ? j - options.window : 0;
+      for (size_t i = first; i < j; ++i) jobs.push_back({i, j});
     }
-    return it->second;
-  };
-  for (size_t j = 0; j < kfs.size(); ++j) {
     if (use_icp) {
-      while (!clouds.empty() && clouds.begin()->first + options.window < kfs[j].node_id) {
+      const size_t first = j0 >= static_cast<size_t>(options.window) ? j0 - options.window : 0;
+      while (!clouds.empty() && clouds.begin()->first < kfs[first].node_id) {
         clouds.erase(clouds.begin());
       }
-    }
-    posegraph::Node node;
-    node.id = kfs[j].node_id;
-    node.stamp = kfs[j].stamp;
-    if (j == 0) {
-      g.nodes.push_back(node);
-      continue;
-    }
-    int best = -1;
-    const size_t first = j >= static_cast<size_t>(options.window) ? j - options.window : 0;
-    for (size_t i = first; i < j; ++i) {
-      PairResult p = MatchPair(kfs[i], kfs[j], options);
-      if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.icp_max_gap)
-        RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options, &p);
-      if (p.accepted) {
-        posegraph::Edge e;
-        e.from = p.from;
-        e.to = p.to;
-        e.kind = posegraph::EdgeKind::kVisual;
-        e.measurement3 = to_base(p.from_from_to);
-        e.information3 = p.information;
-        g.edges.push_back(e);
-        if (best < 0 || p.inliers > result.pairs[best].inliers ||
-            (p.inliers == result.pairs[best].inliers && p.from > result.pairs[best].from)) {
-          best = static_cast<int>(result.pairs.size());
+      for (size_t k = first; k < j1; ++k) {
+        if (!clouds.count(kfs[k].node_id)) {
+          clouds.emplace(
+              kfs[k].node_id,
+              features::ReadNodeCloud(extract_dir / features::NodeCloudPath(kfs[k].node_id)));
         }
       }
-      result.pairs.push_back(std::move(p));
     }
-    const Eigen::Isometry3d prev_pose = g.nodes.back().pose3;
-    if (best >= 0) {
-      const PairResult& p = result.pairs[best];
-      const int64_t from_index = g.IndexOf(p.from);
-      node.pose3 = g.nodes[from_index].pose3 * to_base(p.from_from_to);
-      last_motion = prev_pose.inverse() * node.pose3;
-    } else {
-      // Tracking lost: constant velocity from the previous keyframe, with low information.
-      posegraph::Edge e;
-      e.from = kfs[j - 1].node_id;
-      e.to = kfs[j].node_id;
-      e.kind = posegraph::EdgeKind::kOdometry;
-      e.measurement3 = last_motion;
-      e.information3.setZero();
-      const double it = 1.0 / (options.lost_sigma_m * options.lost_sigma_m);
-      // Rotation error in the g2o error is the quaternion vector part (≈ θ/2).
-      const double ir = 4.0 / (options.lost_sigma_rad * options.lost_sigma_rad);
-      e.information3.diagonal() << it, it, it, ir, ir, ir;
-      g.edges.push_back(e);
-      node.pose3 = prev_pose * last_motion;
-      result.lost.push_back(node.id);
-      PairResult note;
-      note.from = e.from;
-      note.to = e.to;
-      note.reason = "tracking lost: no predecessor matched; constant-velocity edge (sigma " +
-                    Format("%.2f m, %.2f rad)", options.lost_sigma_m, options.lost_sigma_rad);
-      result.pairs.push_back(note);
+    std::vector<PairResult> done(jobs.size());
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::exception_ptr failure;
+    auto worker = [&] {
+      for (;;) {
+        const size_t n = next.fetch_add(1);
+        if (n >= jobs.size()) return;
+        try {
+          const size_t i = jobs[n].i, j = jobs[n].j;
+          PairResult p = MatchPair(kfs[i], kfs[j], options);
+          if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.icp_max_gap) {
+            RefinePair(clouds.at(kfs[i].node_id), clouds.at(kfs[j].node_id), options, &p);
+          }
+          done[n] = std::move(p);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+          next = jobs.size();
+        }
+      }
+    };
+    const int pool_size = std::min<int>(threads, static_cast<int>(jobs.size()));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < pool_size; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
+    size_t job = 0;
+    for (size_t j = j0; j < j1; ++j) {
+      posegraph::Node node;
+      node.id = kfs[j].node_id;
+      node.stamp = kfs[j].stamp;
+      if (j == 0) {
+        g.nodes.push_back(node);
+        continue;
+      }
+      int best = -1;
+      for (; job < jobs.size() && jobs[job].j == j; ++job) {
+        PairResult& p = done[job];
+        if (p.accepted) {
+          posegraph::Edge e;
+          e.from = p.from;
+          e.to = p.to;
+          e.kind = posegraph::EdgeKind::kVisual;
+          e.measurement3 = to_base(p.from_from_to);
+          e.information3 = p.information;
+          g.edges.push_back(e);
+          if (best < 0 || p.inliers > result.pairs[best].inliers ||
+              (p.inliers == result.pairs[best].inliers && p.from > result.pairs[best].from)) {
+            best = static_cast<int>(result.pairs.size());
+          }
+        }
+        result.pairs.push_back(std::move(p));
+      }
+      const Eigen::Isometry3d prev_pose = g.nodes.back().pose3;
+      if (best >= 0) {
+        const PairResult& p = result.pairs[best];
+        const int64_t from_index = g.IndexOf(p.from);
+        node.pose3 = g.nodes[from_index].pose3 * to_base(p.from_from_to);
+        last_motion = prev_pose.inverse() * node.pose3;
+      } else {
+        // Tracking lost: constant velocity from the previous keyframe, with low information.
+        posegraph::Edge e;
+        e.from = kfs[j - 1].node_id;
+        e.to = kfs[j].node_id;
+        e.kind = posegraph::EdgeKind::kOdometry;
+        e.measurement3 = last_motion;
+        e.information3.setZero();
+        const double it = 1.0 / (options.lost_sigma_m * options.lost_sigma_m);
+        // Rotation error in the g2o error is the quaternion vector part (≈ θ/2).
+        const double ir = 4.0 / (options.lost_sigma_rad * options.lost_sigma_rad);
+        e.information3.diagonal() << it, it, it, ir, ir, ir;
+        g.edges.push_back(e);
+        node.pose3 = prev_pose * last_motion;
+        result.lost.push_back(node.id);
+        PairResult note;
+        note.from = e.from;
+        note.to = e.to;
+        note.reason = "tracking lost: no predecessor matched; constant-velocity edge (sigma " +
+                      Format("%.2f m, %.2f rad)", options.lost_sigma_m, options.lost_sigma_rad);
+        result.pairs.push_back(note);
+      }
+      g.nodes.push_back(node);
+      progress.Update(j + 1);
     }
-    g.nodes.push_back(node);
-    progress.Update(j + 1);
   }
   progress.Finish();
   return result;
@@ -256,6 +302,20 @@ Result Run(const Options& options) {
   const features::FeatureFile file = features::ReadExtractFolder(options.features, &in);
   const Eigen::Isometry3d base_from_camera = features::BaseFromCamera(in, manifest_path);
   Result result = MatchKeyframes(file, base_from_camera, options, options.features);
+  // The map frame strata-extract chose (z up on the floor for RGB-D-only logs): the first
+  // node's pose; every front-end pose moves with it (edges are relative, unchanged). Extract
+  // folders written before the field existed keep the first base frame.
+  Eigen::Isometry3d map_from_first = Eigen::Isometry3d::Identity();
+  std::string map_frame = "base frame of the first keyframe";
+  if (in.extra.contains("map_from_first_base")) {
+    Manifest view;  // BaseFromCamera's checks, applied to this field
+    view.extra["base_from_camera"] = in.extra["map_from_first_base"];
+    map_from_first = features::BaseFromCamera(view, manifest_path);
+    if (in.extra.contains("map_frame") && in.extra["map_frame"].is_string()) {
+      map_frame = in.extra["map_frame"].get<std::string>();
+    }
+  }
+  for (posegraph::Node& n : result.graph.nodes) n.pose3 = map_from_first * n.pose3;
   EnsureWritableDirectory(options.out);
   Json pairs = Json::array();
   int accepted = 0;
@@ -309,6 +369,7 @@ Result Run(const Options& options) {
   m.frames = {{"nodes", "map_from_base"}, {"edges", "from_from_to (base frames)"}};
   m.AddFile(options.out, "pairs", "pairs.json");
   m.extra = {{"sensor", "visual"},
+             {"map_frame", map_frame},
              {"pairs_tried", result.pairs.size()},
              {"pairs_accepted", accepted},
              {"tracking_lost", result.lost.size()}};

@@ -13,6 +13,9 @@
 // rotation block is ×4, cross terms ×2); s < 1 accounts for the correlation of neighbouring
 // features.
 //
+// The first node's pose is the extract manifest's map_from_first_base (z up on the floor for
+// RGB-D-only logs, identity otherwise), so the map frame is the one strata-extract chose.
+//
 // Output: a pose-graph folder (formats/posegraph, SE(3), nodes map_from_base, edges
 // from_from_to) plus pairs.json ("strata.visual_pairs" v1: every pair tried, its inliers and
 // the reason it was accepted or refused).
@@ -56,6 +59,8 @@ struct Options {
   double icp_max_change_m = 0.10;       // ICP moving RANSAC's answer farther: ICP refused
   double icp_max_change_rad = 0.10;     // ... or turning it more than this
   uint64_t seed = 1;                    // RANSAC seed (outputs are a function of it)
+  int threads = 0;                      // pairs matched in parallel (0 = all cores); no effect
+                                        // on the outputs
   bool progress = true;                 // progress lines on stderr
 };
 

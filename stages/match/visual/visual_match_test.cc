@@ -5,7 +5,7 @@
 #include <cmath>
 #include <map>
 
-#include "core/posegraph_solver/solver.h"
+#include "common/manifest.h"
 #include "core/visual/rigid.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
@@ -57,27 +57,50 @@ Pipeline RunFrontEnd(const fs::path& data, const std::string& gt, int frames, co
   return p;
 }
 
-TEST(VisualMatch, CabinetAteAfterOptimisation) {
+// The RGB-D pipeline on the cabinet exactly as pipelines/rgbd.mk runs it, every stage with its
+// default options: strata-import tum, extract, match --sensor visual, loopclose --sensor visual,
+// optimize; ATE of the optimised trajectory against the motion-capture truth (issue 5: <= 3 cm).
+TEST(VisualMatch, CabinetPipelineDefaultsAte) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
   const fs::path dir = testing::ScratchDir();
-  Options options;
-  const Pipeline p = RunFrontEnd(data, "groundtruth.txt", -1, dir, options);
+  auto run = [&](const std::string& tool, const std::string& args) {
+    const std::string cmd = testing::ToolPath(tool).string() + " " + args;
+    const auto r = testing::RunCommand(cmd);
+    ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
+  };
+  const std::string d = dir.string() + "/";
+  run("import", "tum " + data.string() + " --out " + d + "log");
+  run("extract", d + "log --out " + d + "extract");
+  run("match", d + "extract --sensor visual --out " + d + "vmatch");
+  run("loopclose", d + "vmatch " + d + "extract --sensor visual --out " + d + "vloopclose");
+  run("optimize", d + "vloopclose --out " + d + "voptimize");
+  run("eval", "ate " + d + "voptimize/trajectory.tum " + (data / "groundtruth.txt").string() +
+                  " --out " + d + "ate");
+  if (HasFatalFailure()) return;
+  const Json ate = ReadJsonFile(dir / "ate/metrics.json");
+  const Json pairs = ReadJsonFile(dir / "vmatch/pairs.json");
+  const Json loops = ReadJsonFile(dir / "vloopclose/loops.json");
   const auto truth = trajectory::ReadTum(data / "groundtruth.txt");
-  posegraph::Graph graph = posegraph::ReadGraphFolder(dir / "graph");
-  ASSERT_EQ(graph.nodes.size(), 29u);
-  int accepted = 0;
-  for (const auto& pr : p.match.pairs) accepted += pr.accepted;
-  const double front_end = AteRmse(graph, truth);
-  pgo::SolveOptions so;
-  so.initialization = pgo::Initialization::kNone;
-  Progress silent = Progress::Silent();
-  pgo::Solve(graph, so, silent);
-  const double optimised = AteRmse(graph, truth);
+  const double front_end = AteRmse(posegraph::ReadGraphFolder(dir / "vmatch"), truth);
+  const double rmse = ate.at("translation_m").at("rmse").get<double>();
   std::printf(
-      "cabinet: %d of %zu pairs accepted, %zu keyframes lost, ATE front end %.4f m, "
-      "optimised %.4f m\n",
-      accepted, p.match.pairs.size(), p.match.lost.size(), front_end, optimised);
-  EXPECT_LE(optimised, 0.03);
+      "cabinet pipeline: %zu pair reports, %zu lost, %d loops accepted; ATE front end %.4f "
+      "m, optimised %.4f m (%d poses)\n",
+      pairs.at("pairs").size(), static_cast<int>(pairs.at("lost").size()),
+      loops.at("accepted").get<int>(), front_end, rmse, ate.at("matched").get<int>());
+  EXPECT_EQ(ate.at("matched").get<int>(), 29);
+  EXPECT_LE(rmse, 0.03);
+  // The map frame is z up (floor of keyframe 0): the camera path stays within a band in z
+  // (the true path spans 0.22 m in height over 4.6 m).
+  const auto est = trajectory::ReadTum(dir / "voptimize/trajectory.tum");
+  double zmin = 1e9, zmax = -1e9;
+  for (const auto& p : est) {
+    zmin = std::min(zmin, p.pose.translation().z());
+    zmax = std::max(zmax, p.pose.translation().z());
+  }
+  std::printf("cabinet pipeline: camera height in the map %.3f..%.3f m\n", zmin, zmax);
+  EXPECT_GT(zmin, 0.2);
+  EXPECT_LT(zmax - zmin, 0.5);
 }
 
 TEST(VisualMatch, IclRelativePoseErrors) {
