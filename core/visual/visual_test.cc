@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/visual/matching.h"
+#include "core/visual/plane.h"
 #include "core/visual/rigid.h"
 #include "core/visual/vocabulary.h"
 
@@ -159,6 +160,53 @@ TEST(Vocabulary, CreatesWordsAndScores) {
   EXPECT_NEAR(scores[1].second, 0.0, 1e-12);
   EXPECT_NEAR(vocabulary.Score(wa)[0].second, 1.0, 1e-12);
   EXPECT_THROW(vocabulary.AddImage(0, wa), std::exception);
+}
+
+}  // namespace
+}  // namespace strata::visual
+
+namespace strata::visual {
+namespace {
+
+// A noisy floor 1.2 m below a camera tilted 30°, a wall and scattered outliers: the floor comes
+// out with its normal, offset and inliers; the wall is outside the cone around the axis.
+TEST(PlaneRansac, FindsTheFloorNotTheWall) {
+  SplitMix64 rng(7);
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng.Next() >> 11) / 9007199254740992.0;
+  };
+  const Eigen::Vector3d up = Eigen::AngleAxisd(0.52, Eigen::Vector3d::UnitX()) *
+                             Eigen::Vector3d(0, -1, 0);  // camera up, tilted
+  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 3000; ++i) {  // floor: up · p = -1.2, noise 5 mm
+    const Eigen::Vector3d p =
+        -1.2 * up + uniform(-2, 2) * e1 + uniform(-2, 2) * e2 + uniform(-0.005, 0.005) * up;
+    points.push_back(p.cast<float>());
+  }
+  for (int i = 0; i < 4000; ++i) {  // wall: normal ⟂ up, 2 m ahead
+    const Eigen::Vector3d p = 2.0 * e1 + uniform(-2, 2) * e2 + uniform(-1, 1) * up;
+    points.push_back(p.cast<float>());
+  }
+  for (int i = 0; i < 500; ++i) {
+    points.push_back(Eigen::Vector3f(uniform(-3, 3), uniform(-3, 3), uniform(-3, 3)));
+  }
+  PlaneOptions o;
+  o.axis = Eigen::Vector3d(0, -1, 0);
+  o.max_angle_rad = 0.6;
+  o.inlier_threshold_m = 0.02;
+  const Plane plane = FitPlaneRansac(points, o);
+  ASSERT_TRUE(plane.found);
+  EXPECT_LT(std::acos(std::min(1.0, plane.normal.dot(up))), 0.01);
+  EXPECT_NEAR(plane.offset, 1.2, 0.005);
+  EXPECT_GE(plane.inliers.size(), 3000u);
+  EXPECT_LT(plane.inliers.size(), 3100u);
+  // Deterministic, and nothing left once the floor's points are used.
+  EXPECT_EQ(FitPlaneRansac(points, o).inliers, plane.inliers);
+  std::vector<uint8_t> used(points.size(), 0);
+  for (size_t i = 0; i < 3000; ++i) used[i] = 1;
+  const Plane rest = FitPlaneRansac(points, o, used);
+  EXPECT_LT(rest.inliers.size(), 300u);
 }
 
 }  // namespace
