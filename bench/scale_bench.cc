@@ -295,8 +295,10 @@ int main() {
                     r1.cpu_s, "-", "-");
         continue;
       }
+      // The same layout as the 1-thread run (manifests name their inputs relative to themselves):
+      // the 2-thread stages read the 2-thread (or copied single-threaded) upstream folders.
       const Run r2 =
-          Exec(StageArgs(stage, log, w1, w2 / stage, 2), scratch / (std::string(stage) + "-2.txt"));
+          Exec(StageArgs(stage, log, w2, w2 / stage, 2), scratch / (std::string(stage) + "-2.txt"));
       std::string differing;
       const bool same = r2.exit_code == 0 && SameTree(w1 / stage, w2 / stage, &differing);
       if (!same) ok = false;
