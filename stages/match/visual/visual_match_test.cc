@@ -59,7 +59,8 @@ Pipeline RunFrontEnd(const fs::path& data, const std::string& gt, int frames, co
 
 // The RGB-D pipeline on the cabinet exactly as pipelines/rgbd.mk runs it, every stage with its
 // default options: strata-import tum, extract, match --sensor visual, loopclose --sensor visual,
-// optimize; ATE of the optimised trajectory against the motion-capture truth (issue 5: <= 3 cm).
+// optimize (with rgbd.mk's VISUAL_OPTIMIZE_OPTS default, --robust dcs); ATE of the optimised
+// trajectory against the motion-capture truth (issue 5: <= 3 cm).
 TEST(VisualMatch, CabinetPipelineDefaultsAte) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
   const fs::path dir = testing::ScratchDir();
@@ -73,7 +74,7 @@ TEST(VisualMatch, CabinetPipelineDefaultsAte) {
   run("extract", d + "log --out " + d + "extract");
   run("match", d + "extract --sensor visual --out " + d + "vmatch");
   run("loopclose", d + "vmatch " + d + "extract --sensor visual --out " + d + "vloopclose");
-  run("optimize", d + "vloopclose --out " + d + "voptimize");
+  run("optimize", d + "vloopclose --robust dcs --out " + d + "voptimize");  // rgbd.mk's default
   run("eval", "ate " + d + "voptimize/trajectory.tum " + (data / "groundtruth.txt").string() +
                   " --out " + d + "ate");
   if (HasFatalFailure()) return;
