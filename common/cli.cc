@@ -63,6 +63,7 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& body) {
     return code == 0 ? kExitOk : kExitUsage;
   }
   const bool has_out = out_ != nullptr && !out_->empty();
+  const bool write_own_resources = has_out && !keep_own_resources_;
   // resources.json is written just before the --out folder's manifest (WriteManifest's hook), so
   // the manifest stays the last file written and a failed resources.json leaves no manifest.
   bool resources_written = false;
@@ -83,11 +84,11 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& body) {
         std::error_code ec1, ec2;
         const auto a = std::filesystem::weakly_canonical(dir, ec1);
         const auto b = std::filesystem::weakly_canonical(*out_, ec2);
-        if (!ec1 && !ec2 && a == b) write_resources();
+        if (write_own_resources && !ec1 && !ec2 && a == b) write_resources();
       });
     }
     body();
-    if (has_out && !resources_written) {
+    if (write_own_resources && !resources_written) {
       // A tool whose --out folder has no manifest of its own.
       try {
         write_resources();

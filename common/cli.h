@@ -38,6 +38,9 @@ class Tool {
   // temporaries that atomic writes of a killed earlier run left under DIR are removed
   // (RemoveStaleTemporaries).
   void AddOutOption(std::filesystem::path* out);
+  // For a tool that writes DIR/resources.json itself (strata-bundle gathers every stage's into
+  // one summary): the tool's own figures are then not written over that file.
+  void KeepOwnResourcesFile() { keep_own_resources_ = true; }
   // Registers `--threads N` (default: all cores). Outputs never depend on it.
   void AddThreadsOption(int* threads);
 
@@ -48,6 +51,7 @@ class Tool {
   std::string name_;
   CLI::App app_;
   std::filesystem::path* out_ = nullptr;
+  bool keep_own_resources_ = false;
 };
 
 // Number of worker threads for `--threads 0` (all cores).

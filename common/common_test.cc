@@ -220,6 +220,26 @@ TEST(CliTool, FailedResourcesWriteLeavesNoManifest) {
   EXPECT_TRUE(fs::exists(out / "manifest.json"));
 }
 
+TEST(CliTool, AToolKeepingItsOwnResourcesFileIsNotOverwritten) {
+  // strata-bundle writes a summary of every stage's resources.json: the tool's figures must not
+  // replace it.
+  const fs::path out = testing::ScratchDir() / "out";
+  cli::Tool tool("strata-test", "test tool");
+  fs::path out_option;
+  tool.AddOutOption(&out_option);
+  tool.KeepOwnResourcesFile();
+  std::string a0 = "strata-test", a1 = "--out", a2 = out.string();
+  char* argv[] = {a0.data(), a1.data(), a2.data()};
+  ASSERT_EQ(tool.Run(3, argv,
+                     [&] {
+                       EnsureWritableDirectory(out_option);
+                       WriteJsonFile(out_option / "resources.json",
+                                     Json{{"format", "strata.resources_summary"}, {"version", 1}});
+                     }),
+            cli::kExitOk);
+  EXPECT_EQ(ReadJsonFile(out / "resources.json").at("format"), "strata.resources_summary");
+}
+
 TEST(CliTool, StaleTemporariesOfTheOutFolderAreRemovedBeforeTheRun) {
   const fs::path out = testing::ScratchDir() / "out";
   const fs::path stale = out / ("data.txt.tmp." + std::to_string(DeadPid()) + ".0.txt");
