@@ -1,5 +1,7 @@
 #include "core/visual/icp.h"
 
+#include "core/geometry/skew.h"
+
 #include <cmath>
 
 #include <pcl/features/normal_3d.h>
@@ -25,12 +27,6 @@ Cloud::Ptr Subsample(const std::vector<Eigen::Vector3f>& points, double voxel_m)
   grid.setLeafSize(v, v, v);
   grid.filter(*out);
   return out;
-}
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
 }
 
 }  // namespace

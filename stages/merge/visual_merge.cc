@@ -1,5 +1,7 @@
 #include "stages/merge/visual_merge.h"
 
+#include "core/geometry/skew.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,12 +21,6 @@ namespace fs = std::filesystem;
 using posegraph::Matrix6d;
 
 namespace {
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
 
 // SE(2) adjoint for ξ = (x, y, θ): T exp(ξ) = exp(Ad_T ξ) T.
 Eigen::Matrix3d Adjoint2(const Pose2& t) {

@@ -1,5 +1,7 @@
 #include "stages/loopclose/visual/visual_loopclose.h"
 
+#include "core/geometry/skew.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -37,12 +39,6 @@ void CheckOptions(const Options& o) {
   if (!(o.p_stay > 0) || o.p_stay >= 1) throw UsageError("--p-stay must be in (0, 1)");
   if (o.neighbours < 0) throw UsageError("--neighbours must be >= 0");
   if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
-}
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
 }
 
 posegraph::Matrix6d Information(const std::vector<Eigen::Vector3d>& to_points, double sigma,

@@ -1,5 +1,7 @@
 #include "stages/match/visual/visual_match.h"
 
+#include "core/geometry/skew.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -20,12 +22,6 @@ namespace fs = std::filesystem;
 using posegraph::Matrix6d;
 
 namespace {
-
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
 
 double RotationAngle(const Eigen::Isometry3d& t) { return Eigen::AngleAxisd(t.rotation()).angle(); }
 
