@@ -40,14 +40,11 @@ fs::path ExpectSameForThreads(const std::string& stage, const std::string& args,
 class Determinism : public ::testing::Test {
  protected:
   // The simulated log, made once per test process (and checked for thread independence). CTest
-  // runs each test in its own process, possibly at the same time (-j2), so the folder is named
-  // after the test, never shared between processes.
+  // runs each test in its own process, possibly at the same time (-j2), so the folder is the
+  // process's own.
   static const fs::path& SimLog() {
     static const fs::path log = [] {
-      const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-      const fs::path base = testing::ScratchDir().parent_path() / ("determinism-sim-" + test);
-      fs::remove_all(base);
-      fs::create_directories(base);
+      const fs::path base = testing::ProcessScratchDir("determinism-sim");
       return ExpectSameForThreads(
           "sim", Q(testing::SourceDir() / "examples/ward.json") + " --seed 3 --max-duration 1.5",
           base);

@@ -33,8 +33,7 @@ void Run(const std::string& command) {
 // sim (ward, no RGB-D) -> match -> loopclose, made once per process.
 const fs::path& Work() {
   static const fs::path dir = [] {
-    const fs::path d = testing::ScratchDir().parent_path() / "false-loops-sim";
-    fs::remove_all(d);
+    const fs::path d = testing::ProcessScratchDir("false-loops-sim");
     Run(Q(testing::ToolPath("sim")) + " " + Q(testing::SourceDir() / "examples/ward.json") +
         " --seed 3 --no-rgbd --max-duration 300 --out " + Q(d / "log"));
     Run(Q(testing::ToolPath("match")) + " " + Q(d / "log") + " --sensor laser --out " +

@@ -26,8 +26,7 @@ std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
 // A 1-second simulated ward log with RGB-D frames, made once per process.
 const fs::path& SimLog() {
   static const fs::path log = [] {
-    const fs::path dir = testing::ScratchDir().parent_path() / "faults-sim-log";
-    fs::remove_all(dir);
+    const fs::path dir = testing::ProcessScratchDir("faults-sim") / "log";
     const testing::CommandResult r = testing::RunCommand(
         Q(testing::ToolPath("sim")) + " " + Q(testing::SourceDir() / "examples/ward.json") +
         " --seed 5 --max-duration 1 --out " + Q(dir) + " 2>&1");
@@ -57,7 +56,7 @@ const fs::path& ScanPoses() {
                           .toRotationMatrix();
       at_scans.push_back({scan.stamp, pose});
     }
-    const fs::path p = SimLog().parent_path() / "faults-scan-poses.tum";
+    const fs::path p = SimLog().parent_path() / "scan-poses.tum";
     trajectory::WriteTum(p, at_scans);
     return p;
   }();

@@ -1,10 +1,13 @@
 #include "tests/support/testing.h"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 namespace strata::testing {
 namespace fs = std::filesystem;
@@ -54,6 +57,24 @@ fs::path ScratchDir() {
   const fs::path dir = fs::temp_directory_path() / "strata-tests" / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
+  return dir;
+}
+
+fs::path ProcessScratchDir(const std::string& name) {
+  // Removes the folders this process made when it exits.
+  struct Cleanup {
+    std::vector<fs::path> dirs;
+    ~Cleanup() {
+      std::error_code ignored;
+      for (const fs::path& d : dirs) fs::remove_all(d, ignored);
+    }
+  };
+  static Cleanup cleanup;
+  const fs::path dir =
+      fs::temp_directory_path() / "strata-tests" / (name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  cleanup.dirs.push_back(dir);
   return dir;
 }
 

@@ -23,6 +23,10 @@ bool DataRequired();
 std::filesystem::path ToolPath(const std::string& stage);
 // A fresh, empty folder for this test (under the build tree), removed at the next run.
 std::filesystem::path ScratchDir();
+// A fresh folder `name` for what the tests of one process share (a simulated log made once),
+// unique to this process and removed when it exits: CTest runs each test of a binary as its
+// own process, in parallel, so a folder shared by name would be rebuilt under a running test.
+std::filesystem::path ProcessScratchDir(const std::string& name);
 std::filesystem::path SourceDir();
 
 struct CommandResult {
@@ -46,11 +50,11 @@ inline std::string ErrorMessage(const std::function<void()>& f) {
 
 // Declares `var` as the path of `relative` under the data root, or skips the test with a message
 // (fails instead when STRATA_REQUIRE_DATA=1, as in CI).
-#define STRATA_DATA_OR_SKIP(var, relative)                                                  \
-  const std::filesystem::path var = ::strata::testing::DataPath(relative);                  \
-  if (var.empty()) {                                                                        \
-    if (::strata::testing::DataRequired()) {                                                \
-      FAIL() << "data " << (relative) << " missing under STRATA_DATA (required in CI)";     \
-    }                                                                                       \
+#define STRATA_DATA_OR_SKIP(var, relative)                                                    \
+  const std::filesystem::path var = ::strata::testing::DataPath(relative);                    \
+  if (var.empty()) {                                                                          \
+    if (::strata::testing::DataRequired()) {                                                  \
+      FAIL() << "data " << (relative) << " missing under STRATA_DATA (required in CI)";       \
+    }                                                                                         \
     GTEST_SKIP() << "data " << (relative) << " not found: set STRATA_DATA to ../shared/data"; \
   }
