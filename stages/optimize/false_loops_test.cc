@@ -6,39 +6,14 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <numbers>
-#include <random>
 
 #include "core/posegraph_solver/costs.h"
 #include "core/posegraph_solver/solver.h"
+#include "tests/support/false_loops.h"
 #include "tests/support/testing.h"
 
 namespace strata::pgo {
 namespace {
-
-posegraph::Graph WithFalseLoops(const posegraph::Graph& clean, int count, unsigned seed) {
-  posegraph::Graph g = clean;
-  std::mt19937 rng(seed);
-  std::vector<size_t> loops;
-  for (size_t k = 0; k < clean.edges.size(); ++k) {
-    if (clean.edges[k].kind == posegraph::EdgeKind::kLoop) loops.push_back(k);
-  }
-  std::uniform_int_distribution<size_t> node(0, clean.nodes.size() - 1), loop(0, loops.size() - 1);
-  std::uniform_real_distribution<double> xy(-10.0, 10.0), yaw(-std::numbers::pi, std::numbers::pi);
-  for (int added = 0; added < count;) {
-    const size_t a = node(rng), b = node(rng);
-    if (a + 10 > b) continue;  // ordered pairs at least 10 nodes apart
-    posegraph::Edge e = clean.edges[loops[loop(rng)]];
-    e.from = clean.nodes[a].id;
-    e.to = clean.nodes[b].id;
-    e.kind = posegraph::EdgeKind::kLoop;
-    e.switchable = true;
-    e.measurement2 = {xy(rng), xy(rng), yaw(rng)};
-    g.edges.push_back(e);
-    ++added;
-  }
-  return g;
-}
 
 struct Case {
   const char* file;
@@ -57,7 +32,7 @@ TEST_P(FalseLoops, DcsStaysWithinOnePercentOfTheCleanSolution) {
   posegraph::Graph reference = clean;
   const double clean_f = Solve(reference, sesync, progress).sesync;
 
-  posegraph::Graph noisy = WithFalseLoops(clean, c.false_loops, 1000 + c.false_loops);
+  posegraph::Graph noisy = testing::WithFalseLoops(clean, c.false_loops, 1000 + c.false_loops);
   std::vector<bool> true_edges(noisy.edges.size(), false);
   std::fill(true_edges.begin(), true_edges.begin() + clean.edges.size(), true);
   // Without the robust loss the false loops wreck the solution.

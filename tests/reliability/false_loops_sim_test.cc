@@ -9,14 +9,13 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <numbers>
-#include <random>
 #include <string>
 
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
 #include "stages/eval/eval.h"
+#include "tests/support/false_loops.h"
 #include "tests/support/testing.h"
 
 namespace strata::reliability {
@@ -56,32 +55,6 @@ double OptimizedAte(const fs::path& graph, const std::string& robust, const fs::
   return ate.translation_m.rmse;
 }
 
-posegraph::Graph WithFalseLoops(const posegraph::Graph& clean, int count, unsigned seed) {
-  posegraph::Graph g = clean;
-  std::mt19937 rng(seed);
-  // Information of a real loop closure when the graph has one, else of a real scan edge.
-  std::vector<size_t> like;
-  for (size_t k = 0; k < clean.edges.size(); ++k) {
-    if (clean.edges[k].kind == posegraph::EdgeKind::kLoop) like.push_back(k);
-  }
-  for (size_t k = 0; like.empty() && k < clean.edges.size(); ++k) like.push_back(k);
-  std::uniform_int_distribution<size_t> node(0, clean.nodes.size() - 1), pick(0, like.size() - 1);
-  std::uniform_real_distribution<double> xy(-10.0, 10.0), yaw(-std::numbers::pi, std::numbers::pi);
-  for (int added = 0; added < count;) {
-    const size_t a = node(rng), b = node(rng);
-    if (a + 10 > b) continue;
-    posegraph::Edge e = clean.edges[like[pick(rng)]];
-    e.from = clean.nodes[a].id;
-    e.to = clean.nodes[b].id;
-    e.kind = posegraph::EdgeKind::kLoop;
-    e.switchable = true;
-    e.measurement2 = {xy(rng), xy(rng), yaw(rng)};
-    g.edges.push_back(e);
-    ++added;
-  }
-  return g;
-}
-
 class FalseLoopsSim : public ::testing::TestWithParam<int> {};
 
 TEST_P(FalseLoopsSim, DcsKeepsTheAteWithinOnePercentOfTheCleanGraph) {
@@ -92,7 +65,7 @@ TEST_P(FalseLoopsSim, DcsKeepsTheAteWithinOnePercentOfTheCleanGraph) {
   ASSERT_GT(clean.nodes.size(), 50u);
   static const double clean_ate = OptimizedAte(Work() / "loopclose", "none", Work() / "clean");
   const fs::path noisy = scratch / "noisy.pgr";
-  posegraph::WriteGraphFile(noisy, WithFalseLoops(clean, false_loops, 2000 + false_loops));
+  posegraph::WriteGraphFile(noisy, testing::WithFalseLoops(clean, false_loops, 2000 + false_loops));
   const double plain_ate = OptimizedAte(noisy, "none", scratch / "plain");
   const double dcs_ate = OptimizedAte(noisy, "dcs", scratch / "dcs");
   int loops = 0;
