@@ -169,31 +169,43 @@ void Run(benchmark::State& state, const std::string& file, const std::string& me
   }
   const posegraph::Graph& input = Load(file);
   Figures best;
+  int runs = 0;
   for (auto _ : state) {
-    posegraph::Graph g = input;
-    const auto wall0 = std::chrono::steady_clock::now();
-    const double cpu0 = CpuSeconds();
-    Figures f;
-    if (method == "plain ceres") {
-      f = SolvePlain(g);
-    } else {
-      pgo::SolveOptions options;
-      options.objective =
-          method == "strata sesync" ? pgo::Objective::kSeSync : pgo::Objective::kChi2;
-      options.verbose = std::getenv("STRATA_BENCH_REPORT") != nullptr;
-      Progress p = Progress::Silent();
-      const pgo::SolveReport r = pgo::Solve(g, options, p);
-      f.iterations = r.iterations;
-      if (std::getenv("STRATA_BENCH_REPORT"))
-        std::printf("init %.4f s\n%s\n", r.init_seconds, r.full_report.c_str());
+    // The best of up to kMaxRuns runs while the runs take under kRepeatBelowS each, for every
+    // method alike: a single solve of a few milliseconds is dominated by the first-run costs
+    // of the process (page faults, lazy binding, allocator growth), which would fall on
+    // whichever method runs first.
+    constexpr int kMaxRuns = 5;
+    constexpr double kRepeatBelowS = 0.5;
+    for (int run = 0; run < kMaxRuns; ++run) {
+      ++runs;
+      posegraph::Graph g = input;
+      const auto wall0 = std::chrono::steady_clock::now();
+      const double cpu0 = CpuSeconds();
+      Figures f;
+      if (method == "plain ceres") {
+        f = SolvePlain(g);
+      } else {
+        pgo::SolveOptions options;
+        options.objective =
+            method == "strata sesync" ? pgo::Objective::kSeSync : pgo::Objective::kChi2;
+        options.verbose = std::getenv("STRATA_BENCH_REPORT") != nullptr;
+        Progress p = Progress::Silent();
+        const pgo::SolveReport r = pgo::Solve(g, options, p);
+        f.iterations = r.iterations;
+        if (std::getenv("STRATA_BENCH_REPORT"))
+          std::printf("init %.4f s\n%s\n", r.init_seconds, r.full_report.c_str());
+      }
+      f.cpu_s = CpuSeconds() - cpu0;
+      f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      f.chi2 = pgo::Chi2(g);
+      f.sesync = pgo::SeSyncObjective(g);
+      if (best.cpu_s == 0 || f.cpu_s < best.cpu_s) best = f;
+      if (f.cpu_s >= kRepeatBelowS) break;
     }
-    f.cpu_s = CpuSeconds() - cpu0;
-    f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    state.SetIterationTime(f.wall_s);
-    f.chi2 = pgo::Chi2(g);
-    f.sesync = pgo::SeSyncObjective(g);
-    if (best.cpu_s == 0 || f.cpu_s < best.cpu_s) best = f;
+    state.SetIterationTime(best.wall_s);
   }
+  state.counters["runs"] = runs;
   state.counters["cpu_s"] = best.cpu_s;
   state.counters["chi2"] = best.chi2;
   state.counters["F"] = best.sesync;

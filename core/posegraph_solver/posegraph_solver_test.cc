@@ -6,6 +6,7 @@
 
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
+#include "core/posegraph_solver/se2_lm.h"
 #include "core/posegraph_solver/solver.h"
 #include "tests/support/testing.h"
 
@@ -165,6 +166,65 @@ TEST(Solver, BothObjectivesReachZeroOnExactGraphs) {
       EXPECT_LT(MaxPoseError(g, truth), 1e-6) << Name(o);
     }
   }
+}
+
+// The dedicated SE(2) Levenberg-Marquardt (se2_lm.h) against the general Ceres problem, from the
+// chordal start and from the file's odometry start (steps rejected, the region shrunk and grown):
+// the same optimum, and from the chordal start the quadratic convergence of exact Jacobians.
+TEST(Se2Lm, SameOptimumAsCeresOnIntel) {
+  STRATA_DATA_OR_SKIP(path, "posegraphs/sesync/intel.g2o");
+  const Graph input = posegraph::ReadAnyGraph(path);
+  Progress p = Progress::Silent();
+  for (Initialization init : {Initialization::kChordal, Initialization::kNone}) {
+    Graph direct = input, ceres = input;
+    SolveOptions options;
+    options.initialization = init;
+    const SolveReport rd = Solve(direct, options, p);
+    options.se2_direct = false;
+    const SolveReport rc = Solve(ceres, options, p);
+    EXPECT_TRUE(rd.converged) << Name(init);
+    EXPECT_NEAR(rd.chi2, rc.chi2, 1e-6 * rc.chi2) << Name(init);
+    if (init == Initialization::kChordal) {
+      // Same path: the same 2 steps from the same start; Ceres then drops the step that meets
+      // the tolerance (|Δcost|/cost 2.6e-9, up to 8e-5 in a pose), se2_lm keeps it. (From the
+      // odometry start the paths differ and the two stop within the 1e-6 cost tolerance at poses up
+      // to 1e-3 apart in the weakly held parts of the graph: costs are compared there, not
+      // parameters.)
+      EXPECT_LT(MaxPoseError(direct, ceres), 1e-4);
+      EXPECT_NEAR(rd.chi2, 45.0047, 1e-4);
+      EXPECT_LE(rd.iterations, 3);
+    }
+  }
+}
+
+// Masked-out edges are ignored; a node no kept edge touches keeps its pose; the first node is
+// fixed.
+TEST(Se2Lm, MaskedEdgesAndUntouchedNodes) {
+  const Graph truth = ExactGraph(Dimension::kSE2, 20, 7);
+  Graph g = truth;
+  for (size_t i = 1; i < g.nodes.size(); ++i)
+    g.nodes[i].pose2 = g.nodes[i].pose2 * Pose2{0.2, 0.1, 0.1};
+  const Pose2 untouched = g.nodes.back().pose2;
+  std::vector<bool> mask(g.edges.size(), true);
+  for (size_t k = 0; k < g.edges.size(); ++k) {
+    const int64_t last = g.nodes.back().id;
+    if (g.edges[k].from == last || g.edges[k].to == last) mask[k] = false;
+  }
+  Graph corrupt = g;  // a wildly wrong edge that the mask removes
+  corrupt.edges.push_back(corrupt.edges[3]);
+  corrupt.edges.back().measurement2 = {5, -5, 2};
+  mask.push_back(false);
+  SolveOptions options;
+  const LocalResult r = SolveSe2Chi2(corrupt, mask, options, nullptr);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(corrupt.nodes.back().pose2.x, untouched.x);
+  EXPECT_EQ(corrupt.nodes.back().pose2.yaw, untouched.yaw);
+  EXPECT_EQ(corrupt.nodes[0].pose2.x, truth.nodes[0].pose2.x);
+  for (size_t i = 0; i + 1 < corrupt.nodes.size(); ++i) {
+    EXPECT_NEAR(corrupt.nodes[i].pose2.x, truth.nodes[i].pose2.x, 1e-6) << i;
+    EXPECT_NEAR(corrupt.nodes[i].pose2.y, truth.nodes[i].pose2.y, 1e-6) << i;
+  }
+  EXPECT_LT(Chi2(corrupt, mask), 1e-12);
 }
 
 TEST(Solver, DisconnectedGraphIsAnError) {

@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
+#include "core/posegraph_solver/se2_lm.h"
 
 namespace strata::pgo {
 
@@ -231,6 +232,10 @@ double ObjectiveValue(const Graph& g, Objective o, const std::vector<bool>& mask
 LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
                        const std::vector<bool>& edge_mask, const SolveOptions& options,
                        Progress* progress) {
+  if (graph.is_se2() && objective == Objective::kChi2 && robust == Robust::kNone &&
+      options.se2_direct) {
+    return SolveSe2Chi2(graph, edge_mask, options, progress);
+  }
   const size_t n = graph.nodes.size();
   const bool se2 = graph.is_se2();
   const int block = se2 ? 3 : 7;
@@ -292,7 +297,14 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // SE(2) blocks are 3 wide and the supernodes of their factors small: CXSparse's simplicial
+  // Cholesky beats SuiteSparse's supernodal one there (city10000 --objective sesync: 0.29 s CPU
+  // against 0.67 s); SE(3) graphs (6-wide blocks, torus3D: 1.25 s against 1.91 s) keep SuiteSparse.
+#ifndef CERES_NO_CXSPARSE
+  solver_options.sparse_linear_algebra_library_type = se2 ? ceres::CX_SPARSE : ceres::SUITE_SPARSE;
+#else
   solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+#endif
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   // Without a robust loss the start is a global initialisation (or the caller's own estimate)

@@ -46,6 +46,10 @@ struct SolveOptions {
   // Levenberg-Marquardt's first trust region for the solves without a robust loss (their start
   // is the global initialisation); the robust rounds keep Ceres' default (1e4).
   double initial_trust_region_radius = 1e12;
+  // SE(2) χ² solves without a robust loss (every SE(2) graph's last solve) use the dedicated
+  // sparse Levenberg-Marquardt of se2_lm.h (same objective, start and trust-region rules, about
+  // 3× less work than the general Ceres problem); false: Ceres, like every other solve.
+  bool se2_direct = true;
   int threads = 1;       // Jacobian evaluation threads; results do not depend on it
   bool verbose = false;  // print Ceres' per-iteration lines
 };
