@@ -19,7 +19,9 @@ if(STRATA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(STRATA_TSAN)
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  # -O1 -g1 (after the build type's flags, so they win): TSan's advice, line tables suffice for
+  # its reports, and the build takes about half the time of -O2 -g on our 2 cores.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1 -g1)
   add_link_options(-fsanitize=thread)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -57,3 +59,31 @@ add_subdirectory(tests)
 if(STRATA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# What `make test-sanitize` builds (all targets of a sanitizer build would cost twice the time):
+#  - strata_asan_targets: every test executable labelled unit or format, the fuzz replays and every
+#    strata-* tool (the tests run tools; corpus_test runs most of them), i.e. what
+#    `ctest -L 'unit|format|fuzz'` needs;
+#  - strata_tsan_targets: the stages with --threads (sim extract label loopclose match optimize)
+#    and determinism_test, which runs each with 1 and 2 threads.
+function(strata_collect_targets dir out)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    strata_collect_targets(${sub} sub_targets)
+    list(APPEND targets ${sub_targets})
+  endforeach()
+  set(${out} ${targets} PARENT_SCOPE)
+endfunction()
+strata_collect_targets(${PROJECT_SOURCE_DIR} strata_all_targets)
+add_custom_target(strata_asan_targets)
+add_dependencies(strata_asan_targets strata_fuzzers)
+foreach(target IN LISTS strata_all_targets)
+  get_target_property(labels ${target} STRATA_TEST_LABELS)
+  if(target MATCHES "^strata-" OR (labels AND labels MATCHES "(^|;)(unit|format)(;|$)"))
+    add_dependencies(strata_asan_targets ${target})
+  endif()
+endforeach()
+add_custom_target(strata_tsan_targets)
+add_dependencies(strata_tsan_targets strata-sim strata-extract strata-label strata-loopclose
+  strata-match strata-optimize determinism_test)

@@ -12,13 +12,15 @@ BIN := $(abspath $(BUILD))/bin
 STRATA_DATA ?= $(abspath ../shared/data)
 export STRATA_DATA
 
-.PHONY: help deps configure build test test-sanitize bench fuzz format clean
+.PHONY: help deps configure build test test-sanitize test-asan test-tsan bench fuzz format clean
 
 help:
 	@echo "make map  [DATA=log dir] [OUT=dir] [PIPELINE=laser|rgbd|full]  compile a map bundle"
 	@echo "make test                       install deps, build, run every test (CTest)"
 	@echo "make bench                      run the benchmarks, write bench/results.json"
-	@echo "make test-sanitize              unit and format tests under ASan+UBSan"
+	@echo "make test-sanitize              test-asan, then test-tsan"
+	@echo "make test-asan                  unit, format and fuzz-replay tests under ASan+UBSan"
+	@echo "make test-tsan                  the --threads stages under TSan (1 vs 2 threads)"
 	@echo "make fuzz                       longer fuzzing of every reader"
 	@echo "make deps                       install the Debian packages (root or sudo)"
 
@@ -40,16 +42,35 @@ test: build
 bench: build
 	bench/run.sh $(BIN) bench
 
-test-sanitize: deps
-	cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_SANITIZE=ON -DSTRATA_BUILD_BENCH=OFF
-	cmake --build build-asan -j $(JOBS)
-	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+# Sanitizers: test-asan then test-tsan (each works alone; CI may run test-asan only). Each builds
+# only what its tests need (the strata_asan_targets / strata_tsan_targets of CMakeLists.txt).
+# ASan+UBSan: every unit, format and fuzz-replay test and every tool they run; findings are
+# fixed, not suppressed. LeakSanitizer is on.
+ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+SANITIZE_CMAKE := -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_BUILD_BENCH=OFF
+test-sanitize:
+	$(MAKE) test-asan
+	$(MAKE) test-tsan
+
+test-asan: deps
+	cmake -S . -B $(ASAN_BUILD) $(SANITIZE_CMAKE) -DSTRATA_SANITIZE=ON -DSTRATA_TSAN=OFF
+	cmake --build $(ASAN_BUILD) -j $(JOBS) --target strata_asan_targets
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS) -L 'unit|format|fuzz'
-	# ThreadSanitizer: the stages with --threads, run by the 1-vs-2-threads determinism test.
-	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRATA_TSAN=ON -DSTRATA_BUILD_BENCH=OFF
-	cmake --build build-tsan -j $(JOBS) --target strata-sim strata-extract strata-label strata-optimize determinism_test
-	cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-	  ctest --output-on-failure -R '^Determinism[.]'
+
+# ThreadSanitizer: every stage with --threads (sim extract label loopclose match optimize), run
+# with 1 and 2 threads by determinism_test. Our threads are std::thread; OpenMP only comes in
+# through uninstrumented libraries (libgomp via PCL and SuiteSparse, TBB via OpenCV), whose
+# synchronisation TSan cannot see: OMP_NUM_THREADS=1 and OPENCV_FOR_THREADS_NUM=1 keep their
+# thread pools from starting, so every thread TSan checks is one of ours.
+test-tsan: deps
+	cmake -S . -B $(TSAN_BUILD) $(SANITIZE_CMAKE) -DSTRATA_TSAN=ON -DSTRATA_SANITIZE=OFF
+	cmake --build $(TSAN_BUILD) -j $(JOBS) --target strata_tsan_targets
+	cd $(TSAN_BUILD) && OMP_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1 \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	  ctest --output-on-failure -j $(JOBS) -R '^Determinism[.]'
 
 # libFuzzer (clang-14, ASan+UBSan) on every reader: FUZZ_SECONDS each, a fresh corpus per target
 # in $(FUZZ_BUILD)/corpus seeded from tests/fuzz/corpus; findings land in $(FUZZ_BUILD)/artifacts.
@@ -77,6 +98,6 @@ format:
 	git ls-files '*.h' '*.cc' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)
 
 include pipelines/map.mk
