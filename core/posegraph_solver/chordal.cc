@@ -4,6 +4,8 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include <complex>
+
 #include "common/error.h"
 #include "core/posegraph_solver/costs.h"
 
@@ -69,6 +71,79 @@ void CheckConnected(const Graph& graph, const std::vector<std::pair<size_t, size
   }
 }
 
+// SE(2): the rotation rows decouple into one complex system. With w_i = e^{iθ_i} (w_0 = 1), the
+// relaxed rotation cost Σ κ|w_j − z w_i|², z = e^{iθ̃}, has the Hermitian normal equations
+// H_jj += κ, H_ii += κ, H_ij += −κ z̄, H_ji += −κ z (right-hand side κ z at j when i is the
+// anchor, κ z̄ at i when j is); θ_i = arg w_i is the SVD projection of the real 2×2 solution
+// [[a, −b], [b, a]], so the estimate equals the general d×d path's, from an (n−1)-unknown complex
+// solve instead of a 2(n−1)-unknown real one with two right-hand sides, in fixed-size arithmetic.
+void ChordalInitializeSe2(Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                          const std::vector<bool>& edge_mask) {
+  using Complex = std::complex<double>;
+  const size_t n = graph.nodes.size();
+  const Eigen::Index m = static_cast<Eigen::Index>(n - 1);
+  std::vector<IsotropicWeights> weights(graph.edges.size());
+  std::vector<Eigen::Triplet<Complex>> triplets;
+  triplets.reserve(graph.edges.size() * 4);
+  Eigen::VectorXcd b = Eigen::VectorXcd::Zero(m);
+  for (size_t k = 0; k < graph.edges.size(); ++k) {
+    if (!edge_mask.empty() && !edge_mask[k]) continue;
+    const auto& e = graph.edges[k];
+    weights[k] = SeSyncWeights(e, graph.dimension);
+    const double w = weights[k].kappa;
+    const Complex z = std::polar(1.0, e.measurement2.yaw);
+    const size_t i = ends[k].first, j = ends[k].second;
+    if (i != 0) triplets.emplace_back(i - 1, i - 1, w);
+    if (j != 0) triplets.emplace_back(j - 1, j - 1, w);
+    if (i != 0 && j != 0) {
+      triplets.emplace_back(i - 1, j - 1, -w * std::conj(z));
+      triplets.emplace_back(j - 1, i - 1, -w * z);
+    } else if (i == 0) {
+      b(j - 1) += w * z;
+    } else {
+      b(i - 1) += w * std::conj(z);
+    }
+  }
+  Eigen::SparseMatrix<Complex> h(m, m);
+  h.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>> ldlt;
+  ldlt.compute(h);
+  if (ldlt.info() != Eigen::Success) throw Error("chordal initialisation: the system is singular");
+  const Eigen::VectorXcd y = ldlt.solve(b);
+  if (ldlt.info() != Eigen::Success || !y.allFinite()) {
+    throw Error("chordal initialisation: solve failed");
+  }
+  std::vector<double> yaw(n, 0.0);
+  for (size_t i = 1; i < n; ++i) yaw[i] = std::arg(y(i - 1));
+
+  // Translations: Laplacian in the n−1 free nodes, 2 right-hand sides.
+  std::vector<Eigen::Triplet<double>> lt;
+  lt.reserve(graph.edges.size() * 4);
+  Eigen::MatrixX2d bt = Eigen::MatrixX2d::Zero(m, 2);
+  for (size_t k = 0; k < graph.edges.size(); ++k) {
+    if (!edge_mask.empty() && !edge_mask[k]) continue;
+    const double w = weights[k].tau;
+    const size_t i = ends[k].first, j = ends[k].second;
+    const Eigen::Vector2d c =
+        Eigen::Rotation2Dd(yaw[i]) * graph.edges[k].measurement2.translation();
+    if (i != 0) lt.emplace_back(i - 1, i - 1, w);
+    if (j != 0) lt.emplace_back(j - 1, j - 1, w);
+    if (i != 0 && j != 0) {
+      lt.emplace_back(i - 1, j - 1, -w);
+      lt.emplace_back(j - 1, i - 1, -w);
+    }
+    if (j != 0) bt.row(j - 1) += w * c.transpose();
+    if (i != 0) bt.row(i - 1) -= w * c.transpose();
+  }
+  Eigen::SparseMatrix<double> l(m, m);
+  l.setFromTriplets(lt.begin(), lt.end());
+  const Eigen::MatrixXd t = Solve(l, bt);
+  const Pose2 anchor = graph.nodes[0].pose2;
+  for (size_t i = 1; i < n; ++i) {
+    graph.nodes[i].pose2 = anchor * Pose2{t(i - 1, 0), t(i - 1, 1), yaw[i]};
+  }
+}
+
 }  // namespace
 
 void ChordalInitialize(Graph& graph, const std::vector<bool>& edge_mask) {
@@ -77,6 +152,10 @@ void ChordalInitialize(Graph& graph, const std::vector<bool>& edge_mask) {
   const int d = graph.is_se2() ? 2 : 3;
   const auto ends = EdgeEndpoints(graph);
   CheckConnected(graph, ends, edge_mask);
+  if (d == 2) {
+    ChordalInitializeSe2(graph, ends, edge_mask);
+    return;
+  }
 
   // Unknown blocks: node i > 0 owns rows [d(i−1), d i).
   const Eigen::Index size = static_cast<Eigen::Index>(d * (n - 1));

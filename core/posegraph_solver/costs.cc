@@ -61,6 +61,16 @@ Eigen::VectorXd EdgeError(const Graph& graph, const Edge& edge, const Node& from
 }
 
 double EdgeChi2(const Graph& graph, const Edge& edge, const Node& from, const Node& to) {
+  if (graph.is_se2()) {  // the same terms in fixed size (no allocation per edge)
+    const Pose2 delta = Between(edge.measurement2, Between(from.pose2, to.pose2));
+    const Eigen::Vector3d e(delta.x, delta.y, NormalizeAngle(delta.yaw));
+    Eigen::Matrix3d omega = edge.information2;
+    if (Eigen::LLT<Eigen::Matrix3d>(omega).info() != Eigen::Success) {
+      omega.topRightCorner<2, 1>().setZero();
+      omega.bottomLeftCorner<1, 2>().setZero();
+    }
+    return e.dot(omega * e);
+  }
   const Eigen::VectorXd e = EdgeError(graph, edge, from, to);
   return e.dot(EffectiveInformation(edge, graph.dimension) * e);
 }
