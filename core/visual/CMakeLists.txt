@@ -1,6 +1,6 @@
 strata_library(strata_visual
   SOURCES rigid.cc matching.cc vocabulary.cc plane.cc
-  DEPS strata_common Eigen3::Eigen)
+  DEPS strata_common strata_geometry Eigen3::Eigen)
 # PCL is confined to icp.cc (one translation unit, ~20 s to compile).
 strata_library(strata_visual_icp SOURCES icp.cc DEPS strata_visual ${PCL_LIBRARIES})
 target_include_directories(strata_visual_icp SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -1,5 +1,7 @@
 #include "core/visual/rigid.h"
 
+#include "core/geometry/skew.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -121,6 +123,19 @@ RansacResult RansacRigid(const std::vector<Eigen::Vector3d>& b_points,
   result.rmse_m = std::sqrt(sum_sq / static_cast<double>(best.size()));
   result.inliers = std::move(best);
   return result;
+}
+
+Eigen::Matrix<double, 6, 6> InformationToBase(const Eigen::Matrix<double, 6, 6>& camera_information,
+                                              const Eigen::Isometry3d& base_from_camera) {
+  const Eigen::Matrix3d rt = base_from_camera.rotation().transpose();
+  const Eigen::Vector3d t = base_from_camera.translation();
+  const Eigen::Matrix3d skew = Skew(t);
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  a.topLeftCorner<3, 3>() = rt;
+  a.topRightCorner<3, 3>() = -2.0 * rt * skew;
+  a.bottomRightCorner<3, 3>() = rt;
+  const Eigen::Matrix<double, 6, 6> base = a.transpose() * camera_information * a;
+  return 0.5 * (base + base.transpose());
 }
 
 }  // namespace strata::visual

@@ -41,6 +41,16 @@ RansacResult RansacRigid(const std::vector<Eigen::Vector3d>& b_points,
                          const std::vector<Eigen::Vector3d>& a_points,
                          const RansacOptions& options);
 
+// The information of a relative-pose constraint measured between camera frames, expressed for
+// the same constraint between the base frames (measurement base_from_camera · Z ·
+// camera_from_base), both in the g2o SE(3) error order (translation, quaternion vector part). The
+// error of the base edge is the camera edge's conjugated by base_from_camera = (R, t): e_cam = A
+// e_base with A = [[Rᵀ, −2 Rᵀ[t]×], [0, Rᵀ]] (the adjoint of camera_from_base in these coordinates;
+// the 2 because the error's rotation part is half the angle), so Ω_base = Aᵀ Ω_cam A and χ² is the
+// same in both frames (exactly for a translation error, to first order otherwise).
+Eigen::Matrix<double, 6, 6> InformationToBase(const Eigen::Matrix<double, 6, 6>& camera_information,
+                                              const Eigen::Isometry3d& base_from_camera);
+
 // A small deterministic generator (SplitMix64): the same sequence on every platform, unlike
 // the standard distributions.
 class SplitMix64 {

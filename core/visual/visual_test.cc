@@ -159,6 +159,16 @@ TEST(Vocabulary, CreatesWordsAndScores) {
   EXPECT_NEAR(scores[0].second, 0.8, 1e-9);
   EXPECT_NEAR(scores[1].second, 0.0, 1e-12);
   EXPECT_NEAR(vocabulary.Score(wa)[0].second, 1.0, 1e-12);
+  // RTAB-Map's TF-IDF likelihood: the 80 distinct query words are in image 0 once each (of its
+  // 100): N = 3 places with the query, N_w = 2, so 80 x (1/100) x log10(3/2); image 1 shares none.
+  const auto tfidf = vocabulary.TfIdfLikelihood(wr);
+  ASSERT_EQ(tfidf.size(), 2u);
+  EXPECT_NEAR(tfidf[0].second, 0.8 * std::log10(1.5), 1e-12);
+  EXPECT_EQ(tfidf[1].second, 0.0);
+  // A repeated query word counts once (RTAB-Map takes the query's distinct words).
+  std::vector<int> twice = wr;
+  twice.push_back(wr[0]);
+  EXPECT_NEAR(vocabulary.TfIdfLikelihood(twice)[0].second, tfidf[0].second, 1e-12);
   EXPECT_THROW(vocabulary.AddImage(0, wa), std::exception);
 }
 

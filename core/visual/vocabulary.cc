@@ -1,5 +1,6 @@
 #include "core/visual/vocabulary.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -105,6 +106,29 @@ std::vector<std::pair<int, double>> Vocabulary::Score(const std::vector<int>& wo
   scores.reserve(sums.size());
   for (const auto& [id, s] : sums) scores.emplace_back(id, 0.5 * s);
   return scores;
+}
+
+std::vector<std::pair<int, double>> Vocabulary::TfIdfLikelihood(
+    const std::vector<int>& words) const {
+  std::map<int, double> sums;
+  for (const auto& [id, size] : image_sizes_) sums[id] = 0.0;
+  std::vector<int> distinct;
+  for (int w : words) {
+    if (w >= 0 && w < static_cast<int>(centres_.size())) distinct.push_back(w);
+  }
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  const double n = static_cast<double>(image_sizes_.size()) + 1.0;  // the query is a place too
+  for (int w : distinct) {
+    const double n_w = static_cast<double>(inverted_[w].size()) + 1.0;
+    const double idf = std::log10(n / n_w);
+    if (idf == 0.0) continue;
+    for (const auto& [id, c] : inverted_[w]) {
+      const int n_j = image_sizes_.at(id);
+      if (n_j > 0) sums[id] += static_cast<double>(c) * idf / n_j;
+    }
+  }
+  return {sums.begin(), sums.end()};
 }
 
 }  // namespace strata::visual

@@ -12,6 +12,11 @@
 // over the words of j) and idf = log(N / N_w) (N images, N_w of them contain w), normalised to
 // unit L1 norm. s(q, j) = 1 - 0.5 * |v_q - v_j|_1, in [0, 1]; computed through the inverted index
 // as 0.5 * sum_w (|q_w| + |j_w| - |q_w - j_w|) over shared words.
+//
+// RTAB-Map's likelihood (TfIdfLikelihood; its Memory::computeLikelihood with
+// Kp/TfIdfLikelihoodUsed, the default): s(q, j) = sum over the distinct words w of q that j holds
+// of (n_wj / n_j) * log10(N / N_w), N the stored images plus the query, N_w those holding w (the
+// query among them). Unnormalised: only its mean and spread over the candidates matter.
 #include <cstdint>
 #include <map>
 #include <utility>
@@ -38,6 +43,9 @@ class Vocabulary {
   // TF-IDF L1 scores of the query words against every stored image (ids increasing); images
   // sharing no word score 0. The query is not added.
   std::vector<std::pair<int, double>> Score(const std::vector<int>& words) const;
+  // RTAB-Map's TF-IDF likelihood of the query words against every stored image (ids
+  // increasing); images sharing no word score 0. The query is not added.
+  std::vector<std::pair<int, double>> TfIdfLikelihood(const std::vector<int>& words) const;
 
   size_t word_count() const { return centres_.size(); }
   size_t image_count() const { return image_sizes_.size(); }

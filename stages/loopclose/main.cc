@@ -46,12 +46,26 @@ int main(int argc, char** argv) {
                  "Consistent partners a weak-axis (degenerate) loop needs, whatever its score")
       ->capture_default_str();
   app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
+  // Visual (--sensor visual): RTAB-Map's Bayes filter and the geometric check.
+  strata::loopclose::visual::Options v;
+  app.add_option("--threshold-h", v.threshold_h,
+                 "Visual: loop probability a hypothesis needs (RTAB-Map's Rtabmap/LoopThr)")
+      ->capture_default_str();
+  app.add_option("--virtual-place-prior", v.virtual_place_prior,
+                 "Visual: p(no loop | no loop) (RTAB-Map's Bayes/VirtualPlacePriorThr)")
+      ->capture_default_str();
+  app.add_option("--likelihood", v.likelihood,
+                 "Visual: raw likelihood, tfidf (RTAB-Map) or l1 (DBoW2's score)")
+      ->capture_default_str();
+  app.add_option("--recent", v.recent, "Visual: keyframes before the query that are no hypotheses")
+      ->capture_default_str();
+  app.add_option("--min-inliers", v.min_inliers, "Visual: RANSAC inliers a loop needs (I)")
+      ->capture_default_str();
   l.threads = 0;
   tool.AddThreadsOption(&l.threads);
   return tool.Run(argc, argv, [&] {
     if (l.threads == 0) l.threads = strata::cli::DefaultThreads();
     if (options.sensor == "visual") {  // RGB-D: LOG is the strata-extract folder
-      strata::loopclose::visual::Options v;
       v.graph = options.graph;
       v.features = options.log;
       v.out = options.out;

@@ -36,8 +36,15 @@ void CheckOptions(const Options& o) {
   if (o.recent < 0) throw UsageError("--recent must be >= 0");
   if (!(o.threshold_h > 0) || o.threshold_h >= 1)
     throw UsageError("--threshold-h must be in (0, 1)");
-  if (!(o.p_stay > 0) || o.p_stay >= 1) throw UsageError("--p-stay must be in (0, 1)");
-  if (o.neighbours < 0) throw UsageError("--neighbours must be >= 0");
+  if (!(o.virtual_place_prior > 0) || o.virtual_place_prior >= 1)
+    throw UsageError("--virtual-place-prior must be in (0, 1)");
+  if (o.prediction_lc.size() < 2) throw UsageError("--prediction-lc needs at least 2 values");
+  for (double v : o.prediction_lc) {
+    if (!(v >= 0) || v > 1) throw UsageError("--prediction-lc values must be in [0, 1]");
+  }
+  if (!(o.prediction_lc[0] < 1)) throw UsageError("--prediction-lc: the first value must be < 1");
+  if (o.likelihood != "tfidf" && o.likelihood != "l1")
+    throw UsageError("--likelihood must be tfidf or l1");
   if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
 }
 
@@ -161,117 +168,131 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
 
 }  // namespace
 
+std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n, const Options& o) {
+  const std::vector<double>& lc = o.prediction_lc;
+  double total = 0, epsilon = lc[0];
+  for (double v : lc) {
+    total += v;
+    epsilon = std::min(epsilon, v);
+  }
+  const int margins = static_cast<int>(lc.size()) - 1;  // lc[1 + m]: neighbours at margin m
+  std::vector<double> prior(n + 1, 0.0);
+  // From "no loop": it stays with the virtual-place prior, the rest spreads over the hypotheses.
+  prior[0] += o.virtual_place_prior * previous[0];
+  for (int i = 0; i < n; ++i) prior[1 + i] += (1 - o.virtual_place_prior) / n * previous[0];
+  const double max_norm = 1 - lc[0];
+  for (int j = 0; j + 1 < static_cast<int>(previous.size()) && j < n; ++j) {
+    const double pj = previous[1 + j];
+    if (pj == 0) continue;
+    // The neighbours of j that are hypotheses get their margin's value (both sides); what the
+    // missing ones would have had goes to j itself.
+    const int lo = std::max(0, j - margins + 1), hi = std::min(n - 1, j + margins - 1);
+    double added = 0;
+    for (int i = lo; i <= hi; ++i) added += lc[1 + std::abs(i - j)];
+    double self = 0;
+    if (added < total - lc[0]) {
+      self = total - lc[0] - added;
+      added = total - lc[0];
+    }
+    // A model summing to less than 1 spreads the rest over every other hypothesis.
+    const double other = total < 1 && n > 0 ? (1 - total) / n : 0.0;
+    const int others = n - (hi - lo + 1);
+    added += other * others;
+    double scale = 1;
+    if (added < max_norm - 1e-4 || added > max_norm + 1e-4) scale = max_norm / added;
+    auto value = [&](double v) {
+      v *= scale;
+      return scale != 1 && v < epsilon ? 0.0 : v;
+    };
+    for (int i = lo; i <= hi; ++i) {
+      prior[1 + i] += value(lc[1 + std::abs(i - j)] + (i == j ? self : 0.0)) * pj;
+    }
+    if (others > 0 && other > 0) {
+      const double v = value(other) * pj;
+      for (int i = 0; i < n; ++i) {
+        if (i < lo || i > hi) prior[1 + i] += v;
+      }
+    }
+    prior[0] += lc[0] * pj;
+  }
+  return prior;
+}
+
 Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
                    const Eigen::Isometry3d& base_from_camera, const Options& o) {
   CheckOptions(o);
   Result result;
   strata::visual::Vocabulary vocabulary(o.vocabulary);
   const auto& kfs = file.keyframes;
-  // Posterior of the previous step: hypothesis index (into kfs) -> probability; -1 = no loop.
-  std::map<int, double> previous;
-  // RTAB-Map's loop-closure prediction (Bayes/PredictionLC without its first, "no loop", value):
-  // the weight of each margin |i - j| = 0, 1, 2, ..., one side summing to 1 (× p_stay).
-  static constexpr double kPredictionLc[] = {0.36,    0.30,     0.16,    0.062,  0.0151,
-                                             0.00255, 0.000324, 2.5e-05, 1.3e-06};
-  constexpr int kMargins = static_cast<int>(sizeof kPredictionLc / sizeof kPredictionLc[0]);
-  std::vector<double> kernel(std::min(o.neighbours, kMargins - 1) + 1);
-  {
-    double one_side = 0;
-    for (double v : kPredictionLc) one_side += v;
-    for (size_t d = 0; d < kernel.size(); ++d) kernel[d] = kPredictionLc[d] / one_side;
-  }
+  // Posterior of the previous step: [0] = no loop, [1 + i] = hypothesis i (index into kfs).
+  std::vector<double> previous;
   // Pairs the input graph already joins (the front end's window): no loop edge duplicates them.
   std::set<std::pair<int64_t, int64_t>> joined;
   for (const posegraph::Edge& e : graph.edges) {
     joined.insert({std::min(e.from, e.to), std::max(e.from, e.to)});
   }
   const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
+  const bool tfidf = o.likelihood == "tfidf";
   Progress progress =
       o.progress ? Progress("strata-loopclose", "keyframes", kfs.size()) : Progress::Silent();
   for (size_t t = 0; t < kfs.size(); ++t) {
     const std::vector<int> words = vocabulary.Quantize(kfs[t].descriptors, true);
     const int n_hyp = static_cast<int>(t) - o.recent;  // hypotheses: keyframes 0 .. n_hyp-1
     if (n_hyp > 0) {
-      const auto scores = vocabulary.Score(words);  // images 0 .. t-1, by index
+      // Raw likelihood of every hypothesis (images 0 .. t-1 are stored, by index).
+      const auto scores = tfidf ? vocabulary.TfIdfLikelihood(words) : vocabulary.Score(words);
       std::vector<double> s(n_hyp);
       for (int i = 0; i < n_hyp; ++i) s[i] = scores[i].second;
-      // RTAB-Map's adjustLikelihood: mean and standard deviation of the non-zero scores.
-      double mean = 0, var = 0;
+      // RTAB-Map's adjustLikelihood: mean and sample standard deviation of the non-zero
+      // scores (its uVariance divides by n - 1).
+      double mean = 0, var = 0, max = 0;
       int nonzero = 0;
       for (double v : s) {
         if (v > 0) {
           mean += v;
           ++nonzero;
         }
+        max = std::max(max, v);
       }
       if (nonzero > 0) mean /= nonzero;
       for (double v : s) {
         if (v > 0) var += (v - mean) * (v - mean);
       }
-      const double sd = nonzero > 0 ? std::sqrt(var / nonzero) : 0.0;
+      const double sd = nonzero > 1 ? std::sqrt(var / (nonzero - 1)) : 0.0;
       constexpr double kEpsilon = 1e-4;
-      // Prediction (RTAB-Map's BayesFilter::generatePrediction): from "no loop" p_stay stays
-      // and the rest spreads evenly; from a hypothesis j, 1 - p_stay goes to "no loop" and p_stay
-      // to its neighbours, the share of a neighbour that is not a hypothesis (before 0, or in
-      // the recent keyframes) added to j itself, as RTAB-Map's normalize() does.
-      if (previous.empty()) {
-        for (int i = -1; i < n_hyp; ++i) previous[i] = 1.0 / (n_hyp + 1);
-      }
-      std::map<int, double> prior;
-      prior[-1] = 0;
-      for (int i = 0; i < n_hyp; ++i) prior[i] = 0;
-      for (const auto& [j, pj] : previous) {
-        if (j < 0 || j >= n_hyp) {
-          // From "no loop" (or a hypothesis that left the set): p_stay stays, the rest spread.
-          prior[-1] += o.p_stay * pj;
-          for (int i = 0; i < n_hyp; ++i) prior[i] += (1 - o.p_stay) / n_hyp * pj;
-        } else {
-          // RTAB-Map's BayesFilter::normalize: the neighbours that are hypotheses get their
-          // margin's weight; a sum below p_stay is made up on j itself, one above is scaled
-          // down to p_stay.
-          prior[-1] += (1 - o.p_stay) * pj;
-          const int lo = std::max(0, j - static_cast<int>(kernel.size()) + 1);
-          const int hi = std::min(n_hyp - 1, j + static_cast<int>(kernel.size()) - 1);
-          double sum = 0;
-          for (int i = lo; i <= hi; ++i) sum += o.p_stay * kernel[std::abs(i - j)];
-          const double scale = sum > o.p_stay ? o.p_stay / sum : 1.0;
-          for (int i = lo; i <= hi; ++i)
-            prior[i] += scale * o.p_stay * kernel[std::abs(i - j)] * pj;
-          if (sum < o.p_stay) prior[j] += (o.p_stay - sum) * pj;
-        }
-      }
-      // Likelihood (RTAB-Map's adjustLikelihood, virtual-place likelihood ratio 0): a hypothesis
-      // scoring above mean + std gets (s - std + eps) / mean, every other one 1; "no loop" gets
-      // mean / std + 1 when some hypothesis stood out, else 2.
-      std::map<int, double> likelihood;
-      bool stood_out = false;
+      // Likelihood (Rtabmap/VirtualPlaceLikelihoodRatio 0): a hypothesis scoring above
+      // mean + std gets (s - std + eps) / mean, every other one 1; "no loop" gets mean / std + 1
+      // when some hypothesis scored at all, else 2.
+      std::vector<double> likelihood(n_hyp + 1, 1.0);
       for (int i = 0; i < n_hyp; ++i) {
-        const bool out = mean > 0 && s[i] > mean + sd;
-        likelihood[i] = out ? (s[i] - (sd - kEpsilon)) / mean : 1.0;
-        stood_out = stood_out || out;
+        if (mean > 0 && s[i] > mean + sd) likelihood[1 + i] = (s[i] - (sd - kEpsilon)) / mean;
       }
-      likelihood[-1] = sd > kEpsilon && stood_out ? mean / sd + 1.0 : 2.0;
-      std::map<int, double> posterior;
+      likelihood[0] = sd > kEpsilon && max > 0 ? mean / sd + 1.0 : 2.0;
+      // First step: a uniform posterior (RTAB-Map's updatePosterior starts every location at 1).
+      if (previous.empty()) previous.assign(n_hyp + 1, 1.0 / (n_hyp + 1));
+      std::vector<double> posterior = PredictLoopPrior(previous, n_hyp, o);
       double total = 0;
-      for (const auto& [i, p] : prior) {
-        posterior[i] = likelihood[i] * p;
-        total += likelihood[i] * p;
+      for (int i = 0; i <= n_hyp; ++i) {
+        posterior[i] *= likelihood[i];
+        total += posterior[i];
       }
-      for (auto& [i, p] : posterior) p /= total;
+      if (total > 0) {
+        for (double& p : posterior) p /= total;
+      }
       int best = -1;
-      for (const auto& [i, p] : posterior) {
-        if (i >= 0 && (best < 0 || p > posterior[best])) best = i;
+      for (int i = 0; i < n_hyp; ++i) {
+        if (best < 0 || posterior[1 + i] > posterior[1 + best]) best = i;
       }
       Candidate c;
       c.query = kfs[t].node_id;
-      c.no_loop = posterior[-1];
+      c.no_loop = posterior[0];
       // RTAB-Map's hypothesis: the most probable loop, valued by the sum of the loop
       // probabilities (1 - p(no loop)), which is what must reach H.
       c.loop_probability = 1.0 - c.no_loop;
       if (best >= 0) {
         c.match = kfs[best].node_id;
         c.score = s[best];
-        c.posterior = posterior[best];
+        c.posterior = posterior[1 + best];
       }
       const bool evidence = best >= 0 && mean > 0 && s[best] > mean + sd;
       if (best < 0 || c.loop_probability < o.threshold_h) {
@@ -294,7 +315,8 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
           e.switchable = true;
           e.measurement3 = base_from_camera * c.match_from_query * camera_from_base;
           const double sigma = c.method == "3d-3d" ? o.inlier_threshold_m : o.loop_sigma_m;
-          e.information3 = Information(points, sigma, o.information_scale);
+          e.information3 = strata::visual::InformationToBase(
+              Information(points, sigma, o.information_scale), base_from_camera);
           if (graph.IndexOf(e.from) < 0 || graph.IndexOf(e.to) < 0) {
             throw Error("loop " + std::to_string(e.from) + " -> " + std::to_string(e.to) +
                         ": node missing from the input graph (graph and features disagree)");
@@ -360,8 +382,9 @@ Result Run(const Options& o) {
                {"word_ratio", o.vocabulary.ratio},
                {"recent", o.recent},
                {"threshold_h", o.threshold_h},
-               {"p_stay", o.p_stay},
-               {"neighbours", o.neighbours},
+               {"virtual_place_prior", o.virtual_place_prior},
+               {"prediction_lc", o.prediction_lc},
+               {"likelihood", o.likelihood},
                {"min_inliers", o.min_inliers},
                {"max_distance", o.descriptor.max_distance},
                {"ratio", o.descriptor.ratio},

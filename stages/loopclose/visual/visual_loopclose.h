@@ -5,23 +5,30 @@
 //
 // For each keyframe t in order:
 //  1. its ORB descriptors are quantised into the incremental vocabulary (core/visual), new words
-//     created as needed, and scored by TF-IDF against the earlier keyframes; the `recent`
-//     keyframes just before t (RTAB-Map's short-term memory) are not loop hypotheses;
+//     created as needed, and scored against the earlier keyframes: RTAB-Map's raw TF-IDF
+//     likelihood (Memory::computeLikelihood; `likelihood` "tfidf", the default) or DBoW2's L1
+//     score ("l1"); the `recent` keyframes just before t (RTAB-Map's short-term memory) are not
+//     loop hypotheses;
 //  2. Bayesian filter over the hypotheses S_t ∈ {no loop, i}, as RTAB-Map's BayesFilter:
-//     prediction with its transition model — p(no loop | no loop) = p_stay (the virtual-place
-//     prior), p(i | no loop) = (1 − p_stay)/N, p(no loop | j) = 1 − p_stay, p(i | j) a discrete
-//     Gaussian over |i − j| ≤ neighbours that sums to p_stay, the share of a neighbour that is
-//     no hypothesis going to j itself — then the likelihood of RTAB-Map's adjustLikelihood from
-//     the mean μ and standard deviation σ of the non-zero scores: L(i) = (s_i − σ + ε)/μ when
-//     s_i > μ + σ, else 1; L(no loop) = μ/σ + 1 (2 when no score stands out);
+//     prediction with its transition model — p(no loop | no loop) = virtual_place_prior
+//     (Bayes/VirtualPlacePriorThr), p(i | no loop) = (1 − that)/N, and from a hypothesis j the
+//     values of Bayes/PredictionLC {p(no loop | j), p(j | j), p(j ± 1 | j), p(j ± 2 | j), ...}:
+//     the share of a neighbour that is no hypothesis (before 0, or in the recent keyframes) goes
+//     to j itself, and the loop part is scaled to 1 − p(no loop | j) (its normalize()) — then the
+//     likelihood of RTAB-Map's adjustLikelihood from the mean μ and the sample standard
+//     deviation σ of the non-zero scores: L(i) = (s_i − σ + ε)/μ when s_i > μ + σ, else 1;
+//     L(no loop) = μ/σ + 1 (2 when nothing scored);
 //  3. the hypothesis is the most probable loop i, valued as in RTAB-Map by the sum of the loop
-//     probabilities 1 − p(no loop); if that reaches H (threshold_h) and i's own score is
-//     evidence (s_i > μ + σ: a probability reached from the prior alone is no detection), it is
-//     a candidate:
+//     probabilities 1 − p(no loop); if that reaches H (threshold_h, Rtabmap/LoopThr) and i's own
+//     score is evidence (s_i > μ + σ: a probability reached from the prior alone is no
+//     detection), it is a candidate:
 //     descriptors of t and i are matched and the transform verified by RANSAC with at least I
 //     inliers (min_inliers) — 3D-3D (Umeyama) when both keyframes have depth, else 3D-2D PnP
 //     (OpenCV solvePnPRansac; RTAB-Map's default estimation) when one side has depth; without
 //     depth on either side the candidate is refused (no metric transform to add).
+// Where RTAB-Map differs and we do not follow: its short-term memory holds 10 locations
+// (Mem/STMSize) and similar consecutive locations are merged (rehearsal); here `recent` (2)
+// keyframes, already spaced by extract, stay out of the hypotheses.
 // Accepted loops become switchable loop edges i → t in a copy of the input graph. Every
 // candidate (and every keyframe whose best hypothesis stayed below H) goes into loops.json,
 // format "strata.loop_audit" v1, with its score, posterior, inliers and the reason.
@@ -43,12 +50,16 @@ struct Options {
   std::filesystem::path out;       // folder to write; its manifest is written last
   strata::visual::VocabularyOptions vocabulary;  // word radius and ratio
   int recent = 2;             // keyframes just before the query that are not hypotheses
-  double threshold_h = 0.11;  // H: posterior a loop hypothesis needs (RTAB-Map's default)
-  // Transition: probability of staying in the same state class (RTAB-Map's virtual-place
-  // prior, 0.9).
-  double p_stay = 0.9;
-  int neighbours = 8;    // transition: p(i | j) over |i − j| ≤ this (RTAB-Map: its 8 margins)
-  int min_inliers = 20;  // I: RANSAC inliers a loop needs
+  double threshold_h = 0.11;  // H: loop probability a hypothesis needs (Rtabmap/LoopThr)
+  // p(no loop | no loop), RTAB-Map's Bayes/VirtualPlacePriorThr.
+  double virtual_place_prior = 0.9;
+  // RTAB-Map's Bayes/PredictionLC: {p(no loop | j), then the loop values at margins 0, 1, 2, ...
+  // around j} (a Gaussian of sigma 1.6).
+  std::vector<double> prediction_lc = {0.1,     0.36,     0.30,    0.16,    0.062,   0.0151,
+                                       0.00255, 0.000324, 2.5e-05, 1.3e-06, 4.8e-08, 1.2e-09,
+                                       1.9e-11, 2.2e-13,  1.7e-15, 8.5e-18, 2.9e-20, 6.9e-23};
+  std::string likelihood = "tfidf";  // raw likelihood: tfidf (RTAB-Map) or l1 (DBoW2's score)
+  int min_inliers = 20;              // I: RANSAC inliers a loop needs
   strata::visual::MatchOptions descriptor;  // descriptor matching for the verification
   double inlier_threshold_m = 0.03;         // 3D-3D RANSAC inlier distance, metres
   double reprojection_px = 4.0;             // PnP RANSAC inlier reprojection error, pixels
@@ -80,6 +91,13 @@ struct Result {
   std::vector<Candidate> candidates;  // one per keyframe with hypotheses, in order
   int accepted = 0;
 };
+
+// RTAB-Map's BayesFilter prediction (generatePrediction and normalize) applied to the previous
+// posterior: previous[0] is "no loop", previous[1 + j] hypothesis j, for hypotheses 0 .. n-1
+// now (`previous` may be shorter: hypotheses added since start at 0, as in its
+// updatePosterior). Returns the prior, same layout, size n + 1.
+std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n,
+                                     const Options& options);
 
 // Detection and verification on features already read (the graph gets the loop edges).
 Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,

@@ -30,6 +30,45 @@ posegraph::Graph Chain(const features::FeatureFile& f) {
   return g;
 }
 
+// The transition of RTAB-Map's default model: every column sums to 1; from a hypothesis well
+// inside, p(no loop | j) = PredictionLC[0] = 0.1 and j keeps 0.36 of the 1.44 its two-sided
+// neighbourhood adds up to, scaled to 0.9; a hypothesis at the end keeps the missing side's share.
+TEST(VisualLoopClose, PredictionIsRtabmapsNormalisedModel) {
+  const Options o;
+  const int n = 40;
+  for (int j = -1; j < n; ++j) {
+    std::vector<double> one_hot(n + 1, 0.0);
+    one_hot[1 + j] = 1.0;
+    const auto prior = PredictLoopPrior(one_hot, n, o);
+    double sum = 0;
+    for (double v : prior) sum += v;
+    EXPECT_NEAR(sum, 1.0, 1e-6) << j;
+  }
+  std::vector<double> at(n + 1, 0.0);
+  at[1 + 20] = 1.0;
+  auto prior = PredictLoopPrior(at, n, o);
+  EXPECT_NEAR(prior[0], 0.1, 1e-12);
+  EXPECT_NEAR(prior[1 + 20], 0.36 * 0.9 / 1.44, 1e-3);
+  EXPECT_NEAR(prior[1 + 21], 0.30 * 0.9 / 1.44, 1e-3);
+  EXPECT_NEAR(prior[1 + 19], prior[1 + 21], 1e-12);
+  // The newest hypothesis: one side only adds up to 0.9, nothing to scale.
+  at.assign(n + 1, 0.0);
+  at[n] = 1.0;
+  prior = PredictLoopPrior(at, n, o);
+  EXPECT_NEAR(prior[n], 0.36, 1e-3);
+  EXPECT_NEAR(prior[n - 1], 0.30, 1e-3);
+  // "No loop" stays with the virtual-place prior and spreads the rest evenly.
+  at.assign(n + 1, 0.0);
+  at[0] = 1.0;
+  prior = PredictLoopPrior(at, n, o);
+  EXPECT_NEAR(prior[0], 0.9, 1e-12);
+  EXPECT_NEAR(prior[5], 0.1 / n, 1e-12);
+  // A previous posterior shorter than the hypotheses (keyframes added since): they start at 0.
+  prior = PredictLoopPrior({1.0}, 3, o);
+  EXPECT_NEAR(prior[0], 0.9, 1e-12);
+  EXPECT_NEAR(prior[3], 0.1 / 3, 1e-12);
+}
+
 // slambook2's loop set: 10 real fr2_desk views; 10 revisits 1. Only view 1 has depth (it is
 // pair/1.png, whose depth is pair/1_depth.png), so the check of 10 -> 1 is 3D-2D.
 TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
@@ -66,27 +105,32 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
                   c.posterior, c.loop_probability, c.reason.c_str());
     }
   };
-  // RTAB-Map's defaults (p_stay 0.9, H 0.11, I 20): with 7 hypotheses a loop seen in a single
-  // view peaks near H (one view's likelihood ratio is at most about N - sqrt(N)): measured 0.109
-  // for 10 -> 1, the highest of the run, and no pair is accepted.
+  // RTAB-Map's defaults (VirtualPlacePriorThr 0.9, PredictionLC, LoopThr H 0.11, TF-IDF
+  // likelihood, I 20): 10 -> 1 reaches a loop probability of 0.1106, just over H (with 7
+  // hypotheses a loop seen in a single view peaks near H), and is the only pair accepted. DBoW2's
+  // L1 score in place of the TF-IDF likelihood gives 0.1116 and the same single loop.
   {
-    const Result d = DetectLoops(f, chain, Eigen::Isometry3d::Identity(), o);
+    Options l1 = o;
+    l1.likelihood = "l1";
+    const Result d = DetectLoops(f, chain, Eigen::Isometry3d::Identity(), l1);
     print(d);
-    EXPECT_EQ(d.accepted, 0);
-    ASSERT_EQ(d.candidates.size(), 7u);
-    const Candidate& last = d.candidates.back();
-    EXPECT_EQ(last.query, 9);
-    EXPECT_EQ(last.match, 0);
-    EXPECT_GT(last.loop_probability, 0.10);
-    for (const auto& c : d.candidates) {
-      if (c.query != 9 && c.query > 4) EXPECT_LT(c.loop_probability, last.loop_probability);
-    }
+    ASSERT_EQ(d.accepted, 1);
+    EXPECT_TRUE(d.candidates.back().accepted);
+    EXPECT_EQ(d.candidates.back().match, 0);
   }
-  // A transition that leaves "no loop" a little more easily (p_stay 0.85) detects it.
-  o.p_stay = 0.85;
   const Result r = visual::Run(o);
   print(r);
   EXPECT_EQ(r.accepted, 1);
+  ASSERT_EQ(r.candidates.size(), 7u);
+  EXPECT_EQ(r.candidates.back().query, 9);
+  EXPECT_GE(r.candidates.back().loop_probability, o.threshold_h);
+  // No other keyframe comes near H once the first ones are past (3 and 4 have 1 and 2
+  // hypotheses, whose probability comes from the prior and is refused as no evidence).
+  for (const auto& c : r.candidates) {
+    if (c.query > 4 && c.query != 9) {
+      EXPECT_LT(c.loop_probability, 0.07);
+    }
+  }
   int accepted_9_0 = 0;
   for (const auto& c : r.candidates) {
     if (c.accepted) {

@@ -246,7 +246,7 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
           e.to = p.to;
           e.kind = posegraph::EdgeKind::kVisual;
           e.measurement3 = to_base(p.from_from_to);
-          e.information3 = p.information;
+          e.information3 = strata::visual::InformationToBase(p.information, base_from_camera);
           g.edges.push_back(e);
           if (best < 0 || p.inliers > result.pairs[best].inliers ||
               (p.inliers == result.pairs[best].inliers && p.from > result.pairs[best].from)) {

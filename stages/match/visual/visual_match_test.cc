@@ -6,6 +6,7 @@
 #include <map>
 
 #include "common/manifest.h"
+#include "core/posegraph_solver/costs.h"
 #include "core/visual/rigid.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
@@ -157,6 +158,91 @@ TEST(VisualMatch, TrackingLossIsReportedNotFatal) {
   EXPECT_EQ(last.from, 2);
   EXPECT_NEAR(last.information3(0, 0), 4.0, 1e-9);  // sigma 0.5 m
   EXPECT_NE(r.pairs.back().reason.find("tracking lost"), std::string::npos);
+}
+
+// A camera mounted off the base (a non-identity base_from_camera): the visual edges are moved to
+// the base frame, measurement and information both, so an error of the same motion costs the
+// same χ² in either frame. Exact synthetic pair: 80 points seen by two cameras 0.12 m and 0.06 rad
+// apart, matched by identical descriptors; the node poses are then moved off the measurement and
+// the edge's χ² compared (a translation error: equal to 1e-9; with a rotation error too: to first
+// order). With the camera-frame information kept on the base edge (the bug) the χ² differ by
+// more than 30 %.
+TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
+  strata::visual::SplitMix64 rng(5);
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng.Next() >> 11) / 9007199254740992.0;
+  };
+  auto pose = [](double rx, double ry, double rz, double tx, double ty, double tz) {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = (Eigen::AngleAxisd(rz, Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(rx, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    t.translation() << tx, ty, tz;
+    return t;
+  };
+  const Eigen::Isometry3d from_from_to = pose(0.02, -0.06, 0.03, 0.12, -0.03, 0.05);
+  features::FeatureFile f;
+  for (int k = 0; k < 2; ++k) {
+    features::Keyframe kf;
+    kf.node_id = k;
+    kf.stamp = k;
+    f.keyframes.push_back(kf);
+  }
+  for (int i = 0; i < 80; ++i) {
+    const Eigen::Vector3d p(uniform(-1, 1), uniform(-0.8, 0.8), uniform(1, 3.5));
+    strata::visual::Descriptor d;
+    for (auto& b : d) b = static_cast<uint8_t>(rng.Next());
+    const Eigen::Vector3d q = from_from_to.inverse() * p;
+    int k = 0;
+    for (const Eigen::Vector3d& x : {p, q}) {
+      features::Keyframe& kf = f.keyframes[k++];
+      kf.keypoints.push_back({});
+      kf.descriptors.push_back(d);
+      kf.valid.push_back(1);
+      kf.points.push_back(x.cast<float>());
+    }
+  }
+  Options options;
+  options.progress = false;
+  options.icp = false;
+  // An optical frame (z forward) on a base (x forward, z up), 0.9 m up and off the axis, tilted.
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
+  base_from_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  base_from_camera = pose(0.05, 0.1, -0.2, 0.25, -0.1, 0.9) * base_from_camera;
+  const Result cam = MatchKeyframes(f, Eigen::Isometry3d::Identity(), options);
+  const Result base = MatchKeyframes(f, base_from_camera, options);
+  ASSERT_EQ(cam.graph.edges.size(), 1u);
+  ASSERT_EQ(base.graph.edges.size(), 1u);
+  const posegraph::Edge& ec = cam.graph.edges[0];
+  const posegraph::Edge& eb = base.graph.edges[0];
+  EXPECT_TRUE(ec.measurement3.isApprox(from_from_to, 1e-6));
+  EXPECT_TRUE(
+      eb.measurement3.isApprox(base_from_camera * from_from_to * base_from_camera.inverse(), 1e-6));
+  // Camera poses off the measurement; the base poses of the same motion are C · camera_from_base.
+  auto chi2 = [&](const Eigen::Isometry3d& error, const posegraph::Matrix6d& base_information) {
+    posegraph::Graph gc = cam.graph, gb = base.graph;
+    gc.nodes[0].pose3 = pose(0.1, 0.2, 0.3, 1, 2, 0.5);
+    gc.nodes[1].pose3 = gc.nodes[0].pose3 * ec.measurement3 * error;
+    for (int k = 0; k < 2; ++k) gb.nodes[k].pose3 = gc.nodes[k].pose3 * base_from_camera.inverse();
+    posegraph::Edge e = eb;
+    e.information3 = base_information;
+    return std::make_pair(pgo::EdgeChi2(gc, ec, gc.nodes[0], gc.nodes[1]),
+                          pgo::EdgeChi2(gb, e, gb.nodes[0], gb.nodes[1]));
+  };
+  const auto [tc, tb] = chi2(pose(0, 0, 0, 0.004, -0.003, 0.002), eb.information3);
+  EXPECT_GT(tc, 1.0);
+  EXPECT_NEAR(tb, tc, 1e-9 * tc);
+  const auto [rc, rb] = chi2(pose(0.002, -0.001, 0.0015, 0.002, 0.001, -0.003), eb.information3);
+  EXPECT_NEAR(rb, rc, 1e-2 * rc);
+  // The camera-frame information on the base edge (what the edges carried before) is wrong (its
+  // translation block is isotropic, N·I, so a pure translation error would not show it).
+  const auto [wc, wb] = chi2(pose(0.002, -0.001, 0.0015, 0.002, 0.001, -0.003), ec.information3);
+  std::printf(
+      "chi2 camera %.6f base %.6f (translation error); camera %.6f base %.6f, with the "
+      "camera-frame information %.6f\n",
+      tc, tb, rc, rb, wb);
+  EXPECT_GT(std::abs(wb - wc), 0.3 * wc);
 }
 
 }  // namespace
