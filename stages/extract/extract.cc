@@ -162,7 +162,8 @@ Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp)
 // The map frame of an RGB-D-only log: z up with the floor at z = 0 when a floor plane is found
 // in the first keyframe's cloud (RANSAC planes whose normal is within floor_max_tilt_rad of the
 // camera's up, −y optical; of those with enough inliers and 0.2–3 m below the camera, the
-// lowest), else the first camera's optical frame.
+// lowest: the floor, not a table or cabinet top above it), else the first camera's optical
+// frame.
 struct MapFrame {
   Eigen::Isometry3d map_from_first_camera = Eigen::Isometry3d::Identity();
   std::string description;

@@ -34,7 +34,11 @@ struct Options {
   // floor at z = 0 when a floor plane is found in keyframe 0 (manifest: map_frame and
   // map_from_first_base, the first node's pose for strata-match).
   bool floor = true;
-  double floor_max_tilt_rad = 0.6;  // floor normal within this of the camera's up (−y optical)
+  // Floor normal within this of the camera's up (−y optical): 1 rad (57°) takes a handheld
+  // camera pitched 40° down (TUM fr3_cabinet: the floor is 42.6° off its −y); walls in view
+  // stay out (in front of a camera pitched down the camera is behind them, side walls are 90°
+  // off) unless it looks up by more than 33°.
+  double floor_max_tilt_rad = 1.0;
   double floor_threshold_m = 0.02;  // RANSAC inlier distance to the floor plane
   int threads = 0;                  // worker threads (0 = all cores); output never depends on it
   bool progress = true;             // progress lines on stderr

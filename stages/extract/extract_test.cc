@@ -132,8 +132,13 @@ TEST(ExtractRun, CabinetMapFrameIsZUpOnTheFloor) {
   const double tilt_deg = std::acos(std::min(1.0, up_in_truth.z())) * 180.0 / M_PI;
   std::printf("floor normal vs the truth's z: %.2f deg; camera height %.3f m\n", tilt_deg,
               map_from_camera.translation().z());
-  EXPECT_LT(tilt_deg, 10.0);
-  EXPECT_GT(map_from_camera.translation().z(), 0.2);
+  // The floor, not the cabinet top 0.53 m below the camera nor a slanted strip of its side
+  // (what a 34° cone around the camera's up found, 8.8° off the truth: this camera looks 42.6°
+  // down). Measured 1.95° (frame 0's mocap pose is the least consistent of the set) and 1.089 m
+  // against the truth's 1.102 m camera height over its z = 0 (the mocap floor).
+  EXPECT_LT(tilt_deg, 3.0);
+  EXPECT_NEAR(map_from_camera.translation().z(), truth.at(0).pose.translation().z(), 0.03);
+  EXPECT_NE(frame.find("plane of 9940 points"), std::string::npos) << frame;
   // A floor point of the first cloud lands at z = 0 in the map: its points reach down to it.
   const auto cloud = features::ReadNodeCloud(dir / "out" / features::NodeCloudPath(0));
   size_t near_floor = 0;
