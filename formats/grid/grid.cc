@@ -296,7 +296,7 @@ uint8_t TrinaryPixel(int8_t cell) {
 }
 
 int8_t LoadPixel(uint8_t pixel, const MapYaml& yaml) {
-  if (yaml.mode == "raw") return static_cast<int8_t>(pixel);
+  if (yaml.mode == "raw") return pixel <= 100 ? static_cast<int8_t>(pixel) : kUnknown;
   const double shade = pixel / 255.0;
   const double p = yaml.negate ? shade : 1.0 - shade;
   if (p > yaml.occupied_thresh) return kOccupied;
@@ -326,12 +326,12 @@ PgmImage FlipToImage(const GridGeometry& g, const std::vector<uint8_t>& bottom_u
 std::string StemPgm(const std::string& stem) { return stem + ".pgm"; }
 
 void WriteMapFiles(const GridGeometry& g, const std::vector<uint8_t>& bottom_up_pixels,
-                   const std::string& format, const std::string& mode, const fs::path& dir,
-                   const std::string& stem) {
+                   const std::string& format, int version, const std::string& mode,
+                   const fs::path& dir, const std::string& stem) {
   CheckGeometry(g, dir / (stem + ".yaml"));
   const PgmImage image = FlipToImage(
       g, bottom_up_pixels,
-      {format + " " + std::to_string(kVersion), "resolution_m " + FormatDouble(g.resolution_m)});
+      {format + " " + std::to_string(version), "resolution_m " + FormatDouble(g.resolution_m)});
   WriteFileAtomic(dir / StemPgm(stem), EncodePgm(image));
   MapYaml y;
   y.image = StemPgm(stem);
@@ -341,7 +341,7 @@ void WriteMapFiles(const GridGeometry& g, const std::vector<uint8_t>& bottom_up_
   y.origin[1] = g.origin_m.y();
   y.origin[2] = 0.0;
   y.format = format;
-  y.version = kVersion;
+  y.version = version;
   WriteFileAtomic(dir / (stem + ".yaml"), EncodeMapYaml(y));
 }
 
@@ -349,6 +349,8 @@ struct LoadedMap {
   MapYaml yaml;
   GridGeometry geometry;
   std::vector<uint8_t> bottom_up;  // pixels, row 0 = lowest y
+  fs::path image_path;
+  size_t header_bytes = 0;  // bytes of the PGM before its pixels
 };
 
 LoadedMap LoadMapFiles(const fs::path& yaml_path) {
@@ -367,6 +369,8 @@ LoadedMap LoadMapFiles(const fs::path& yaml_path) {
                       "image " + (what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what));
   }
   const PgmImage image = ReadPgm(image_path);
+  m.image_path = image_path;
+  m.header_bytes = static_cast<size_t>(fs::file_size(image_path)) - image.pixels.size();
   m.geometry = {m.yaml.resolution, {m.yaml.origin[0], m.yaml.origin[1]}, image.width, image.height};
   m.bottom_up.resize(image.pixels.size());
   for (int row = 0; row < image.height; ++row) {
@@ -385,7 +389,7 @@ void WriteMap(const OccupancyGrid& grid, const fs::path& dir, const std::string&
   }
   std::vector<uint8_t> pixels(grid.cells.size());
   for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = TrinaryPixel(grid.cells[i]);
-  WriteMapFiles(grid.geometry(), pixels, kFormat, "trinary", dir, stem);
+  WriteMapFiles(grid.geometry(), pixels, kFormat, kVersion, "trinary", dir, stem);
 }
 
 OccupancyGrid ReadMap(const fs::path& yaml_path) {
@@ -400,18 +404,65 @@ OccupancyGrid ReadMap(const fs::path& yaml_path) {
   return grid;
 }
 
+int8_t OccupancyOfCost(uint8_t cost) {
+  if (cost == kCostFree) return 0;
+  if (cost == kCostInscribed) return kCostmapCellInscribed;
+  if (cost == kCostLethal) return kCostmapCellLethal;
+  if (cost == kCostUnknown) return kUnknown;
+  return static_cast<int8_t>(1 + (97 * (cost - 1)) / 251);
+}
+
 void WriteCostmap(const Costmap& costmap, const fs::path& dir, const std::string& stem) {
   const GridGeometry& g = costmap.geometry;
   if (costmap.costs.size() != static_cast<size_t>(g.width) * std::max(g.height, 0)) {
     throw Error("costmap: cell count does not match its size");
   }
-  WriteMapFiles(g, costmap.costs, kCostmapFormat, "raw", dir, stem);
+  std::vector<uint8_t> pixels(costmap.costs.size());
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const int8_t cell = OccupancyOfCost(costmap.costs[i]);
+    pixels[i] = cell < 0 ? kCostmapPixelUnknown : static_cast<uint8_t>(cell);
+  }
+  WriteMapFiles(g, pixels, kCostmapFormat, kCostmapVersion, "raw", dir, stem);
 }
 
-Costmap ReadCostmap(const fs::path& yaml_path) {
-  LoadedMap m = LoadMapFiles(yaml_path);
+OccupancyGrid ReadCostmap(const fs::path& yaml_path) {
+  const LoadedMap m = LoadMapFiles(yaml_path);
+  if (m.yaml.format != kCostmapFormat) {
+    throw ErrorAtLine(yaml_path, 1,
+                      std::string("expected the format line '# ") + kCostmapFormat + " " +
+                          std::to_string(kCostmapVersion) + "'" +
+                          (m.yaml.format.empty() ? "" : ", found '" + m.yaml.format + "'"));
+  }
+  if (m.yaml.version != kCostmapVersion) {
+    throw ErrorAtLine(
+        yaml_path, 1,
+        std::string(kCostmapFormat) + " version " + std::to_string(m.yaml.version) +
+            " is not read by this build (it reads " + std::to_string(kCostmapVersion) +
+            (m.yaml.version == 1
+                 ? "; version 1 held costmap_2d costs 0..255, which nav2's raw mode loads as "
+                   "unknown above 100: re-run the stage that wrote it)"
+                 : ")"));
+  }
   if (m.yaml.mode != "raw") throw ErrorInFile(yaml_path, "expected a costmap in mode raw");
-  return {m.geometry, std::move(m.bottom_up)};
+  OccupancyGrid grid;
+  grid.resolution_m = m.geometry.resolution_m;
+  grid.origin_m = m.geometry.origin_m;
+  grid.width = m.geometry.width;
+  grid.height = m.geometry.height;
+  grid.cells.resize(m.bottom_up.size());
+  for (size_t i = 0; i < grid.cells.size(); ++i) {
+    const uint8_t v = m.bottom_up[i];
+    if (v > 100 && v != kCostmapPixelUnknown) {
+      // Byte offset in the PGM: its header, then the rows top first.
+      const size_t row = i / grid.width, col = i % grid.width;
+      const size_t image_index = (grid.height - 1 - row) * grid.width + col;
+      throw ErrorAtOffset(m.image_path, m.header_bytes + image_index,
+                          "costmap pixel " + std::to_string(v) +
+                              ": expected 0..100 (nav2 OccupancyGrid values) or 255 (unknown)");
+    }
+    grid.cells[i] = LoadPixel(v, m.yaml);
+  }
+  return grid;
 }
 
 // ---------------------------------------------------------------- EXR

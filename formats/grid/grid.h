@@ -18,6 +18,10 @@ namespace strata::grid {
 inline constexpr const char* kFormat = "strata.grid";
 inline constexpr int kVersion = 1;
 inline constexpr const char* kCostmapFormat = "strata.costmap";
+// strata.costmap 2: pixels in nav2 OccupancyGrid values (0..100, 255 unknown), which map_server's
+// raw mode loads as they are. Version 1 held costmap_2d costs (0..255), which raw mode loaded as
+// unknown above 100 (every lethal and inscribed cell); it is refused by name.
+inline constexpr int kCostmapVersion = 2;
 inline constexpr const char* kLayerFormat = "strata.grid_layer";
 
 // Largest side and cell count a reader accepts (a 60-minute log at 0.05 m is far below).
@@ -77,6 +81,17 @@ struct Costmap {
   uint8_t at(int x, int y) const { return costs[static_cast<size_t>(y) * geometry.width + x]; }
 };
 
+// nav2 OccupancyGrid values of a costmap (what nav2_costmap_2d's Costmap2DPublisher publishes and
+// what costmap.pgm holds): 0 free, 1..98 the scaled decaying cost, 99 inscribed, 100 lethal,
+// -1 unknown.
+inline constexpr int8_t kCostmapCellInscribed = 99;
+inline constexpr int8_t kCostmapCellLethal = 100;
+// The PGM pixel of an unknown cell: map_server's raw mode loads every pixel above 100 as -1.
+inline constexpr uint8_t kCostmapPixelUnknown = 255;
+// Costmap2DPublisher's translation table: 0 -> 0, 1..252 -> 1 + 97 (c - 1) / 251 (integer
+// division, so 1..98), 253 -> 99, 254 -> 100, 255 -> -1.
+int8_t OccupancyOfCost(uint8_t cost);
+
 // A float layer (e.g. occupancy probability), row 0 = lowest y.
 struct FloatLayer {
   GridGeometry geometry;
@@ -118,7 +133,8 @@ MapYaml DecodeMapYaml(std::string_view text, const std::filesystem::path& name);
 // The trinary pixel of an occupancy value (nav2 map_saver's rule with the thresholds above).
 uint8_t TrinaryPixel(int8_t cell);
 // nav2 map_server's loading rule for one pixel: p = (255 - v) / 255 (negate 0), or v / 255
-// (negate 1); trinary: p > occupied_thresh -> 100, p < free_thresh -> 0, else -1; raw: v.
+// (negate 1); trinary: p > occupied_thresh -> 100, p < free_thresh -> 0, else -1; raw: v when
+// v <= 100, else -1 (map_io.cpp keeps only 0..100 in raw mode).
 int8_t LoadPixel(uint8_t pixel, const MapYaml& yaml);
 
 // Writes `stem`.pgm and `stem`.yaml (e.g. out/grid.pgm + out/grid.yaml), each atomically.
@@ -127,10 +143,14 @@ void WriteMap(const OccupancyGrid& grid, const std::filesystem::path& dir, const
 // must be relative and stay inside the YAML's folder (no absolute path, no '..' escape).
 OccupancyGrid ReadMap(const std::filesystem::path& yaml_path);
 
-// Costmap as `stem`.pgm (pixel = cost, top row first) + `stem`.yaml in nav2's raw mode.
+// Costmap as `stem`.pgm + `stem`.yaml in nav2's raw mode (`strata.costmap` 2): each cost
+// translated by OccupancyOfCost, pixel = that value (0..100), 255 for unknown; top row first.
 void WriteCostmap(const Costmap& costmap, const std::filesystem::path& dir,
                   const std::string& stem);
-Costmap ReadCostmap(const std::filesystem::path& yaml_path);
+// Loads a costmap as map_server's raw mode does: cells 0..100 (OccupancyOfCost's values), -1
+// unknown. Refuses a YAML that is not `strata.costmap` 2 (version 1 by name), a mode other than
+// raw, and a pixel a costmap never holds (101..254), naming the byte offset.
+OccupancyGrid ReadCostmap(const std::filesystem::path& yaml_path);
 
 // ---- OpenEXR float layer (one FLOAT channel, top row first, attributes strata.format,
 // strata.version, strata.resolution_m, strata.origin_x_m, strata.origin_y_m) ----

@@ -164,18 +164,73 @@ TEST(GridYaml, RefusesBadYaml) {
   EXPECT_EQ(y.origin[1], -2.0);
 }
 
-TEST(GridCostmap, RoundTripRawMode) {
+TEST(GridCostmap, CostsTranslateAsNav2PublishesThem) {
+  // nav2_costmap_2d Costmap2DPublisher's table: the ends, both special values, and the scale.
+  EXPECT_EQ(OccupancyOfCost(kCostFree), 0);
+  EXPECT_EQ(OccupancyOfCost(1), 1);
+  EXPECT_EQ(OccupancyOfCost(128), 1 + 97 * 127 / 251);  // 50
+  EXPECT_EQ(OccupancyOfCost(128), 50);
+  EXPECT_EQ(OccupancyOfCost(252), 98);
+  EXPECT_EQ(OccupancyOfCost(kCostInscribed), 99);
+  EXPECT_EQ(OccupancyOfCost(kCostLethal), 100);
+  EXPECT_EQ(OccupancyOfCost(kCostUnknown), -1);
+  int previous = 0;
+  for (int c = 1; c <= 252; ++c) {  // non-decreasing, within 1..98
+    const int v = OccupancyOfCost(static_cast<uint8_t>(c));
+    EXPECT_GE(v, previous);
+    EXPECT_GE(v, 1);
+    EXPECT_LE(v, 98);
+    previous = v;
+  }
+}
+
+TEST(GridCostmap, WritesNav2OccupancyValuesThatRawModeKeeps) {
   const auto dir = testing::ScratchDir();
-  Costmap c{{0.1, {0.5, -0.5}, 2, 2}, {kCostLethal, 10, kCostUnknown, kCostFree}};
+  Costmap c{{0.1, {0.5, -0.5}, 3, 2},
+            {kCostLethal, 10, kCostInscribed, kCostUnknown, kCostFree, 252}};
   WriteCostmap(c, dir, "costmap");
   const std::string yaml = ReadFileText(dir / "costmap.yaml");
-  EXPECT_NE(yaml.find("# strata.costmap 1\n"), std::string::npos);
+  EXPECT_EQ(yaml.rfind("# strata.costmap 2\n", 0), 0u) << yaml;
   EXPECT_NE(yaml.find("mode: raw\n"), std::string::npos);
-  const Costmap back = ReadCostmap(dir / "costmap.yaml");
-  EXPECT_EQ(back.costs, c.costs);
-  EXPECT_EQ(back.geometry, c.geometry);
   const std::string pgm = ReadFileText(dir / "costmap.pgm");
-  EXPECT_EQ(pgm.substr(pgm.size() - 4), std::string({char(255), char(0), char(254), char(10)}));
+  EXPECT_NE(pgm.find("# strata.costmap 2\n"), std::string::npos);
+  // Top row first: row 1 (unknown, free, 252) then row 0 (lethal, 10, inscribed).
+  EXPECT_EQ(pgm.substr(pgm.size() - 6),
+            std::string({char(255), char(0), char(98), char(100), char(4), char(99)}));
+  // Every pixel loads under map_server's raw rule as the published OccupancyGrid value.
+  const MapYaml y = DecodeMapYaml(yaml, "costmap.yaml");
+  for (size_t i = 0; i < c.costs.size(); ++i) {
+    const uint8_t pixel = static_cast<uint8_t>(pgm[pgm.size() - 6 + (i < 3 ? 3 + i : i - 3)]);
+    EXPECT_EQ(LoadPixel(pixel, y), OccupancyOfCost(c.costs[i])) << i;
+  }
+  const OccupancyGrid back = ReadCostmap(dir / "costmap.yaml");
+  EXPECT_EQ(back.geometry(), c.geometry);
+  EXPECT_EQ(back.cells, (std::vector<int8_t>{100, 4, 99, -1, 0, 98}));
+}
+
+TEST(GridCostmap, RefusesVersion1AndPixelsACostmapNeverHolds) {
+  const auto dir = testing::ScratchDir();
+  WriteCostmap({{0.1, {0, 0}, 2, 1}, {kCostLethal, kCostFree}}, dir, "costmap");
+  std::string yaml = ReadFileText(dir / "costmap.yaml");
+  WriteFileAtomic(dir / "v1.yaml", "# strata.costmap 1" + yaml.substr(yaml.find('\n')));
+  const std::string v1 = ErrorOf([&] { ReadCostmap(dir / "v1.yaml"); });
+  EXPECT_NE(v1.find("v1.yaml:1: strata.costmap version 1 is not read by this build (it reads 2"),
+            std::string::npos)
+      << v1;
+  WriteFileAtomic(dir / "grid.yaml", "# strata.grid 1" + yaml.substr(yaml.find('\n')));
+  EXPECT_NE(ErrorOf([&] { ReadCostmap(dir / "grid.yaml"); })
+                .find("grid.yaml:1: expected the format line '# strata.costmap 2', found "
+                      "'strata.grid'"),
+            std::string::npos);
+  // A version-1 pixel (lethal 254) in a version-2 file: refused at its byte offset.
+  std::string pgm = ReadFileText(dir / "costmap.pgm");
+  const size_t at = pgm.size() - 2;
+  pgm[at] = char(254);
+  WriteFileAtomic(dir / "costmap.pgm", pgm);
+  const std::string bad = ErrorOf([&] { ReadCostmap(dir / "costmap.yaml"); });
+  EXPECT_NE(bad.find("costmap.pgm: offset " + std::to_string(at) + ": costmap pixel 254"),
+            std::string::npos)
+      << bad;
 }
 
 TEST(GridExr, RoundTripWithAttributesAndIsDeterministic) {

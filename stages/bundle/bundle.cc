@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <optional>
+#include <set>
 
 #include "common/error.h"
 #include "common/file_io.h"
@@ -75,6 +77,75 @@ StageOutput ReadStage(const fs::path& dir) {
   return stage;
 }
 
+fs::path Canonical(const fs::path& p) { return fs::weakly_canonical(fs::absolute(p)); }
+
+// The stage folder an input of a manifest names, if it is one: a `manifest.json` path, or a file
+// listed by the manifest of the folder holding it (e.g. ../rasterize/trajectory.tum).
+std::optional<fs::path> InputStage(const fs::path& manifest_dir, const std::string& input) {
+  const fs::path path = (manifest_dir / input).lexically_normal();
+  if (path.filename() == "manifest.json") {
+    if (fs::is_regular_file(path)) return path.parent_path();
+    return std::nullopt;
+  }
+  const fs::path dir = path.parent_path();
+  const fs::path manifest = dir / "manifest.json";
+  if (!fs::is_regular_file(manifest)) return std::nullopt;
+  const Json m = ReadJsonFile(manifest);
+  if (!m.contains("files") || !m["files"].is_array()) return std::nullopt;
+  for (const Json& f : m["files"]) {
+    if (f.is_object() && f.contains("path") && f["path"].is_string() &&
+        (dir / f["path"].get<std::string>()).lexically_normal() == path) {
+      return dir;
+    }
+  }
+  return std::nullopt;
+}
+
+// A stage upstream of the bundled ones: its manifest is read and its format and version checked;
+// its files are not taken into the bundle, so they are not re-hashed (the manifest's SHA-256 in
+// the provenance pins them).
+StageOutput ReadUpstreamStage(const fs::path& dir) {
+  StageOutput stage;
+  stage.dir = dir;
+  stage.manifest_path = dir / "manifest.json";
+  stage.manifest = ReadJsonFile(stage.manifest_path);
+  JsonString(stage.manifest, "format", stage.manifest_path);
+  JsonInteger(stage.manifest, "version", stage.manifest_path);
+  return stage;
+}
+
+// Every stage the bundle descends from, in an order where each stage comes after its inputs:
+// depth first through each manifest's `inputs` (in their order), from the bundled stages in
+// command-line order. `gathered` marks the bundled ones (the others are upstream only, e.g.
+// merge, extract, the log).
+struct ProvenanceStage {
+  const StageOutput* stage;
+  StageOutput upstream;  // when not gathered
+  bool gathered = false;
+};
+void VisitUpstream(const StageOutput& stage, std::set<fs::path>& seen,
+                   std::vector<ProvenanceStage>& order) {
+  if (!stage.manifest.contains("inputs") || !stage.manifest["inputs"].is_array()) return;
+  for (const Json& input : stage.manifest["inputs"]) {
+    if (!input.is_object() || !input.contains("path") || !input["path"].is_string()) continue;
+    const auto dir = InputStage(stage.dir, input["path"].get<std::string>());
+    if (!dir || !seen.insert(Canonical(*dir)).second) continue;
+    ProvenanceStage p{nullptr, ReadUpstreamStage(*dir), false};
+    VisitUpstream(p.upstream, seen, order);
+    order.push_back(std::move(p));
+  }
+}
+std::vector<ProvenanceStage> ProvenanceOrder(const std::vector<StageOutput>& stages) {
+  std::set<fs::path> seen;
+  for (const StageOutput& stage : stages) seen.insert(Canonical(stage.dir));
+  std::vector<ProvenanceStage> order;
+  for (const StageOutput& stage : stages) {
+    VisitUpstream(stage, seen, order);
+    order.push_back({&stage, {}, true});
+  }
+  return order;
+}
+
 Json Provenance(const StageOutput& stage, const fs::path& out) {
   Json p = Json::object();
   p["folder"] = fs::weakly_canonical(fs::absolute(stage.dir))
@@ -100,6 +171,8 @@ void Run(const Options& options) {
 
   std::vector<StageOutput> stages;
   for (const fs::path& dir : options.stages) stages.push_back(ReadStage(dir));
+  // The stages upstream of them, read (and so checked) before anything is written.
+  const std::vector<ProvenanceStage> provenance_order = ProvenanceOrder(stages);
 
   // Which stage provides each bundle file: the last one listing it.
   std::map<std::string, fs::path> sources;
@@ -185,7 +258,11 @@ void Run(const Options& options) {
     }
 
     Json provenance = Json::array();
-    for (const StageOutput& stage : stages) provenance.push_back(Provenance(stage, options.out));
+    for (const ProvenanceStage& p : provenance_order) {
+      Json entry = Provenance(p.gathered ? *p.stage : p.upstream, options.out);
+      entry["gathered"] = p.gathered;
+      provenance.push_back(std::move(entry));
+    }
     manifest.extra["name"] = options.name;
     manifest.extra["layers"] = layers;
     manifest.extra["stages"] = provenance;

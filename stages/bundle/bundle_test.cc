@@ -109,6 +109,67 @@ TEST(Bundle, ShipsTheViewerPageBesideMapGlb) {
   EXPECT_NE(ViewerFiles()[2].bytes.find("map.glb"), std::string::npos);
 }
 
+// A manifest-only stage folder (e.g. merge, extract, the log) with the given inputs.
+fs::path MakeUpstream(const fs::path& dir, const std::string& format,
+                      const std::vector<fs::path>& inputs) {
+  fs::create_directories(dir);
+  WriteFileAtomic(dir / "data.txt", format + "\n");
+  Manifest manifest;
+  manifest.format = format;
+  manifest.tool = "test";
+  for (const fs::path& input : inputs) manifest.AddInput(dir, input, "input");
+  manifest.AddFile(dir, "data", "data.txt");
+  WriteManifest(dir, manifest);
+  return dir;
+}
+
+// The provenance holds every stage the bundle descends from, not only those whose layers it
+// took: stages reached through the manifests' inputs (a manifest.json, or a file another stage
+// lists), each after its own inputs, the bundled ones marked gathered.
+TEST(Bundle, ProvenanceFollowsInputsToEveryUpstreamStage) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path w = root / "work";
+  MakeUpstream(w / "log", "strata.log", {});
+  MakeUpstream(w / "extract", "strata.features", {w / "log/manifest.json"});
+  MakeUpstream(w / "merge", "strata.posegraph",
+               {w / "extract/manifest.json", w / "log/manifest.json"});
+  MakeUpstream(w / "optimize", "strata.posegraph", {w / "merge/data.txt"});
+  const fs::path stage = MakeStage(w / "stage");
+  {  // the bundled stage names optimize's manifest among its inputs
+    Json m = ReadJsonFile(stage / "manifest.json");
+    m["inputs"] = Json::array({{{"role", "graph"},
+                                {"path", "../optimize/manifest.json"},
+                                {"sha256", Sha256OfFile(w / "optimize/manifest.json")}},
+                               {{"role", "world"}, {"path", "../../world.json"}, {"sha256", "0"}}});
+    WriteJsonFile(stage / "manifest.json", m);
+  }
+  Options options;
+  options.stages = {stage};
+  options.out = root / "out";
+  bundle::Run(options);
+  const Json manifest = ReadJsonFile(root / "out/manifest.json");
+  std::vector<std::string> folders;
+  for (const Json& s : manifest["stages"]) {
+    folders.push_back(s["folder"]);
+    EXPECT_EQ(s["gathered"], s["folder"] == "../work/stage") << s.dump();
+    EXPECT_EQ(s["manifest_sha256"],
+              Sha256OfFile(root / "out" / s["folder"].get<std::string>() / "manifest.json"));
+  }
+  EXPECT_EQ(folders, (std::vector<std::string>{"../work/log", "../work/extract", "../work/merge",
+                                               "../work/optimize", "../work/stage"}));
+  EXPECT_EQ(manifest["stages"][2]["format"], "strata.posegraph");
+  // An upstream manifest that is not JSON is an error naming it; no bundle is written.
+  WriteFileAtomic(w / "extract/manifest.json", "{");
+  options.out = root / "out2";
+  try {
+    bundle::Run(options);
+    FAIL() << "accepted a broken upstream manifest";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("extract/manifest.json"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(root / "out2/manifest.json"));
+}
+
 TEST(Bundle, RefusesAStageWhoseFileChangedAfterItsManifest) {
   const fs::path root = testing::ScratchDir();
   const fs::path stage = MakeStage(root / "stage");

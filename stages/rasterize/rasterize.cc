@@ -322,8 +322,15 @@ Stats Run(const Options& options, const std::string& tool) {
   costmap_options.footprint_radius_m = options.robot_radius_m;
   costmap_options.inflation_radius_m = options.inflation_radius_m;
   costmap_options.cost_scaling_factor = options.cost_scaling_factor;
-  const planning::Costmap costmap =
-      planning::BuildCostmap(frame, occupancy.cells, {}, costmap_options);
+  // The costmap of the grid as grid.pgm saves it and map_server loads it (cells 26..64 are
+  // unknown there), so costmap.pgm is the costmap of grid.yaml: the one strata-route and a nav2
+  // user plan on, not one of cells nobody else sees.
+  std::vector<int8_t> saved(occupancy.cells.size());
+  const grid::MapYaml trinary;
+  for (size_t i = 0; i < saved.size(); ++i) {
+    saved[i] = grid::LoadPixel(grid::TrinaryPixel(occupancy.cells[i]), trinary);
+  }
+  const planning::Costmap costmap = planning::BuildCostmap(frame, saved, {}, costmap_options);
 
   EnsureWritableDirectory(options.out);
   grid::WriteMap(occupancy, options.out, "grid");

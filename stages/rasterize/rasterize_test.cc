@@ -158,15 +158,15 @@ TEST(Rasterize, RunWritesNav2LoadableLayersDeterministically) {
     EXPECT_EQ(Sha256OfFile(dir / "a" / f), Sha256OfFile(dir / "b" / f)) << f;
   }
   const grid::OccupancyGrid loaded = grid::ReadMap(dir / "a/grid.yaml");
-  const grid::Costmap costmap = grid::ReadCostmap(dir / "a/costmap.yaml");
+  const grid::OccupancyGrid costmap = grid::ReadCostmap(dir / "a/costmap.yaml");
   const grid::FloatLayer p = grid::ReadLayerExr(dir / "a/grid.exr");
-  ASSERT_EQ(costmap.costs.size(), loaded.cells.size());
+  ASSERT_EQ(costmap.cells.size(), loaded.cells.size());
   ASSERT_EQ(p.values.size(), loaded.cells.size());
   int64_t lethal_on_occupied = 0, occupied = 0;
   for (size_t i = 0; i < loaded.cells.size(); ++i) {
     if (loaded.cells[i] == 100) {
       ++occupied;
-      if (costmap.costs[i] == grid::kCostLethal) ++lethal_on_occupied;
+      if (costmap.cells[i] == grid::kCostmapCellLethal) ++lethal_on_occupied;
       EXPECT_GE(p.values[i], 0.645f);  // cell = round(100 p) >= 65
     }
     if (loaded.cells[i] == 0) EXPECT_LT(p.values[i], 0.255f);

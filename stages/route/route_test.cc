@@ -251,9 +251,9 @@ TEST(RouteTool, WritesVersionedPathPreviewAndManifestDeterministically) {
   EXPECT_GT(path["length_m"].get<double>(), 5.0);
   const Manifest manifest = ReadManifest(dir / "out1", "strata.route", {1});
   EXPECT_EQ(manifest.File("path", dir / "out1").sha256, Sha256OfFile(dir / "out1" / "path.json"));
-  const grid::Costmap costmap = grid::ReadCostmap(dir / "out1" / "costmap.yaml");
-  EXPECT_EQ(costmap.geometry.width, 440);
-  EXPECT_EQ(costmap.at(19, 19), planning::kCostLethal);  // the outer walls meet here
+  const grid::OccupancyGrid costmap = grid::ReadCostmap(dir / "out1" / "costmap.yaml");
+  EXPECT_EQ(costmap.width, 440);
+  EXPECT_EQ(costmap.at(19, 19), grid::kCostmapCellLethal);  // the outer walls meet here
   // A marker as the start.
   const auto from =
       testing::RunCommand(tool + " " + bundle.string() + " --from Baxter --to fox --astar --out " +

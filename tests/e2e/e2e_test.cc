@@ -33,6 +33,7 @@
 
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "core/planning/costmap.h"
 #include "formats/cloud/cloud.h"
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
@@ -149,9 +150,22 @@ std::set<std::string> CheckBundleManifest(const fs::path& out) {
     if (fs::exists(built) && fs::exists(out / f))
       EXPECT_EQ(strata::Sha256OfFile(out / f), strata::Sha256OfFile(built)) << f;
   }
-  // Every stage of the pipeline is in the provenance, each with its producer.
+  // Every stage of the pipeline is in the provenance, each with its producer: every folder of
+  // work/ that holds a manifest (merge, extract and the log included, which give no layer).
   EXPECT_FALSE(m.at("stages").empty());
-  for (const Json& s : m.at("stages")) EXPECT_TRUE(s.contains("producer")) << s.dump();
+  std::set<std::string> provenance;
+  for (const Json& s : m.at("stages")) {
+    EXPECT_TRUE(s.contains("producer")) << s.dump();
+    provenance.insert(s.at("folder").get<std::string>());
+  }
+  size_t stage_folders = 0;
+  for (const auto& e : fs::directory_iterator(out / "work")) {
+    if (!fs::exists(e.path() / "manifest.json")) continue;
+    ++stage_folders;
+    const std::string folder = "work/" + e.path().filename().string();
+    EXPECT_TRUE(provenance.count(folder)) << folder << " is not in the bundle's provenance";
+  }
+  EXPECT_GE(stage_folders, 5u);
   return layers;
 }
 
@@ -255,37 +269,53 @@ void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, J
       }
     }
     if (layers.count("costmap")) {
-      // The costmap in raw mode: map_server keeps a pixel 0..100 as it is and loads every other
-      // value as unknown (-1). Our reader's cost for each cell, and the same geometry as the grid.
+      // The costmap (strata.costmap 2) in raw mode: map_server keeps a pixel 0..100 as it is and
+      // loads every other value as unknown (-1). What nav2 loads must be, cell for cell, what
+      // nav2's own Costmap2DPublisher would publish for the costmap_2d costs of this grid:
+      // rebuilt here from grid.yaml with rasterize's options, translated by OccupancyOfCost.
       const Json& c = ex.at("costmap");
       const auto ours = strata::grid::ReadCostmap(bundle / "costmap.yaml");
       EXPECT_EQ(c.at("mode"), "raw");
-      EXPECT_EQ(c.at("width"), ours.geometry.width);
-      EXPECT_EQ(c.at("height"), ours.geometry.height);
+      EXPECT_EQ(c.at("width"), ours.width);
+      EXPECT_EQ(c.at("height"), ours.height);
       EXPECT_DOUBLE_EQ(c.at("origin")[2].get<double>(), 0.0);
+      for (const auto& [v, n] : c.at("pixel_values").items())
+        EXPECT_TRUE(std::stoi(v) <= 100 || v == "255") << "costmap pixel value " << v;
       const auto nav2 = Nav2Cells(dir / "costmap.nav2");
-      ASSERT_EQ(nav2.size(), ours.costs.size());
-      size_t differ = 0, above_100 = 0, lethal = 0, lethal_unknown = 0;
+      ASSERT_EQ(nav2.size(), ours.cells.size());
+      const auto grid = strata::grid::ReadMap(bundle / "grid.yaml");
+      ASSERT_EQ(grid.cells.size(), nav2.size());
+      const strata::planning::Costmap rebuilt = strata::planning::BuildCostmap(
+          {grid.resolution_m, grid.origin_m, grid.width, grid.height}, grid.cells, {}, {});
+      size_t differ = 0, differ_rebuilt = 0, lethal = 0, lethal_unknown = 0, inscribed = 0,
+             free = 0, unknown = 0, occupied_not_lethal = 0;
       for (size_t i = 0; i < nav2.size(); ++i) {
-        const int cost = ours.costs[i];
-        if (cost <= 100) differ += nav2[i] != cost;
-        if (cost > 100) {
-          ++above_100;
-          differ += nav2[i] != -1;
-        }
-        if (cost == strata::grid::kCostLethal) {
+        differ += nav2[i] != ours.cells[i];
+        const uint8_t cost = rebuilt.costs[i];
+        differ_rebuilt += nav2[i] != strata::grid::OccupancyOfCost(cost);
+        if (cost == strata::planning::kCostLethal) {
           ++lethal;
           lethal_unknown += nav2[i] == -1;
         }
+        occupied_not_lethal += grid.cells[i] == 100 && nav2[i] != 100;
+        inscribed += nav2[i] == 99;
+        free += nav2[i] == 0;
+        unknown += nav2[i] == -1;
       }
-      EXPECT_EQ(differ, 0u) << "cells nav2's raw mode decodes differently from the cost";
+      EXPECT_EQ(differ, 0u) << "cells nav2's raw mode decodes differently from our reader";
+      EXPECT_EQ(differ_rebuilt, 0u)
+          << "cells nav2 loads differently from the published values of the grid's costmap";
+      EXPECT_EQ(occupied_not_lethal, 0u) << "occupied grid cells nav2 does not load as lethal";
       EXPECT_GT(lethal, 0u);
-      // Known gap (reported to the lead): nav2's raw mode loads costs 101..254 as unknown, so a
-      // nav2 user sees the lethal cells as unknown. Recorded here, not hidden.
+      EXPECT_GT(free, 0u);
       fig["nav2_costmap"] = {{"cells", nav2.size()},
-                             {"cost_above_100_loaded_unknown", above_100},
                              {"lethal", lethal},
-                             {"lethal_loaded_unknown", lethal_unknown}};
+                             {"lethal_loaded_unknown", lethal_unknown},
+                             {"inscribed", inscribed},
+                             {"free", free},
+                             {"unknown", unknown},
+                             {"differ", differ},
+                             {"differ_from_published", differ_rebuilt}};
     }
     if (layers.count("trajectory")) {
       const auto ours = strata::trajectory::ReadTum(bundle / "trajectory.tum");
@@ -543,17 +573,19 @@ TEST(E2E, WardBundleExportsOpenInTheirTools) {
   WriteFigures("ward_exports", fig);
 }
 
-// Known gap, disabled so that it is visible rather than silently loosened: nav2 map_server's raw
-// mode keeps only pixel values 0..100 (map_io.cpp) and loads every other value as unknown, so
-// the bundle's costmap.pgm (nav2 costmap_2d costs, lethal 254, formats/grid) reaches a nav2 user
-// with every lethal and inscribed cell unknown (ward: 66010 of 66010 lethal cells). Enable when
-// the costmap export is written in values map_server keeps (e.g. costmap_2d's published
-// OccupancyGrid scale: 254 -> 100, 253 -> 99, 1..252 -> 1..98, unknown 255 -> -1).
-TEST(E2E, DISABLED_WardCostmapLethalCellsLoadAsOccupiedUnderNav2) {
+// The regression test of the raw-mode gap: strata.costmap 1 held costmap_2d costs (lethal 254),
+// which nav2 map_server's raw mode (map_io.cpp: only 0..100 kept) loaded as unknown (ward: 66010
+// of 66010 lethal cells). strata.costmap 2 holds the OccupancyGrid values nav2's
+// Costmap2DPublisher publishes: every lethal cell loads as 100, free as 0.
+TEST(E2E, WardCostmapLethalCellsLoadAsOccupiedUnderNav2) {
   BUNDLE_OR_FAIL(a, "ward-j1");
   Json fig;
   CheckExports(a, {"costmap"}, fig);
+  WriteFigures("ward_costmap_nav2", fig);
+  ASSERT_TRUE(fig.contains("nav2_costmap")) << fig.dump(1);
   EXPECT_EQ(fig["nav2_costmap"]["lethal_loaded_unknown"], 0) << fig.dump(1);
+  EXPECT_EQ(fig["nav2_costmap"]["differ_from_published"], 0) << fig.dump(1);
+  EXPECT_GT(fig["nav2_costmap"]["free"].get<size_t>(), 1000u) << fig.dump(1);  // 3784
 }
 
 // Two runs of `make map` on the same log, -j1 and -j2: every file of the bundle but
