@@ -89,6 +89,17 @@ double CostmapOptions::InscribedRadius(double resolution_m) const {
   return footprint_radius_m + padding;
 }
 
+uint8_t CostmapOptions::CostAtDistance(double d, double resolution_m) const {
+  const double inscribed = InscribedRadius(resolution_m);
+  if (d <= 0.0) return kCostLethal;
+  if (d <= inscribed + 1e-9) return kCostInscribed;  // tolerance: 7 * 0.05 is 0.35000000000000003
+  if (d <= inflation_radius_m + 1e-9) {
+    return static_cast<uint8_t>(kCostMaxNonLethal *
+                                std::exp(-cost_scaling_factor * (d - inscribed)));
+  }
+  return kCostFree;
+}
+
 std::vector<float> DistanceToSources(const GridFrame& frame, const std::vector<uint8_t>& source) {
   if (source.size() != frame.size()) throw Error("DistanceToSources: size does not match grid");
   const std::vector<double> sq = SquaredCellDistances(frame, source);
@@ -153,23 +164,14 @@ Costmap BuildCostmap(const GridFrame& frame, const std::vector<int8_t>& occupanc
 
   const std::vector<double> sq = SquaredCellDistances(frame, lethal);
   const double res = frame.resolution_m;
-  const double inscribed = options.InscribedRadius(res);
   Costmap costmap{frame, std::vector<uint8_t>(frame.size(), kCostFree), std::move(obstacle)};
   for (size_t i = 0; i < sq.size(); ++i) {
     uint8_t cost;
     if (sq[i] == 0.0) {
       cost = kCostLethal;
     } else {
-      const double d = std::sqrt(sq[i]) * res;
-      if (d <= inscribed + 1e-9) {  // tolerance: 7 * 0.05 is 0.35000000000000003
-        cost = kCostInscribed;
-        ++local.inscribed_cells;
-      } else if (d <= options.inflation_radius_m + 1e-9) {
-        cost = static_cast<uint8_t>(kCostMaxNonLethal *
-                                    std::exp(-options.cost_scaling_factor * (d - inscribed)));
-      } else {
-        cost = kCostFree;
-      }
+      cost = options.CostAtDistance(std::sqrt(sq[i]) * res, res);
+      local.inscribed_cells += cost == kCostInscribed;
     }
     if (unknown[i] && options.unknown == UnknownSpace::kUnknownCost && cost < kCostInscribed) {
       cost = std::max(cost, options.unknown_cost);

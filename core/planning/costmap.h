@@ -81,6 +81,10 @@ struct CostmapOptions {
 
   // The radius used for the 253 band: footprint radius plus padding.
   double InscribedRadius(double resolution_m) const;
+  // The cost BuildCostmap gives a cell whose centre is `distance_m` from the nearest obstacle
+  // cell's centre (254 at 0, 253 up to the inscribed radius, the decay, 0 beyond the inflation
+  // radius). Cells with a cost at most CostAtDistance(d) are at least about d from obstacles.
+  uint8_t CostAtDistance(double distance_m, double resolution_m) const;
 };
 
 struct Costmap {

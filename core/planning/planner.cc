@@ -255,6 +255,107 @@ std::vector<Eigen::Vector2d> CellCenters(const GridFrame& frame, const std::vect
   return out;
 }
 
+bool SegmentCellsClear(const Costmap& costmap, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       uint8_t max_cost) {
+  const GridFrame& f = costmap.frame;
+  const Eigen::Vector2d u0 = (a - f.origin_m) / f.resolution_m;
+  const Eigen::Vector2d u1 = (b - f.origin_m) / f.resolution_m;
+  int cx = static_cast<int>(std::floor(u0.x())), cy = static_cast<int>(std::floor(u0.y()));
+  const int ex = static_cast<int>(std::floor(u1.x())), ey = static_cast<int>(std::floor(u1.y()));
+  auto clear = [&](int x, int y) { return Traversable(costmap, {x, y}, max_cost); };
+  if (!clear(cx, cy)) return false;
+  const double dx = u1.x() - u0.x(), dy = u1.y() - u0.y();
+  const int sx = dx > 0 ? 1 : (dx < 0 ? -1 : 0), sy = dy > 0 ? 1 : (dy < 0 ? -1 : 0);
+  // Parameter t (0..1 along the segment) of the next vertical / horizontal cell boundary.
+  double tx = sx == 0 ? kInf : (sx > 0 ? cx + 1 - u0.x() : u0.x() - cx) / std::abs(dx);
+  double ty = sy == 0 ? kInf : (sy > 0 ? cy + 1 - u0.y() : u0.y() - cy) / std::abs(dy);
+  const double step_x = sx == 0 ? kInf : 1.0 / std::abs(dx);
+  const double step_y = sy == 0 ? kInf : 1.0 / std::abs(dy);
+  const int steps = std::abs(ex - cx) + std::abs(ey - cy);
+  for (int i = 0; i < steps && (cx != ex || cy != ey); ++i) {
+    if (std::abs(tx - ty) <= 1e-12) {  // through a corner: both side cells and the diagonal one
+      if (!clear(cx + sx, cy) || !clear(cx, cy + sy)) return false;
+      cx += sx;
+      cy += sy;
+      tx += step_x;
+      ty += step_y;
+      ++i;
+    } else if (tx < ty) {
+      cx += sx;
+      tx += step_x;
+    } else {
+      cy += sy;
+      ty += step_y;
+    }
+    if (!clear(cx, cy)) return false;
+  }
+  return true;
+}
+
+namespace {
+
+// Line-of-sight shortcutting on a polyline whose consecutive segments are legal: from each kept
+// vertex, jump to the farthest later vertex before the first one it cannot see.
+template <typename Clear>
+std::vector<Eigen::Vector2d> Shortcut(const std::vector<Eigen::Vector2d>& p, const Clear& clear) {
+  if (p.size() <= 2) return p;
+  std::vector<Eigen::Vector2d> out{p.front()};
+  size_t i = 0;
+  while (i + 1 < p.size()) {
+    size_t best = i + 1;
+    for (size_t j = i + 2; j < p.size(); ++j) {
+      if (!clear(p[i], p[j])) break;
+      best = j;
+    }
+    out.push_back(p[best]);
+    i = best;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> ShortenPath(const Costmap& costmap,
+                                         const std::vector<Eigen::Vector2d>& points,
+                                         uint8_t max_cost, const ShortenOptions& options) {
+  // A new segment may cross cells up to max_cost, or up to the cost of its own ends' cells where
+  // those are higher (a start beside a wall), never above the planner's limit.
+  auto cost_at = [&](const Eigen::Vector2d& p) {
+    const Cell c = costmap.frame.CellAt(p);
+    return costmap.frame.Contains(c) ? costmap.at(c) : kCostLethal;
+  };
+  auto clear = [&](const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+    const uint8_t limit =
+        std::min<uint8_t>(kCostMaxNonLethal, std::max({max_cost, cost_at(p), cost_at(q)}));
+    return SegmentCellsClear(costmap, p, q, limit);
+  };
+  std::vector<Eigen::Vector2d> path = Shortcut(points, clear);
+  for (int round = 0; round < options.max_rounds && path.size() > 2; ++round) {
+    std::vector<Eigen::Vector2d> cut{path.front()};
+    bool changed = false;
+    for (size_t i = 1; i + 1 < path.size(); ++i) {
+      const Eigen::Vector2d a = cut.back(), v = path[i], b = path[i + 1];
+      const double before = (v - a).norm() + (b - v).norm();
+      bool done = false;
+      for (double t = 0.5; t >= 1.0 / 64 && !done; t *= 0.5) {
+        const Eigen::Vector2d p = v + t * (a - v), q = v + t * (b - v);
+        const double gain = t * before - (q - p).norm();
+        if (gain < options.min_gain_m) break;  // smaller t gains less
+        if (clear(p, q)) {
+          cut.push_back(p);
+          cut.push_back(q);
+          done = changed = true;
+        }
+      }
+      if (!done) cut.push_back(v);
+    }
+    cut.push_back(path.back());
+    path = Shortcut(cut, clear);
+    if (!changed || path.size() > options.max_vertices) break;
+  }
+  return path;
+}
+
 std::vector<Eigen::Vector2d> SmoothPath(const Costmap& costmap,
                                         const std::vector<Eigen::Vector2d>& points,
                                         uint8_t max_cost) {

@@ -7,9 +7,10 @@
 // distance, never exceeds the true cost (every step costs at least its length), so A* returns
 // a path of the same, optimal cost.
 //
-// Then a smoothed path: greedy line-of-sight shortcutting of the grid path, each shortcut
-// checked by sampling the segment every quarter cell against the same traversability test, so
-// the footprint stays clear everywhere on the segment (with the costmap's padding, exactly).
+// Then a shorter path through the same corridor: SmoothPath (greedy line-of-sight shortcutting,
+// segments sampled every quarter cell) or ShortenPath (the taut string: shortcutting and corner
+// cutting, segments checked by an exact cell traversal), so the footprint stays clear everywhere
+// on the segments (with the costmap's padding, exactly).
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -82,6 +83,30 @@ bool SegmentClear(const Costmap& costmap, const Eigen::Vector2d& a, const Eigen:
 double PolylineCost(const Costmap& costmap, const std::vector<Eigen::Vector2d>& points,
                     const PlannerOptions& options);
 double PolylineLength(const std::vector<Eigen::Vector2d>& points);
+
+// True if every cell the segment a-b passes through is traversable: an exact cell traversal
+// (where the segment runs exactly through a cell corner, every cell at that corner counts), so a
+// part of a clear segment is clear too.
+bool SegmentCellsClear(const Costmap& costmap, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       uint8_t max_cost);
+
+struct ShortenOptions {
+  int max_rounds = 60;           // corner-cutting rounds (each followed by shortcutting)
+  double min_gain_m = 1e-4;      // a corner is cut only if that shortens the path by this much
+  size_t max_vertices = 100000;  // stop refining past this many vertices
+};
+
+// The shortest path near a planned one: the taut string through the same corridor. Starting from
+// a grid path's cell centres (whose consecutive segments are legal moves, so they are kept as
+// they are), it repeats (1) line-of-sight shortcutting, as SmoothPath, and (2) cutting each
+// corner a-v-b by the segment p-q with p = v + t (a - v), q = v + t (b - v), the largest t of
+// 1/2, 1/4, ..., 1/64 whose p-q is clear, until no corner shortens. Every new segment satisfies
+// SegmentCellsClear(max_cost); the others are parts of the input's segments. So with max_cost
+// below the planner's, the new segments keep a margin from obstacles that the planned path kept
+// wherever it could. Deterministic; the first and last points are kept.
+std::vector<Eigen::Vector2d> ShortenPath(const Costmap& costmap,
+                                         const std::vector<Eigen::Vector2d>& points,
+                                         uint8_t max_cost, const ShortenOptions& options = {});
 
 // Cell centres of a grid path.
 std::vector<Eigen::Vector2d> CellCenters(const GridFrame& frame, const std::vector<Cell>& cells);

@@ -310,16 +310,27 @@ TEST(FindGoalCell, MarkerInClosedUnmappedRoomIsUnreachable) {
   }
 }
 
-TEST(SmoothPath, ShortcutsStayClearAndShorten) {
-  const GridFrame frame = Frame(120, 80, 0.05);
-  std::vector<int8_t> occ(frame.size(), 0);
-  for (int y = 0; y < 55; ++y) occ[frame.Index({60, y})] = 100;  // wall with a gap above
+// A wall with a gap above it, and the planned path from its west side to its east side.
+struct WallEnd {
+  GridFrame frame = Frame(120, 80, 0.05);
+  std::vector<int8_t> occ;
   CostmapOptions co;
-  const Costmap m = BuildCostmap(frame, occ, {}, co);
+  Costmap m;
   PlannerOptions o;
-  const auto p = PlanPath(m, {10, 10}, {110, 10}, o);
-  ASSERT_TRUE(p);
-  const auto raw = CellCenters(frame, p->cells);
+  std::optional<GridPath> p;
+  std::vector<Eigen::Vector2d> raw;
+  WallEnd() : occ(frame.size(), 0) {
+    for (int y = 0; y < 55; ++y) occ[frame.Index({60, y})] = 100;
+    m = BuildCostmap(frame, occ, {}, co);
+    p = PlanPath(m, {10, 10}, {110, 10}, o);
+    if (p) raw = CellCenters(frame, p->cells);
+  }
+};
+
+TEST(SmoothPath, ShortcutsStayClearAndShorten) {
+  const WallEnd w;
+  ASSERT_TRUE(w.p);
+  const auto& [frame, occ_unused, co, m, o, p, raw] = w;
   const auto smooth = SmoothPath(m, raw, o.max_cost);
   ASSERT_GE(smooth.size(), 3u);
   EXPECT_LT(smooth.size(), 8u);
@@ -338,6 +349,90 @@ TEST(SmoothPath, ShortcutsStayClearAndShorten) {
       const double dy = std::max(q.y() - 55 * 0.05, 0.0);
       EXPECT_GT(std::hypot(dx, dy), co.footprint_radius_m);
     }
+  }
+}
+
+// The exact traversal against dense sampling: on random costmaps, a random segment is clear
+// exactly when every one of 20000 samples along it lies in a traversable cell.
+TEST(SegmentCellsClear, MatchesDenseSampling) {
+  std::mt19937 rng(11);
+  Costmap m = RawCostmap(30, 20);
+  for (auto& c : m.costs) c = (rng() % 12 == 0) ? kCostLethal : kCostFree;
+  std::uniform_real_distribution<double> ux(0.0, 30.0), uy(0.0, 20.0);
+  int clear = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Eigen::Vector2d a(ux(rng), uy(rng));
+    const Eigen::Vector2d b = a + Eigen::Vector2d(ux(rng) - 15.0, uy(rng) - 10.0) * 0.3;
+    bool sampled = true;
+    for (int i = 0; i <= 20000 && sampled; ++i) {
+      sampled = Traversable(m, m.frame.CellAt(a + (b - a) * (i / 20000.0)), kCostMaxNonLethal);
+    }
+    ASSERT_EQ(SegmentCellsClear(m, a, b, kCostMaxNonLethal), sampled) << k;
+    clear += sampled;
+  }
+  EXPECT_GT(clear, 300);
+  EXPECT_LT(clear, 2700);
+  // Exactly through a corner: the cells on both sides count (no squeezing between two diagonal
+  // obstacles), as PlanPath's no-corner-cutting rule.
+  Costmap c = RawCostmap(3, 3);
+  SetCost(c, 1, 0, kCostLethal);
+  EXPECT_FALSE(SegmentCellsClear(c, {0.5, 0.5}, {1.5, 1.5}, kCostMaxNonLethal));
+  EXPECT_TRUE(SegmentCellsClear(c, {0.5, 1.5}, {1.5, 2.5}, kCostMaxNonLethal));
+}
+
+// Around the end of a wall the shortened path is the taut string: two tangents to the circle of
+// the inscribed radius about the wall's end cell, and the arc between them (within 1 %), while
+// the line-of-sight smoothing of the same cells stays longer. Every segment is clear.
+TEST(ShortenPath, ReachesTheTautStringAroundAWallEnd) {
+  const WallEnd w;
+  ASSERT_TRUE(w.p);
+  const auto taut = ShortenPath(w.m, w.raw, w.o.max_cost);
+  EXPECT_EQ(taut, ShortenPath(w.m, w.raw, w.o.max_cost));  // deterministic
+  EXPECT_EQ(taut.front(), w.raw.front());
+  EXPECT_EQ(taut.back(), w.raw.back());
+  for (size_t i = 1; i < taut.size(); ++i) {
+    EXPECT_TRUE(SegmentCellsClear(w.m, taut[i - 1], taut[i], w.o.max_cost)) << i;
+  }
+  const double r = w.co.InscribedRadius(0.05);
+  const Eigen::Vector2d end = w.frame.Center({60, 54});
+  auto tangent = [&](const Eigen::Vector2d& q) {
+    return std::sqrt((q - end).squaredNorm() - r * r);
+  };
+  const Eigen::Vector2d s = w.raw.front() - end, g = w.raw.back() - end;
+  const double between = 2 * M_PI - std::acos(s.dot(g) / (s.norm() * g.norm()));
+  const double arc = between - std::acos(r / s.norm()) - std::acos(r / g.norm());
+  const double taut_length = tangent(w.raw.front()) + tangent(w.raw.back()) + r * arc;
+  const double length = PolylineLength(taut);
+  std::printf("taut string %.4f m, shortened %.4f m, line of sight %.4f m, grid %.4f m\n",
+              taut_length, length, PolylineLength(SmoothPath(w.m, w.raw, w.o.max_cost)),
+              w.p->length_m);
+  EXPECT_NEAR(length, taut_length, 0.01 * taut_length);
+  EXPECT_LT(length, PolylineLength(SmoothPath(w.m, w.raw, w.o.max_cost)));
+  // With a margin: the new segments keep 0.1 m more from the wall (cells at most that cost).
+  const uint8_t margin_cost = w.co.CostAtDistance(r + 0.1, 0.05);
+  const auto wide = ShortenPath(w.m, w.raw, margin_cost);
+  const std::vector<float> d = DistanceToSources(w.frame, [&] {
+    std::vector<uint8_t> src(w.frame.size());
+    for (size_t i = 0; i < src.size(); ++i) src[i] = w.occ[i] == 100;
+    return src;
+  }());
+  double nearest = 1e9;
+  for (size_t i = 1; i + 1 < wide.size(); ++i)
+    nearest = std::min<double>(nearest, d[w.frame.Index(w.frame.CellAt(wide[i]))]);
+  EXPECT_GE(nearest, r + 0.1 - 1e-3);
+  EXPECT_GT(PolylineLength(wide), length);
+  EXPECT_LT(PolylineLength(wide), length + 0.1 * arc + 0.02);
+}
+
+TEST(CostmapOptions, CostAtDistanceIsBuildCostmapsCost) {
+  const GridFrame frame = Frame(61, 61, 0.05);
+  std::vector<int8_t> occ(frame.size(), 0);
+  occ[frame.Index({30, 30})] = 100;
+  CostmapOptions o;
+  const Costmap m = BuildCostmap(frame, occ, {}, o);
+  for (int x = 30; x < 61; ++x) {
+    EXPECT_EQ(m.at({x, 30}), o.CostAtDistance((x - 30) * 0.05, 0.05)) << x;
+    EXPECT_EQ(m.at({x, x}), o.CostAtDistance((x - 30) * 0.05 * kSqrt2, 0.05)) << x;
   }
 }
 

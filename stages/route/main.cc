@@ -50,6 +50,14 @@ int main(int argc, char** argv) {
   app.add_option("--goal-max-distance", o.goal.max_distance_m,
                  "Farthest a goal cell may be from its marker (path distance), m")
       ->check(CLI::PositiveNumber);
+  app.add_option("--goal-margin", o.goal_margin_m,
+                 "The goal keeps this much more than the footprint from mapped obstacles when it "
+                 "can, m (map error: supports the sensors miss)")
+      ->check(CLI::Range(0.0, 2.0));
+  app.add_option("--path-margin", o.path_margin_m,
+                 "Segments of the shortened path keep this much more than the footprint from "
+                 "mapped obstacles where the planned path did, m")
+      ->check(CLI::Range(0.0, 2.0));
   app.add_option("--speech-model", o.speech.model_dir,
                  "PocketSphinx model folder (en-us/ and cmudict-en-us.dict)");
   return tool.Run(argc, argv, [&] {

@@ -236,8 +236,17 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
   }
   const std::vector<uint8_t> reachable =
       planning::ReachableFrom(costmap, start_cell, options.planner.max_cost);
-  const auto goal = planning::FindGoalCell(costmap, r.target_m, reachable, options.planner.max_cost,
-                                           options.goal);
+  const double res = costmap.frame.resolution_m;
+  const double inscribed = options.costmap.InscribedRadius(res);
+  const uint8_t goal_cost =
+      std::min(options.planner.max_cost,
+               options.costmap.CostAtDistance(inscribed + options.goal_margin_m, res));
+  auto goal = planning::FindGoalCell(costmap, r.target_m, reachable, goal_cost, options.goal);
+  r.goal_margin_kept = goal.has_value();
+  if (!goal && goal_cost < options.planner.max_cost) {
+    goal = planning::FindGoalCell(costmap, r.target_m, reachable, options.planner.max_cost,
+                                  options.goal);
+  }
   if (!goal) {
     throw Error("the destination " + what + " is unreachable from the start " +
                 PointText(r.start_cell_m) + ": no free cell within " +
@@ -250,8 +259,11 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
   const auto path = planning::PlanPath(costmap, start_cell, goal->cell, options.planner);
   if (!path) throw Error("internal: the goal was reachable but no path was found");
   r.grid_path = *path;
-  const std::vector<Eigen::Vector2d> smooth = planning::SmoothPath(
-      costmap, planning::CellCenters(costmap.frame, path->cells), options.planner.max_cost);
+  const uint8_t path_cost =
+      std::min(options.planner.max_cost,
+               options.costmap.CostAtDistance(inscribed + options.path_margin_m, res));
+  const std::vector<Eigen::Vector2d> smooth =
+      planning::ShortenPath(costmap, planning::CellCenters(costmap.frame, path->cells), path_cost);
   r.length_m = planning::PolylineLength(smooth);
   r.cost = planning::PolylineCost(costmap, smooth, options.planner);
   for (size_t i = 0; i < smooth.size(); ++i) {
@@ -295,7 +307,8 @@ Json PathJson(const RouteResult& r, const Options& options) {
               {"destination", destination},
               {"goal",
                {{"cell_center", {r.goal_cell_m.x(), r.goal_cell_m.y()}},
-                {"distance_from_target_m", r.goal_distance_m}}},
+                {"distance_from_target_m", r.goal_distance_m},
+                {"margin_kept", r.goal_margin_kept}}},
               {"planner", options.planner.astar ? "astar" : "dijkstra"},
               {"poses", poses},
               {"length_m", r.length_m},
@@ -353,7 +366,9 @@ void Run(const Options& options, Progress& progress) {
                       {"obstacle_max_z_m", options.costmap.obstacle_max_z_m},
                       {"astar", options.planner.astar},
                       {"cost_weight", options.planner.cost_weight},
-                      {"goal_max_distance_m", options.goal.max_distance_m}};
+                      {"goal_max_distance_m", options.goal.max_distance_m},
+                      {"goal_margin_m", options.goal_margin_m},
+                      {"path_margin_m", options.path_margin_m}};
   manifest.units = {{"length", "m"}, {"angle", "rad"}};
   manifest.frames = {{"path", "map"}};
   manifest.AddFile(options.out, "path", "path.json");

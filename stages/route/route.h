@@ -10,6 +10,8 @@
 // cell is the nearest reachable free cell beside it), plans with Dijkstra (or A*) and smooths the
 // path. Writes into DIR:
 //   path.json      format "strata.path" v1: poses, length, cost, the matched marker, the start
+//                  (the path: Dijkstra's cost-optimal cells, then the taut string through their
+//                  corridor, planning::ShortenPath, keeping path_margin_m where it can)
 //   route.png      the grid with the costmap, the path, start, goal and markers drawn
 //   costmap.pgm/.yaml  the costmap planned on, nav2 raw mode (formats/grid WriteCostmap)
 //   map.glb        with --gltf: the map scene (grid, cloud, markers, trajectory) with the path
@@ -50,7 +52,18 @@ struct Options {
   planning::CostmapOptions costmap;  // footprint, inflation, height band
   planning::PlannerOptions planner;  // Dijkstra/A*, cost weight
   planning::GoalSearchOptions goal;  // how far from a marker its goal cell may be
-  VoiceOptions speech;               // recogniser model and rejection thresholds
+  // Margins beyond the footprint (inscribed radius) for map error. The goal cell keeps
+  // goal_margin_m more from every mapped obstacle when such a cell is within reach (else the
+  // nearest footprint-safe one is taken, and path.json says so): an object's support can be
+  // invisible to both sensors (the ward's kitchen table top: above the laser plane, and seen by
+  // the camera only beyond its grazing-angle dropout), so its mapped edge is short of the true one.
+  double goal_margin_m = 0.15;
+  // Segments the shortening adds (ShortenPath) keep path_margin_m more than the footprint from
+  // mapped obstacles (or what their own ends keep, if less), so the taut path does not run at
+  // exactly the inscribed radius. Ward bundle: 0.05 m cost up to 2 % more length for 0.005 m
+  // more of the least clearance on the true grid; 0.02 m half that length.
+  double path_margin_m = 0.02;
+  VoiceOptions speech;  // recogniser model and rejection thresholds
 };
 
 // What a route run found (also what path.json holds).
@@ -66,10 +79,11 @@ struct RouteResult {
   std::string recognised_text;            // for --voice
   Eigen::Vector2d goal_cell_m;            // centre of the goal cell
   double goal_distance_m = 0.0;           // path distance from the target to the goal cell
+  bool goal_margin_kept = false;          // the goal cell keeps goal_margin_m (see Options)
   planning::GridPath grid_path;           // the optimal 8-connected path
-  std::vector<Pose2> poses;               // the smoothed path with headings
-  double length_m = 0.0;                  // length of the smoothed path
-  double cost = 0.0;                      // cost of the smoothed path (planner metric)
+  std::vector<Pose2> poses;               // the shortened path with headings
+  double length_m = 0.0;                  // length of the shortened path
+  double cost = 0.0;                      // cost of the shortened path (planner metric)
   planning::CostmapStats costmap_stats;
 };
 

@@ -68,6 +68,8 @@ TEST(RouteSim, WardPathToEveryObjectSafeOnTheTrueGridAndStoreRoomUnreachable) {
   truth_map.obstacle_points.clear();
   Options shortest = o;
   shortest.planner.cost_weight = 0.0;
+  shortest.goal_margin_m = 0.0;
+  shortest.path_margin_m = 0.0;
   const planning::Costmap truth_costmap = MakeCostmap(truth_map, shortest);
   std::printf("sim ward: %dx%d cells, %zu obstacle cells only the cloud sees\n", laser.width,
               laser.height, missed);

@@ -145,6 +145,8 @@ TEST(Route, PathToEveryMarkerIsSafeOnTheTrueGridAndNearTheShortest) {
   // The reference: the shortest footprint-safe path on the true grid (cost weight 0, smoothed).
   Options shortest = o;
   shortest.planner.cost_weight = 0.0;
+  shortest.goal_margin_m = 0.0;
+  shortest.path_margin_m = 0.0;
   const planning::Costmap truth_costmap = MakeCostmap(truth_map, shortest);
   int routed = 0;
   for (const auto& m : w.markers.markers) {
@@ -156,7 +158,7 @@ TEST(Route, PathToEveryMarkerIsSafeOnTheTrueGridAndNearTheShortest) {
     EXPECT_EQ(r.marker_name, m.name);
     EXPECT_GT(Clearance(w.truth, r.poses), o.costmap.footprint_radius_m) << m.name;
     EXPECT_LE(r.length_m, 1.05 * ref.length_m) << m.name;
-    EXPECT_LT(r.goal_distance_m, 0.9) << m.name;  // the goal is beside its object
+    EXPECT_LT(r.goal_distance_m, 0.9 + o.goal_margin_m) << m.name;  // beside its object
     std::printf("route %-14s length %.3f m, shortest safe %.3f m (%+.2f %%), clearance %.3f m\n",
                 m.name.c_str(), r.length_m, ref.length_m, 100.0 * (r.length_m / ref.length_m - 1.0),
                 Clearance(w.truth, r.poses));
@@ -207,6 +209,39 @@ TEST(Route, CounterTopTheLaserMissesIsAvoidedThroughTheCloud) {
       EXPECT_EQ(clearance, 0.0);  // straight under the counter top: a collision
     }
   }
+}
+
+// The goal's margin for map error: the map holds the counter top 0.12 m short of its true north
+// edge (as the ward's kitchen table top, which neither sensor sees in full). The nearest
+// footprint-safe goal then has less than the footprint's clearance on the true grid; the goal
+// that keeps the default 0.15 m margin has more. A margin no cell in reach keeps falls back to
+// the nearest footprint-safe goal, and says so.
+TEST(Route, GoalKeepsAMarginFromASupportTheMapHoldsShort) {
+  World w = MakeWard();
+  std::erase_if(w.cloud_obstacles, [](const Eigen::Vector3f& p) { return p.y() > 5.58f; });
+  const Map map = MapOf(w.laser, w, true);
+  Options o;
+  o.to = "Kitchen counter";
+  const planning::Costmap costmap = MakeCostmap(map, o);
+  auto goal_clearance = [&](const RouteResult& r) {
+    const Pose2 g{r.goal_cell_m.x(), r.goal_cell_m.y(), 0.0};
+    return Clearance(w.truth, {g, g});
+  };
+  const RouteResult kept = PlanRoute(map, costmap, o);
+  o.goal_margin_m = 0.0;
+  const RouteResult bare = PlanRoute(map, costmap, o);
+  o.goal_margin_m = 1.9;  // only cells 1 m from every obstacle: none within 1.2 m of the counter
+  o.goal.max_distance_m = 1.2;
+  const RouteResult unkeepable = PlanRoute(map, costmap, o);
+  std::printf("counter goal: margin 0.15 m: true clearance %.3f m; no margin: %.3f m\n",
+              goal_clearance(kept), goal_clearance(bare));
+  EXPECT_TRUE(kept.goal_margin_kept);
+  EXPECT_GT(goal_clearance(kept), o.costmap.footprint_radius_m);
+  EXPECT_GT(Clearance(w.truth, kept.poses), o.costmap.footprint_radius_m);
+  EXPECT_LT(goal_clearance(bare), o.costmap.footprint_radius_m);
+  EXPECT_GT(kept.goal_distance_m, bare.goal_distance_m + 0.1);
+  EXPECT_FALSE(unkeepable.goal_margin_kept);
+  EXPECT_EQ(unkeepable.goal_cell_m, bare.goal_cell_m);
 }
 
 TEST(Route, DijkstraAndAStarAgree) {

@@ -712,8 +712,12 @@ TEST(E2E, WardBundleRouteToEveryMarker) {
   strata::route::Map truth_map;
   truth_map.frame = {obstacles.resolution_m, obstacles.origin_m, obstacles.width, obstacles.height};
   truth_map.occupancy = obstacles.cells;
+  // No margins: the reference is the taut string at exactly the footprint's clearance
+  // (planning::ShortenPath through the corridor of the shortest grid path).
   strata::route::Options shortest;
   shortest.planner.cost_weight = 0.0;
+  shortest.goal_margin_m = 0.0;
+  shortest.path_margin_m = 0.0;
   const auto truth_costmap = strata::route::MakeCostmap(truth_map, shortest);
 
   const fs::path dir = strata::testing::ScratchDir();
@@ -754,9 +758,13 @@ TEST(E2E, WardBundleRouteToEveryMarker) {
         "ward bundle route to %-12s %.3f m, shortest safe on the true grid %.3f m (%+.2f %%), "
         "clearance on the true grid %.3f m\n",
         m.name.c_str(), length, ref.length_m, 100.0 * (length / ref.length_m - 1.0), clearance);
-    fig["markers"][m.name] = {{"length_m", length},
-                              {"shortest_safe_true_grid_m", ref.length_m},
-                              {"clearance_true_grid_m", clearance}};
+    fig["markers"][m.name] = {
+        {"length_m", length},
+        {"shortest_safe_true_grid_m", ref.length_m},
+        {"length_excess", length / ref.length_m - 1.0},
+        {"clearance_true_grid_m", clearance},
+        {"goal_clearance_true_grid_m", strata::route::test::Clearance(obstacles, {g, g})},
+        {"goal_margin_kept", path.at("goal").at("margin_kept")}};
     min_clearance = std::min(min_clearance, clearance);
     worst_excess = std::max(worst_excess, length / ref.length_m - 1.0);
   }
