@@ -9,6 +9,15 @@
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
+#include <pcl/search/kdtree.h>
+// The k-d trees (PCL's KdTreeFLANN and the search::KdTree over it, which GICP queries once per
+// point and iteration) are instantiated here, from their headers, instead of taken from
+// libpcl_*.so: Debian builds those with OpenMP, and FLANN's knnSearch opens an OpenMP parallel
+// region for every single query (num_threads(cores), cores = 1), which cost the cabinet's 81 GICP
+// pairs 22 s of kernel time in futex calls and 10 s in libgomp. This file is compiled without
+// OpenMP, so FLANN's pragmas are ignored; the search is the same serial code, the same results.
+#include <pcl/kdtree/impl/kdtree_flann.hpp>
+#include <pcl/search/impl/kdtree.hpp>
 
 namespace strata::visual {
 namespace {
