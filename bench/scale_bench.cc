@@ -7,8 +7,13 @@
 //
 // The log: examples/ward.json (STRATA_SOURCE_DIR, default the current folder) with its route
 // repeated as many laps as the duration needs, strata-sim --no-rgbd --max-duration S.
+// Then the RGB-D chain's stages with --threads (sim, extract, match --sensor visual, loopclose
+// --sensor visual, optimize --robust dcs, label) at 1 and 2 threads on a short simulated RGB-D log
+// (ward, 5 Hz camera), each 2-thread stage reading the 2-thread upstream, outputs compared byte
+// for byte.
 // Environment: STRATA_SCALE_MINUTES (comma list, default "2,10,60"), STRATA_SCALE_THREADS_MINUTES
-// (the log of the thread comparison, default 10; 0 skips it).
+// (the log of the thread comparison, default 10; 0 skips it), STRATA_SCALE_RGBD_SECONDS (the
+// RGB-D log, default 30; 0 skips it).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -308,7 +313,112 @@ int main() {
           same ? "byte-identical (resources.json aside)" : ("DIFFER: " + differing).c_str());
     }
   }
+  const int rgbd_seconds = MinutesList("STRATA_SCALE_RGBD_SECONDS", {30}).at(0);
+  if (rgbd_seconds > 0) {
+    std::printf(
+        "\nthreads on the RGB-D chain (%d s simulated ward log with 5 Hz RGB-D frames; each "
+        "2-thread stage reads the 2-thread upstream)\n",
+        rgbd_seconds);
+    std::printf("%-10s %10s %10s %10s %10s %9s  %s\n", "stage", "wall_1", "wall_2", "cpu_1",
+                "cpu_2", "speed-up", "outputs");
+    const fs::path dir = scratch / "rgbd";
+    fs::create_directories(dir);
+    const fs::path world = WriteWorld(ward, rgbd_seconds, dir);
+    const std::string bin = BinDir().string() + "/strata-";
+    // argv of a stage for thread count t, its outputs in dir/t/<stage>.
+    struct Stage {
+      const char* name;
+      std::vector<std::string> (*args)(const std::string& bin, const fs::path& world,
+                                       const fs::path& w, int threads);
+    };
+    const Stage stages[] = {
+        {"sim",
+         [](const std::string& b, const fs::path& wd, const fs::path& w, int t) {
+           return std::vector<std::string>{b + "sim", wd.string(),         "--max-duration",
+                                           "0",       "--threads",         std::to_string(t),
+                                           "--out",   (w / "sim").string()};
+         }},
+        {"extract",
+         [](const std::string& b, const fs::path&, const fs::path& w, int t) {
+           return std::vector<std::string>{b + "extract", (w / "sim").string(),
+                                           "--threads",   std::to_string(t),
+                                           "--out",       (w / "extract").string()};
+         }},
+        {"vmatch",
+         [](const std::string& b, const fs::path&, const fs::path& w, int t) {
+           return std::vector<std::string>{
+               b + "match", (w / "extract").string(), "--sensor", "visual",
+               "--threads", std::to_string(t),        "--out",    (w / "vmatch").string()};
+         }},
+        {"vloopclose",
+         [](const std::string& b, const fs::path&, const fs::path& w, int t) {
+           return std::vector<std::string>{b + "loopclose",
+                                           (w / "vmatch").string(),
+                                           (w / "extract").string(),
+                                           "--sensor",
+                                           "visual",
+                                           "--threads",
+                                           std::to_string(t),
+                                           "--out",
+                                           (w / "vloopclose").string()};
+         }},
+        {"voptimize",
+         [](const std::string& b, const fs::path&, const fs::path& w, int t) {
+           return std::vector<std::string>{
+               b + "optimize", (w / "vloopclose").string(), "--robust", "dcs",
+               "--threads",    std::to_string(t),           "--out",    (w / "voptimize").string()};
+         }},
+        {"label",
+         [](const std::string& b, const fs::path&, const fs::path& w, int t) {
+           return std::vector<std::string>{b + "label",
+                                           (w / "sim").string(),
+                                           (w / "voptimize/trajectory.tum").string(),
+                                           "--db",
+                                           (w / "objectdb").string(),
+                                           "--threads",
+                                           std::to_string(t),
+                                           "--out",
+                                           (w / "label").string()};
+         }},
+    };
+    for (const Stage& stage : stages) {
+      Run runs[2];
+      bool failed = false;
+      for (int t : {1, 2}) {
+        const fs::path w = dir / std::to_string(t);
+        fs::create_directories(w);
+        if (std::string(stage.name) == "label") {
+          // The object database of the log (strata-label build-db, single-threaded, not timed).
+          std::ifstream in(w / "sim/manifest.json");
+          const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+          const std::string db = j.is_object() ? j.value("object_database", "") : "";
+          if (db.empty() || Exec({bin + "label", "build-db", (w / "sim" / db).string(), "--out",
+                                  (w / "objectdb").string()},
+                                 w / "build-db.txt")
+                                    .exit_code != 0) {
+            failed = true;
+            break;
+          }
+        }
+        runs[t - 1] = Exec(stage.args(bin, world, w, t), w / (std::string(stage.name) + ".txt"));
+        if (runs[t - 1].exit_code != 0) failed = true;
+      }
+      std::string differing;
+      const bool same =
+          !failed && SameTree(dir / "1" / stage.name, dir / "2" / stage.name, &differing);
+      if (failed) {
+        std::printf("%-10s failed (see %s)\n", stage.name, dir.c_str());
+        ok = false;
+        break;
+      }
+      if (!same) ok = false;
+      std::printf(
+          "%-10s %10.2f %10.2f %10.2f %10.2f %8.2fx  %s\n", stage.name, runs[0].wall_s,
+          runs[1].wall_s, runs[0].cpu_s, runs[1].cpu_s, runs[0].wall_s / runs[1].wall_s,
+          same ? "byte-identical (resources.json aside)" : ("DIFFER: " + differing).c_str());
+    }
+  }
   std::error_code ec;
-  fs::remove_all(scratch, ec);
+  if (std::getenv("STRATA_SCALE_KEEP") == nullptr) fs::remove_all(scratch, ec);
   return ok ? 0 : 1;
 }

@@ -3,6 +3,9 @@
 #include <ceres/ceres.h>
 #include <ceres/product_manifold.h>
 
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -223,6 +226,39 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// Whether the Cholesky factor of the graph's normal equations is sparse enough for a simplicial
+// factorisation (CXSparse) to beat a supernodal one (SuiteSparse with this machine's ATLAS BLAS):
+// the node graph's factor under AMD, Σ_j c_j² / Σ_j c_j (c_j its column counts: the flops per
+// factor entry, CHOLMOD's own simplicial/supernodal criterion, at the level of pose blocks) below
+// 40. Measured (CPU s, SuiteSparse vs CXSparse): parking-garage (9.0) chi2 0.27 vs 0.17,
+// city10000 (29.7) sesync 0.67 vs 0.29; cubicle (35.7) 1.44 vs 1.51 (even); sphere2500 (49.5)
+// 0.50 vs 0.56, torus3D (65.6) 1.25 vs 1.91.
+bool FactorIsSparse(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                    const std::vector<bool>& mask) {
+  constexpr double kSupernodalSwitch = 40.0;
+  const Eigen::Index n = static_cast<Eigen::Index>(graph.nodes.size());
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(n + 2 * ends.size());
+  for (Eigen::Index i = 0; i < n; ++i) t.emplace_back(i, i, 4.0 * static_cast<double>(n));
+  for (size_t k = 0; k < ends.size(); ++k) {
+    if (!mask.empty() && !mask[k]) continue;
+    const auto i = static_cast<Eigen::Index>(ends[k].first);
+    const auto j = static_cast<Eigen::Index>(ends[k].second);
+    t.emplace_back(std::max(i, j), std::min(i, j), -1.0);
+  }
+  Eigen::SparseMatrix<double> m(n, n);
+  m.setFromTriplets(t.begin(), t.end());  // diagonally dominant: the factor exists
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(m);
+  if (llt.info() != Eigen::Success) return false;
+  const auto& l = llt.matrixL().nestedExpression();
+  double flops = 0.0;
+  for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
+    const double c = l.outerIndexPtr()[j + 1] - l.outerIndexPtr()[j];
+    flops += c * c;
+  }
+  return flops < kSupernodalSwitch * static_cast<double>(l.nonZeros());
+}
+
 double ObjectiveValue(const Graph& g, Objective o, const std::vector<bool>& mask) {
   return o == Objective::kChi2 ? Chi2(g, mask) : SeSyncObjective(g, mask);
 }
@@ -297,11 +333,9 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  // SE(2) blocks are 3 wide and the supernodes of their factors small: CXSparse's simplicial
-  // Cholesky beats SuiteSparse's supernodal one there (city10000 --objective sesync: 0.29 s CPU
-  // against 0.67 s); SE(3) graphs (6-wide blocks, torus3D: 1.25 s against 1.91 s) keep SuiteSparse.
 #ifndef CERES_NO_CXSPARSE
-  solver_options.sparse_linear_algebra_library_type = se2 ? ceres::CX_SPARSE : ceres::SUITE_SPARSE;
+  solver_options.sparse_linear_algebra_library_type =
+      FactorIsSparse(graph, ends, edge_mask) ? ceres::CX_SPARSE : ceres::SUITE_SPARSE;
 #else
   solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
 #endif
