@@ -10,6 +10,10 @@ OPTS_vloopclose := $(VISUAL_LOOPCLOSE_OPTS)
 # robust loss, 0.056 m with DCS): the optimiser down-weights loops that disagree with the rest.
 VISUAL_OPTIMIZE_OPTS ?= --robust dcs
 OPTS_voptimize := $(VISUAL_OPTIMIZE_OPTS)
+# The map's z comes from keyframe 0's floor and the fused floor tilts with the trajectory's pitch
+# and roll drift (the cabinet: 1.1 deg, 11 cm over 6 m, beyond the 5 cm ground band: 39 % of its
+# points ground by a floor height, 67 % by a floor plane): the floor is a fitted plane.
+CLOUDFUSE_OPTS ?= --floor-plane true
 OPTS_cloudfuse := $(CLOUDFUSE_OPTS)
 
 $(W)/extract/manifest.json: $(LOG)/manifest.json $(BIN)/strata-extract $(W)/extract.opts

@@ -14,6 +14,7 @@
 #include "common/progress.h"
 #include "common/text.h"
 #include "common/version.h"
+#include "core/visual/plane.h"
 #include "formats/cloud/cloud.h"
 #include "formats/features/features.h"
 #include "formats/posegraph/posegraph.h"
@@ -223,6 +224,41 @@ Summary Run(const Options& input) {
     }
   }
   double floor = o.floor_height_m;
+  // The floor plane n·p + d = 0 (n on the side of `up`); a height floor is n = up, d = -floor.
+  Eigen::Vector3f floor_n = up;
+  if (!std::isfinite(floor) && o.floor_plane) {
+    std::vector<Eigen::Vector3f> upward;
+    for (size_t i = 0; i < kept.size(); ++i) {
+      if (std::isfinite(normals[i].x()) && normals[i].dot(up) >= cos_limit) {
+        upward.push_back(kept[i]);
+      }
+    }
+    visual::PlaneOptions po;
+    po.axis = o.up;
+    po.max_angle_rad = o.ground_normal_deg * M_PI / 180.0;
+    po.inlier_threshold_m = 0.5 * o.ground_band_m;
+    po.iterations = 500;
+    std::vector<uint8_t> used(upward.size(), 0);
+    size_t first = 0;
+    for (int round = 0; round < 3; ++round) {
+      po.seed = 1 + round;
+      const visual::Plane plane = visual::FitPlaneRansac(upward, po, used);
+      if (!plane.found || plane.inliers.size() < std::max<size_t>(50, first / 5)) break;
+      if (round == 0) first = plane.inliers.size();
+      for (int i : plane.inliers) used[i] = 1;
+      // Height along up of the plane above the map origin.
+      const double h = -plane.offset / plane.normal.dot(o.up);
+      if (!std::isfinite(floor) || h < floor) {
+        floor = h;
+        floor_n = plane.normal.cast<float>();
+      }
+    }
+    if (std::isfinite(floor)) {
+      s.floor_tilt_deg =
+          std::acos(std::clamp(static_cast<double>(floor_n.cast<double>().dot(o.up)), -1.0, 1.0)) *
+          180.0 / M_PI;
+    }
+  }
   if (!std::isfinite(floor)) {
     if (heights.empty()) {
       floor = -std::numeric_limits<double>::infinity();
@@ -233,6 +269,9 @@ Summary Run(const Options& input) {
     }
   }
   s.floor_height_m = std::isfinite(floor) ? floor : 0.0;
+  // Signed height of a point above the floor (along the floor's normal).
+  const float floor_d = static_cast<float>(-floor * floor_n.dot(up));
+  auto above_floor = [&](const Eigen::Vector3f& p) { return floor_n.dot(p) + floor_d; };
   cloud::Cloud out;
   out.points.resize(kept.size());
   for (size_t i = 0; i < kept.size(); ++i) {
@@ -246,8 +285,8 @@ Summary Run(const Options& input) {
     if (!std::isfinite(normals[i].x())) {
       p.label = cloud::kLabelUnknown;
       ++s.unknown;
-    } else if (normals[i].dot(up) >= cos_limit &&
-               std::abs(kept[i].dot(up) - floor) <= o.ground_band_m) {
+    } else if (normals[i].dot(floor_n) >= cos_limit && std::isfinite(floor) &&
+               std::abs(above_floor(kept[i])) <= o.ground_band_m) {
       p.label = cloud::kLabelGround;
       ++s.ground;
     } else {
@@ -292,6 +331,7 @@ Summary Run(const Options& input) {
       {"ground_normal_deg", o.ground_normal_deg},
       {"ground_band_m", o.ground_band_m},
       {"floor_height_m", std::isfinite(o.floor_height_m) ? Json(o.floor_height_m) : Json("auto")},
+      {"floor_plane", o.floor_plane},
       {"poses", from_trajectory ? "trajectory" : "graph"}};
   if (from_trajectory) m.options["max_pose_gap_s"] = o.max_pose_gap_s;
   m.units = {{"length", "m"}};
@@ -305,6 +345,7 @@ Summary Run(const Options& input) {
              {"obstacle", s.obstacle},
              {"unknown", s.unknown},
              {"floor_height_m", s.floor_height_m},
+             {"floor_tilt_deg", s.floor_tilt_deg},
              {"labels", {{"0", "unknown"}, {"1", "ground"}, {"2", "obstacle"}}}};
   WriteManifest(o.out, m);
   return s;

@@ -51,6 +51,13 @@ struct Options {
   // Floor height along `up`; NaN: estimated as the 2nd percentile of the heights of points
   // whose normal is near `up`.
   double floor_height_m = std::numeric_limits<double>::quiet_NaN();
+  // Floor as a plane instead of a height (when floor_height_m is NaN): RANSAC (core/visual) over
+  // the points whose normal is near `up`, planes within ground_normal_deg of it; of those with
+  // at least a fifth of the first one's inliers, the lowest. Ground is then near that plane and
+  // its normal near the plane's. For RGB-D-only maps, whose z comes from one keyframe's floor
+  // and whose fused floor tilts with the trajectory's pitch and roll drift (the cabinet: 1.1°,
+  // 11 cm over 6 m, more than ground_band_m).
+  bool floor_plane = false;
   // Trajectory input: a keyframe is placed only when the trajectory has poses at most this far
   // (seconds) before and after its stamp (or, at an end, one pose this close).
   double max_pose_gap_s = 0.25;
@@ -65,8 +72,9 @@ struct Summary {
   size_t points = 0;        // written to cloud.pcd
   size_t ground = 0;
   size_t obstacle = 0;
-  size_t unknown = 0;  // no normal
-  double floor_height_m = 0;
+  size_t unknown = 0;         // no normal
+  double floor_height_m = 0;  // the floor's height along `up` at the map origin
+  double floor_tilt_deg = 0;  // floor_plane: its normal's angle to `up`
   size_t octomap_leaves = 0;
 };
 

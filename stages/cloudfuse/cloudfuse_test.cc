@@ -233,5 +233,54 @@ TEST(CloudFuse, TrajectoryInputPlacesKeyframesByStamp) {
   EXPECT_FALSE(fs::exists(dir / "far/manifest.json"));
 }
 
+// The floor as a plane (floor_plane): 10 real cabinet keyframes fused along the mocap
+// trajectory, once as it is and once with the whole map tilted by 3° (what a pitch drift of an
+// RGB-D-only trajectory does to its floor). The plane labels the same share of ground in both
+// and measures the tilt; a floor height loses most of the tilted floor to obstacles.
+TEST(CloudFuse, FloorPlaneLabelsATiltedFloor) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 10);
+  extract::Options eo;
+  eo.log = dir / "log";
+  eo.out = dir / "extract";
+  eo.progress = false;
+  extract::Run(eo);
+  const auto truth = trajectory::ReadTum(data / "groundtruth.txt");
+  const Eigen::Isometry3d tilt(Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()));
+  trajectory::Trajectory level, tilted;
+  for (size_t k = 0; k < 10; ++k) {
+    level.push_back(truth.at(k));
+    tilted.push_back({truth.at(k).stamp, tilt * truth.at(k).pose});
+  }
+  trajectory::WriteTum(dir / "level.tum", level);
+  trajectory::WriteTum(dir / "tilted.tum", tilted);
+  Options o;
+  o.features = dir / "extract";
+  o.progress = false;
+  o.octomap = false;
+  auto run = [&](const char* poses, bool plane) {
+    o.graph = dir / poses;
+    o.floor_plane = plane;
+    o.out = dir / (std::string(poses) + (plane ? ".plane" : ".height"));
+    const Summary s = cloudfuse::Run(o);
+    std::printf("%s, floor %s: %zu of %zu points ground, floor %.3f m, tilt %.2f deg\n", poses,
+                plane ? "plane" : "height", s.ground, s.points, s.floor_height_m, s.floor_tilt_deg);
+    return s;
+  };
+  const Summary level_plane = run("level.tum", true);
+  const Summary tilted_plane = run("tilted.tum", true);
+  const Summary tilted_height = run("tilted.tum", false);
+  // Measured: 0.508 ground, tilt 1.44° (the mocap z against the Kinect's floor); tilted 0.507,
+  // 4.48°; the height on the tilted map 0.069.
+  const double share = static_cast<double>(level_plane.ground) / level_plane.points;
+  EXPECT_GT(share, 0.45);
+  EXPECT_LT(level_plane.floor_tilt_deg, 2.5);
+  EXPECT_NEAR(tilted_plane.floor_tilt_deg - level_plane.floor_tilt_deg, 3.0, 0.3);
+  EXPECT_NEAR(static_cast<double>(tilted_plane.ground) / tilted_plane.points, share, 0.02);
+  EXPECT_LT(static_cast<double>(tilted_height.ground) / tilted_height.points, 0.6 * share);
+  EXPECT_EQ(ReadJsonFile(dir / "tilted.tum.plane/manifest.json")["options"]["floor_plane"], true);
+}
+
 }  // namespace
 }  // namespace strata::cloudfuse

@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   app.add_option("--ground-band-m", o.ground_band_m, "Ground: height within this of the floor");
   app.add_option("--floor-height-m", o.floor_height_m,
                  "Floor height along up (default: estimated)");
+  app.add_option("--floor-plane", o.floor_plane,
+                 "Floor as a plane fitted to the upward points (RGB-D maps whose floor tilts "
+                 "with the drift), not a height")
+      ->capture_default_str();
   app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
                  "Trajectory input: largest gap (s) to the poses around a keyframe's stamp");
   return tool.Run(argc, argv, [&] {
