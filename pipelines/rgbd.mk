@@ -6,8 +6,10 @@ OPTS_extract := $(EXTRACT_OPTS)
 OPTS_vmatch := $(VISUAL_MATCH_OPTS)
 OPTS_vloopclose := $(VISUAL_LOOPCLOSE_OPTS)
 # Visual loops are verified by RANSAC alone, and a few of them join look-alike places (the
-# simulated ward: 12 of 179 accepted loops join keyframes over 3 m apart; ATE 5.35 m without a
-# robust loss, 0.056 m with DCS): the optimiser down-weights loops that disagree with the rest.
+# simulated ward, match --no-icp: 12 of 178 accepted loops join keyframes over 3 m apart; ATE
+# 5.35 m without a robust loss, 0.073 m with DCS, edges' information in the base frame by the
+# adjoint; 0.056 m when the camera-frame information was kept): the optimiser down-weights loops
+# that disagree with the rest.
 VISUAL_OPTIMIZE_OPTS ?= --robust dcs
 OPTS_voptimize := $(VISUAL_OPTIMIZE_OPTS)
 # The map's z comes from keyframe 0's floor and the fused floor tilts with the trajectory's pitch
