@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "common/error.h"
 #include "common/file_io.h"
@@ -75,9 +76,14 @@ TEST(RouteSim, WardPathToEveryObjectSafeOnTheTrueGridAndStoreRoomUnreachable) {
               laser.height, missed);
   for (const std::string& name : map.marker_names) {
     o.to = name;
-    shortest.to = name;
     const RouteResult r = PlanRoute(map, costmap, o);
+    // The reference goes to the route's own goal cell: a reference that picks its own goal near
+    // the marker may end elsewhere and make the length comparison meaningless.
+    char goal[64];
+    std::snprintf(goal, sizeof goal, "%.6f,%.6f", r.goal_cell_m.x(), r.goal_cell_m.y());
+    shortest.to = goal;
     const RouteResult ref = PlanRoute(truth_map, truth_costmap, shortest);
+    EXPECT_LT((ref.goal_cell_m - r.goal_cell_m).norm(), 1e-6) << name;
     const double clearance = Clearance(obstacles, r.poses);
     std::printf(
         "sim route %-11s length %.3f m, shortest safe %.3f m (%+.2f %%), clearance %.3f m\n",
