@@ -282,9 +282,9 @@ int CellState(int8_t v) {
 
 // The cell of `to` under the centre of `from`'s cell (x, y), possibly outside `to`.
 Eigen::Vector2i CellUnder(const grid::OccupancyGrid& from, const grid::OccupancyGrid& to, int x,
-                          int y) {
+                          int y, const Eigen::Isometry2d& to_from_from) {
   const Eigen::Vector2d centre =
-      from.origin_m + from.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
+      to_from_from * (from.origin_m + from.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5));
   const Eigen::Vector2d cell = (centre - to.origin_m) / to.resolution_m;
   return {static_cast<int>(std::floor(cell.x())), static_cast<int>(std::floor(cell.y()))};
 }
@@ -306,7 +306,8 @@ bool OccupiedNear(const grid::OccupancyGrid& g, const Eigen::Vector2i& c, int to
 }  // namespace
 
 GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b,
-                           int tolerance_cells) {
+                           int tolerance_cells, const Eigen::Isometry2d& a_from_b) {
+  const Eigen::Isometry2d b_from_a = a_from_b.inverse();
   GridAgreement r;
   r.tolerance_cells = std::max(0, tolerance_cells);
   size_t a_hit = 0, b_hit = 0;
@@ -314,7 +315,8 @@ GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGr
     for (int x = 0; x < a.width; ++x) {
       const int sa = CellState(a.at(x, y));
       if (sa < 0) continue;
-      const Eigen::Vector2i cb = CellUnder(a, b, x, y);
+      ++r.known_a;
+      const Eigen::Vector2i cb = CellUnder(a, b, x, y, b_from_a);
       if (sa == 1) {
         ++r.occupied_a;
         if (OccupiedNear(b, cb, r.tolerance_cells)) ++a_hit;
@@ -331,7 +333,7 @@ GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGr
     for (int x = 0; x < b.width; ++x) {
       if (CellState(b.at(x, y)) != 1) continue;
       ++r.occupied_b;
-      if (OccupiedNear(a, CellUnder(b, a, x, y), r.tolerance_cells)) ++b_hit;
+      if (OccupiedNear(a, CellUnder(b, a, x, y, a_from_b), r.tolerance_cells)) ++b_hit;
     }
   }
   r.agreement = r.known_both ? static_cast<double>(r.agree) / r.known_both : 0.0;

@@ -123,6 +123,7 @@ GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* sol
 // a's occupied cells that have one of b nearby (precision). The one grid comparison of the project
 // (rasterize's tests and the laser pipeline tests use it too).
 struct GridAgreement {
+  size_t known_a = 0;     // cells known in a
   size_t known_both = 0;  // cells known in both
   size_t agree = 0;       // of those, same state
   size_t occupied_both = 0, occupied_either = 0;
@@ -133,8 +134,11 @@ struct GridAgreement {
   double occupied_recall = 0;     // b's occupied cells with an occupied cell of a within tolerance
   double occupied_precision = 0;  // a's occupied cells with an occupied cell of b within tolerance
 };
+// `a_from_b` maps b's frame into a's (an alignment of the two trajectories); identity when both
+// grids share one map frame.
 GridAgreement CompareGrids(const grid::OccupancyGrid& a, const grid::OccupancyGrid& b,
-                           int tolerance_cells = 1);
+                           int tolerance_cells = 1,
+                           const Eigen::Isometry2d& a_from_b = Eigen::Isometry2d::Identity());
 
 // Marker position errors, matched by name: ‖p_estimate − p_reference‖.
 struct MarkerErrors {

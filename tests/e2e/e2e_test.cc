@@ -465,36 +465,6 @@ strata::eval::AteResult AlignToTruth(const fs::path& bundle) {
       strata::trajectory::ReadTum(bundle / "work/log/truth/trajectory.tum"), {});
 }
 
-struct GridAgreement {
-  size_t truth_known = 0, both_known = 0, agree = 0;
-  double agreement() const { return both_known ? double(agree) / both_known : 0.0; }
-  double coverage() const { return truth_known ? double(both_known) / truth_known : 0.0; }
-};
-// Issue 2's occupancy agreement: the share of the cells known in both grids that agree (free vs
-// occupied), each truth cell looked up in the estimate at its centre moved by the alignment.
-GridAgreement Agreement(const strata::grid::OccupancyGrid& truth,
-                        const strata::grid::OccupancyGrid& est, const Rigid2& truth_from_est) {
-  GridAgreement a;
-  for (int y = 0; y < truth.height; ++y) {
-    for (int x = 0; x < truth.width; ++x) {
-      const int8_t t = truth.at(x, y);
-      if (t < 0) continue;
-      ++a.truth_known;
-      const Eigen::Vector2d pt =
-          truth.origin_m + truth.resolution_m * Eigen::Vector2d(x + 0.5, y + 0.5);
-      const Eigen::Vector2d pe = (truth_from_est.Inverse(pt) - est.origin_m) / est.resolution_m;
-      const int ex = static_cast<int>(std::floor(pe.x())),
-                ey = static_cast<int>(std::floor(pe.y()));
-      if (ex < 0 || ey < 0 || ex >= est.width || ey >= est.height) continue;
-      const int8_t e = est.at(ex, ey);
-      if (e < 0) continue;
-      ++a.both_known;
-      if ((t >= 50) == (e >= 50)) ++a.agree;
-    }
-  }
-  return a;
-}
-
 // The simulated ward (examples/ward.json, seed 1, the default duration) through `make map`
 // (the full pipeline): ATE, occupancy agreement, loops and markers against the log's truth.
 TEST(E2E, WardBundleAccurate) {
@@ -515,11 +485,16 @@ TEST(E2E, WardBundleAccurate) {
   EXPECT_NEAR(align.translation_m.rmse, fig["ate_rmse_m"].get<double>(), 1e-9);
   const Rigid2 t2 = Planar(align.reference_from_estimate);
 
-  const GridAgreement g = Agreement(strata::grid::ReadMap(truth / "grid.yaml"),
-                                    strata::grid::ReadMap(a / "grid.yaml"), t2);
-  fig["grid_agreement"] = g.agreement();
-  fig["grid_coverage"] = g.coverage();
-  fig["grid_cells_both_known"] = g.both_known;
+  // Issue 2's occupancy agreement: the share of the cells known in both grids that agree, each
+  // truth cell looked up in the estimate at its centre moved by the alignment.
+  const Eigen::Isometry2d truth_from_est =
+      Eigen::Translation2d(t2.x, t2.y) * Eigen::Rotation2Dd(t2.yaw());
+  const auto g =
+      strata::eval::CompareGrids(strata::grid::ReadMap(truth / "grid.yaml"),
+                                 strata::grid::ReadMap(a / "grid.yaml"), 1, truth_from_est);
+  fig["grid_agreement"] = g.agreement;
+  fig["grid_coverage"] = g.known_a ? static_cast<double>(g.known_both) / g.known_a : 0.0;
+  fig["grid_cells_both_known"] = g.known_both;
 
   const Json loops = strata::ReadJsonFile(a / "work/loopclose/manifest.json").at("loops");
   fig["loops_accepted"] = loops.at("accepted");
@@ -559,8 +534,8 @@ TEST(E2E, WardBundleAccurate) {
   WriteFigures("ward", fig);
 
   EXPECT_LE(fig["ate_rmse_m"].get<double>(), Limit(th, "ate_rmse_m_max"));
-  EXPECT_GE(g.agreement(), Limit(th, "grid_agreement_min"));
-  EXPECT_GE(g.coverage(), Limit(th, "grid_coverage_min"));
+  EXPECT_GE(g.agreement, Limit(th, "grid_agreement_min"));
+  EXPECT_GE(fig["grid_coverage"].get<double>(), Limit(th, "grid_coverage_min"));
   EXPECT_GE(loops.at("accepted").get<double>(), Limit(th, "loops_accepted_min"));
   EXPECT_GE(within, Limit(th, "markers_within_limit_min"));
   EXPECT_LE(spurious, Limit(th, "markers_spurious_max"));
