@@ -169,7 +169,14 @@ int main() {
   start = Clock::now();
   const auto loops = loopclose::visual::DetectLoops(file, chain, Eigen::Isometry3d::Identity(), lo);
   const double loop_s = Seconds(start);
-  std::printf("visual loopclose: %.1f keyframes/s (%d accepted)\n", n / loop_s, loops.accepted);
+  std::printf("visual loopclose: %.1f keyframes/s (%d accepted", n / loop_s, loops.accepted);
+  for (const auto& c : loops.candidates) {
+    if (c.accepted) {
+      std::printf(", %lld -> %lld", static_cast<long long>(c.match),
+                  static_cast<long long>(c.query));
+    }
+  }
+  std::printf("; a chain without the front end's edges, so window pairs count)\n");
   // Cloudfuse voxel map against PCL VoxelGrid on the same points (identity poses).
   std::vector<Eigen::Vector3f> all;
   for (const auto& c : clouds) all.insert(all.end(), c.points.begin(), c.points.end());
