@@ -110,13 +110,22 @@ TEST(Pcd, RefusesBadHeaders) {
     return std::string("no error");
   };
   const std::string head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  // Refused at the line that declares the size (issue 9), before allocating.
   EXPECT_NE(error(head + "WIDTH 1000000000\nHEIGHT 1\nPOINTS 1000000000\nDATA binary\n")
-                .find("more than"),
+                .find("bad.pcd:8: PCD declares 1000000000 points, more than 268435456"),
+            std::string::npos);
+  // WIDTH x HEIGHT wrapped to 0 in 64 bits and passed the checks before.
+  EXPECT_NE(error(head + "WIDTH 4294967296\nHEIGHT 4294967296\nDATA binary\n")
+                .find("bad.pcd:6: PCD declares 4294967296 points (WIDTH)"),
+            std::string::npos);
+  EXPECT_NE(error(head + "WIDTH 20000\nHEIGHT 20000\nDATA binary\n")
+                .find("bad.pcd:6: PCD declares 400000000 points (WIDTH x HEIGHT)"),
             std::string::npos);
   EXPECT_NE(error(head + "WIDTH 10\nHEIGHT 1\nPOINTS 10\nDATA binary\nabc").find("need 120"),
             std::string::npos);
-  EXPECT_NE(error(head + "WIDTH 10\nHEIGHT 2\nPOINTS 10\nDATA ascii\n").find("differs"),
-            std::string::npos);
+  EXPECT_NE(
+      error(head + "WIDTH 10\nHEIGHT 2\nPOINTS 10\nDATA ascii\n").find("bad.pcd:8: PCD header"),
+      std::string::npos);
   EXPECT_NE(
       error("VERSION 0.7\nFIELDS a b\nSIZE 4 4\nTYPE F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2\n")
           .find("no x y z"),

@@ -21,6 +21,7 @@ struct Header {
   std::vector<int> sizes, counts;
   std::vector<char> types;
   uint64_t width = 0, height = 0, points = 0;
+  int width_line = 0, height_line = 0, points_line = 0;  // 0: the line is absent
   std::string data;
   size_t data_offset = 0;
 };
@@ -61,10 +62,13 @@ Header ReadHeader(const fs::path& path, uint64_t file_size) {
       while (s >> v) h.counts.push_back(v);
     } else if (key == "WIDTH") {
       read_u64(&h.width);
+      h.width_line = line_no;
     } else if (key == "HEIGHT") {
       read_u64(&h.height);
+      h.height_line = line_no;
     } else if (key == "POINTS") {
       read_u64(&h.points);
+      h.points_line = line_no;
     } else if (key == "DATA") {
       s >> h.data;
       h.data_offset = static_cast<size_t>(in.tellg());
@@ -79,16 +83,27 @@ Header ReadHeader(const fs::path& path, uint64_t file_size) {
     throw ErrorInFile(path, "PCD header: FIELDS, SIZE and TYPE must list the same number of items");
   }
   if (h.counts.empty()) h.counts.assign(h.fields.size(), 1);
+  // Absurd sizes are refused at the header line that declares them, before anything is
+  // allocated; WIDTH and HEIGHT each within the limit keep their product from overflowing.
+  auto refuse_absurd = [&](uint64_t n, int line, const char* what) {
+    if (n <= kMaxPoints) return;
+    const std::string message = std::string("PCD declares ") + std::to_string(n) + " " + what +
+                                ", more than " + std::to_string(kMaxPoints);
+    if (line > 0) throw ErrorAtLine(path, line, message);
+    throw ErrorInFile(path, message);
+  };
+  refuse_absurd(h.points, h.points_line, "points");
+  refuse_absurd(h.width, h.width_line, "points (WIDTH)");
+  refuse_absurd(h.height, h.height_line, "points (HEIGHT)");
   if (h.height == 0) h.height = 1;
   if (h.points == 0) h.points = h.width * h.height;
-  if (h.points > kMaxPoints) {
-    throw ErrorInFile(path, "PCD declares " + std::to_string(h.points) + " points, more than " +
-                                std::to_string(kMaxPoints));
-  }
+  refuse_absurd(h.points, h.width_line, "points (WIDTH x HEIGHT)");
   if (h.width * h.height != h.points) {
-    throw ErrorInFile(path, "PCD header: WIDTH x HEIGHT (" + std::to_string(h.width) + " x " +
+    const std::string message = "PCD header: WIDTH x HEIGHT (" + std::to_string(h.width) + " x " +
                                 std::to_string(h.height) + ") differs from POINTS " +
-                                std::to_string(h.points));
+                                std::to_string(h.points);
+    if (h.points_line > 0) throw ErrorAtLine(path, h.points_line, message);
+    throw ErrorInFile(path, message);
   }
   uint64_t point_bytes = 0;
   for (size_t i = 0; i < h.fields.size(); ++i) {
