@@ -349,7 +349,7 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
   if (robust == Robust::kNone) {
     solver_options.initial_trust_region_radius = options.initial_trust_region_radius;
   }
-  solver_options.num_threads = std::max(1, options.threads);
+  solver_options.num_threads = 1;  // deterministic for any --threads (solver.h)
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = options.verbose;
   ProgressCallback callback(progress);

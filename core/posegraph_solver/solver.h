@@ -50,7 +50,11 @@ struct SolveOptions {
   // sparse Levenberg-Marquardt of se2_lm.h (same objective, start and trust-region rules, about
   // 3× less work than the general Ceres problem); false: Ceres, like every other solve.
   bool se2_direct = true;
-  int threads = 1;       // Jacobian evaluation threads; results do not depend on it
+  // Accepted for the stages' --threads, but every solve runs on one thread: Ceres' parallel
+  // evaluation sums costs and gradients in a thread-dependent order, which changed robust SE(3)
+  // results in the last bits between 1 and 2 threads (parking-garage, sphere2500 --robust dcs),
+  // and the gain measured was none (0.96x on the 10-minute ward log).
+  int threads = 1;
   bool verbose = false;  // print Ceres' per-iteration lines
 };
 

@@ -34,7 +34,7 @@ struct Options {
   std::string init = "chordal";      // chordal (global), tree (odometry chain), none (as given)
   int max_iterations = 100;          // Levenberg-Marquardt iteration cap per round
   double function_tolerance = 1e-6;  // relative cost decrease that ends the solve
-  int threads = 1;                   // Jacobian threads (outputs do not depend on it)
+  int threads = 1;                   // accepted; the solve runs on one thread (pgo::SolveOptions)
 };
 
 struct Result {
