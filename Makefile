@@ -64,12 +64,13 @@ test-asan: deps
 # with 1 and 2 threads by determinism_test. Our threads are std::thread; OpenMP only comes in
 # through uninstrumented libraries (libgomp via PCL and SuiteSparse, TBB via OpenCV), whose
 # synchronisation TSan cannot see: OMP_NUM_THREADS=1 and OPENCV_FOR_THREADS_NUM=1 keep their
-# thread pools from starting, so every thread TSan checks is one of ours.
+# thread pools from starting, so every thread TSan checks is one of ours. tests/sanitize/tsan.supp
+# holds the third-party reports (each explained there).
 test-tsan: deps
 	cmake -S . -B $(TSAN_BUILD) $(SANITIZE_CMAKE) -DSTRATA_TSAN=ON -DSTRATA_SANITIZE=OFF
 	cmake --build $(TSAN_BUILD) -j $(JOBS) --target strata_tsan_targets
 	cd $(TSAN_BUILD) && OMP_NUM_THREADS=1 OPENCV_FOR_THREADS_NUM=1 \
-	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tests/sanitize/tsan.supp" \
 	  ctest --output-on-failure -j $(JOBS) -R '^Determinism[.]'
 
 # libFuzzer (clang-14, ASan+UBSan) on every reader: FUZZ_SECONDS each, a fresh corpus per target

@@ -2,13 +2,15 @@
 
 #include <limits>
 
+#include "core/visual/popcnt_clones.h"
+
 namespace strata::visual {
 
 // Cloned for processors with and without the POPCNT instruction (chosen once at load time):
 // without it std::popcount is a library call that dominated the matching time.
-[[gnu::target_clones("popcnt", "default")]] std::vector<Match> MatchDescriptors(
-    const std::vector<Descriptor>& query, const std::vector<Descriptor>& train,
-    const MatchOptions& options) {
+STRATA_POPCNT_CLONES std::vector<Match> MatchDescriptors(const std::vector<Descriptor>& query,
+                                                         const std::vector<Descriptor>& train,
+                                                         const MatchOptions& options) {
   std::vector<Match> matches;
   if (query.empty() || train.empty()) return matches;
   const int n_q = static_cast<int>(query.size());

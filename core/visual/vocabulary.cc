@@ -5,11 +5,12 @@
 #include <limits>
 
 #include "common/error.h"
+#include "core/visual/popcnt_clones.h"
 
 namespace strata::visual {
 
 // Cloned with and without POPCNT, as MatchDescriptors (core/visual/matching.cc).
-[[gnu::target_clones("popcnt", "default")]] std::vector<int> Vocabulary::Quantize(
+STRATA_POPCNT_CLONES std::vector<int> Vocabulary::Quantize(
     const std::vector<Descriptor>& descriptors, bool create) {
   std::vector<int> words;
   words.reserve(descriptors.size());

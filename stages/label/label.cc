@@ -234,7 +234,9 @@ Summary Run(const Options& options) {
         if (first_error.empty()) first_error = e.what();
         next = ids.size();
       }
-      progress.Update(++done);
+      const size_t d = ++done;
+      std::lock_guard<std::mutex> lock(error_mutex);  // Progress is not thread-safe (TSan)
+      progress.Update(d);
     }
   };
   std::vector<std::thread> pool;

@@ -1,11 +1,14 @@
 // Every stage with a --threads option gives byte-identical outputs with 1 and 2 threads
 // (SHA-256 of every file but resources.json), on small inputs: a 1.5-second simulated ward log
-// (strata-sim), its keyframes (strata-extract), its markers (strata-label), and a benchmark
-// pose graph (strata-optimize).
+// (strata-sim), its keyframes (strata-extract), its markers (strata-label), the visual pairs of
+// its keyframes (strata-match --sensor visual), the loop closures of a 20-second laser-only ward
+// log (strata-loopclose) and a benchmark pose graph (strata-optimize). `make test-sanitize` runs
+// these under ThreadSanitizer.
 #include <gtest/gtest.h>
 
 #include <string>
 
+#include "common/manifest.h"
 #include "tests/reliability/reliability_util.h"
 #include "tests/support/testing.h"
 
@@ -72,6 +75,41 @@ TEST_F(Determinism, Label) {
       "label",
       Q(SimLog()) + " " + Q(SimLog() / "groundtruth.tum") + " --db " + Q(db) + " --every-n 4",
       scratch);
+}
+
+TEST_F(Determinism, MatchVisual) {
+  ASSERT_TRUE(fs::exists(SimLog() / "manifest.json"));
+  const fs::path scratch = testing::ScratchDir();
+  const fs::path extract = scratch / "extract";
+  const testing::CommandResult r =
+      testing::RunCommand(Q(testing::ToolPath("extract")) + " " + Q(SimLog()) +
+                          " --every-n 2 --out " + Q(extract) + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // 4 keyframes, window 3: 6 pairs, so both threads get pairs (GICP refinement included).
+  const fs::path out = ExpectSameForThreads("match", Q(extract) + " --sensor visual", scratch);
+  EXPECT_GE(ReadJsonFile(out / "manifest.json").value("pairs_tried", 0), 4);
+}
+
+TEST_F(Determinism, Loopclose) {
+  // A laser-only ward log of 20 s: back at the Ward 1 door after the turn in the room. Small
+  // submaps and a short minimum travel give over 32 candidates, so with 2 threads both workers
+  // take chunks (of 16).
+  const fs::path scratch = testing::ScratchDir();
+  const std::string sim = Q(testing::ToolPath("sim")) + " " +
+                          Q(testing::SourceDir() / "examples/ward.json") +
+                          " --seed 3 --no-rgbd --max-duration 20 --out " + Q(scratch / "log");
+  const std::string match =
+      Q(testing::ToolPath("match")) + " " + Q(scratch / "log") + " --out " + Q(scratch / "match");
+  const testing::CommandResult r = testing::RunCommand(sim + " 2>&1 && " + match + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path out =
+      ExpectSameForThreads("loopclose",
+                           Q(scratch / "match") + " " + Q(scratch / "log") +
+                               " --min-travel 1 --query-stride 1 --submap-nodes 4 --base-radius 2",
+                           scratch);
+  const Json audit = ReadJsonFile(out / "loops.json");
+  EXPECT_GT(audit["candidates"].size(), 32u);
+  EXPECT_GT(audit.value("accepted", 0), 0);
 }
 
 TEST_F(Determinism, Optimize) {
