@@ -1,5 +1,5 @@
 strata_library(strata_posegraph_solver
-  SOURCES costs.cc chordal.cc se2_lm.cc solver.cc
+  SOURCES costs.cc chordal.cc solver.cc
   DEPS strata_format_posegraph strata_common Ceres::ceres Eigen3::Eigen)
 strata_test(posegraph_solver_test SOURCES posegraph_solver_test.cc DEPS strata_posegraph_solver
   LABELS unit realdata)

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <random>
+
+#include <ceres/ceres.h>
 
 #include "common/error.h"
 
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
-#include "core/posegraph_solver/se2_lm.h"
 #include "core/posegraph_solver/solver.h"
 #include "tests/support/testing.h"
 
@@ -168,63 +170,40 @@ TEST(Solver, BothObjectivesReachZeroOnExactGraphs) {
   }
 }
 
-// The dedicated SE(2) Levenberg-Marquardt (se2_lm.h) against the general Ceres problem, from the
-// chordal start and from the file's odometry start (steps rejected, the region shrunk and grown):
-// the same optimum, and from the chordal start the quadratic convergence of exact Jacobians.
-TEST(Se2Lm, SameOptimumAsCeresOnIntel) {
-  STRATA_DATA_OR_SKIP(path, "posegraphs/sesync/intel.g2o");
-  const Graph input = posegraph::ReadAnyGraph(path);
-  Progress p = Progress::Silent();
-  for (Initialization init : {Initialization::kChordal, Initialization::kNone}) {
-    Graph direct = input, ceres = input;
-    SolveOptions options;
-    options.initialization = init;
-    const SolveReport rd = Solve(direct, options, p);
-    options.se2_direct = false;
-    const SolveReport rc = Solve(ceres, options, p);
-    EXPECT_TRUE(rd.converged) << Name(init);
-    EXPECT_NEAR(rd.chi2, rc.chi2, 1e-6 * rc.chi2) << Name(init);
-    if (init == Initialization::kChordal) {
-      // Same path: the same 2 steps from the same start; Ceres then drops the step that meets
-      // the tolerance (|Δcost|/cost 2.6e-9, up to 8e-5 in a pose), se2_lm keeps it. (From the
-      // odometry start the paths differ and the two stop within the 1e-6 cost tolerance at poses up
-      // to 1e-3 apart in the weakly held parts of the graph: costs are compared there, not
-      // parameters.)
-      EXPECT_LT(MaxPoseError(direct, ceres), 1e-4);
-      EXPECT_NEAR(rd.chi2, 45.0047, 1e-4);
-      EXPECT_LE(rd.iterations, 3);
+// The analytic Jacobians of the SE(2) χ² cost against central differences, at random poses and
+// measurements (the angle error kept away from the ±π wrap, where the residual jumps) and a full
+// square-root information.
+TEST(Se2Chi2Cost, AnalyticJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), small(-1.0, 1.0);
+  Eigen::Matrix3d sqrt_info;
+  sqrt_info << 2.0, 0.3, -0.1, 0.0, 1.5, 0.2, 0.0, 0.0, 4.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Pose2 z{u(rng), u(rng), u(rng)};
+    std::unique_ptr<ceres::CostFunction> cost(NewSe2Chi2Cost(z, sqrt_info));
+    double p[2][3] = {{u(rng), u(rng), u(rng)}, {u(rng), u(rng), 0}};
+    p[1][2] = p[0][2] + z.yaw + small(rng);
+    double j[2][9], r[3];
+    double* jacobians[] = {j[0], j[1]};
+    const double* blocks[] = {p[0], p[1]};
+    ASSERT_TRUE(cost->Evaluate(blocks, r, jacobians));
+    const double h = 1e-6;
+    for (int block = 0; block < 2; ++block) {
+      for (int col = 0; col < 3; ++col) {
+        double plus[3], minus[3];
+        const double keep = p[block][col];
+        p[block][col] = keep + h;
+        cost->Evaluate(blocks, plus, nullptr);
+        p[block][col] = keep - h;
+        cost->Evaluate(blocks, minus, nullptr);
+        p[block][col] = keep;
+        for (int row = 0; row < 3; ++row) {
+          EXPECT_NEAR(j[block][row * 3 + col], (plus[row] - minus[row]) / (2 * h), 1e-6)
+              << "trial " << trial << " block " << block << " row " << row << " col " << col;
+        }
+      }
     }
   }
-}
-
-// Masked-out edges are ignored; a node no kept edge touches keeps its pose; the first node is
-// fixed.
-TEST(Se2Lm, MaskedEdgesAndUntouchedNodes) {
-  const Graph truth = ExactGraph(Dimension::kSE2, 20, 7);
-  Graph g = truth;
-  for (size_t i = 1; i < g.nodes.size(); ++i)
-    g.nodes[i].pose2 = g.nodes[i].pose2 * Pose2{0.2, 0.1, 0.1};
-  const Pose2 untouched = g.nodes.back().pose2;
-  std::vector<bool> mask(g.edges.size(), true);
-  for (size_t k = 0; k < g.edges.size(); ++k) {
-    const int64_t last = g.nodes.back().id;
-    if (g.edges[k].from == last || g.edges[k].to == last) mask[k] = false;
-  }
-  Graph corrupt = g;  // a wildly wrong edge that the mask removes
-  corrupt.edges.push_back(corrupt.edges[3]);
-  corrupt.edges.back().measurement2 = {5, -5, 2};
-  mask.push_back(false);
-  SolveOptions options;
-  const LocalResult r = SolveSe2Chi2(corrupt, mask, options, nullptr);
-  EXPECT_TRUE(r.converged);
-  EXPECT_EQ(corrupt.nodes.back().pose2.x, untouched.x);
-  EXPECT_EQ(corrupt.nodes.back().pose2.yaw, untouched.yaw);
-  EXPECT_EQ(corrupt.nodes[0].pose2.x, truth.nodes[0].pose2.x);
-  for (size_t i = 0; i + 1 < corrupt.nodes.size(); ++i) {
-    EXPECT_NEAR(corrupt.nodes[i].pose2.x, truth.nodes[i].pose2.x, 1e-6) << i;
-    EXPECT_NEAR(corrupt.nodes[i].pose2.y, truth.nodes[i].pose2.y, 1e-6) << i;
-  }
-  EXPECT_LT(Chi2(corrupt, mask), 1e-12);
 }
 
 TEST(Solver, DisconnectedGraphIsAnError) {

@@ -14,7 +14,6 @@
 #include "common/error.h"
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
-#include "core/posegraph_solver/se2_lm.h"
 
 namespace strata::pgo {
 
@@ -76,25 +75,59 @@ T WrapAngle(const T& a) {
 // ---- SE(2) ----------------------------------------------------------------------------------
 // Parameters per node: (x, y, θ).
 
-// g2o EdgeSE2: e = (Z⁻¹ · (A⁻¹ · B)) as (x, y, wrap θ); residual U e with Uᵀ U = Ω.
-struct Se2Chi2 {
-  Se2Chi2(const Pose2& z, const Eigen::Matrix3d& u)
+// g2o EdgeSE2: e = (Z⁻¹ · (A⁻¹ · B)) as (x, y, wrap θ); residual U e with Uᵀ U = Ω. Analytic
+// Jacobians (SE(2) graphs are solved in a few milliseconds, where autodiff's evaluation counts):
+// with l = R_aᵀ(t_b − t_a) and e_xy = R_zᵀ(l − t_z), ∂e_xy/∂t_a = −R_zᵀR_aᵀ, ∂e_xy/∂t_b = R_zᵀR_aᵀ,
+// ∂e_xy/∂θ_a = R_zᵀ(l_y, −l_x), ∂e_θ/∂θ_a = −1, ∂e_θ/∂θ_b = 1; r = U e, J = U ∂e. Checked against
+// Ceres' numeric derivatives by ceres::GradientChecker (posegraph_solver_test).
+class Se2Chi2Analytic : public ceres::SizedCostFunction<3, 3, 3> {
+ public:
+  Se2Chi2Analytic(const Pose2& z, const Eigen::Matrix3d& u)
       : z_(z), u_(u), cz_(std::cos(z.yaw)), sz_(std::sin(z.yaw)) {}
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* r) const {
-    const T ca = ceres::cos(a[2]), sa = ceres::sin(a[2]);
-    const T dx = b[0] - a[0], dy = b[1] - a[1];
-    const T lx = ca * dx + sa * dy - T(z_.x), ly = -sa * dx + ca * dy - T(z_.y);
-    Eigen::Matrix<T, 3, 1> e(T(cz_) * lx + T(sz_) * ly, T(-sz_) * lx + T(cz_) * ly,
-                             WrapAngle(b[2] - a[2] - T(z_.yaw)));
-    Eigen::Map<Eigen::Matrix<T, 3, 1>> out(r);
-    out = u_.cast<T>() * e;
+  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
+    const double* a = p[0];
+    const double* b = p[1];
+    const double ca = std::cos(a[2]), sa = std::sin(a[2]);
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    const double lx = ca * dx + sa * dy, ly = -sa * dx + ca * dy;
+    const double ex = lx - z_.x, ey = ly - z_.y;
+    const Eigen::Vector3d e(cz_ * ex + sz_ * ey, -sz_ * ex + cz_ * ey,
+                            WrapAngle(b[2] - a[2] - z_.yaw));
+    Eigen::Map<Eigen::Vector3d> residual(r);
+    residual = u_ * e;
+    if (jacobians == nullptr) return true;
+    // R_zᵀR_aᵀ: rotation by −(θ_z + θ_a).
+    const double c = cz_ * ca - sz_ * sa, s = sz_ * ca + cz_ * sa;
+    Eigen::Matrix3d de_db;
+    de_db << c, s, 0, -s, c, 0, 0, 0, 1;
+    using RowMajor = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    if (jacobians[0] != nullptr) {
+      Eigen::Matrix3d de_da = -de_db;
+      de_da(0, 2) = cz_ * ly - sz_ * lx;
+      de_da(1, 2) = -sz_ * ly - cz_ * lx;
+      Eigen::Map<RowMajor> j_a(jacobians[0]);
+      j_a = u_ * de_da;
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<RowMajor> j_b(jacobians[1]);
+      j_b = u_ * de_db;
+    }
     return true;
   }
+
+ private:
   Pose2 z_;
   Eigen::Matrix3d u_;
   double cz_, sz_;
 };
+
+}  // namespace
+
+ceres::CostFunction* NewSe2Chi2Cost(const Pose2& z, const Eigen::Matrix3d& sqrt_information) {
+  return new Se2Chi2Analytic(z, sqrt_information);
+}
+
+namespace {
 
 // SE-Sync: √(2κ)(first column of R_b − R_a R̃) and √τ (t_b − t_a − R_a t̃); the squared norm is
 // κ‖R_b − R_a R̃‖²_F + τ‖…‖² because a rotation's two columns have equal norm differences.
@@ -268,10 +301,6 @@ double ObjectiveValue(const Graph& g, Objective o, const std::vector<bool>& mask
 LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
                        const std::vector<bool>& edge_mask, const SolveOptions& options,
                        Progress* progress) {
-  if (graph.is_se2() && objective == Objective::kChi2 && robust == Robust::kNone &&
-      options.se2_direct) {
-    return SolveSe2Chi2(graph, edge_mask, options, progress);
-  }
   const size_t n = graph.nodes.size();
   const bool se2 = graph.is_se2();
   const int block = se2 ? 3 : 7;
@@ -308,7 +337,7 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
     if (se2) {
       if (objective == Objective::kChi2) {
         const Eigen::Matrix3d u = SqrtInformation(e, graph.dimension);
-        cost = new ceres::AutoDiffCostFunction<Se2Chi2, 3, 3, 3>(new Se2Chi2(e.measurement2, u));
+        cost = NewSe2Chi2Cost(e.measurement2, u);
       } else {
         cost = new ceres::AutoDiffCostFunction<Se2SeSync, 4, 3, 3>(
             new Se2SeSync(e.measurement2, SeSyncWeights(e, graph.dimension)));

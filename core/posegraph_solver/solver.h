@@ -6,8 +6,15 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "common/progress.h"
+#include "core/geometry/pose2.h"
 #include "formats/posegraph/posegraph.h"
+
+namespace ceres {
+class CostFunction;
+}
 
 namespace strata::pgo {
 
@@ -46,10 +53,6 @@ struct SolveOptions {
   // Levenberg-Marquardt's first trust region for the solves without a robust loss (their start
   // is the global initialisation); the robust rounds keep Ceres' default (1e4).
   double initial_trust_region_radius = 1e12;
-  // SE(2) χ² solves without a robust loss (every SE(2) graph's last solve) use the dedicated
-  // sparse Levenberg-Marquardt of se2_lm.h (same objective, start and trust-region rules, about
-  // 3× less work than the general Ceres problem); false: Ceres, like every other solve.
-  bool se2_direct = true;
   // Accepted for the stages' --threads, but every solve runs on one thread: Ceres' parallel
   // evaluation sums costs and gradients in a thread-dependent order, which changed robust SE(3)
   // results in the last bits between 1 and 2 threads (parking-garage, sphere2500 --robust dcs),
@@ -87,5 +90,9 @@ struct LocalResult {
 LocalResult SolveLocal(posegraph::Graph& graph, Objective objective, Robust robust,
                        double robust_scale, const std::vector<bool>& edge_mask,
                        const SolveOptions& options, Progress* progress);
+
+// The g2o EdgeSE2 χ² residual U e of measurement `z` as a Ceres cost with analytic Jacobians
+// (parameter blocks: the (x, y, θ) of the edge's two nodes); exposed for its derivative test.
+ceres::CostFunction* NewSe2Chi2Cost(const Pose2& z, const Eigen::Matrix3d& sqrt_information);
 
 }  // namespace strata::pgo
