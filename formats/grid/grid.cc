@@ -392,14 +392,22 @@ void WriteMap(const OccupancyGrid& grid, const fs::path& dir, const std::string&
   WriteMapFiles(grid.geometry(), pixels, kFormat, kVersion, "trinary", dir, stem);
 }
 
+namespace {
+// A grid of `geometry` with `cells` cells, all 0, to be filled from a loaded image.
+OccupancyGrid EmptyGrid(const GridGeometry& geometry, size_t cells) {
+  OccupancyGrid grid;
+  grid.resolution_m = geometry.resolution_m;
+  grid.origin_m = geometry.origin_m;
+  grid.width = geometry.width;
+  grid.height = geometry.height;
+  grid.cells.resize(cells);
+  return grid;
+}
+}  // namespace
+
 OccupancyGrid ReadMap(const fs::path& yaml_path) {
   const LoadedMap m = LoadMapFiles(yaml_path);
-  OccupancyGrid grid;
-  grid.resolution_m = m.geometry.resolution_m;
-  grid.origin_m = m.geometry.origin_m;
-  grid.width = m.geometry.width;
-  grid.height = m.geometry.height;
-  grid.cells.resize(m.bottom_up.size());
+  OccupancyGrid grid = EmptyGrid(m.geometry, m.bottom_up.size());
   for (size_t i = 0; i < grid.cells.size(); ++i) grid.cells[i] = LoadPixel(m.bottom_up[i], m.yaml);
   return grid;
 }
@@ -444,12 +452,7 @@ OccupancyGrid ReadCostmap(const fs::path& yaml_path) {
                  : ")"));
   }
   if (m.yaml.mode != "raw") throw ErrorInFile(yaml_path, "expected a costmap in mode raw");
-  OccupancyGrid grid;
-  grid.resolution_m = m.geometry.resolution_m;
-  grid.origin_m = m.geometry.origin_m;
-  grid.width = m.geometry.width;
-  grid.height = m.geometry.height;
-  grid.cells.resize(m.bottom_up.size());
+  OccupancyGrid grid = EmptyGrid(m.geometry, m.bottom_up.size());
   for (size_t i = 0; i < grid.cells.size(); ++i) {
     const uint8_t v = m.bottom_up[i];
     if (v > 100 && v != kCostmapPixelUnknown) {
