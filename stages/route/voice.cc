@@ -1,6 +1,7 @@
 #include "stages/route/voice.h"
 
 #include <pocketsphinx.h>
+#include <sphinxbase/jsgf.h>
 
 #include <algorithm>
 #include <cctype>
@@ -81,6 +82,24 @@ struct Pass {
   double score = 0.0;
   int frames = 0;
 };
+
+// ps_set_jsgf_string as pocketsphinx does it (the public rule, the configuration's -lw), freeing
+// the parsed grammar: Debian 12's pocketsphinx (5prealpha) leaks it (LeakSanitizer in make
+// test-asan; fixed upstream in cmusphinx/pocketsphinx#66).
+int SetJsgfString(ps_decoder_t* ps, const char* name, const std::string& grammar) {
+  jsgf_t* jsgf = jsgf_parse_string(grammar.c_str(), nullptr);
+  if (jsgf == nullptr) return -1;
+  int result = -1;
+  if (jsgf_rule_t* rule = jsgf_get_public_rule(jsgf)) {
+    const float lw = static_cast<float>(cmd_ln_float_r(ps_get_config(ps), "-lw"));
+    if (fsg_model_t* fsg = jsgf_build_fsg(jsgf, rule, ps_get_logmath(ps), lw)) {
+      result = ps_set_fsg(ps, name, fsg);  // the search keeps its own reference
+      fsg_model_free(fsg);
+    }
+  }
+  jsgf_grammar_free(jsgf);
+  return result;
+}
 
 Pass Decode(ps_decoder_t* ps, const char* search, const Pcm16& audio) {
   if (ps_set_search(ps, search) < 0 || ps_start_utt(ps) < 0 ||
@@ -260,10 +279,10 @@ Recognition RecognizeCommand(const Pcm16& audio, const std::vector<NamedPlace>& 
   std::unique_ptr<ps_decoder_t, DecoderDeleter> ps(ps_init(config));
   cmd_ln_free_r(config);
   if (!ps) throw Error("pocketsphinx: cannot load the model in " + options.model_dir.string());
-  if (ps_set_jsgf_string(ps.get(), "command", grammar.c_str()) < 0) {
+  if (SetJsgfString(ps.get(), "command", grammar) < 0) {
     throw Error("pocketsphinx refused the destination grammar:\n" + grammar);
   }
-  if (ps_set_jsgf_string(ps.get(), "phones", PhoneLoopGrammar().c_str()) < 0) {
+  if (SetJsgfString(ps.get(), "phones", PhoneLoopGrammar()) < 0) {
     throw Error("pocketsphinx refused the phone loop grammar");
   }
   const Pass command = Decode(ps.get(), "command", audio);
