@@ -5,20 +5,13 @@
 #include "core/visual/matching.h"
 #include "core/visual/plane.h"
 #include "core/visual/rigid.h"
+#include "core/visual/test_poses.h"
 #include "core/visual/vocabulary.h"
 
 namespace strata::visual {
 namespace {
 
-Eigen::Isometry3d MakePose(double rx, double ry, double rz, double tx, double ty, double tz) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = (Eigen::AngleAxisd(rz, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(rx, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  t.translation() << tx, ty, tz;
-  return t;
-}
+using test::MakePose;
 
 double Uniform(SplitMix64& rng) { return static_cast<double>(rng.Next() >> 11) * 0x1.0p-53; }
 

@@ -8,6 +8,7 @@
 #include "common/manifest.h"
 #include "core/posegraph_solver/costs.h"
 #include "core/visual/rigid.h"
+#include "core/visual/test_poses.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
 #include "stages/extract/rgbd_testing.h"
@@ -172,15 +173,7 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
   auto uniform = [&](double a, double b) {
     return a + (b - a) * static_cast<double>(rng.Next() >> 11) / 9007199254740992.0;
   };
-  auto pose = [](double rx, double ry, double rz, double tx, double ty, double tz) {
-    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-    t.linear() = (Eigen::AngleAxisd(rz, Eigen::Vector3d::UnitZ()) *
-                  Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(rx, Eigen::Vector3d::UnitX()))
-                     .toRotationMatrix();
-    t.translation() << tx, ty, tz;
-    return t;
-  };
+  const auto pose = strata::visual::test::MakePose;
   const Eigen::Isometry3d from_from_to = pose(0.02, -0.06, 0.03, 0.12, -0.03, 0.05);
   features::FeatureFile f;
   for (int k = 0; k < 2; ++k) {
