@@ -147,10 +147,15 @@ void ChordalInitializeSe2(Graph& graph, const std::vector<std::pair<size_t, size
 }  // namespace
 
 void ChordalInitialize(Graph& graph, const std::vector<bool>& edge_mask) {
+  if (graph.nodes.size() < 2) return;
+  ChordalInitialize(graph, EdgeEndpoints(graph), edge_mask);
+}
+
+void ChordalInitialize(Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                       const std::vector<bool>& edge_mask) {
   const size_t n = graph.nodes.size();
   if (n < 2) return;
   const int d = graph.is_se2() ? 2 : 3;
-  const auto ends = EdgeEndpoints(graph);
   CheckConnected(graph, ends, edge_mask);
   if (d == 2) {
     ChordalInitializeSe2(graph, ends, edge_mask);

@@ -11,6 +11,7 @@
 //    the t's: a weighted graph Laplacian with d right-hand sides.
 // κ, τ are SE-Sync's isotropic weights (costs.h). The anchor is the first node; the result is
 // moved so the anchor keeps its input pose.
+#include <utility>
 #include <vector>
 
 #include "formats/posegraph/posegraph.h"
@@ -20,5 +21,8 @@ namespace strata::pgo {
 // Overwrites every node pose with the chordal estimate. Only edges with `edge_mask[k]` (all when
 // empty) are used. Throws Error if those edges do not connect every node to the first one.
 void ChordalInitialize(posegraph::Graph& graph, const std::vector<bool>& edge_mask = {});
+// The same with the edges' endpoints already looked up (`ends` = EdgeEndpoints(graph), costs.h).
+void ChordalInitialize(posegraph::Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                       const std::vector<bool>& edge_mask);
 
 }  // namespace strata::pgo

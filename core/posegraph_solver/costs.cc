@@ -47,6 +47,17 @@ Eigen::MatrixXd SqrtInformation(const Edge& edge, Dimension dimension) {
   return llt.matrixU();
 }
 
+Eigen::Matrix3d SqrtInformation2(const Edge& edge) {
+  Eigen::Matrix3d omega = edge.information2;
+  Eigen::LLT<Eigen::Matrix3d> llt(omega);
+  if (llt.info() != Eigen::Success) {  // EffectiveInformation's rule: drop the cross terms
+    omega.topRightCorner<2, 1>().setZero();
+    omega.bottomLeftCorner<1, 2>().setZero();
+    llt.compute(omega);
+  }
+  return llt.matrixU();
+}
+
 Eigen::VectorXd EdgeError(const Graph& graph, const Edge& edge, const Node& from, const Node& to) {
   if (graph.is_se2()) {
     const Pose2 delta = Between(edge.measurement2, Between(from.pose2, to.pose2));
@@ -109,8 +120,8 @@ std::vector<std::pair<size_t, size_t>> EdgeEndpoints(const Graph& graph) {
 namespace {
 
 template <typename F>
-double Sum(const Graph& graph, const std::vector<bool>& mask, F term) {
-  const auto ends = EdgeEndpoints(graph);
+double Sum(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+           const std::vector<bool>& mask, F term) {
   double total = 0.0;
   for (size_t k = 0; k < graph.edges.size(); ++k) {
     if (!mask.empty() && !mask[k]) continue;
@@ -122,11 +133,21 @@ double Sum(const Graph& graph, const std::vector<bool>& mask, F term) {
 }  // namespace
 
 double Chi2(const Graph& graph, const std::vector<bool>& edge_mask) {
-  return Sum(graph, edge_mask, EdgeChi2);
+  return Sum(graph, EdgeEndpoints(graph), edge_mask, EdgeChi2);
 }
 
 double SeSyncObjective(const Graph& graph, const std::vector<bool>& edge_mask) {
-  return Sum(graph, edge_mask, EdgeSeSync);
+  return Sum(graph, EdgeEndpoints(graph), edge_mask, EdgeSeSync);
+}
+
+double Chi2(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+            const std::vector<bool>& edge_mask) {
+  return Sum(graph, ends, edge_mask, EdgeChi2);
+}
+
+double SeSyncObjective(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                       const std::vector<bool>& edge_mask) {
+  return Sum(graph, ends, edge_mask, EdgeSeSync);
 }
 
 }  // namespace strata::pgo

@@ -33,6 +33,8 @@ Eigen::MatrixXd EffectiveInformation(const posegraph::Edge& edge, posegraph::Dim
 // are weighted with. (Ceres' own example uses the lower factor, which is only right for diagonal
 // Ω.)
 Eigen::MatrixXd SqrtInformation(const posegraph::Edge& edge, posegraph::Dimension dimension);
+// The same for an SE(2) edge, in fixed size (no allocation).
+Eigen::Matrix3d SqrtInformation2(const posegraph::Edge& edge);
 
 // Error vector e of one edge under the given node poses (3 or 6 entries).
 Eigen::VectorXd EdgeError(const posegraph::Graph& graph, const posegraph::Edge& edge,
@@ -47,5 +49,12 @@ double EdgeSeSync(const posegraph::Graph& graph, const posegraph::Edge& edge,
 std::vector<std::pair<size_t, size_t>> EdgeEndpoints(const posegraph::Graph& graph);
 double Chi2(const posegraph::Graph& graph, const std::vector<bool>& edge_mask = {});
 double SeSyncObjective(const posegraph::Graph& graph, const std::vector<bool>& edge_mask = {});
+// The same sums with the endpoints already looked up (`ends` = EdgeEndpoints(graph)): the
+// solver sums several times per solve, and the id lookup costs as much as an SE(2) sum.
+double Chi2(const posegraph::Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+            const std::vector<bool>& edge_mask);
+double SeSyncObjective(const posegraph::Graph& graph,
+                       const std::vector<std::pair<size_t, size_t>>& ends,
+                       const std::vector<bool>& edge_mask);
 
 }  // namespace strata::pgo

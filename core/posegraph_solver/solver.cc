@@ -82,8 +82,14 @@ T WrapAngle(const T& a) {
 // Ceres' numeric derivatives by ceres::GradientChecker (posegraph_solver_test).
 class Se2Chi2Analytic : public ceres::SizedCostFunction<3, 3, 3> {
  public:
-  Se2Chi2Analytic(const Pose2& z, const Eigen::Matrix3d& u)
-      : z_(z), u_(u), cz_(std::cos(z.yaw)), sz_(std::sin(z.yaw)) {}
+  Se2Chi2Analytic() = default;
+  Se2Chi2Analytic(const Pose2& z, const Eigen::Matrix3d& u) { Set(z, u); }
+  void Set(const Pose2& z, const Eigen::Matrix3d& u) {
+    z_ = z;
+    u_ = u;
+    cz_ = std::cos(z.yaw);
+    sz_ = std::sin(z.yaw);
+  }
   bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
     const double* a = p[0];
     const double* b = p[1];
@@ -117,8 +123,8 @@ class Se2Chi2Analytic : public ceres::SizedCostFunction<3, 3, 3> {
 
  private:
   Pose2 z_;
-  Eigen::Matrix3d u_;
-  double cz_, sz_;
+  Eigen::Matrix3d u_ = Eigen::Matrix3d::Identity();
+  double cz_ = 1.0, sz_ = 0.0;
 };
 
 }  // namespace
@@ -243,16 +249,41 @@ std::unique_ptr<ceres::LossFunction> MakeLoss(Robust robust, double scale) {
   return nullptr;
 }
 
-class ProgressCallback final : public ceres::IterationCallback {
+// Progress, and (when `function_tolerance` > 0) the end of a solve one linear solve earlier than
+// Ceres' own test. Ceres stops when a step's relative cost decrease |Δf|/f falls to the function
+// tolerance, and then keeps the point before that step: the last factorisation only confirms
+// convergence (intel: steps of 5.8e-2, 7.7e-5, then 2.6e-9, discarded; 3 sparse Cholesky
+// factorisations of which the third is a third of the solve). With r_k the relative decrease of
+// accepted step k, the next one is predicted as r_k · (r_k / r_{k-1}) (the rate of the last two
+// steps: quadratic convergence predicts less, linear convergence at rate ρ predicts ρ r_k); when
+// that is below the tolerance the solve ends here, at the point Ceres would have kept.
+class IterationCallback final : public ceres::IterationCallback {
  public:
-  explicit ProgressCallback(Progress* progress) : progress_(progress) {}
+  IterationCallback(Progress* progress, double function_tolerance)
+      : progress_(progress), function_tolerance_(function_tolerance) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     if (progress_ != nullptr) progress_->Update(static_cast<size_t>(summary.iteration));
+    if (function_tolerance_ <= 0 || summary.iteration == 0 || !summary.step_is_successful) {
+      return ceres::SOLVER_CONTINUE;
+    }
+    const double before = summary.cost + summary.cost_change;
+    if (!(before > 0) || !(summary.cost_change >= 0)) return ceres::SOLVER_CONTINUE;
+    const double r = summary.cost_change / before;
+    const double previous = previous_;
+    previous_ = r;
+    if (previous > 0 && r < previous && r * (r / previous) < function_tolerance_) {
+      predicted_stop_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
     return ceres::SOLVER_CONTINUE;
   }
+  bool predicted_stop() const { return predicted_stop_; }
 
  private:
   Progress* progress_;
+  double function_tolerance_;
+  double previous_ = 0.0;  // relative decrease of the last accepted step
+  bool predicted_stop_ = false;
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -264,43 +295,67 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 // the node graph's factor under AMD, Σ_j c_j² / Σ_j c_j (c_j its column counts: the flops per
 // factor entry, CHOLMOD's own simplicial/supernodal criterion, at the level of pose blocks) below
 // 40. Measured (CPU s, SuiteSparse vs CXSparse): parking-garage (9.0) chi2 0.27 vs 0.17,
-// city10000 (29.7) sesync 0.67 vs 0.29; cubicle (35.7) 1.44 vs 1.51 (even); sphere2500 (49.5)
-// 0.50 vs 0.56, torus3D (65.6) 1.25 vs 1.91.
+// city10000 (28.4) sesync 0.67 vs 0.29; cubicle (38.8) 1.44 vs 1.51 (even); sphere2500 (50.1)
+// 0.50 vs 0.56, torus3D (67.1) 1.25 vs 1.91 (intel 5.9, CSAIL 3.9, manhattan 12.0). The column
+// counts come from the symbolic analysis alone (elimination tree, Eigen's own SimplicialCholesky
+// column count loop, the same AMD ordering): a numeric factorisation cost intel 0.3 ms of its 12.
 bool FactorIsSparse(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
                     const std::vector<bool>& mask) {
   constexpr double kSupernodalSwitch = 40.0;
   const Eigen::Index n = static_cast<Eigen::Index>(graph.nodes.size());
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(n + 2 * ends.size());
-  for (Eigen::Index i = 0; i < n; ++i) t.emplace_back(i, i, 4.0 * static_cast<double>(n));
+  for (Eigen::Index i = 0; i < n; ++i) t.emplace_back(i, i, 1.0);
   for (size_t k = 0; k < ends.size(); ++k) {
     if (!mask.empty() && !mask[k]) continue;
     const auto i = static_cast<Eigen::Index>(ends[k].first);
     const auto j = static_cast<Eigen::Index>(ends[k].second);
-    t.emplace_back(std::max(i, j), std::min(i, j), -1.0);
+    if (i == j) continue;
+    t.emplace_back(i, j, 1.0);
+    t.emplace_back(j, i, 1.0);
   }
-  Eigen::SparseMatrix<double> m(n, n);
-  m.setFromTriplets(t.begin(), t.end());  // diagonally dominant: the factor exists
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(m);
-  if (llt.info() != Eigen::Success) return false;
-  const auto& l = llt.matrixL().nestedExpression();
-  double flops = 0.0;
-  for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
-    const double c = l.outerIndexPtr()[j + 1] - l.outerIndexPtr()[j];
+  Eigen::SparseMatrix<double> m(n, n);  // the full symmetric pattern
+  m.setFromTriplets(t.begin(), t.end());
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> pinv;
+  Eigen::AMDOrdering<int>()(m, pinv);
+  const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> p = pinv.inverse();
+  // Upper pattern of P M Pᵀ by column: column k lists the rows i < k.
+  std::vector<std::vector<int>> above(n);
+  for (Eigen::Index c = 0; c < m.outerSize(); ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(m, c); it; ++it) {
+      const int a = p.indices()(it.row()), b = p.indices()(c);
+      if (a < b) above[b].push_back(a);
+    }
+  }
+  std::vector<int> parent(n, -1), tag(n, 0), below(n, 0);
+  for (int k = 0; k < static_cast<int>(n); ++k) {
+    tag[k] = k;
+    for (int i : above[k]) {
+      for (; tag[i] != k; i = parent[i]) {
+        if (parent[i] == -1) parent[i] = k;
+        ++below[i];
+        tag[i] = k;
+      }
+    }
+  }
+  double flops = 0.0, entries = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double c = below[j] + 1.0;  // the diagonal and the entries below it
     flops += c * c;
+    entries += c;
   }
-  return flops < kSupernodalSwitch * static_cast<double>(l.nonZeros());
+  return flops < kSupernodalSwitch * entries;
 }
 
-double ObjectiveValue(const Graph& g, Objective o, const std::vector<bool>& mask) {
-  return o == Objective::kChi2 ? Chi2(g, mask) : SeSyncObjective(g, mask);
+double ObjectiveValue(const Graph& g, const std::vector<std::pair<size_t, size_t>>& ends,
+                      Objective o, const std::vector<bool>& mask) {
+  return o == Objective::kChi2 ? Chi2(g, ends, mask) : SeSyncObjective(g, ends, mask);
 }
 
-}  // namespace
-
-LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
-                       const std::vector<bool>& edge_mask, const SolveOptions& options,
-                       Progress* progress) {
+LocalResult SolveLocalWithEnds(Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
+                               Objective objective, Robust robust, double robust_scale,
+                               const std::vector<bool>& edge_mask, const SolveOptions& options,
+                               Progress* progress) {
   const size_t n = graph.nodes.size();
   const bool se2 = graph.is_se2();
   const int block = se2 ? 3 : 7;
@@ -320,13 +375,20 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
       p[6] = q.w();
     }
   }
+  // The costs are owned here, the analytic SE(2) ones in one array (declared before the problem,
+  // so they outlive it): the problem then keeps no per-cost ownership table, and intel's 2512
+  // costs are one allocation instead of 2512 (0.3 ms of its 11 ms solve).
+  const bool analytic = se2 && objective == Objective::kChi2;
+  const std::unique_ptr<Se2Chi2Analytic[]> se2_costs(
+      analytic ? new Se2Chi2Analytic[graph.edges.size()] : nullptr);
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned_costs;
   ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   const std::unique_ptr<ceres::LossFunction> loss = MakeLoss(robust, robust_scale);
   ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::EigenQuaternionManifold> se3_manifold;
-  const auto ends = EdgeEndpoints(graph);
   for (size_t k = 0; k < graph.edges.size(); ++k) {
     if (!edge_mask.empty() && !edge_mask[k]) continue;
     const Edge& e = graph.edges[k];
@@ -336,8 +398,8 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
     ceres::CostFunction* cost = nullptr;
     if (se2) {
       if (objective == Objective::kChi2) {
-        const Eigen::Matrix3d u = SqrtInformation(e, graph.dimension);
-        cost = NewSe2Chi2Cost(e.measurement2, u);
+        se2_costs[k].Set(e.measurement2, SqrtInformation2(e));
+        cost = &se2_costs[k];
       } else {
         cost = new ceres::AutoDiffCostFunction<Se2SeSync, 4, 3, 3>(
             new Se2SeSync(e.measurement2, SeSyncWeights(e, graph.dimension)));
@@ -351,6 +413,7 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
             new Se3SeSync(e.measurement3, SeSyncWeights(e, graph.dimension)));
       }
     }
+    if (!analytic) owned_costs.emplace_back(cost);
     problem.AddResidualBlock(cost, edge_loss, a, b);
   }
   for (size_t i = 0; i < n; ++i) {
@@ -381,7 +444,9 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
   solver_options.num_threads = 1;  // deterministic for any --threads (solver.h)
   solver_options.logging_type = options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = options.verbose;
-  ProgressCallback callback(progress);
+  // The predicted stop for the solves that start at a global initialisation (the robust rounds
+  // keep Ceres' own test).
+  IterationCallback callback(progress, robust == Robust::kNone ? options.function_tolerance : 0.0);
   solver_options.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
@@ -400,28 +465,39 @@ LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double 
   }
   LocalResult result;
   result.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  result.converged = summary.termination_type == ceres::CONVERGENCE ||
+                     (summary.termination_type == ceres::USER_SUCCESS && callback.predicted_stop());
   result.termination = summary.message;
   result.full_report = summary.FullReport();
   return result;
+}
+
+}  // namespace
+
+LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
+                       const std::vector<bool>& edge_mask, const SolveOptions& options,
+                       Progress* progress) {
+  return SolveLocalWithEnds(graph, EdgeEndpoints(graph), objective, robust, robust_scale, edge_mask,
+                            options, progress);
 }
 
 SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress) {
   SolveReport report;
   if (graph.nodes.empty()) throw Error("pose graph has no nodes");
   std::vector<bool> mask;  // all edges
+  const auto ends = EdgeEndpoints(graph);
   auto initialise = [&](Initialization init, const std::vector<bool>& m) {
     const auto start = std::chrono::steady_clock::now();
-    if (init == Initialization::kChordal) ChordalInitialize(graph, m);
+    if (init == Initialization::kChordal) ChordalInitialize(graph, ends, m);
     if (init == Initialization::kSpanningTree) posegraph::InitializeBySpanningTree(graph);
     report.init_seconds += Seconds(start);
   };
   if (options.robust == Robust::kNone) {
     initialise(options.initialization, mask);
-    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
+    report.initial_objective = ObjectiveValue(graph, ends, options.objective, mask);
     const auto start = std::chrono::steady_clock::now();
-    const LocalResult r =
-        SolveLocal(graph, options.objective, Robust::kNone, 1.0, mask, options, &progress);
+    const LocalResult r = SolveLocalWithEnds(graph, ends, options.objective, Robust::kNone, 1.0,
+                                             mask, options, &progress);
     report.solve_seconds += Seconds(start);
     report.iterations = r.iterations;
     report.converged = r.converged;
@@ -438,9 +514,8 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     // χ² gate: the 0.999 quantile of χ² with 3 (SE(2)) or 6 (SE(3)) degrees of freedom.
     const double gate =
         options.outlier_chi2 > 0 ? options.outlier_chi2 : (graph.is_se2() ? 16.27 : 22.46);
-    const auto ends = EdgeEndpoints(graph);
     initialise(options.initialization, mask);
-    report.initial_objective = ObjectiveValue(graph, options.objective, mask);
+    report.initial_objective = ObjectiveValue(graph, ends, options.objective, mask);
     std::vector<bool> kept(graph.edges.size(), true);
     // Default scale: DCS Φ at the gate; Huber/Cauchy at its square root (their scale is a residual
     // norm).
@@ -453,8 +528,8 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
       const double scale = base_scale * std::max(1.0, 100.0 / std::pow(10.0, round));
       const auto start = std::chrono::steady_clock::now();
       // The robust rounds minimise χ² (the loss scale and the gate are in χ² units).
-      const LocalResult r =
-          SolveLocal(graph, Objective::kChi2, options.robust, scale, {}, options, &progress);
+      const LocalResult r = SolveLocalWithEnds(graph, ends, Objective::kChi2, options.robust, scale,
+                                               {}, options, &progress);
       report.solve_seconds += Seconds(start);
       report.iterations += r.iterations;
       // The gate is the χ² quantile, or 50 times the median χ² of the loop closures when that
@@ -490,16 +565,16 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     // Last: the plain objective over the edges kept, so that a correct classification gives
     // exactly the optimum of the clean graph.
     const auto start = std::chrono::steady_clock::now();
-    const LocalResult r =
-        SolveLocal(graph, options.objective, Robust::kNone, 1.0, kept, options, &progress);
+    const LocalResult r = SolveLocalWithEnds(graph, ends, options.objective, Robust::kNone, 1.0,
+                                             kept, options, &progress);
     report.solve_seconds += Seconds(start);
     report.iterations += r.iterations;
     report.converged = r.converged;
     report.termination = r.termination;
     report.full_report = r.full_report;
   }
-  report.chi2 = Chi2(graph);
-  report.sesync = SeSyncObjective(graph);
+  report.chi2 = Chi2(graph, ends, {});
+  report.sesync = SeSyncObjective(graph, ends, {});
   report.final_objective = options.objective == Objective::kChi2 ? report.chi2 : report.sesync;
   return report;
 }
