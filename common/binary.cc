@@ -139,16 +139,17 @@ ByteReader BinaryFile::Payload() const {
                     header.header_size);
 }
 
-BinaryFile DecodeBinaryFile(std::vector<uint8_t> bytes, const std::filesystem::path& name,
-                            const std::string& kind, uint8_t major) {
-  ByteReader r(bytes.data(), bytes.size(), name);
+BinaryHeader DecodeBinaryHeader(const uint8_t* data, size_t size, uint64_t file_size,
+                                const std::filesystem::path& name, const std::string& kind,
+                                uint8_t major) {
+  ByteReader r(data, size, name);
   uint8_t magic[4];
   r.Bytes(magic, 4, "magic");
   if (std::memcmp(magic, kMagic, 4) != 0) {
     throw ErrorAtOffset(name, 0, "not a strata binary file (wrong magic)");
   }
-  BinaryFile file;
-  file.header.major = r.U8("major version");
+  BinaryHeader header;
+  header.major = r.U8("major version");
   uint8_t tail[3];
   r.Bytes(tail, 3, "magic");
   if (std::memcmp(tail, kMagicTail, 3) != 0) {
@@ -156,32 +157,39 @@ BinaryFile DecodeBinaryFile(std::vector<uint8_t> bytes, const std::filesystem::p
   }
   char kind_chars[4];
   r.Bytes(kind_chars, 4, "kind");
-  file.header.kind.assign(kind_chars, 4);
-  if (file.header.kind != kind) {
-    throw ErrorAtOffset(name, 8, "is a " + file.header.kind + " file, expected " + kind);
+  header.kind.assign(kind_chars, 4);
+  if (header.kind != kind) {
+    throw ErrorAtOffset(name, 8, "is a " + header.kind + " file, expected " + kind);
   }
-  if (file.header.major != major) {
+  if (header.major != major) {
     throw ErrorAtOffset(name, 4,
-                        "major version " + std::to_string(file.header.major) + " of " + kind +
+                        "major version " + std::to_string(header.major) + " of " + kind +
                             " files is not supported (this build reads " + std::to_string(major) +
                             ")");
   }
-  file.header.minor = r.U16("minor version");
+  header.minor = r.U16("minor version");
   r.U16("reserved");
-  file.header.header_size = r.U32("header size");
+  header.header_size = r.U32("header size");
   r.U32("reserved");
-  file.header.payload_size = r.U64("payload size");
-  if (file.header.header_size < kBinaryHeaderSize || file.header.header_size > bytes.size()) {
+  header.payload_size = r.U64("payload size");
+  if (header.header_size < kBinaryHeaderSize || header.header_size > file_size) {
     throw ErrorAtOffset(name, 16,
-                        "header size " + std::to_string(file.header.header_size) + " is invalid");
+                        "header size " + std::to_string(header.header_size) + " is invalid");
   }
-  const uint64_t expected = uint64_t{file.header.header_size} + file.header.payload_size;
-  if (file.header.payload_size > bytes.size() || expected != bytes.size()) {
+  const uint64_t expected = uint64_t{header.header_size} + header.payload_size;
+  if (header.payload_size > file_size || expected != file_size) {
     throw ErrorAtOffset(name, 24,
-                        "payload size " + std::to_string(file.header.payload_size) +
-                            " does not match the file (" + std::to_string(bytes.size()) +
+                        "payload size " + std::to_string(header.payload_size) +
+                            " does not match the file (" + std::to_string(file_size) +
                             " bytes in all): truncated or corrupt");
   }
+  return header;
+}
+
+BinaryFile DecodeBinaryFile(std::vector<uint8_t> bytes, const std::filesystem::path& name,
+                            const std::string& kind, uint8_t major) {
+  BinaryFile file;
+  file.header = DecodeBinaryHeader(bytes.data(), bytes.size(), bytes.size(), name, kind, major);
   file.bytes = std::move(bytes);
   file.name = name;
   return file;

@@ -143,6 +143,11 @@ struct BinaryFile {
 // ("FILE: offset 4: major version 7 of SCAN files is not supported (this build reads 1)").
 BinaryFile ReadBinaryFile(const std::filesystem::path& path, const std::string& kind,
                           uint8_t major);
+// The header checks of DecodeBinaryFile on the first `size` bytes of a file of `file_size` bytes
+// (readers that stream a file: pass its first 32 bytes, or all of it when shorter). Same errors.
+BinaryHeader DecodeBinaryHeader(const uint8_t* data, size_t size, uint64_t file_size,
+                                const std::filesystem::path& name, const std::string& kind,
+                                uint8_t major);
 // Same checks on bytes already in memory (fuzz targets, tests).
 BinaryFile DecodeBinaryFile(std::vector<uint8_t> bytes, const std::filesystem::path& name,
                             const std::string& kind, uint8_t major);

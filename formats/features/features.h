@@ -11,6 +11,10 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <istream>
+#include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -77,6 +81,62 @@ std::vector<uint8_t> EncodeFeatures(const FeatureFile& file);
 void WriteFeatures(const std::filesystem::path& path, const FeatureFile& file);
 FeatureFile ReadFeatures(const std::filesystem::path& path);
 FeatureFile DecodeFeatures(std::vector<uint8_t> bytes, const std::filesystem::path& name);
+
+// features.feat written one keyframe at a time, byte for byte what WriteFeatures writes for the
+// same keyframes: the header and the camera record first, each keyframe record as it is added,
+// the header's payload size patched in Finish (the stream must be seekable). Memory: one record.
+class FeatureWriter {
+ public:
+  FeatureWriter(std::ostream& out, const Intrinsics& intrinsics, uint64_t keyframe_count);
+  // Node ids strictly increasing; Error past keyframe_count or on a malformed keyframe.
+  void Add(const Keyframe& keyframe);
+  // Error unless exactly keyframe_count keyframes were added.
+  void Finish();
+  uint64_t added() const { return added_; }
+
+ private:
+  std::ostream& out_;
+  uint64_t count_;
+  uint64_t added_ = 0;
+  uint64_t payload_bytes_ = 0;
+  int64_t last_node_id_ = -1;
+};
+
+// Writes `path` atomically through a FeatureWriter that `produce` fills (then Finish).
+void WriteFeaturesStreamed(const std::filesystem::path& path, const Intrinsics& intrinsics,
+                           uint64_t keyframe_count,
+                           const std::function<void(FeatureWriter&)>& produce);
+
+// features.feat read one keyframe at a time, with every check of DecodeFeatures and the same
+// errors (file, byte offset, what was expected); memory: one keyframe record. With `sha256`
+// (lower-case hex) the file's digest is computed as it is read and compared after the last
+// keyframe: Next returns false only when the whole file was read, its end and digest checked.
+class FeatureStream {
+ public:
+  // Reads the header, the camera record and the keyframe count.
+  explicit FeatureStream(const std::filesystem::path& path, std::string sha256 = {});
+  // Same on a stream of `size` bytes; `name` in error messages (tests, fuzzing).
+  FeatureStream(std::unique_ptr<std::istream> in, uint64_t size, std::filesystem::path name,
+                std::string sha256 = {});
+  ~FeatureStream();
+  FeatureStream(FeatureStream&&) noexcept;
+  FeatureStream& operator=(FeatureStream&&) noexcept;
+
+  const Intrinsics& intrinsics() const;
+  uint64_t keyframe_count() const;  // as declared by the file
+  uint64_t keyframes_read() const;
+  const std::filesystem::path& name() const;
+  // The next keyframe into *keyframe; false after the last one (see above).
+  bool Next(Keyframe* keyframe);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// ReadExtractFolder as a stream: the manifest read and checked (into *manifest), the features
+// file opened; its SHA-256 is checked against the manifest as it is read.
+FeatureStream OpenExtractFolder(const std::filesystem::path& dir, Manifest* manifest = nullptr);
 
 std::vector<uint8_t> EncodeNodeCloud(const NodeCloud& cloud);
 void WriteNodeCloud(const std::filesystem::path& path, const NodeCloud& cloud);

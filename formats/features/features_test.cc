@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <sstream>
 
 #include "common/binary.h"
 #include "common/error.h"
@@ -116,6 +117,151 @@ TEST(Features, RefusesBadInput) {
   FeatureFile mismatched = SmallFile();
   mismatched.keyframes[0].valid.pop_back();
   EXPECT_THROW(EncodeFeatures(mismatched), Error);
+}
+
+// The stream writer through a stringstream: the bytes of the whole-file writer.
+std::vector<uint8_t> StreamEncode(const FeatureFile& f) {
+  std::stringstream out;
+  FeatureWriter w(out, f.intrinsics, f.keyframes.size());
+  for (const Keyframe& k : f.keyframes) w.Add(k);
+  w.Finish();
+  const std::string text = out.str();
+  return {text.begin(), text.end()};
+}
+
+FeatureStream StreamOf(const std::vector<uint8_t>& bytes, std::string sha256 = {}) {
+  return FeatureStream(
+      std::make_unique<std::istringstream>(std::string(bytes.begin(), bytes.end())), bytes.size(),
+      "f.feat", std::move(sha256));
+}
+
+// All keyframes of a stream (the error message, or "" when the whole file was accepted).
+std::string StreamError(const std::vector<uint8_t>& bytes, FeatureFile* out = nullptr,
+                        std::string sha256 = {}) {
+  try {
+    FeatureStream s = StreamOf(bytes, std::move(sha256));
+    FeatureFile f;
+    f.intrinsics = s.intrinsics();
+    Keyframe k;
+    while (s.Next(&k)) f.keyframes.push_back(k);
+    EXPECT_FALSE(s.Next(&k));  // stays at the end
+    if (out) *out = f;
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(FeatureStream, WriterBytesEqualEncodeFeatures) {
+  const FeatureFile f = SmallFile();
+  EXPECT_EQ(StreamEncode(f), Encode(f));
+  FeatureFile empty;
+  empty.intrinsics = f.intrinsics;
+  EXPECT_EQ(StreamEncode(empty), Encode(empty));
+  // Through a file, atomically.
+  const auto dir = testing::ScratchDir();
+  WriteFeaturesStreamed(dir / "f.feat", f.intrinsics, 2, [&](FeatureWriter& w) {
+    for (const Keyframe& k : f.keyframes) w.Add(k);
+  });
+  EXPECT_EQ(ReadFileBytes(dir / "f.feat"), Encode(f));
+}
+
+TEST(FeatureStream, WriterRefusesMisuseAndLeavesNoFile) {
+  const FeatureFile f = SmallFile();
+  std::stringstream out;
+  FeatureWriter w(out, f.intrinsics, 1);
+  w.Add(f.keyframes[0]);
+  EXPECT_THROW(w.Add(f.keyframes[1]), Error);  // more than declared
+  std::stringstream out2;
+  FeatureWriter w2(out2, f.intrinsics, 2);
+  w2.Add(f.keyframes[1]);
+  EXPECT_THROW(w2.Add(f.keyframes[0]), Error);  // node ids must increase
+  EXPECT_THROW(w2.Finish(), Error);             // one of two added
+  const auto dir = testing::ScratchDir();
+  EXPECT_THROW(WriteFeaturesStreamed(dir / "f.feat", f.intrinsics, 3,
+                                     [&](FeatureWriter& w) { w.Add(f.keyframes[0]); }),
+               Error);
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "no file, no temporary";
+}
+
+TEST(FeatureStream, RoundTripIsExact) {
+  const FeatureFile f = SmallFile();
+  const auto bytes = Encode(f);
+  FeatureStream s = StreamOf(bytes);
+  EXPECT_EQ(s.intrinsics().fy, 539.2);
+  EXPECT_EQ(s.keyframe_count(), 2u);
+  FeatureFile g;
+  ASSERT_EQ(StreamError(bytes, &g, Sha256Hex(std::string(bytes.begin(), bytes.end()))), "");
+  g.intrinsics = f.intrinsics;
+  EXPECT_EQ(Encode(g), bytes);
+  const FeatureFile whole = DecodeFeatures(bytes, "f.feat");
+  ASSERT_EQ(g.keyframes.size(), whole.keyframes.size());
+  EXPECT_EQ(g.keyframes[1].points, whole.keyframes[1].points);
+  EXPECT_EQ(g.keyframes[1].descriptors, whole.keyframes[1].descriptors);
+}
+
+TEST(FeatureStream, ChecksTheDigestAtTheEnd) {
+  const auto bytes = Encode(SmallFile());
+  const std::string error = StreamError(bytes, nullptr, std::string(64, '0'));
+  EXPECT_NE(error.find("f.feat"), std::string::npos) << error;
+  EXPECT_NE(error.find("SHA-256 differs"), std::string::npos) << error;
+}
+
+// Every truncation and every single-byte corruption gives the stream reader the same answer as
+// the whole-file decoder: the same error text (file, byte offset, what) or the same keyframes.
+TEST(FeatureStream, SameErrorsAsDecodeFeatures) {
+  const auto good = Encode(SmallFile());
+  size_t errors = 0;
+  for (size_t n = 0; n < good.size(); ++n) {
+    std::vector<uint8_t> cut(good.begin(), good.begin() + n);
+    const std::string whole = DecodeError(cut), streamed = StreamError(cut);
+    ASSERT_NE(whole, "no error") << n;
+    ASSERT_EQ(streamed, whole) << "truncated to " << n;
+    errors += streamed.find("offset") != std::string::npos;
+  }
+  EXPECT_EQ(errors, good.size());  // every one names its byte offset
+  for (size_t at = 0; at < good.size(); ++at) {
+    for (uint8_t value : {uint8_t{0x00}, uint8_t{0x7f}, uint8_t{0xff}}) {
+      auto bad = good;
+      if (bad[at] == value) continue;
+      bad[at] = value;
+      const std::string whole = DecodeError(bad);
+      FeatureFile g;
+      const std::string streamed = StreamError(bad, &g);
+      if (whole == "no error") {
+        ASSERT_EQ(streamed, "") << "byte " << at;
+        ASSERT_EQ(Encode(g).size(), good.size());
+      } else {
+        ASSERT_EQ(streamed, whole) << "byte " << at << " = " << int(value);
+      }
+    }
+  }
+  // Bytes after the last record, and a newer minor's longer records (skipped, not refused).
+  auto trailing = good;
+  trailing.insert(trailing.end(), {1, 2, 3});
+  const uint64_t payload = trailing.size() - 32;
+  std::memcpy(trailing.data() + 24, &payload, 8);
+  EXPECT_NE(StreamError(trailing).find("3 unexpected bytes after the last record"),
+            std::string::npos);
+  EXPECT_EQ(StreamError(trailing), DecodeError(trailing));
+  trailing[12] = kMinor + 1;
+  EXPECT_EQ(StreamError(trailing), "");
+}
+
+TEST(FeatureStream, RefusesUnknownVersionAndMissingFile) {
+  auto major = Encode(SmallFile());
+  major[4] = 2;
+  const std::string error = StreamError(major);
+  EXPECT_NE(error.find("f.feat: offset 4: major version 2 of FEAT files is not supported"),
+            std::string::npos)
+      << error;
+  try {
+    FeatureStream s(testing::ScratchDir() / "missing.feat");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.feat: no such file"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(NodeCloud, RoundTripAndBadInput) {

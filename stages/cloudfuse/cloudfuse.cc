@@ -60,6 +60,33 @@ void VoxelMap::Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rg
   ++c.n;
 }
 
+void VoxelMap::TakeCentroids(std::vector<Eigen::Vector3f>* points,
+                             std::vector<Eigen::Vector3f>* viewpoints,
+                             std::vector<std::array<uint8_t, 3>>* colors) {
+  std::vector<std::pair<uint64_t, const Cell*>> order;
+  order.reserve(cells_.size());
+  for (const auto& [key, cell] : cells_) order.emplace_back(key, &cell);
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  points->clear();
+  viewpoints->clear();
+  colors->clear();
+  points->reserve(order.size());
+  viewpoints->reserve(order.size());
+  colors->reserve(order.size());
+  for (const auto& [key, c] : order) {
+    const double n = c->n;
+    points->emplace_back(static_cast<float>(c->x / n), static_cast<float>(c->y / n),
+                         static_cast<float>(c->z / n));
+    viewpoints->emplace_back(c->vx / c->n, c->vy / c->n, c->vz / c->n);
+    colors->push_back({static_cast<uint8_t>((c->r + c->n / 2) / c->n),
+                       static_cast<uint8_t>((c->g + c->n / 2) / c->n),
+                       static_cast<uint8_t>((c->b + c->n / 2) / c->n)});
+  }
+  order = {};
+  std::unordered_map<uint64_t, Cell>().swap(cells_);  // gives the memory back
+}
+
 std::vector<std::pair<uint64_t, VoxelMap::Cell>> VoxelMap::Sorted() const {
   std::vector<std::pair<uint64_t, Cell>> out(cells_.begin(), cells_.end());
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -191,30 +218,36 @@ Summary Run(const Options& input) {
   }
   progress.Finish();
   s.voxels = map.size();
-  // Centroids, then outlier removal, normals, labels.
-  const auto cells = map.Sorted();
-  std::vector<Eigen::Vector3f> points, views;
-  std::vector<std::array<uint8_t, 3>> colors;
-  points.reserve(cells.size());
-  for (const auto& [key, c] : cells) {
-    const double n = c.n;
-    points.emplace_back(static_cast<float>(c.x / n), static_cast<float>(c.y / n),
-                        static_cast<float>(c.z / n));
-    views.emplace_back(c.vx / c.n, c.vy / c.n, c.vz / c.n);
-    colors.push_back({static_cast<uint8_t>((c.r + c.n / 2) / c.n),
-                      static_cast<uint8_t>((c.g + c.n / 2) / c.n),
-                      static_cast<uint8_t>((c.b + c.n / 2) / c.n)});
+  // Memory past this point grows with the map only. The OctoMap is complete: written now and
+  // freed before the point steps (its files are listed in the manifest after the cloud's).
+  EnsureWritableDirectory(o.out);
+  if (octo) {
+    octo->WriteBt(o.out / "octomap.bt");
+    octo->WriteOt(o.out / "octomap.ot");
+    s.octomap_leaves = octo->leaf_count();
+    octo.reset();
   }
-  const auto keep = StatisticalInliers(points, o.outlier_k, o.outlier_std);
+  // Centroids (the voxel map is freed), then outlier removal, normals, labels.
   std::vector<Eigen::Vector3f> kept, kept_views;
   std::vector<std::array<uint8_t, 3>> kept_colors;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!keep[i]) continue;
-    kept.push_back(points[i]);
-    kept_views.push_back(views[i]);
-    kept_colors.push_back(colors[i]);
+  {
+    std::vector<Eigen::Vector3f> points, views;
+    std::vector<std::array<uint8_t, 3>> colors;
+    map.TakeCentroids(&points, &views, &colors);
+    const auto keep = StatisticalInliers(points, o.outlier_k, o.outlier_std);
+    const size_t n_kept = static_cast<size_t>(std::count(keep.begin(), keep.end(), 1));
+    kept.reserve(n_kept);
+    kept_views.reserve(n_kept);
+    kept_colors.reserve(n_kept);
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (!keep[i]) continue;
+      kept.push_back(points[i]);
+      kept_views.push_back(views[i]);
+      kept_colors.push_back(colors[i]);
+    }
   }
   const auto normals = EstimateNormals(kept, o.normal_k, kept_views);
+  kept_views = {};
   const Eigen::Vector3f up = o.up.cast<float>();
   const float cos_limit = static_cast<float>(std::cos(o.ground_normal_deg * M_PI / 180.0));
   std::vector<float> heights;
@@ -296,7 +329,8 @@ Summary Run(const Options& input) {
   }
   out.width = static_cast<uint32_t>(out.points.size());
   s.points = out.points.size();
-  EnsureWritableDirectory(o.out);
+  kept = {};
+  kept_colors = {};
   cloud::WritePcd(o.out / "cloud.pcd", out,
                   "strata-cloudfuse " + std::string(strata::kVersion) +
                       ": map frame, metres; label 0 unknown, 1 ground, 2 obstacle");
@@ -312,10 +346,7 @@ Summary Run(const Options& input) {
   }
   m.AddInput(o.out, features_manifest, "features");
   m.AddFile(o.out, "cloud", "cloud.pcd");
-  if (octo) {
-    octo->WriteBt(o.out / "octomap.bt");
-    octo->WriteOt(o.out / "octomap.ot");
-    s.octomap_leaves = octo->leaf_count();
+  if (o.octomap) {
     m.AddFile(o.out, "octomap", "octomap.bt");
     m.AddFile(o.out, "octomap_color", "octomap.ot");
   }

@@ -92,6 +92,10 @@ class VoxelMap {
   };
   // Cells in increasing key order (deterministic output).
   std::vector<std::pair<uint64_t, Cell>> Sorted() const;
+  // The voxels' centroids, mean viewpoints and mean colours (rounded) in increasing key order;
+  // the map is emptied and its memory given back (no copy of the cells is made).
+  void TakeCentroids(std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* viewpoints,
+                     std::vector<std::array<uint8_t, 3>>* colors);
 
  private:
   double voxel_m_;

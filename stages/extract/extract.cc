@@ -1,9 +1,10 @@
 #include "stages/extract/extract.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <tuple>
@@ -300,48 +301,74 @@ Summary Run(const Options& input_options) {
       std::max(1, std::min<int>(options.threads > 0 ? options.threads : cli::DefaultThreads(),
                                 static_cast<int>(selected.size())));
   if (threads > 1) cv::setNumThreads(1);  // parallel over frames instead
-  features::FeatureFile file;
-  file.intrinsics = intrinsics;
-  file.keyframes.resize(selected.size());
+  // Streaming: keyframes are written to features.feat in node order as they are done. Workers
+  // finish out of order; a worker starts keyframe n only when n < written + window, so at most
+  // `window` finished keyframes wait for their predecessors: memory O(threads), not O(frames).
+  const size_t window = 2 * static_cast<size_t>(threads);
   std::vector<std::string> cloud_paths(selected.size());
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex mutex;
-  std::exception_ptr failure;
-  Progress progress = options.progress ? Progress("strata-extract", "keyframes", selected.size())
-                                       : Progress::Silent();
-  auto worker = [&] {
-    for (;;) {
-      const size_t n = next.fetch_add(1);
-      if (n >= selected.size()) return;
-      try {
-        const log::RgbdFrame& frame = frames[selected[n]];
-        const cv::Mat color = reader.LoadColor(frame);
-        const cv::Mat depth = reader.LoadDepth(frame);
-        FrameResult r = ExtractFrame(color, depth, intrinsics, camera.depth_scale, options);
-        r.keyframe.node_id = static_cast<int64_t>(n);
-        r.keyframe.stamp = frame.stamp;
-        r.keyframe.frame_index = selected[n];
-        r.cloud.node_id = static_cast<int64_t>(n);
-        r.cloud.stamp = frame.stamp;
-        cloud_paths[n] = features::NodeCloudPath(static_cast<int64_t>(n));
-        features::WriteNodeCloud(options.out / cloud_paths[n], r.cloud);
-        file.keyframes[n] = std::move(r.keyframe);
-        const size_t d = done.fetch_add(1) + 1;
-        std::lock_guard<std::mutex> lock(mutex);
-        progress.Update(d);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failure) failure = std::current_exception();
-        next = selected.size();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  progress.Finish();
+  size_t total = 0, valid = 0;  // keypoints written, and those with a 3D point
+  features::WriteFeaturesStreamed(
+      options.out / features::kFileName, intrinsics, selected.size(),
+      [&](features::FeatureWriter& writer) {
+        size_t next = 0, written = 0;
+        std::map<size_t, features::Keyframe> finished;  // done, waiting for their predecessors
+        std::mutex mutex;
+        std::condition_variable changed;
+        std::exception_ptr failure;
+        Progress progress = options.progress
+                                ? Progress("strata-extract", "keyframes", selected.size())
+                                : Progress::Silent();
+        auto worker = [&] {
+          for (;;) {
+            size_t n;
+            {
+              std::unique_lock<std::mutex> lock(mutex);
+              if (failure || next >= selected.size()) return;
+              n = next++;
+              changed.wait(lock, [&] { return failure || n < written + window; });
+              if (failure) return;
+            }
+            try {
+              const log::RgbdFrame& frame = frames[selected[n]];
+              FrameResult r;
+              {
+                const cv::Mat color = reader.LoadColor(frame);
+                const cv::Mat depth = reader.LoadDepth(frame);
+                r = ExtractFrame(color, depth, intrinsics, camera.depth_scale, options);
+              }
+              r.keyframe.node_id = static_cast<int64_t>(n);
+              r.keyframe.stamp = frame.stamp;
+              r.keyframe.frame_index = selected[n];
+              r.cloud.node_id = static_cast<int64_t>(n);
+              r.cloud.stamp = frame.stamp;
+              cloud_paths[n] = features::NodeCloudPath(static_cast<int64_t>(n));
+              features::WriteNodeCloud(options.out / cloud_paths[n], r.cloud);
+              std::lock_guard<std::mutex> lock(mutex);
+              finished.emplace(n, std::move(r.keyframe));
+              for (auto it = finished.begin(); it != finished.end() && it->first == written;
+                   it = finished.erase(it)) {
+                const features::Keyframe& k = it->second;
+                writer.Add(k);
+                total += k.keypoints.size();
+                for (uint8_t v : k.valid) valid += v;
+                progress.Update(++written);
+              }
+              changed.notify_all();
+            } catch (...) {
+              std::lock_guard<std::mutex> lock(mutex);
+              if (!failure) failure = std::current_exception();
+              changed.notify_all();
+              return;
+            }
+          }
+        };
+        std::vector<std::thread> pool;
+        for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+        worker();
+        for (auto& t : pool) t.join();
+        if (failure) std::rethrow_exception(failure);
+        progress.Finish();
+      });
 
   // The map frame (see FloorFrame): chosen here for RGB-D-only logs, whose base is the camera;
   // logs with odometry or a camera mount keep their base frame (z up by the log's convention).
@@ -356,7 +383,6 @@ Summary Run(const Options& input_options) {
     map_frame = FloorFrame(features::ReadNodeCloud(options.out / cloud_paths[0]), options);
   }
 
-  features::WriteFeatures(options.out / features::kFileName, file);
   Manifest m;
   m.format = features::kManifestFormat;
   m.version = features::kManifestVersion;
@@ -385,14 +411,9 @@ Summary Run(const Options& input_options) {
   Summary summary;
   summary.frames = static_cast<int>(frames.size());
   summary.keyframes = static_cast<int>(selected.size());
-  size_t total = 0, valid = 0;
-  for (const auto& k : file.keyframes) {
-    total += k.keypoints.size();
-    for (uint8_t v : k.valid) valid += v;
-  }
-  if (!file.keyframes.empty()) {
-    summary.mean_keypoints = static_cast<double>(total) / file.keyframes.size();
-    summary.mean_valid_keypoints = static_cast<double>(valid) / file.keyframes.size();
+  if (!selected.empty()) {
+    summary.mean_keypoints = static_cast<double>(total) / selected.size();
+    summary.mean_valid_keypoints = static_cast<double>(valid) / selected.size();
   }
   m.extra = {{"keyframe_selection", use_motion ? "odometry motion" : "every n-th frame"},
              {"log_frames", summary.frames},

@@ -100,6 +100,17 @@ TEST(ExtractRun, CabinetLogIsDeterministicAcrossThreads) {
   EXPECT_NEAR(file.keyframes[9].stamp, 1341841284.9067, 1e-6);
   const Manifest m = ReadManifest(dir / "one", features::kManifestFormat, {1});
   EXPECT_EQ(m.files.size(), 11u);
+  // features.feat is written as keyframes finish (in node order, through a bounded reorder
+  // window at 2 threads); the counts accumulated on the way match the file.
+  size_t total = 0, valid = 0;
+  for (const auto& k : file.keyframes) {
+    total += k.keypoints.size();
+    for (uint8_t v : k.valid) valid += v;
+  }
+  EXPECT_EQ(m.extra.at("keypoints").get<size_t>(), total);
+  EXPECT_EQ(m.extra.at("valid_keypoints").get<size_t>(), valid);
+  EXPECT_DOUBLE_EQ(s.mean_keypoints, static_cast<double>(total) / 10);
+  EXPECT_DOUBLE_EQ(s.mean_valid_keypoints, static_cast<double>(valid) / 10);
   // Every-2nd-frame selection.
   options.every_n = 2;
   options.out = dir / "half";

@@ -1,6 +1,13 @@
 // Fuzz target: the RGB-D keyframe files (formats/features). Selector: 0 features.feat bytes
-// (DecodeFeatures), 1 clouds/<id>.ncl bytes (DecodeNodeCloud). Accepted files are encoded again.
+// (DecodeFeatures, and the streaming reader FeatureStream on the same bytes: both must give the
+// same error text or the same keyframes, else abort), 1 clouds/<id>.ncl bytes (DecodeNodeCloud).
+// Accepted files are encoded again.
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
 #include "common/binary.h"
+#include "common/error.h"
 #include "formats/features/features.h"
 #include "tests/fuzz/fuzz_support.h"
 
@@ -15,6 +22,30 @@ std::string File(const char* kind, const std::vector<uint8_t>& payload) {
   const std::vector<uint8_t> bytes = EncodeBinaryFile(header, payload);
   return {bytes.begin(), bytes.end()};
 }
+
+// The whole file through FeatureStream: its error text, or "" and the keyframes re-encoded.
+std::string Streamed(const std::vector<uint8_t>& bytes, std::vector<uint8_t>* encoded) {
+  try {
+    features::FeatureStream s(
+        std::make_unique<std::istringstream>(std::string(bytes.begin(), bytes.end())), bytes.size(),
+        "fuzz.feat");
+    features::FeatureFile f;
+    f.intrinsics = s.intrinsics();
+    features::Keyframe k;
+    while (s.Next(&k)) f.keyframes.push_back(std::move(k));
+    *encoded = features::EncodeFeatures(f);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void Differ(const std::string& whole, const std::string& streamed) {
+  std::fprintf(stderr, "DecodeFeatures and FeatureStream differ:\n  whole:    %s\n  streamed: %s\n",
+               whole.c_str(), streamed.c_str());
+  std::abort();
+}
+
 }  // namespace
 
 std::vector<Seed> Seeds() {
@@ -56,7 +87,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint8_t> bytes(in.rest.begin(), in.rest.end());
   Guard([&] {
     if (in.selector == 0) {
-      EncodeFeatures(DecodeFeatures(std::move(bytes), "fuzz.feat"));
+      std::vector<uint8_t> streamed_bytes;
+      const std::string streamed = Streamed(bytes, &streamed_bytes);
+      try {
+        const std::vector<uint8_t> whole = EncodeFeatures(DecodeFeatures(bytes, "fuzz.feat"));
+        if (!streamed.empty() || streamed_bytes != whole) Differ("accepted", streamed);
+      } catch (const strata::Error& e) {
+        if (streamed != e.what()) Differ(e.what(), streamed.empty() ? "accepted" : streamed);
+        throw;
+      }
     } else {
       EncodeNodeCloud(DecodeNodeCloud(std::move(bytes), "fuzz.ncl"));
     }

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -44,6 +45,35 @@ void CheckOptions(const Options& o) {
     throw UsageError("sigmas and the information scale must be positive");
   }
 }
+
+// Keyframes [begin, end) of a source read in order, indexed by their position in the file.
+class Window {
+ public:
+  Window(size_t count, const KeyframeSource& next) : count_(count), next_(next) {}
+  size_t size() const { return count_; }
+  // Drops the keyframes before `begin`, reads up to `end`.
+  void Keep(size_t begin, size_t end) {
+    while (first_ < begin && !kept_.empty()) {
+      kept_.pop_front();
+      ++first_;
+    }
+    while (first_ + kept_.size() < end) {
+      features::Keyframe k;
+      if (!next_(&k)) {
+        throw Error("keyframe source ended after " + std::to_string(first_ + kept_.size()) +
+                    " of " + std::to_string(count_) + " keyframes");
+      }
+      kept_.push_back(std::move(k));
+    }
+  }
+  const features::Keyframe& operator[](size_t i) const { return kept_.at(i - first_); }
+
+ private:
+  size_t count_;
+  const KeyframeSource& next_;
+  std::deque<features::Keyframe> kept_;
+  size_t first_ = 0;  // index of kept_.front()
+};
 
 }  // namespace
 
@@ -156,13 +186,15 @@ void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
   pair->reason += "; ICP refined (rmse " + Format("%.4f m, overlap %.2f)", icp.rmse_m, icp.overlap);
 }
 
-Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d& base_from_camera,
-                      const Options& options, const fs::path& extract_dir) {
+Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
+                           const Eigen::Isometry3d& base_from_camera, const Options& options,
+                           const fs::path& extract_dir) {
   CheckOptions(options);
   Result result;
   posegraph::Graph& g = result.graph;
   g.dimension = posegraph::Dimension::kSE3;
-  const auto& kfs = file.keyframes;
+  // The keyframes in memory: those of the current block and the `window` before it.
+  Window kfs(count, next);
   const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
   auto to_base = [&](const Eigen::Isometry3d& c) {
     return base_from_camera * c * camera_from_base;
@@ -179,6 +211,7 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
   std::map<int64_t, features::NodeCloud> clouds;
   for (size_t j0 = 0; j0 < kfs.size(); j0 += block) {
     const size_t j1 = std::min(kfs.size(), j0 + block);
+    kfs.Keep(j0 >= static_cast<size_t>(options.window) ? j0 - options.window : 0, j1);
     struct Job {
       size_t i, j;
     };
@@ -291,13 +324,32 @@ Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d
   return result;
 }
 
+Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d& base_from_camera,
+                      const Options& options, const fs::path& extract_dir) {
+  size_t i = 0;
+  const KeyframeSource next = [&](features::Keyframe* k) {
+    if (i >= file.keyframes.size()) return false;
+    *k = file.keyframes[i++];
+    return true;
+  };
+  return MatchKeyframeSource(file.keyframes.size(), next, base_from_camera, options, extract_dir);
+}
+
 Result Run(const Options& options) {
   CheckOptions(options);
   const fs::path manifest_path = options.features / "manifest.json";
   Manifest in;
-  const features::FeatureFile file = features::ReadExtractFolder(options.features, &in);
+  // Streamed: only the keyframes of a block and its window are in memory (MatchKeyframeSource);
+  // the file's end and SHA-256 are checked by the last Next, before anything is written.
+  features::FeatureStream stream = features::OpenExtractFolder(options.features, &in);
   const Eigen::Isometry3d base_from_camera = features::BaseFromCamera(in, manifest_path);
-  Result result = MatchKeyframes(file, base_from_camera, options, options.features);
+  Result result = MatchKeyframeSource(
+      stream.keyframe_count(), [&](features::Keyframe* k) { return stream.Next(k); },
+      base_from_camera, options, options.features);
+  features::Keyframe none;
+  if (stream.Next(&none)) {
+    throw ErrorInFile(stream.name(), "more keyframes than the file declares");  // unreachable
+  }
   // The map frame strata-extract chose (z up on the floor for RGB-D-only logs): the first
   // node's pose; every front-end pose moves with it (edges are relative, unchanged). Extract
   // folders written before the field existed keep the first base frame.

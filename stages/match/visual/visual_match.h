@@ -21,6 +21,7 @@
 // the reason it was accepted or refused).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -103,7 +104,16 @@ void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
 Result MatchKeyframes(const features::FeatureFile& file, const Eigen::Isometry3d& base_from_camera,
                       const Options& options, const std::filesystem::path& extract_dir = {});
 
-// Reads the extract folder, runs MatchKeyframes, writes pairs.json then the graph folder.
+// Keyframes in file order: the next one into *k, false after the last.
+using KeyframeSource = std::function<bool(features::Keyframe* k)>;
+// MatchKeyframes on `count` keyframes read from `next` as they are needed: only the keyframes of
+// the current block of pairs and the `window` before it are in memory (same outputs).
+Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
+                           const Eigen::Isometry3d& base_from_camera, const Options& options,
+                           const std::filesystem::path& extract_dir = {});
+
+// Streams the extract folder (features::OpenExtractFolder) through MatchKeyframeSource, writes
+// pairs.json then the graph folder.
 Result Run(const Options& options);
 
 }  // namespace strata::match::visual

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <tuple>
 
 #include "common/manifest.h"
 #include "core/posegraph_solver/costs.h"
@@ -236,6 +237,61 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
       "camera-frame information %.6f\n",
       tc, tb, rc, rb, wb);
   EXPECT_GT(std::abs(wb - wc), 0.3 * wc);
+}
+
+// strata-match reads the extract folder as a stream (features::FeatureStream): the graph and
+// pairs are those of MatchKeyframes on the whole file, over more keyframes than one block of
+// pairs (8 at one thread) so the window slides; every keyframe is read once, in order.
+TEST(VisualMatch, StreamedRunEqualsWholeFile) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 13);
+  extract::Options eo;
+  eo.log = dir / "log";
+  eo.out = dir / "extract";
+  eo.progress = false;
+  eo.orb_features = 500;
+  extract::Run(eo);
+  Options options;
+  options.progress = false;
+  options.icp = false;
+  options.threads = 1;
+  options.features = dir / "extract";
+  options.out = dir / "graph";
+  const Result streamed = visual::Run(options);
+  const features::FeatureFile f = features::ReadFeatures(dir / "extract/features.feat");
+  const Result whole = MatchKeyframes(f, Eigen::Isometry3d::Identity(), options);
+  ASSERT_EQ(streamed.graph.nodes.size(), 13u);
+  // Run moves the nodes into the map frame of the extract manifest: compare the edges, which are
+  // relative, and the pairs.
+  ASSERT_EQ(streamed.graph.edges.size(), whole.graph.edges.size());
+  for (size_t i = 0; i < whole.graph.edges.size(); ++i) {
+    const auto &a = streamed.graph.edges[i], &b = whole.graph.edges[i];
+    EXPECT_EQ(std::tie(a.from, a.to, a.kind), std::tie(b.from, b.to, b.kind)) << i;
+    EXPECT_EQ(a.measurement3.matrix(), b.measurement3.matrix()) << i;
+    EXPECT_EQ(a.information3, b.information3) << i;
+  }
+  ASSERT_EQ(streamed.pairs.size(), whole.pairs.size());
+  size_t accepted = 0;
+  for (size_t i = 0; i < whole.pairs.size(); ++i) {
+    EXPECT_EQ(streamed.pairs[i].reason, whole.pairs[i].reason) << i;
+    accepted += whole.pairs[i].accepted;
+  }
+  EXPECT_GE(accepted, 12u);  // not a vacuous comparison: measured 20 of 33 pairs accepted
+  std::vector<int64_t> read;
+  size_t next = 0;
+  const KeyframeSource source = [&](features::Keyframe* k) {
+    if (next >= f.keyframes.size()) return false;
+    *k = f.keyframes[next++];
+    read.push_back(k->node_id);
+    return true;
+  };
+  const Result again = MatchKeyframeSource(13, source, Eigen::Isometry3d::Identity(), options);
+  EXPECT_EQ(read, (std::vector<int64_t>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}));
+  EXPECT_EQ(again.pairs.size(), whole.pairs.size());
+  // A source that ends before the count it declared is an error, not a shorter graph.
+  next = 0;
+  EXPECT_THROW(MatchKeyframeSource(14, source, Eigen::Isometry3d::Identity(), options), Error);
 }
 
 }  // namespace
