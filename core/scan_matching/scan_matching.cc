@@ -49,22 +49,90 @@ Points Transform(const Pose2& a_from_b, const Points& points_b) {
   return out;
 }
 
+// ------------------------------------------------------------------------------ threads
+
+WorkerPool::WorkerPool(int threads) {
+  for (int t = 1; t < threads; ++t) workers_.emplace_back([this, t] { Work(t); });
+}
+
+WorkerPool::~WorkerPool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  start_.notify_all();
+  for (std::thread& w : workers_) w.join();
+}
+
+void WorkerPool::For(int n, const std::function<void(int, int, int)>& body) {
+  if (n <= 0) return;
+  const int chunks = std::min(n, threads());
+  if (chunks == 1) {
+    body(0, 0, n);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    body_ = &body;
+    n_ = n;
+    chunks_ = chunks;
+    pending_ = chunks - 1;
+    ++generation_;
+  }
+  start_.notify_all();
+  body(0, 0, n / chunks);
+  std::unique_lock<std::mutex> lock(mutex_);
+  done_.wait(lock, [this] { return pending_ == 0; });
+  body_ = nullptr;
+}
+
+void WorkerPool::Work(int index) {
+  int64_t seen = 0;
+  while (true) {
+    const std::function<void(int, int, int)>* body = nullptr;
+    int n = 0, chunks = 0;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+      body = body_;
+      n = n_;
+      chunks = chunks_;
+    }
+    if (index < chunks) {
+      const int begin = static_cast<int>(int64_t{n} * index / chunks);
+      const int end = static_cast<int>(int64_t{n} * (index + 1) / chunks);
+      (*body)(index, begin, end);
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (--pending_ == 0) done_.notify_one();
+    }
+  }
+}
+
 // ------------------------------------------------------------------------------ field
 
 LikelihoodField::LikelihoodField(const Points& map_points, double resolution_m, double sigma_m,
                                  double margin_m)
     : resolution_m_(resolution_m) {
-  Init({map_points}, sigma_m, margin_m, 0.0);
+  Init({map_points}, sigma_m, margin_m, 0.0, nullptr);
 }
 
 LikelihoodField::LikelihoodField(const std::vector<Points>& scans, double resolution_m,
                                  double sigma_m, double margin_m, double max_gap_m)
     : resolution_m_(resolution_m) {
-  Init(scans, sigma_m, margin_m, max_gap_m);
+  Init(scans, sigma_m, margin_m, max_gap_m, nullptr);
+}
+
+LikelihoodField::LikelihoodField(const std::vector<Points>& scans, double resolution_m,
+                                 double sigma_m, double margin_m, double max_gap_m,
+                                 WorkerPool* pool)
+    : resolution_m_(resolution_m) {
+  Init(scans, sigma_m, margin_m, max_gap_m, pool);
 }
 
 void LikelihoodField::Init(const std::vector<Points>& scans, double sigma_m, double margin_m,
-                           double max_gap_m) {
+                           double max_gap_m, WorkerPool* pool) {
   if (!(resolution_m_ > 0) || !(sigma_m > 0)) {
     throw Error("likelihood field: bad resolution or sigma");
   }
@@ -108,19 +176,28 @@ void LikelihoodField::Init(const std::vector<Points>& scans, double sigma_m, dou
       }
     }
   }
-  for (const Points& scan : scans) StampScan(scan, max_gap_m);
+  if (pool == nullptr || pool->threads() == 1) {
+    for (const Points& scan : scans) StampScan(scan, max_gap_m, 0, height_);
+    return;
+  }
+  // Bands of rows, one per thread: every thread walks every point and writes its own rows.
+  pool->For(height_, [&](int, int begin, int end) {
+    for (const Points& scan : scans) StampScan(scan, max_gap_m, begin, end);
+  });
 }
 
-void LikelihoodField::StampScan(const Points& scan, double max_gap_m) {
+void LikelihoodField::StampScan(const Points& scan, double max_gap_m, int row_begin, int row_end) {
   const double step = resolution_m_;
   for (size_t i = 0; i < scan.size(); ++i) {
-    Stamp(scan[i]);
+    Stamp(scan[i], row_begin, row_end);
     if (i + 1 == scan.size()) continue;
     const Eigen::Vector2d d = scan[i + 1] - scan[i];
     const double gap = d.norm();
     if (gap >= max_gap_m || gap <= step) continue;
     const int n = static_cast<int>(gap / step);
-    for (int k = 1; k <= n; ++k) Stamp(scan[i] + d * (k / static_cast<double>(n + 1)));
+    for (int k = 1; k <= n; ++k) {
+      Stamp(scan[i] + d * (k / static_cast<double>(n + 1)), row_begin, row_end);
+    }
   }
 }
 
@@ -133,11 +210,11 @@ bool LikelihoodField::Add(const Points& scan, double max_gap_m) {
       return false;
     }
   }
-  StampScan(scan, max_gap_m);
+  StampScan(scan, max_gap_m, 0, height_);
   return true;
 }
 
-void LikelihoodField::Stamp(const Eigen::Vector2d& p) {
+void LikelihoodField::Stamp(const Eigen::Vector2d& p, int row_begin, int row_end) {
   const Eigen::Vector2d c = (p - origin_m_) / resolution_m_;
   const double fx = std::floor(c.x()), fy = std::floor(c.y());
   const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
@@ -145,7 +222,8 @@ void LikelihoodField::Stamp(const Eigen::Vector2d& p) {
   const int sy = std::min(kSubcells - 1, static_cast<int>((c.y() - fy) * kSubcells));
   const int side = 2 * radius_ + 1;
   const float* k = &kernels_[(static_cast<size_t>(sy) * kSubcells + sx) * side * side];
-  const int y0 = std::max(0, cy - radius_), y1 = std::min(height_ - 1, cy + radius_);
+  const int y0 = std::max(row_begin, cy - radius_), y1 = std::min(row_end - 1, cy + radius_);
+  if (y0 > y1) return;
   const int x0 = std::max(0, cx - radius_), x1 = std::min(width_ - 1, cx + radius_);
   for (int y = y0; y <= y1; ++y) {
     const float* krow = k + (y - cy + radius_) * side + (x0 - cx + radius_);
@@ -217,40 +295,94 @@ std::vector<DiscreteScan> DiscretiseScans(const LikelihoodField& field, const Po
 
 }  // namespace
 
-MatchResult BruteForceMatch(const LikelihoodField& field, const Points& points,
-                            const Pose2& initial, const SearchWindow& window,
-                            double translation_penalty, double rotation_penalty) {
-  MatchResult best;
-  best.pose = initial;
-  if (points.empty()) return best;
-  const double step = AngularStep(points, field.resolution_m(), window.angular_step_rad);
-  const std::vector<DiscreteScan> scans =
-      DiscretiseScans(field, points, initial, window.angular_rad, step);
-  const int w = static_cast<int>(std::ceil(window.linear_m / field.resolution_m()));
+namespace {
+
+struct SearchBest {
+  double value = -1.0;  // discounted score
+  double score = 0.0;
+  Pose2 pose;
+  bool found = false;
+};
+
+// Rotations [begin, end) of the 2n + 1 offsets k · step (k = −n … n) of the exhaustive search:
+// the first best candidate in (rotation, dy, dx) order.
+void SearchRotations(const LikelihoodField& field, const Points& points, const Pose2& initial,
+                     int n, double step, int w, double translation_penalty, double rotation_penalty,
+                     int begin, int end, SearchBest* best) {
   const double inv_n = 1.0 / static_cast<double>(points.size());
   const double res = field.resolution_m();
-  double best_value = -1.0;
-  for (const DiscreteScan& s : scans) {
+  std::vector<Eigen::Vector2i> cells;
+  cells.reserve(points.size());
+  for (int r = begin; r < end; ++r) {
+    const double yaw_offset = (r - n) * step;
+    const Pose2 pose{initial.x, initial.y, initial.yaw + yaw_offset};
+    cells.clear();
+    for (const auto& p : points) {
+      const Eigen::Vector2d c = field.ToCell(pose * p);
+      cells.emplace_back(static_cast<int>(std::lround(c.x())),
+                         static_cast<int>(std::lround(c.y())));
+    }
     for (int dy = -w; dy <= w; ++dy) {
       for (int dx = -w; dx <= w; ++dx) {
         double sum = 0.0;
-        for (const auto& c : s.cells) sum += field.at(c.x() + dx, c.y() + dy);
+        for (const auto& c : cells) sum += field.at(c.x() + dx, c.y() + dy);
         const double score = sum * inv_n;
         const double t2 = (dx * dx + dy * dy) * res * res;
         const double value =
             score *
-            std::exp(-(translation_penalty * t2 + rotation_penalty * s.yaw_offset * s.yaw_offset));
-        if (value > best_value) {
-          best_value = value;
-          best.score = score;
-          best.pose = {initial.x + dx * res, initial.y + dy * res,
-                       NormalizeAngle(initial.yaw + s.yaw_offset)};
-          best.found = true;
+            std::exp(-(translation_penalty * t2 + rotation_penalty * yaw_offset * yaw_offset));
+        if (value > best->value) {
+          best->value = value;
+          best->score = score;
+          best->pose = {initial.x + dx * res, initial.y + dy * res,
+                        NormalizeAngle(initial.yaw + yaw_offset)};
+          best->found = true;
         }
       }
     }
   }
-  return best;
+}
+
+}  // namespace
+
+MatchResult BruteForceMatch(const LikelihoodField& field, const Points& points,
+                            const Pose2& initial, const SearchWindow& window,
+                            double translation_penalty, double rotation_penalty) {
+  return BruteForceMatch(field, points, initial, window, translation_penalty, rotation_penalty,
+                         nullptr);
+}
+
+MatchResult BruteForceMatch(const LikelihoodField& field, const Points& points,
+                            const Pose2& initial, const SearchWindow& window,
+                            double translation_penalty, double rotation_penalty, WorkerPool* pool) {
+  MatchResult result;
+  result.pose = initial;
+  if (points.empty()) return result;
+  const double step = AngularStep(points, field.resolution_m(), window.angular_step_rad);
+  const int n = static_cast<int>(std::ceil(window.angular_rad / step));
+  const int w = static_cast<int>(std::ceil(window.linear_m / field.resolution_m()));
+  const int rotations = 2 * n + 1;
+  // One best per chunk of rotations, combined in chunk order keeping the first of equal values:
+  // the candidate a single sequential pass keeps.
+  std::vector<SearchBest> bests(pool != nullptr ? pool->threads() : 1);
+  if (pool != nullptr) {
+    pool->For(rotations, [&](int chunk, int begin, int end) {
+      SearchRotations(field, points, initial, n, step, w, translation_penalty, rotation_penalty,
+                      begin, end, &bests[chunk]);
+    });
+  } else {
+    SearchRotations(field, points, initial, n, step, w, translation_penalty, rotation_penalty, 0,
+                    rotations, &bests[0]);
+  }
+  SearchBest best;
+  for (const SearchBest& b : bests) {
+    if (b.found && b.value > best.value) best = b;
+  }
+  if (!best.found) return result;
+  result.pose = best.pose;
+  result.score = best.score;
+  result.found = true;
+  return result;
 }
 
 // --------------------------------------------------------------- multi-resolution
@@ -462,8 +594,84 @@ double BicubicScore(const ceres::BiCubicInterpolator<FieldGrid>& interpolator,
 
 }  // namespace
 
+namespace {
+
+// The curvature by central differences of the bicubic score (ScoreHessian): the 19 score
+// evaluations (the centre, ±h on each axis, the four corners of each pair of axes) are shared
+// among the pool's threads, each written to its own slot, then combined in one fixed order.
+// `centre_sum`, when given, receives the summed score at `pose` (the centre evaluation).
+Eigen::Matrix3d ScoreHessian(const ceres::BiCubicInterpolator<FieldGrid>& interpolator,
+                             const LikelihoodField& field, const Points& points, const Pose2& pose,
+                             WorkerPool* pool, double* centre_sum) {
+  double mean_range = 0.0;
+  for (const auto& p : points) mean_range += p.norm();
+  mean_range = std::max(1.0, mean_range / points.size());
+  const double ht = 0.4 * field.resolution_m();
+  const double step[3] = {ht, ht, ht / mean_range};
+  const double x0[3] = {pose.x, pose.y, pose.yaw};
+  // Evaluation k moves axis i by di, then axis j by dj.
+  struct Offset {
+    int i;
+    double di;
+    int j;
+    double dj;
+  };
+  std::vector<Offset> offsets;
+  offsets.reserve(19);
+  offsets.push_back({0, 0.0, 0, 0.0});  // the centre (unmoved)
+  for (int i = 0; i < 3; ++i) {
+    offsets.push_back({i, step[i], i, 0.0});
+    offsets.push_back({i, -step[i], i, 0.0});
+    for (int j = i + 1; j < 3; ++j) {
+      offsets.push_back({i, step[i], j, step[j]});
+      offsets.push_back({i, step[i], j, -step[j]});
+      offsets.push_back({i, -step[i], j, step[j]});
+      offsets.push_back({i, -step[i], j, -step[j]});
+    }
+  }
+  std::vector<double> f(offsets.size());
+  auto evaluate = [&](int, int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      double x[3] = {x0[0], x0[1], x0[2]};
+      if (k > 0) {
+        x[offsets[k].i] += offsets[k].di;
+        x[offsets[k].j] += offsets[k].dj;
+      }
+      f[k] = BicubicScore(interpolator, field, points, x);
+    }
+  };
+  if (pool != nullptr) {
+    pool->For(static_cast<int>(offsets.size()), evaluate);
+  } else {
+    evaluate(0, 0, static_cast<int>(offsets.size()));
+  }
+  const double f0 = f[0];
+  if (centre_sum != nullptr) *centre_sum = f0;
+  Eigen::Matrix3d h;
+  int k = 1;
+  for (int i = 0; i < 3; ++i) {
+    h(i, i) = (f[k] - 2 * f0 + f[k + 1]) / (step[i] * step[i]);
+    k += 2;
+    for (int j = i + 1; j < 3; ++j) {
+      h(i, j) = h(j, i) = (f[k] - f[k + 1] - f[k + 2] + f[k + 3]) / (4 * step[i] * step[j]);
+      k += 4;
+    }
+  }
+  // Information = minus the curvature of the summed score, projected onto the PSD cone.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(-h);
+  const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);
+  return es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+}
+
+}  // namespace
+
 RefineResult Refine(const LikelihoodField& field, const Points& points, const Pose2& initial,
                     const Pose2& prior, const RefineOptions& options) {
+  return Refine(field, points, initial, prior, options, nullptr);
+}
+
+RefineResult Refine(const LikelihoodField& field, const Points& points, const Pose2& initial,
+                    const Pose2& prior, const RefineOptions& options, WorkerPool* pool) {
   RefineResult result;
   result.pose = initial;
   result.point_count = static_cast<int>(points.size());
@@ -490,10 +698,10 @@ RefineResult Refine(const LikelihoodField& field, const Points& points, const Po
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   result.pose = {pose[0], pose[1], NormalizeAngle(pose[2])};
-  const double solved[3] = {result.pose.x, result.pose.y, result.pose.yaw};
-  result.score = BicubicScore(interpolator, field, points, solved) / points.size();
-
-  result.hessian = ScoreHessian(field, points, result.pose);
+  // The score is the curvature's centre evaluation (the same pose and points).
+  double sum = 0.0;
+  result.hessian = ScoreHessian(interpolator, field, points, result.pose, pool, &sum);
+  result.score = sum / points.size();
   return result;
 }
 
@@ -502,32 +710,7 @@ Eigen::Matrix3d ScoreHessian(const LikelihoodField& field, const Points& points,
   if (points.empty()) return Eigen::Matrix3d::Zero();
   const FieldGrid grid(field);
   const ceres::BiCubicInterpolator<FieldGrid> interpolator(grid);
-  double mean_range = 0.0;
-  for (const auto& p : points) mean_range += p.norm();
-  mean_range = std::max(1.0, mean_range / points.size());
-  const double ht = 0.4 * field.resolution_m();
-  const double step[3] = {ht, ht, ht / mean_range};
-  const double x0[3] = {pose.x, pose.y, pose.yaw};
-  auto f = [&](int i, double di, int j, double dj) {
-    double x[3] = {x0[0], x0[1], x0[2]};
-    x[i] += di;
-    x[j] += dj;
-    return BicubicScore(interpolator, field, points, x);
-  };
-  const double f0 = BicubicScore(interpolator, field, points, x0);
-  Eigen::Matrix3d h;
-  for (int i = 0; i < 3; ++i) {
-    h(i, i) = (f(i, step[i], i, 0) - 2 * f0 + f(i, -step[i], i, 0)) / (step[i] * step[i]);
-    for (int j = i + 1; j < 3; ++j) {
-      h(i, j) = h(j, i) = (f(i, step[i], j, step[j]) - f(i, step[i], j, -step[j]) -
-                           f(i, -step[i], j, step[j]) + f(i, -step[i], j, -step[j])) /
-                          (4 * step[i] * step[j]);
-    }
-  }
-  // Information = minus the curvature of the summed score, projected onto the PSD cone.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(-h);
-  const Eigen::Vector3d ev = es.eigenvalues().cwiseMax(0.0);
-  return es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+  return ScoreHessian(interpolator, field, points, pose, nullptr, nullptr);
 }
 
 Eigen::Matrix3d MatchInformation(const RefineResult& result, double scale) {

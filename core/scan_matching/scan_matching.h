@@ -9,7 +9,11 @@
 //  - a Ceres refinement on the bicubic-interpolated field, whose Gauss-Newton Hessian gives the
 //    information matrix of the match and, through its eigenvalues, detects degenerate scans
 //    (corridors) where the fit constrains one translation direction poorly.
+#include <condition_variable>
 #include <cstdint>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -19,6 +23,34 @@
 namespace strata::scan_matching {
 
 using Points = std::vector<Eigen::Vector2d>;
+
+// Worker threads for the data-parallel loops of one match (the correlative search over
+// rotations, the curvature's score evaluations, the field's stamping). Each loop is cut into one
+// contiguous chunk per thread and every chunk writes only its own outputs, combined afterwards in
+// chunk order: the results do not depend on the thread count.
+class WorkerPool {
+ public:
+  explicit WorkerPool(int threads);  // threads <= 1: every loop runs on the calling thread
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  // Runs body(chunk, begin, end) over [0, n) cut into min(threads, n) contiguous chunks, chunk 0
+  // on the calling thread; returns when every chunk is done.
+  void For(int n, const std::function<void(int chunk, int begin, int end)>& body);
+
+ private:
+  void Work(int index);
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_, done_;
+  const std::function<void(int, int, int)>* body_ = nullptr;
+  int n_ = 0;
+  int chunks_ = 0;
+  int64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+};
 
 // How beams become points (laser intrinsics and mount).
 struct ScanGeometry {
@@ -46,6 +78,10 @@ class LikelihoodField {
   // joined by a segment, so surfaces seen at grazing angles stay continuous.
   LikelihoodField(const std::vector<Points>& scans, double resolution_m, double sigma_m,
                   double margin_m, double max_gap_m);
+  // The same, the stamping shared among the pool's threads by bands of rows (same values: a
+  // cell keeps the maximum of the kernels over it, whatever the order).
+  LikelihoodField(const std::vector<Points>& scans, double resolution_m, double sigma_m,
+                  double margin_m, double max_gap_m, WorkerPool* pool);
   double resolution_m() const { return resolution_m_; }
   const Eigen::Vector2d& origin_m() const { return origin_m_; }
   int width() const { return width_; }
@@ -63,9 +99,11 @@ class LikelihoodField {
   }
 
  private:
-  void Init(const std::vector<Points>& scans, double sigma_m, double margin_m, double max_gap_m);
-  void Stamp(const Eigen::Vector2d& p);
-  void StampScan(const Points& scan, double max_gap_m);
+  void Init(const std::vector<Points>& scans, double sigma_m, double margin_m, double max_gap_m,
+            WorkerPool* pool);
+  // Stamps into rows [row_begin, row_end) only.
+  void Stamp(const Eigen::Vector2d& p, int row_begin, int row_end);
+  void StampScan(const Points& scan, double max_gap_m, int row_begin, int row_end);
   double resolution_m_;
   int radius_ = 0;
   // Kernels for kSubcells x kSubcells sub-cell positions of a point, (2 radius + 1)^2 each.
@@ -101,6 +139,10 @@ struct MatchResult {
 MatchResult BruteForceMatch(const LikelihoodField& field, const Points& points_base,
                             const Pose2& initial, const SearchWindow& window,
                             double translation_penalty = 0.0, double rotation_penalty = 0.0);
+// The same search with the rotations shared among the pool's threads (same result).
+MatchResult BruteForceMatch(const LikelihoodField& field, const Points& points_base,
+                            const Pose2& initial, const SearchWindow& window,
+                            double translation_penalty, double rotation_penalty, WorkerPool* pool);
 
 // The precomputed multi-resolution stack of a field for branch and bound: level h holds, at
 // each cell, the maximum of level 0 over the 2^h x 2^h block whose lower-left cell it is.
@@ -153,6 +195,10 @@ struct RefineResult {
 // the optional prior terms.
 RefineResult Refine(const LikelihoodField& field, const Points& points_base, const Pose2& initial,
                     const Pose2& prior, const RefineOptions& options);
+// The same with the curvature's score evaluations shared among the pool's threads (same result;
+// the Ceres solve itself stays on one thread).
+RefineResult Refine(const LikelihoodField& field, const Points& points_base, const Pose2& initial,
+                    const Pose2& prior, const RefineOptions& options, WorkerPool* pool);
 
 // Curvature of the fit (see RefineResult::hessian) by central differences of the bicubic score.
 Eigen::Matrix3d ScoreHessian(const LikelihoodField& field, const Points& points_base,

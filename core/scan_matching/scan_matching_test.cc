@@ -133,6 +133,59 @@ TEST(ScanMatching, CorridorIsDegenerateAlongItsAxis) {
   EXPECT_FALSE(DetectDegeneracy(Refine(rf, rs, {6, 4, 0}, {6, 4, 0}, {}).hessian, 0.05).degenerate);
 }
 
+// The pool's threads change nothing: the field's values, the correlative search's pose and
+// score and the fit (pose, curvature, score) are bit for bit those of the sequential code, for 2
+// and 3 threads (3 does not divide the 41 rotations or the 19 curvature evaluations evenly).
+TEST(ScanMatching, ThreadedFieldSearchAndFitEqualTheSequentialOnes) {
+  const auto world = Room();
+  std::vector<Points> scans;
+  for (const Pose2& p : {Pose2{2, 5, 0.1}, Pose2{10, 3, 2.0}, Pose2{6, 6, -1.0}}) {
+    scans.push_back(Transform(p, ScanToPoints(Simulate(world, p), Geometry(), 30)));
+  }
+  const LikelihoodField field(scans, 0.05, 0.05, 1.0, 0.5);
+  const Pose2 truth{6.0, 4.0, 0.3};
+  const Points scan = VoxelFilter(ScanToPoints(Simulate(world, truth), Geometry(), 30), 0.05);
+  const Pose2 initial{6.17, 3.88, 0.36};
+  const SearchWindow window{0.3, 0.1, 0.005};
+  const MatchResult coarse = BruteForceMatch(field, scan, initial, window, 1.0, 1.0);
+  const RefineResult fine = Refine(field, scan, coarse.pose, coarse.pose, {1.0, 1.0, 20});
+  ASSERT_TRUE(coarse.found);
+  EXPECT_GT(fine.score, 0.6);
+  for (int threads : {2, 3}) {
+    WorkerPool pool(threads);
+    ASSERT_EQ(pool.threads(), threads);
+    const LikelihoodField threaded(scans, 0.05, 0.05, 1.0, 0.5, &pool);
+    ASSERT_EQ(threaded.width(), field.width());
+    ASSERT_EQ(threaded.height(), field.height());
+    EXPECT_TRUE(threaded.values() == field.values()) << threads << " threads";
+    const MatchResult c = BruteForceMatch(field, scan, initial, window, 1.0, 1.0, &pool);
+    EXPECT_EQ(c.found, coarse.found);
+    EXPECT_EQ(c.score, coarse.score);
+    EXPECT_EQ(c.pose.x, coarse.pose.x);
+    EXPECT_EQ(c.pose.y, coarse.pose.y);
+    EXPECT_EQ(c.pose.yaw, coarse.pose.yaw);
+    const RefineResult f = Refine(field, scan, coarse.pose, coarse.pose, {1.0, 1.0, 20}, &pool);
+    EXPECT_EQ(f.pose.x, fine.pose.x);
+    EXPECT_EQ(f.pose.y, fine.pose.y);
+    EXPECT_EQ(f.pose.yaw, fine.pose.yaw);
+    EXPECT_EQ(f.score, fine.score);
+    EXPECT_TRUE(f.hessian == fine.hessian) << f.hessian << "\n" << fine.hessian;
+    EXPECT_TRUE(ScoreHessian(field, scan, fine.pose) == fine.hessian);
+  }
+  // A flat field (no points near the scan): every candidate scores 0 and the first one (the
+  // smallest rotation, dy, dx) is kept, whichever thread searched it.
+  const LikelihoodField far({Transform(Pose2{500, 500, 0}, scan)}, 0.05, 0.05, 1.0, 0.5);
+  const MatchResult flat = BruteForceMatch(far, scan, initial, window);
+  WorkerPool pool(2);
+  const MatchResult flat2 = BruteForceMatch(far, scan, initial, window, 0.0, 0.0, &pool);
+  ASSERT_TRUE(flat.found);
+  EXPECT_EQ(flat.score, 0.0);
+  EXPECT_EQ(flat2.pose.x, flat.pose.x);
+  EXPECT_EQ(flat2.pose.y, flat.pose.y);
+  EXPECT_EQ(flat2.pose.yaw, flat.pose.yaw);
+  EXPECT_NEAR(flat.pose.yaw, initial.yaw - 0.1, 1e-12);
+}
+
 TEST(ScanMatching, InformationRotatesWithTheFrame) {
   Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
   info(0, 0) = 100;  // well known along map x

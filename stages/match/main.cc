@@ -36,7 +36,9 @@ int main(int argc, char** argv) {
   app.add_option("--odom-rot-per-m", l.odom_rot_per_m, "Odometry yaw sigma per metre, rad/m");
   strata::match::visual::Options v;
   app.add_flag("--icp,!--no-icp", v.icp, "visual: refine pairs by GICP on the node clouds");
-  app.add_option("--threads", v.threads, "visual: pairs matched in parallel (0 = all cores)");
+  app.add_option("--threads", v.threads,
+                 "Worker threads (0 = all cores): visual pairs in parallel; laser: the search, "
+                 "fit and field of each match. Outputs are identical for any value");
   return tool.Run(argc, argv, [&] {
     if (options.sensor == "visual") {  // RGB-D front end: LOG is a strata-extract folder
       v.features = options.log;
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
       strata::match::visual::Run(v);
       return;
     }
+    l.threads = v.threads;
     strata::match::Run(options, tool.name());
   });
 }

@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
@@ -76,13 +77,14 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
   for (size_t i = 0; i < n; ++i) odom[i] = OdometryAt(odometry, scans[i].stamp);
   const bool have_odometry = !odometry.empty();
 
+  sm::WorkerPool pool(o.threads > 0 ? o.threads : cli::DefaultThreads());
   std::deque<sm::Points> submap;  // keyframe scans in the map frame, beam order
   std::unique_ptr<sm::LikelihoodField> field;
   int since_rebuild = 0;
   auto rebuild_field = [&] {
     std::vector<sm::Points> scans_map(submap.begin(), submap.end());
     field = std::make_unique<sm::LikelihoodField>(scans_map, o.resolution_m, o.sigma_m,
-                                                  o.window_linear_m + 1.0, o.max_gap_m);
+                                                  o.window_linear_m + 1.0, o.max_gap_m, &pool);
   };
 
   size_t last_kf = 0;
@@ -130,9 +132,10 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
       ++result.stats.skipped;
     } else {
       const sm::MatchResult coarse = sm::BruteForceMatch(
-          *field, points, predicted, {o.window_linear_m, o.window_angular_rad, o.angular_step_rad});
+          *field, points, predicted, {o.window_linear_m, o.window_angular_rad, o.angular_step_rad},
+          0.0, 0.0, &pool);
       fine = sm::Refine(*field, points, coarse.pose, coarse.pose,
-                        {o.translation_weight, o.rotation_weight, 20});
+                        {o.translation_weight, o.rotation_weight, 20}, &pool);
       const double jump = std::hypot(fine.pose.x - predicted.x, fine.pose.y - predicted.y);
       if (fine.score >= o.min_score && jump <= 2.0 * o.window_linear_m + 0.1 &&
           std::abs(NormalizeAngle(fine.pose.yaw - predicted.yaw)) <= 2.0 * o.window_angular_rad) {

@@ -52,6 +52,10 @@ struct LaserOptions {
   double odom_rot_per_m = 0.01;     // rotation sigma per metre travelled, rad/m
   double odom_min_trans_m = 0.005;  // translation sigma floor, metres
   double odom_min_rot_rad = 0.002;  // rotation sigma floor, radians
+  // Worker threads inside each match (the correlative search over rotations, the fit's
+  // curvature, the field's stamping; 0 = all cores). The scans stay one sequential chain and the
+  // output is byte-identical for any value (not an option of the manifest).
+  int threads = 1;
 };
 
 struct Options {

@@ -128,10 +128,16 @@ TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
   options.log = dir / "log";
   options.out = dir / "a";
   match::Run(options, "strata-match");
-  options.out = dir / "b";
-  match::Run(options, "strata-match");
-  EXPECT_EQ(ReadFileText(dir / "a/manifest.json"), ReadFileText(dir / "b/manifest.json"));
-  EXPECT_EQ(Sha256OfFile(dir / "a/graph.pgr"), Sha256OfFile(dir / "b/graph.pgr"));
+  // The same bytes with 2 and 3 worker threads inside each match (search, fit, field).
+  for (const char* run : {"b", "c"}) {
+    options.out = dir / run;
+    options.laser.threads = run[0] == 'b' ? 2 : 3;
+    match::Run(options, "strata-match");
+    EXPECT_EQ(ReadFileText(dir / "a/manifest.json"), ReadFileText(options.out / "manifest.json"));
+    EXPECT_EQ(Sha256OfFile(dir / "a/graph.pgr"), Sha256OfFile(options.out / "graph.pgr"));
+    EXPECT_EQ(Sha256OfFile(dir / "a/keyframes.txt"), Sha256OfFile(options.out / "keyframes.txt"));
+  }
+  options.laser.threads = 1;
   const posegraph::Graph g = posegraph::ReadGraphFolder(dir / "a");
   const std::vector<Keyframe> k = ReadKeyframes(dir / "a/keyframes.txt");
   ASSERT_EQ(g.nodes.size(), k.size());
@@ -141,9 +147,9 @@ TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
 
   // Bad input: a missing log, a bad sensor name, a corrupt keyframes file.
   options.log = dir / "missing";
-  options.out = dir / "c";
+  options.out = dir / "d";
   EXPECT_THROW(match::Run(options, "strata-match"), Error);
-  EXPECT_FALSE(std::filesystem::exists(dir / "c/manifest.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "d/manifest.json"));
   options.log = dir / "log";
   options.sensor = "sonar";
   EXPECT_THROW(match::Run(options, "strata-match"), UsageError);
