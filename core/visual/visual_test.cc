@@ -1,12 +1,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
+#include "common/error.h"
 #include "core/visual/matching.h"
 #include "core/visual/plane.h"
 #include "core/visual/rigid.h"
 #include "core/visual/test_poses.h"
 #include "core/visual/vocabulary.h"
+#include "core/visual/word_scan.h"
 
 namespace strata::visual {
 namespace {
@@ -210,6 +214,114 @@ TEST(PlaneRansac, FindsTheFloorNotTheWall) {
   for (size_t i = 0; i < 3000; ++i) used[i] = 1;
   const Plane rest = FitPlaneRansac(points, o, used);
   EXPECT_LT(rest.inliers.size(), 300u);
+}
+
+// The nearest two of `words` within `radius` of `q` by a linear scan: (distance, index) ordered.
+NearestTwo LinearNearestTwo(const Descriptor& q, const std::vector<Descriptor>& words, int radius) {
+  NearestTwo n;
+  for (int w = 0; w < static_cast<int>(words.size()); ++w) {
+    const int d = Hamming(q, words[w]);
+    if (d > radius) continue;
+    if (n.best < 0 || d < n.best_distance) {
+      n.second = n.best;
+      n.second_distance = n.best_distance;
+      n.best = w;
+      n.best_distance = d;
+    } else if (n.second < 0 || d < n.second_distance) {
+      n.second = w;
+      n.second_distance = d;
+    }
+  }
+  return n;
+}
+
+// Descriptors around `centres` (a few bits to tens of bits off, exact copies now and then, so
+// that ties and near words occur), as ORB descriptors of revisited places are.
+std::vector<Descriptor> Around(const std::vector<Descriptor>& centres, int count, int max_flips,
+                               SplitMix64& rng) {
+  std::vector<Descriptor> out;
+  for (int i = 0; i < count; ++i) {
+    const Descriptor& c = centres[rng.Below(centres.size())];
+    out.push_back(rng.Below(10) == 0 ? c : Flip(c, static_cast<int>(rng.Below(max_flips)), rng));
+  }
+  return out;
+}
+
+// The blocked scan (AVX-512 where the processor has it, and the portable loop) finds exactly
+// the one-at-a-time scan's two nearest words, ties to the lower index, at every radius and
+// for word and query counts that fill no block or group.
+TEST(WordScan, SearchEqualsLinearScan) {
+  SplitMix64 rng(31);
+  std::vector<Descriptor> centres;
+  for (int i = 0; i < 300; ++i) centres.push_back(RandomDescriptor(rng));
+  std::vector<Descriptor> words = Around(centres, 3001, 40, rng);
+  for (int i = 0; i < 200; ++i) words.push_back(RandomDescriptor(rng));
+  WordScan scan;
+  for (const Descriptor& w : words) scan.Add(w);
+  ASSERT_EQ(scan.size(), words.size());
+  std::vector<Descriptor> queries = Around(centres, 300, 60, rng);
+  for (int i = 0; i < 50; ++i) queries.push_back(words[rng.Below(words.size())]);
+  for (int i = 0; i < 53; ++i) queries.push_back(RandomDescriptor(rng));
+  std::printf("vector kernel: %s\n", WordScan::HasVectorKernel() ? "AVX-512" : "none");
+  int with_two = 0, with_none = 0;
+  for (int radius : {-1, 0, 1, 15, 40, 44, 63, 100, 256}) {
+    for (WordScan::Kernel kernel : {WordScan::Kernel::kAuto, WordScan::Kernel::kScalar}) {
+      std::vector<NearestTwo> got(queries.size());
+      scan.Search(queries.data(), queries.size(), radius, got.data(), kernel);
+      for (size_t q = 0; q < queries.size(); ++q) {
+        const NearestTwo want = LinearNearestTwo(queries[q], words, radius);
+        ASSERT_EQ(got[q].best, want.best) << "radius " << radius << " query " << q;
+        ASSERT_EQ(got[q].second, want.second) << "radius " << radius << " query " << q;
+        if (want.best >= 0) {
+          ASSERT_EQ(got[q].best_distance, want.best_distance);
+        }
+        if (want.second >= 0) {
+          ASSERT_EQ(got[q].second_distance, want.second_distance);
+        }
+        with_two += want.second >= 0;
+        with_none += want.best < 0;
+      }
+    }
+  }
+  EXPECT_GT(with_two, 1000);
+  EXPECT_GT(with_none, 1000);
+}
+
+// Quantize (blocked scan, threads) gives the words of the one-at-a-time scan, call after call
+// (words made within a call included), for radii and ratios around the defaults and at any thread
+// count.
+TEST(Vocabulary, QuantizeEqualsLinearScanAtAnyThreadCount) {
+  const std::vector<VocabularyOptions> settings = {{40, 0.9}, {40, 1.0},  {20, 0.5},
+                                                   {0, 0.9},  {60, 0.8},  {40, 1.3},
+                                                   {40, 0.0}, {300, 0.9}, {-1, 0.9}};
+  for (const VocabularyOptions& o : settings) {
+    SplitMix64 rng(41);
+    std::vector<Descriptor> places;
+    for (int i = 0; i < 300; ++i) places.push_back(RandomDescriptor(rng));
+    Vocabulary linear(o), one(o), two(o), three(o);
+    size_t assigned = 0, made = 0;
+    for (int image = 0; image < 16; ++image) {
+      const std::vector<Descriptor> d = Around(places, 150, 50, rng);
+      const bool create = image % 4 != 3;
+      const size_t before = linear.word_count();
+      const std::vector<int> want = linear.QuantizeLinear(d, create);
+      const std::string at = "radius " + std::to_string(o.radius_bits) + " ratio " +
+                             std::to_string(o.ratio) + " image " + std::to_string(image);
+      ASSERT_EQ(one.Quantize(d, create, 1), want) << at;
+      ASSERT_EQ(two.Quantize(d, create, 2), want) << at;
+      ASSERT_EQ(three.Quantize(d, create, 3), want) << at;
+      ASSERT_EQ(three.word_count(), linear.word_count()) << at;
+      for (int w : want) assigned += w >= 0 && static_cast<size_t>(w) < before;
+      made += linear.word_count() - before;
+    }
+    if (o.radius_bits >= 20 && o.ratio > 0) {
+      EXPECT_GT(assigned, 100u) << o.radius_bits << " " << o.ratio;
+    }
+    // A radius past 256 bits: the first word takes every descriptor (no second word ever).
+    EXPECT_GT(made, o.radius_bits > 256 ? 0u : 100u) << o.radius_bits << " " << o.ratio;
+  }
+  Vocabulary v;
+  EXPECT_THROW(v.Quantize({Descriptor{}}, true, 0), Error);
 }
 
 }  // namespace

@@ -5,12 +5,71 @@
 #include <limits>
 
 #include "common/error.h"
+#include "core/visual/parallel.h"
 #include "core/visual/popcnt_clones.h"
 
 namespace strata::visual {
 
+namespace {
+
+// The largest search radius that matters: a descriptor joins its nearest word when that word
+// is within radius_bits and distance < ratio * second distance. A second word at s bits can
+// only fail that test when ratio * s <= radius_bits; beyond the returned radius every second
+// word passes it, and words farther than it change nothing.
+int SearchRadius(const VocabularyOptions& o) {
+  constexpr int kBits = kDescriptorBytes * 8;
+  if (!(o.ratio > 0)) return kBits;  // every second word counts: search them all
+  int s = -1;
+  for (int d = 0; d <= kBits; ++d) {
+    if (o.ratio * d <= o.radius_bits) s = d;
+  }
+  return std::clamp(std::max(o.radius_bits, s), -1, kBits);
+}
+
+}  // namespace
+
+Vocabulary::Vocabulary(VocabularyOptions options)
+    : options_(options), search_radius_(SearchRadius(options)) {}
+
+std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors, bool create,
+                                      int threads) {
+  if (threads < 1) throw Error("vocabulary: threads must be >= 1");
+  const size_t n = descriptors.size();
+  // 1. Against the words that exist now, independently for each descriptor.
+  // In chunks of 64 descriptors, handed out one at a time to the workers.
+  constexpr size_t kChunk = 64;
+  std::vector<NearestTwo> near(n);
+  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c, int) {
+    const size_t begin = c * kChunk;
+    scan_.Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
+                 near.data() + begin);
+  });
+  // 2. In input order: the words this call has made so far, then the decision.
+  const int first_new = static_cast<int>(centres_.size());
+  std::vector<int> words;
+  words.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    NearestTwo& c = near[i];
+    OfferLinear(descriptors[i], centres_, first_new, search_radius_, &c);
+    // No second word within the search radius: any second word passes the ratio test.
+    const bool distinct =
+        c.second < 0 || static_cast<double>(c.best_distance) < options_.ratio * c.second_distance;
+    if (c.best >= 0 && c.best_distance <= options_.radius_bits && distinct) {
+      words.push_back(c.best);
+    } else if (create) {
+      centres_.push_back(descriptors[i]);
+      scan_.Add(descriptors[i]);
+      inverted_.emplace_back();
+      words.push_back(static_cast<int>(centres_.size()) - 1);
+    } else {
+      words.push_back(-1);
+    }
+  }
+  return words;
+}
+
 // Cloned with and without POPCNT, as MatchDescriptors (core/visual/matching.cc).
-STRATA_POPCNT_CLONES std::vector<int> Vocabulary::Quantize(
+STRATA_POPCNT_CLONES std::vector<int> Vocabulary::QuantizeLinear(
     const std::vector<Descriptor>& descriptors, bool create) {
   std::vector<int> words;
   words.reserve(descriptors.size());
@@ -33,6 +92,7 @@ STRATA_POPCNT_CLONES std::vector<int> Vocabulary::Quantize(
       words.push_back(best);
     } else if (create) {
       centres_.push_back(d);
+      scan_.Add(d);
       inverted_.emplace_back();
       words.push_back(static_cast<int>(centres_.size()) - 1);
     } else {

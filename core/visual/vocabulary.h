@@ -7,6 +7,12 @@
 // `radius_bits` and, if there is a second nearest word, the nearest is clearly better
 // (distance < ratio * second); otherwise it becomes a new word whose centre is that descriptor.
 // Word centres never move, so the assignment of a stored image never changes afterwards.
+// The nearest words come from an exact scan over every word (core/visual/word_scan.h: why not
+// an index), up to the radius beyond which a second word can no longer fail the ratio test;
+// ties go to the lower word index.
+// Threads: the descriptors of one call are compared with the words that existed before it in
+// parallel; the words the call creates are then checked and made in input order, so the
+// result does not depend on the thread count.
 //
 // Scoring: image j is the vector v_j[w] = tf * idf with tf = n_wj / n_j (occurrences of word w
 // over the words of j) and idf = log(N / N_w) (N images, N_w of them contain w), normalised to
@@ -23,6 +29,7 @@
 #include <vector>
 
 #include "core/visual/matching.h"
+#include "core/visual/word_scan.h"
 
 namespace strata::visual {
 
@@ -33,11 +40,16 @@ struct VocabularyOptions {
 
 class Vocabulary {
  public:
-  explicit Vocabulary(VocabularyOptions options = {}) : options_(options) {}
+  explicit Vocabulary(VocabularyOptions options = {});
 
   // The word of each descriptor. With `create`, descriptors far from every word become new
-  // words (in input order); without, they get -1.
-  std::vector<int> Quantize(const std::vector<Descriptor>& descriptors, bool create);
+  // words (in input order); without, they get -1. `threads` workers (>= 1) search the words;
+  // the result is the same for any number.
+  std::vector<int> Quantize(const std::vector<Descriptor>& descriptors, bool create,
+                            int threads = 1);
+  // The same by the plain scan, one descriptor and one word at a time, in order (the code the
+  // blocked, threaded scan replaced): the reference the tests compare Quantize with.
+  std::vector<int> QuantizeLinear(const std::vector<Descriptor>& descriptors, bool create);
   // Adds image `id` (ids unique, any order) with its words to the inverted index.
   void AddImage(int id, const std::vector<int>& words);
   // TF-IDF L1 scores of the query words against every stored image (ids increasing); images
@@ -50,12 +62,17 @@ class Vocabulary {
   size_t word_count() const { return centres_.size(); }
   size_t image_count() const { return image_sizes_.size(); }
   const Descriptor& centre(int word) const { return centres_[word]; }
+  // Radius the words are searched to: radius_bits, or more when a second word that far could
+  // still fail the ratio test.
+  int search_radius() const { return search_radius_; }
 
  private:
   // L1-normalised TF-IDF vector of a bag of words (word -> weight).
   std::map<int, double> Weights(const std::map<int, int>& counts, int total) const;
   VocabularyOptions options_;
+  int search_radius_ = 0;
   std::vector<Descriptor> centres_;
+  WordScan scan_;  // centres_ again, transposed for the scan
   // word -> (image id -> occurrences)
   std::vector<std::map<int, int>> inverted_;
   std::map<int, int> image_sizes_;                  // image id -> number of words

@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
       v.graph = options.graph;
       v.features = options.log;
       v.out = options.out;
+      v.threads = l.threads;
       strata::loopclose::visual::Run(v);
       return;
     }

@@ -16,6 +16,7 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/visual/parallel.h"
 #include "core/visual/rigid.h"
 
 namespace strata::loopclose::visual {
@@ -46,6 +47,7 @@ void CheckOptions(const Options& o) {
   if (o.likelihood != "tfidf" && o.likelihood != "l1")
     throw UsageError("--likelihood must be tfidf or l1");
   if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
+  if (o.threads < 1) throw UsageError("--threads must be >= 1");
 }
 
 posegraph::Matrix6d Information(const std::vector<Eigen::Vector3d>& to_points, double sigma,
@@ -233,10 +235,15 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
   }
   const Eigen::Isometry3d camera_from_base = base_from_camera.inverse();
   const bool tfidf = o.likelihood == "tfidf";
+  // Candidates that reach the geometric check: index in result.candidates, keyframes t and i.
+  struct Check {
+    size_t candidate, query, match;
+  };
+  std::vector<Check> checks;
   Progress progress =
       o.progress ? Progress("strata-loopclose", "keyframes", kfs.size()) : Progress::Silent();
   for (size_t t = 0; t < kfs.size(); ++t) {
-    const std::vector<int> words = vocabulary.Quantize(kfs[t].descriptors, true);
+    const std::vector<int> words = vocabulary.Quantize(kfs[t].descriptors, true, o.threads);
     const int n_hyp = static_cast<int>(t) - o.recent;  // hypotheses: keyframes 0 .. n_hyp-1
     if (n_hyp > 0) {
       // Raw likelihood of every hypothesis (images 0 .. t-1 are stored, by index).
@@ -306,24 +313,7 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
         c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
                    " >= H, but the front end already joins these keyframes";
       } else {
-        const auto points = Verify(kfs[t], kfs[best], file.intrinsics, o, &c);
-        if (c.accepted) {
-          posegraph::Edge e;
-          e.from = c.match;
-          e.to = c.query;
-          e.kind = posegraph::EdgeKind::kLoop;
-          e.switchable = true;
-          e.measurement3 = base_from_camera * c.match_from_query * camera_from_base;
-          const double sigma = c.method == "3d-3d" ? o.inlier_threshold_m : o.loop_sigma_m;
-          e.information3 = strata::visual::InformationToBase(
-              Information(points, sigma, o.information_scale), base_from_camera);
-          if (graph.IndexOf(e.from) < 0 || graph.IndexOf(e.to) < 0) {
-            throw Error("loop " + std::to_string(e.from) + " -> " + std::to_string(e.to) +
-                        ": node missing from the input graph (graph and features disagree)");
-          }
-          graph.edges.push_back(e);
-          ++result.accepted;
-        }
+        checks.push_back({result.candidates.size(), t, static_cast<size_t>(best)});
       }
       result.candidates.push_back(c);
       previous = std::move(posterior);
@@ -332,6 +322,33 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
     progress.Update(t + 1);
   }
   progress.Finish();
+  // The geometric checks, independent of each other and of the filter, then their loops in
+  // keyframe order.
+  std::vector<std::vector<Eigen::Vector3d>> inlier_points(checks.size());
+  strata::visual::ParallelFor(checks.size(), o.threads, [&](size_t k, int) {
+    const Check& check = checks[k];
+    inlier_points[k] = Verify(kfs[check.query], kfs[check.match], file.intrinsics, o,
+                              &result.candidates[check.candidate]);
+  });
+  for (size_t k = 0; k < checks.size(); ++k) {
+    const Candidate& c = result.candidates[checks[k].candidate];
+    if (!c.accepted) continue;
+    posegraph::Edge e;
+    e.from = c.match;
+    e.to = c.query;
+    e.kind = posegraph::EdgeKind::kLoop;
+    e.switchable = true;
+    e.measurement3 = base_from_camera * c.match_from_query * camera_from_base;
+    const double sigma = c.method == "3d-3d" ? o.inlier_threshold_m : o.loop_sigma_m;
+    e.information3 = strata::visual::InformationToBase(
+        Information(inlier_points[k], sigma, o.information_scale), base_from_camera);
+    if (graph.IndexOf(e.from) < 0 || graph.IndexOf(e.to) < 0) {
+      throw Error("loop " + std::to_string(e.from) + " -> " + std::to_string(e.to) +
+                  ": node missing from the input graph (graph and features disagree)");
+    }
+    graph.edges.push_back(e);
+    ++result.accepted;
+  }
   result.graph = std::move(graph);
   return result;
 }

@@ -29,6 +29,8 @@
 // Where RTAB-Map differs and we do not follow: its short-term memory holds 10 locations
 // (Mem/STMSize) and similar consecutive locations are merged (rehearsal); here `recent` (2)
 // keyframes, already spaced by extract, stay out of the hypotheses.
+// The geometric checks do not feed back into the filter: they run after it, in parallel, and
+// their loops join the graph in keyframe order.
 // Accepted loops become switchable loop edges i → t in a copy of the input graph. Every
 // candidate (and every keyframe whose best hypothesis stayed below H) goes into loops.json,
 // format "strata.loop_audit" v1, with its score, posterior, inliers and the reason.
@@ -67,7 +69,10 @@ struct Options {
   double loop_sigma_m = 0.03;               // PnP loops: residual sigma for the information
   double information_scale = 0.1;           // information: feature correlation factor
   uint64_t seed = 1;                        // RANSAC seed
-  bool progress = true;                     // progress lines on stderr
+  // Worker threads (>= 1) for the vocabulary search and the geometric checks; the outputs are
+  // the same for any number.
+  int threads = 1;
+  bool progress = true;  // progress lines on stderr
 };
 
 struct Candidate {

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/file_io.h"
 #include "common/manifest.h"
 #include "stages/extract/extract.h"
 #include "stages/extract/rgbd_testing.h"
@@ -149,6 +152,51 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
   EXPECT_EQ(audit["format"], "strata.loop_audit");
   EXPECT_EQ(audit["version"], 1);
   EXPECT_EQ(audit["candidates"].size(), r.candidates.size());
+  // Two threads (vocabulary search and geometric checks): the same bytes in every file.
+  Options two = o;
+  two.threads = 2;
+  two.out = dir / "loops2";
+  visual::Run(two);
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "loops")) {
+    const fs::path name = entry.path().filename();
+    EXPECT_EQ(ReadFileBytes(entry.path(), 1 << 26), ReadFileBytes(dir / "loops2" / name, 1 << 26))
+        << name;
+    ++files;
+  }
+  EXPECT_GE(files, 3);
+}
+
+// The vocabulary's blocked, threaded scan against the plain scan on real ORB descriptors: the 29
+// cabinet keyframes (2000 keypoints each, textureless and heavy JPEG: many near words), quantised
+// one after the other as the loop closer does, give the same words at 1 and 2 threads.
+TEST(VisualLoopClose, VocabularyScanEqualsPlainScanOnRealDescriptors) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const features::Intrinsics tum{640, 480, 535.4, 539.2, 320.1, 247.6};
+  extract::Options eo;
+  strata::visual::Vocabulary linear, one, two;
+  size_t descriptors = 0, joined = 0;
+  for (int i = 0; i < 29; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "%04d", i);
+    const cv::Mat color = cv::imread((data / "rgb" / (std::string(name) + "_rgb_raw.jpg")).string(),
+                                     cv::IMREAD_COLOR);
+    const cv::Mat depth = cv::imread(
+        (data / "depth" / (std::string(name) + "_depth_raw.png")).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(color.empty()) << name;
+    const auto& d = extract::ExtractFrame(color, depth, tum, 5000.0, eo).keyframe.descriptors;
+    const size_t before = linear.word_count();
+    const std::vector<int> want = linear.QuantizeLinear(d, true);
+    ASSERT_EQ(one.Quantize(d, true, 1), want) << name;
+    ASSERT_EQ(two.Quantize(d, true, 2), want) << name;
+    for (int w : want) joined += static_cast<size_t>(w) < before;
+    descriptors += d.size();
+    linear.AddImage(i, want);
+  }
+  EXPECT_EQ(two.word_count(), linear.word_count());
+  EXPECT_GT(descriptors, 29u * 1000);
+  // Revisits of the same cabinet: a good share of the descriptors joins earlier words.
+  EXPECT_GT(joined, descriptors / 10) << linear.word_count() << " words";
 }
 
 }  // namespace
