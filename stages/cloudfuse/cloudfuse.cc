@@ -8,6 +8,10 @@
 
 #include <Eigen/Geometry>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
@@ -33,6 +37,15 @@ uint64_t Key(double x, double y, double z, double voxel) {
     return static_cast<uint64_t>(i);
   };
   return (axis(x) << 42) | (axis(y) << 21) | axis(z);
+}
+
+// Gives the pages of freed heap memory back to the system: the voxel map's cells are many small
+// blocks that glibc keeps in the process after they are freed, so the point steps that follow
+// would otherwise add their peak on top of the fused map's.
+void ReleaseFreedMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 void CheckOptions(const Options& o) {
@@ -227,6 +240,7 @@ Summary Run(const Options& input) {
     s.octomap_leaves = octo->leaf_count();
     octo.reset();
   }
+  ReleaseFreedMemory();
   // Centroids (the voxel map is freed), then outlier removal, normals, labels.
   std::vector<Eigen::Vector3f> kept, kept_views;
   std::vector<std::array<uint8_t, 3>> kept_colors;
@@ -234,6 +248,7 @@ Summary Run(const Options& input) {
     std::vector<Eigen::Vector3f> points, views;
     std::vector<std::array<uint8_t, 3>> colors;
     map.TakeCentroids(&points, &views, &colors);
+    ReleaseFreedMemory();
     const auto keep = StatisticalInliers(points, o.outlier_k, o.outlier_std);
     const size_t n_kept = static_cast<size_t>(std::count(keep.begin(), keep.end(), 1));
     kept.reserve(n_kept);
@@ -246,7 +261,7 @@ Summary Run(const Options& input) {
       kept_colors.push_back(colors[i]);
     }
   }
-  const auto normals = EstimateNormals(kept, o.normal_k, kept_views);
+  auto normals = EstimateNormals(kept, o.normal_k, kept_views);
   kept_views = {};
   const Eigen::Vector3f up = o.up.cast<float>();
   const float cos_limit = static_cast<float>(std::cos(o.ground_normal_deg * M_PI / 180.0));
@@ -331,6 +346,9 @@ Summary Run(const Options& input) {
   s.points = out.points.size();
   kept = {};
   kept_colors = {};
+  normals = {};
+  heights = {};
+  ReleaseFreedMemory();
   cloud::WritePcd(o.out / "cloud.pcd", out,
                   "strata-cloudfuse " + std::string(strata::kVersion) +
                       ": map frame, metres; label 0 unknown, 1 ground, 2 obstacle");
