@@ -14,11 +14,12 @@
 namespace strata::fuzz {
 namespace {
 // The whole file: our binary header around the payload the encoder returns.
-std::string File(const char* kind, const std::vector<uint8_t>& payload) {
+std::string File(const char* kind, const std::vector<uint8_t>& payload,
+                 uint16_t minor = features::kMinor) {
   BinaryHeader header;
   header.major = features::kMajor;
   header.kind = kind;
-  header.minor = features::kMinor;
+  header.minor = minor;
   const std::vector<uint8_t> bytes = EncodeBinaryFile(header, payload);
   return {bytes.begin(), bytes.end()};
 }
@@ -38,6 +39,27 @@ std::string Streamed(const std::vector<uint8_t>& bytes, std::vector<uint8_t>* en
     return e.what();
   }
   return "";
+}
+
+// A FEAT payload as a later minor could write it: 4 bytes appended to every record and 3 after
+// the last one (a reader of this minor skips them; both readers must).
+std::vector<uint8_t> NewerMinorPayload(const std::vector<uint8_t>& payload) {
+  ByteReader r(payload.data(), payload.size(), "seed");
+  ByteWriter w;
+  auto record = [&] {
+    const uint64_t n = r.U64("record");
+    std::vector<uint8_t> body(n);
+    r.Bytes(body.data(), n, "record");
+    w.U64(n + 4);
+    w.Bytes(body.data(), n);
+    w.Bytes("XTRA", 4);
+  };
+  record();
+  const uint64_t count = r.U64("count");
+  w.U64(count);
+  for (uint64_t i = 0; i < count; ++i) record();
+  w.Bytes("END", 3);
+  return std::move(w.bytes());
 }
 
 void Differ(const std::string& whole, const std::string& streamed) {
@@ -74,6 +96,9 @@ std::vector<Seed> Seeds() {
   c.colors = {{{1, 2, 3}}, {{200, 100, 50}}};
   return {
       {"seed-features.feat", WithSelector(0, File(features::kKind, features::EncodeFeatures(f)))},
+      {"seed-features-newer-minor.feat",
+       WithSelector(0, File(features::kKind, NewerMinorPayload(features::EncodeFeatures(f)),
+                            features::kMinor + 1))},
       {"seed-cloud.ncl",
        WithSelector(1, File(features::kCloudKind, features::EncodeNodeCloud(c)))}};
 }
