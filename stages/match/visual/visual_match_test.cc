@@ -42,14 +42,21 @@ struct Pipeline {
   Result match;
 };
 
-Pipeline RunFrontEnd(const fs::path& data, const std::string& gt, int frames, const fs::path& dir,
-                     const Options& options) {
+// The first `frames` frames of a TUM-style folder as dir/log, extracted into dir/extract.
+void ExtractTum(const fs::path& data, const std::string& gt, int frames, const fs::path& dir,
+                int orb_features = extract::Options().orb_features) {
   rgbd_testing::MakeTumStyleLog(data, dir / "log", gt, frames);
   extract::Options eo;
   eo.log = dir / "log";
   eo.out = dir / "extract";
   eo.progress = false;
+  eo.orb_features = orb_features;
   extract::Run(eo);
+}
+
+Pipeline RunFrontEnd(const fs::path& data, const std::string& gt, int frames, const fs::path& dir,
+                     const Options& options) {
+  ExtractTum(data, gt, frames, dir);
   Options mo = options;
   mo.features = dir / "extract";
   mo.out = dir / "graph";
@@ -140,12 +147,7 @@ TEST(VisualMatch, TrackingLossIsReportedNotFatal) {
   // Keyframes 0-2 of the cabinet, then keyframe 3 replaced by keyframe 0's features moved far
   // away in the descriptor space (all bits flipped): nothing can match it.
   const fs::path dir = testing::ScratchDir();
-  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 4);
-  extract::Options eo;
-  eo.log = dir / "log";
-  eo.out = dir / "extract";
-  eo.progress = false;
-  extract::Run(eo);
+  ExtractTum(data, "", 4, dir);
   features::FeatureFile f = features::ReadFeatures(dir / "extract/features.feat");
   for (auto& d : f.keyframes[3].descriptors) {
     for (auto& b : d) b = static_cast<uint8_t>(~b);
@@ -245,13 +247,7 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
 TEST(VisualMatch, StreamedRunEqualsWholeFile) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
   const fs::path dir = testing::ScratchDir();
-  rgbd_testing::MakeTumStyleLog(data, dir / "log", "", 13);
-  extract::Options eo;
-  eo.log = dir / "log";
-  eo.out = dir / "extract";
-  eo.progress = false;
-  eo.orb_features = 500;
-  extract::Run(eo);
+  ExtractTum(data, "", 13, dir, 500);
   Options options;
   options.progress = false;
   options.icp = false;
