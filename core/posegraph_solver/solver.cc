@@ -256,9 +256,11 @@ std::unique_ptr<ceres::LossFunction> MakeLoss(Robust robust, double scale) {
 // factorisations of which the third is a third of the solve). With r_k the relative decrease of
 // accepted step k, the next one is predicted as r_k · (r_k / r_{k-1}) (the rate of the last two
 // steps: quadratic convergence predicts less, linear convergence at rate ρ predicts ρ r_k); when
-// that is below the tolerance the solve ends here, at the point Ceres would have kept.
+// that is below the tolerance, and the step's decrease was the one the model predicted, the solve
+// ends here, at the point Ceres would have kept.
 class IterationCallback final : public ceres::IterationCallback {
  public:
+  static constexpr double kModelTolerance = 0.05;  // |actual / predicted decrease − 1|
   IterationCallback(Progress* progress, double function_tolerance)
       : progress_(progress), function_tolerance_(function_tolerance) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
@@ -271,7 +273,12 @@ class IterationCallback final : public ceres::IterationCallback {
     const double r = summary.cost_change / before;
     const double previous = previous_;
     previous_ = r;
-    if (previous > 0 && r < previous && r * (r / previous) < function_tolerance_) {
+    // Only where the step did what the quadratic model predicted (Gauss-Newton's regime, where
+    // the rate holds): on SE-Sync's F from a chordal start intel's steps reach 1.5–1.8 times the
+    // predicted decrease and then converge linearly (rate 0.57), and the prediction would stop
+    // 2e-5 above Ceres' optimum.
+    const bool model_holds = std::abs(summary.relative_decrease - 1.0) < kModelTolerance;
+    if (model_holds && previous > 0 && r < previous && r * (r / previous) < function_tolerance_) {
       predicted_stop_ = true;
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     }
