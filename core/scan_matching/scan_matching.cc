@@ -4,6 +4,7 @@
 #include <ceres/cubic_interpolation.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -51,6 +52,28 @@ Points Transform(const Pose2& a_from_b, const Points& points_b) {
 
 // ------------------------------------------------------------------------------ threads
 
+namespace {
+
+// A loop of one match takes tens of microseconds and a match runs several (the fit evaluates
+// its residuals a few dozen times): a thread woken through the kernel takes about as long to
+// start. So the threads first poll the shared counters for about kSpinNs (yielding the core
+// to other processes between polls), then sleep on the condition variables.
+constexpr int64_t kSpinNs = 100000;
+
+template <typename Ready>
+bool SpinUntil(const Ready& ready) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(kSpinNs);
+  for (int i = 0;; ++i) {
+    if (ready()) return true;
+    if ((i & 63) == 63) {
+      if (std::chrono::steady_clock::now() > until) return false;
+      std::this_thread::yield();
+    }
+  }
+}
+
+}  // namespace
+
 WorkerPool::WorkerPool(int threads) {
   for (int t = 1; t < threads; ++t) workers_.emplace_back([this, t] { Work(t); });
 }
@@ -58,7 +81,7 @@ WorkerPool::WorkerPool(int threads) {
 WorkerPool::~WorkerPool() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
+    stop_.store(true);
   }
   start_.notify_all();
   for (std::thread& w : workers_) w.join();
@@ -76,36 +99,37 @@ void WorkerPool::For(int n, const std::function<void(int, int, int)>& body) {
     body_ = &body;
     n_ = n;
     chunks_ = chunks;
-    pending_ = chunks - 1;
-    ++generation_;
+    pending_.store(threads() - 1);  // every worker reports, with a chunk or without
+    generation_.fetch_add(1);       // publishes the fields above to the polling workers
   }
   start_.notify_all();
   body(0, 0, n / chunks);
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [this] { return pending_ == 0; });
-  body_ = nullptr;
+  if (!SpinUntil([this] { return pending_.load() == 0; })) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_.load() == 0; });
+  }
 }
 
 void WorkerPool::Work(int index) {
   int64_t seen = 0;
   while (true) {
-    const std::function<void(int, int, int)>* body = nullptr;
-    int n = 0, chunks = 0;
-    {
+    auto ready = [&] { return stop_.load() || generation_.load() != seen; };
+    if (!SpinUntil(ready)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
-      body = body_;
-      n = n_;
-      chunks = chunks_;
+      start_.wait(lock, ready);
     }
+    if (stop_.load()) return;
+    seen = generation_.load();
+    const std::function<void(int, int, int)>* body = body_;
+    const int n = n_, chunks = chunks_;
     if (index < chunks) {
       const int begin = static_cast<int>(int64_t{n} * index / chunks);
       const int end = static_cast<int>(int64_t{n} * (index + 1) / chunks);
       (*body)(index, begin, end);
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_.notify_one();
+    }
+    if (pending_.fetch_sub(1) == 1) {
+      std::lock_guard<std::mutex> lock(mutex_);  // the waiter checks under the lock
+      done_.notify_one();
     }
   }
 }
@@ -529,16 +553,29 @@ struct FieldGrid {
 
 // r_i = sqrt(1 - F(R(yaw) p_i + t)), F the bicubic interpolation of the field at cell coordinates
 // ((x - origin_x) / res - 1/2, (y - origin_y) / res - 1/2).
+// With a pool, the points are shared among its threads: each residual (and its derivatives) is
+// computed alone and written to its own slot, so the values do not depend on the threads.
 struct FieldCost {
   FieldCost(const ceres::BiCubicInterpolator<FieldGrid>& interpolator, const Points& points,
-            const LikelihoodField& field)
-      : interpolator(interpolator), points(points), field(field) {}
+            const LikelihoodField& field, WorkerPool* pool)
+      : interpolator(interpolator), points(points), field(field), pool(pool) {}
   template <typename T>
   bool operator()(const T* const pose, T* residuals) const {
     const T c = ceres::cos(pose[2]);
     const T s = ceres::sin(pose[2]);
+    const int n = static_cast<int>(points.size());
+    if (pool != nullptr && pool->threads() > 1) {
+      pool->For(n, [&](int, int begin, int end) { Residuals(pose, c, s, begin, end, residuals); });
+    } else {
+      Residuals(pose, c, s, 0, n, residuals);
+    }
+    return true;
+  }
+  template <typename T>
+  void Residuals(const T* const pose, const T& c, const T& s, int begin, int end,
+                 T* residuals) const {
     const double inv_res = 1.0 / field.resolution_m();
-    for (size_t i = 0; i < points.size(); ++i) {
+    for (int i = begin; i < end; ++i) {
       const T x = c * points[i].x() - s * points[i].y() + pose[0];
       const T y = s * points[i].x() + c * points[i].y() + pose[1];
       const T col = (x - field.origin_m().x()) * inv_res - 0.5;
@@ -551,11 +588,11 @@ struct FieldCost {
       if (u < T(0.0)) u = T(0.0);
       residuals[i] = ceres::sqrt(u + 1e-4);
     }
-    return true;
   }
   const ceres::BiCubicInterpolator<FieldGrid>& interpolator;
   const Points& points;
   const LikelihoodField& field;
+  WorkerPool* pool;
 };
 
 struct PriorCost {
@@ -683,7 +720,7 @@ RefineResult Refine(const LikelihoodField& field, const Points& points, const Po
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   auto* field_cost = new ceres::AutoDiffCostFunction<FieldCost, ceres::DYNAMIC, 3>(
-      new FieldCost(interpolator, points, field), static_cast<int>(points.size()));
+      new FieldCost(interpolator, points, field, pool), static_cast<int>(points.size()));
   problem.AddResidualBlock(field_cost, nullptr, pose);
   if (options.translation_weight > 0 || options.rotation_weight > 0) {
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost(

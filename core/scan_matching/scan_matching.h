@@ -9,6 +9,7 @@
 //  - a Ceres refinement on the bicubic-interpolated field, whose Gauss-Newton Hessian gives the
 //    information matrix of the match and, through its eigenvalues, detects degenerate scans
 //    (corridors) where the fit constrains one translation direction poorly.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -44,12 +45,13 @@ class WorkerPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
+  // Written under mutex_ before generation_ is advanced; read by the workers after they see it.
   const std::function<void(int, int, int)>* body_ = nullptr;
   int n_ = 0;
   int chunks_ = 0;
-  int64_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<int64_t> generation_{0};  // one per loop
+  std::atomic<int> pending_{0};         // worker chunks of the current loop not yet done
+  std::atomic<bool> stop_{false};
 };
 
 // How beams become points (laser intrinsics and mount).
