@@ -1,8 +1,9 @@
 // Every stage with a --threads option gives byte-identical outputs with 1 and 2 threads
 // (SHA-256 of every file but resources.json), on small inputs: a 1.5-second simulated ward log
 // (strata-sim), its keyframes (strata-extract), its markers (strata-label), the visual pairs of
-// its keyframes (strata-match --sensor visual), the loop closures of a 20-second laser-only ward
-// log (strata-loopclose) and a benchmark pose graph (strata-optimize). `make test-sanitize` runs
+// its keyframes (strata-match --sensor visual), the laser front end on a 10-second laser-only
+// ward log (strata-match), the loop closures of a 20-second laser-only ward log
+// (strata-loopclose) and a benchmark pose graph (strata-optimize). `make test-sanitize` runs
 // these under ThreadSanitizer.
 #include <gtest/gtest.h>
 
@@ -110,6 +111,18 @@ TEST_F(Determinism, Loopclose) {
   const Json audit = ReadJsonFile(out / "loops.json");
   EXPECT_GT(audit["candidates"].size(), 32u);
   EXPECT_GT(audit.value("accepted", 0), 0);
+}
+
+TEST_F(Determinism, MatchLaser) {
+  // strata-match on a 10-second laser-only ward log: with 2 threads each match's correlative
+  // search, fit (residuals and curvature) and field stamping are shared by both.
+  const fs::path scratch = testing::ScratchDir();
+  const testing::CommandResult r = testing::RunCommand(
+      Q(testing::ToolPath("sim")) + " " + Q(testing::SourceDir() / "examples/ward.json") +
+      " --seed 3 --no-rgbd --max-duration 10 --out " + Q(scratch / "log") + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path out = ExpectSameForThreads("match", Q(scratch / "log"), scratch);
+  EXPECT_GT(ReadJsonFile(out / "manifest.json")["front_end"].value("matched", 0), 50);
 }
 
 TEST_F(Determinism, Optimize) {
