@@ -6,12 +6,18 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "common/binary.h"
 #include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "tests/support/testing.h"
 
 namespace strata {
@@ -252,6 +258,33 @@ TEST(CliTool, StaleTemporariesOfTheOutFolderAreRemovedBeforeTheRun) {
 TEST(Json, ParseErrorNamesFileAndOffset) {
   const std::string message = ErrorOf([] { ParseJson("{\"a\": [1,}", "m.json"); });
   EXPECT_NE(message.find("m.json: offset"), std::string::npos) << message;
+}
+
+TEST(ParallelFor, RunsEveryIndexOnceAtAnyThreadCount) {
+  for (int threads : {1, 2, 5}) {
+    std::vector<std::atomic<int>> runs(37);
+    size_t last_done = 0;
+    ParallelFor(
+        runs.size(), threads, [&](size_t i) { ++runs[i]; },
+        [&](size_t done) {
+          EXPECT_GT(done, last_done);  // progress only grows, on the caller's thread
+          last_done = done;
+        });
+    for (const auto& r : runs) EXPECT_EQ(r.load(), 1) << threads << " threads";
+  }
+  ParallelFor(0, 4, [](size_t) { FAIL() << "no job for an empty range"; });
+}
+
+TEST(ParallelFor, RethrowsTheFirstErrorAfterEveryThreadStopped) {
+  std::atomic<int> started{0};
+  EXPECT_THROW(ParallelFor(100, 2,
+                           [&](size_t i) {
+                             ++started;
+                             if (i == 3) throw std::runtime_error("job 3");
+                             std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                           }),
+               std::runtime_error);
+  EXPECT_LT(started.load(), 100);  // the others stop taking jobs
 }
 
 }  // namespace

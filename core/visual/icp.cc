@@ -22,15 +22,21 @@
 namespace strata::visual {
 namespace {
 
-using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Point = pcl::PointXYZ;
+using Cloud = pcl::PointCloud<Point>;
+using Tree = pcl::search::KdTree<Point>;
+using Gicp = pcl::GeneralizedIterativeClosestPoint<Point, Point>;
 
-Cloud::Ptr Subsample(const std::vector<Eigen::Vector3f>& points, double voxel_m) {
-  Cloud::Ptr cloud(new Cloud);
-  cloud->reserve(points.size());
-  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+// PCL computes GICP's per-point covariances inside align(), once per pair; this exposes its own
+// routine so that a cloud's covariances are computed once and handed to every pair it is in.
+struct CovarianceGicp : Gicp {
+  using Gicp::computeCovariances;
+};
+
+Cloud::Ptr Subsample(const Cloud::Ptr& cloud, double voxel_m) {
   if (voxel_m <= 0) return cloud;
   Cloud::Ptr out(new Cloud);
-  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  pcl::VoxelGrid<Point> grid;
   grid.setInputCloud(cloud);
   const float v = static_cast<float>(voxel_m);
   grid.setLeafSize(v, v, v);
@@ -40,24 +46,62 @@ Cloud::Ptr Subsample(const std::vector<Eigen::Vector3f>& points, double voxel_m)
 
 }  // namespace
 
-IcpResult RefineIcp(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b,
+struct IcpCloud::Impl {
+  Cloud::Ptr points;                     // voxel-subsampled
+  Tree::Ptr tree;                        // over `points`
+  pcl::PointCloud<pcl::Normal> normals;  // for the point-to-plane residuals
+  Gicp::MatricesVectorPtr covariances;   // GICP's, one per point
+};
+
+IcpCloud::IcpCloud(const std::vector<Eigen::Vector3f>& points, const IcpOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  Cloud::Ptr raw(new Cloud);
+  raw->reserve(points.size());
+  for (const auto& p : points) raw->push_back(Point(p.x(), p.y(), p.z()));
+  m.points = Subsample(raw, options.voxel_m);
+  if (m.points->size() < 50) return;  // too few points: RefineIcp refuses the pair
+  m.tree.reset(new Tree);
+  m.tree->setInputCloud(m.points);
+  pcl::NormalEstimation<Point, pcl::Normal> ne;
+  ne.setInputCloud(m.points);
+  ne.setSearchMethod(m.tree);
+  ne.setKSearch(10);
+  ne.compute(m.normals);
+  m.covariances.reset(new Gicp::MatricesVector);
+  CovarianceGicp().computeCovariances<Point>(m.points, m.tree, *m.covariances);
+}
+
+IcpCloud::~IcpCloud() = default;
+IcpCloud::IcpCloud(IcpCloud&&) noexcept = default;
+IcpCloud& IcpCloud::operator=(IcpCloud&&) noexcept = default;
+size_t IcpCloud::size() const { return impl_->points->size(); }
+
+IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
                     const Eigen::Isometry3d& a_from_b_guess, const IcpOptions& options) {
   IcpResult result;
   result.a_from_b = a_from_b_guess;
-  const Cloud::Ptr target = Subsample(a, options.voxel_m);
-  const Cloud::Ptr source = Subsample(b, options.voxel_m);
-  if (target->size() < 50 || source->size() < 50) return result;
-  pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
-  gicp.setInputSource(source);
-  gicp.setInputTarget(target);
+  const IcpCloud::Impl& a = *a_cloud.impl_;
+  const IcpCloud::Impl& b = *b_cloud.impl_;
+  if (a.points->size() < 50 || b.points->size() < 50) return result;
+  Gicp gicp;
+  // The trees and covariances are the clouds' own, built once; force_no_recompute: GICP must
+  // not rebuild a tree that other pairs (other threads) share.
+  gicp.setSearchMethodTarget(a.tree, true);
+  gicp.setSearchMethodSource(b.tree, true);
+  gicp.setInputSource(b.points);
+  gicp.setInputTarget(a.points);
+  gicp.setSourceCovariances(b.covariances);
+  gicp.setTargetCovariances(a.covariances);
   gicp.setMaxCorrespondenceDistance(options.max_correspondence_m);
   gicp.setMaximumIterations(options.max_iterations);
-  gicp.setTransformationEpsilon(1e-8);
+  gicp.setTransformationEpsilon(options.epsilon_translation_m);
+  gicp.setRotationEpsilon(options.epsilon_rotation);
   gicp.setEuclideanFitnessEpsilon(1e-8);
   Cloud aligned;
   gicp.align(aligned, a_from_b_guess.matrix().cast<float>());
   if (!gicp.hasConverged()) return result;
-  Eigen::Matrix4d m = gicp.getFinalTransformation().cast<double>();
+  const Eigen::Matrix4d m = gicp.getFinalTransformation().cast<double>();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   // Re-orthonormalise the float result.
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.topLeftCorner<3, 3>(),
@@ -65,31 +109,21 @@ IcpResult RefineIcp(const std::vector<Eigen::Vector3f>& a, const std::vector<Eig
   t.linear() = svd.matrixU() * svd.matrixV().transpose();
   t.translation() = m.topRightCorner<3, 1>();
   // Point-to-plane residuals against the target's normals.
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  ne.setInputCloud(target);
-  ne.setSearchMethod(tree);
-  ne.setKSearch(10);
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);
-  pcl::KdTreeFLANN<pcl::PointXYZ> kd;
-  kd.setInputCloud(target);
   std::vector<int> idx(1);
   std::vector<float> d2(1);
   const double max_sq = options.max_correspondence_m * options.max_correspondence_m;
   Matrix6d h = Matrix6d::Zero();
   double sum_sq = 0;
   int n = 0;
-  for (const auto& sp : source->points) {
+  for (const auto& sp : b.points->points) {
     const Eigen::Vector3d pb(sp.x, sp.y, sp.z);
     const Eigen::Vector3d pa = t * pb;
-    pcl::PointXYZ query(static_cast<float>(pa.x()), static_cast<float>(pa.y()),
-                        static_cast<float>(pa.z()));
-    if (kd.nearestKSearch(query, 1, idx, d2) < 1 || d2[0] > max_sq) continue;
-    const auto& nn = normals.points[idx[0]];
+    Point query(static_cast<float>(pa.x()), static_cast<float>(pa.y()), static_cast<float>(pa.z()));
+    if (a.tree->nearestKSearch(query, 1, idx, d2) < 1 || d2[0] > max_sq) continue;
+    const auto& nn = a.normals.points[idx[0]];
     if (!std::isfinite(nn.normal_x)) continue;
     const Eigen::Vector3d normal(nn.normal_x, nn.normal_y, nn.normal_z);
-    const auto& q = target->points[idx[0]];
+    const auto& q = a.points->points[idx[0]];
     const double r = normal.dot(pa - Eigen::Vector3d(q.x, q.y, q.z));
     const Eigen::Vector3d nb = t.linear().transpose() * normal;
     Eigen::Matrix<double, 1, 6> j;
@@ -100,7 +134,7 @@ IcpResult RefineIcp(const std::vector<Eigen::Vector3f>& a, const std::vector<Eig
     ++n;
   }
   result.correspondences = n;
-  result.overlap = static_cast<double>(n) / static_cast<double>(source->size());
+  result.overlap = static_cast<double>(n) / static_cast<double>(b.points->size());
   if (n < 50) return result;
   result.rmse_m = std::sqrt(sum_sq / n);
   const double sigma = std::max(result.rmse_m, options.sigma_floor_m);
@@ -112,6 +146,11 @@ IcpResult RefineIcp(const std::vector<Eigen::Vector3f>& a, const std::vector<Eig
   result.a_from_b = t;
   result.success = result.overlap >= options.min_overlap;
   return result;
+}
+
+IcpResult RefineIcp(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b,
+                    const Eigen::Isometry3d& a_from_b_guess, const IcpOptions& options) {
+  return RefineIcp(IcpCloud(a, options), IcpCloud(b, options), a_from_b_guess, options);
 }
 
 }  // namespace strata::visual

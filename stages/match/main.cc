@@ -36,6 +36,13 @@ int main(int argc, char** argv) {
   app.add_option("--odom-rot-per-m", l.odom_rot_per_m, "Odometry yaw sigma per metre, rad/m");
   strata::match::visual::Options v;
   app.add_flag("--icp,!--no-icp", v.icp, "visual: refine pairs by GICP on the node clouds");
+  app.add_option("--icp-voxel", v.icp_options.voxel_m, "visual: GICP's voxel subsampling, m");
+  app.add_option("--icp-max-gap", v.icp_max_gap,
+                 "visual: GICP for pairs at most this many keyframes apart");
+  app.add_option("--icp-max-iterations", v.icp_options.max_iterations,
+                 "visual: GICP iterations at most");
+  app.add_option("--icp-epsilon", v.icp_options.epsilon_translation_m,
+                 "visual: GICP converged when a step moves the translation less, m");
   app.add_option("--threads", v.threads,
                  "Worker threads (0 = all cores): visual pairs in parallel; laser: the search, "
                  "fit and field of each match. Outputs are identical for any value");

@@ -131,14 +131,13 @@ Result Run(const Options& options) {
   };
 
   const bool use_icp = options.visual.icp;
-  std::map<int64_t, features::NodeCloud> clouds;
-  auto cloud = [&](int64_t id) -> const features::NodeCloud& {
+  std::map<int64_t, strata::visual::IcpCloud> clouds;  // each prepared once for all its pairs
+  auto cloud = [&](int64_t id) -> const strata::visual::IcpCloud& {
     auto it = clouds.find(id);
     if (it == clouds.end()) {
-      it = clouds
-               .emplace(id, features::ReadNodeCloud(ResolveInside(
-                                options.features, features::NodeCloudPath(id), features_manifest)))
-               .first;
+      const features::NodeCloud c = features::ReadNodeCloud(
+          ResolveInside(options.features, features::NodeCloudPath(id), features_manifest));
+      it = clouds.emplace(id, strata::visual::IcpCloud(c.points, options.visual.icp_options)).first;
     }
     return it->second;
   };

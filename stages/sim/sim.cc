@@ -13,6 +13,7 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/version.h"
 #include "formats/grid/grid.h"
@@ -45,39 +46,6 @@ std::vector<double> Stamps(double phase_s, double rate_hz, double duration_s) {
     stamps.push_back(t);
   }
   return stamps;
-}
-
-// Runs job(i) for i in [0, n) on `threads` threads (the caller's included); the first exception
-// is rethrown. `on_main(done)` is called on the caller's thread after each of its jobs.
-void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& job,
-                 const std::function<void(size_t)>& on_main) {
-  std::atomic<size_t> next{0}, done{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&](bool main) {
-    while (true) {
-      const size_t i = next.fetch_add(1);
-      if (i >= n) break;
-      {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (error) break;
-      }
-      try {
-        job(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        break;
-      }
-      const size_t d = done.fetch_add(1) + 1;
-      if (main) on_main(d);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker, false);
-  worker(true);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace

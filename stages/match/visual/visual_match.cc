@@ -3,18 +3,17 @@
 #include "core/geometry/skew.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <deque>
 #include <map>
-#include <mutex>
-#include <thread>
+#include <optional>
 
 #include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/version.h"
 
@@ -44,6 +43,11 @@ void CheckOptions(const Options& o) {
       !(o.lost_sigma_rad > 0)) {
     throw UsageError("sigmas and the information scale must be positive");
   }
+  if (o.icp_options.voxel_m < 0) throw UsageError("--icp-voxel must not be negative");
+  if (o.icp_options.max_iterations < 1) throw UsageError("--icp-max-iterations must be at least 1");
+  if (!(o.icp_options.epsilon_translation_m > 0))
+    throw UsageError("--icp-epsilon must be positive");
+  if (o.icp_max_gap < 1) throw UsageError("--icp-max-gap must be at least 1");
 }
 
 // Keyframes [begin, end) of a source read in order, indexed by their position in the file.
@@ -163,10 +167,9 @@ PairResult MatchPair(const features::Keyframe& from, const features::Keyframe& t
   return r;
 }
 
-void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
+void RefinePair(const strata::visual::IcpCloud& from, const strata::visual::IcpCloud& to,
                 const Options& options, PairResult* pair) {
-  const auto icp =
-      strata::visual::RefineIcp(from.points, to.points, pair->from_from_to, options.icp_options);
+  const auto icp = strata::visual::RefineIcp(from, to, pair->from_from_to, options.icp_options);
   pair->icp_rmse_m = icp.rmse_m;
   pair->icp_overlap = icp.overlap;
   if (!icp.success) {
@@ -184,6 +187,12 @@ void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
   pair->information = options.icp_information_scale * icp.information;
   pair->icp_refined = true;
   pair->reason += "; ICP refined (rmse " + Format("%.4f m, overlap %.2f)", icp.rmse_m, icp.overlap);
+}
+
+void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
+                const Options& options, PairResult* pair) {
+  RefinePair(strata::visual::IcpCloud(from.points, options.icp_options),
+             strata::visual::IcpCloud(to.points, options.icp_options), options, pair);
 }
 
 Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
@@ -208,7 +217,7 @@ Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
   // keyframes and the seed) are matched in parallel, then joined in order, so the graph does not
   // depend on the thread count. Only the clouds of a block and its window are in memory.
   const size_t block = static_cast<size_t>(std::max(8, 4 * threads));
-  std::map<int64_t, features::NodeCloud> clouds;
+  std::map<int64_t, strata::visual::IcpCloud> clouds;  // each prepared once for all its pairs
   for (size_t j0 = 0; j0 < kfs.size(); j0 += block) {
     const size_t j1 = std::min(kfs.size(), j0 + block);
     kfs.Keep(j0 >= static_cast<size_t>(options.window) ? j0 - options.window : 0, j1);
@@ -225,42 +234,29 @@ Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
       while (!clouds.empty() && clouds.begin()->first < kfs[first].node_id) {
         clouds.erase(clouds.begin());
       }
+      std::vector<int64_t> missing;
       for (size_t k = first; k < j1; ++k) {
-        if (!clouds.count(kfs[k].node_id)) {
-          clouds.emplace(
-              kfs[k].node_id,
-              features::ReadNodeCloud(extract_dir / features::NodeCloudPath(kfs[k].node_id)));
-        }
+        if (!clouds.count(kfs[k].node_id)) missing.push_back(kfs[k].node_id);
+      }
+      std::vector<std::optional<strata::visual::IcpCloud>> prepared(missing.size());
+      ParallelFor(missing.size(), threads, [&](size_t n) {
+        prepared[n].emplace(
+            features::ReadNodeCloud(extract_dir / features::NodeCloudPath(missing[n])).points,
+            options.icp_options);
+      });
+      for (size_t n = 0; n < missing.size(); ++n) {
+        clouds.emplace(missing[n], std::move(*prepared[n]));
       }
     }
     std::vector<PairResult> done(jobs.size());
-    std::atomic<size_t> next{0};
-    std::mutex mutex;
-    std::exception_ptr failure;
-    auto worker = [&] {
-      for (;;) {
-        const size_t n = next.fetch_add(1);
-        if (n >= jobs.size()) return;
-        try {
-          const size_t i = jobs[n].i, j = jobs[n].j;
-          PairResult p = MatchPair(kfs[i], kfs[j], options);
-          if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.icp_max_gap) {
-            RefinePair(clouds.at(kfs[i].node_id), clouds.at(kfs[j].node_id), options, &p);
-          }
-          done[n] = std::move(p);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (!failure) failure = std::current_exception();
-          next = jobs.size();
-        }
+    ParallelFor(jobs.size(), threads, [&](size_t n) {
+      const size_t i = jobs[n].i, j = jobs[n].j;
+      PairResult p = MatchPair(kfs[i], kfs[j], options);
+      if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.icp_max_gap) {
+        RefinePair(clouds.at(kfs[i].node_id), clouds.at(kfs[j].node_id), options, &p);
       }
-    };
-    const int pool_size = std::min<int>(threads, static_cast<int>(jobs.size()));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < pool_size; ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+      done[n] = std::move(p);
+    });
     size_t job = 0;
     for (size_t j = j0; j < j1; ++j) {
       posegraph::Node node;
@@ -407,6 +403,8 @@ Result Run(const Options& options) {
                {"icp_voxel_m", options.icp_options.voxel_m},
                {"icp_max_correspondence_m", options.icp_options.max_correspondence_m},
                {"icp_max_iterations", options.icp_options.max_iterations},
+               {"icp_epsilon_m", options.icp_options.epsilon_translation_m},
+               {"icp_epsilon_rotation", options.icp_options.epsilon_rotation},
                {"icp_min_overlap", options.icp_options.min_overlap},
                {"icp_max_gap", options.icp_max_gap},
                {"icp_information_scale", options.icp_information_scale},

@@ -95,7 +95,11 @@ struct Result {
   std::vector<int64_t> lost;      // keyframes joined by a constant-velocity edge
 };
 
-// Refines an accepted pair by ICP of `to`'s cloud onto `from`'s (camera frames).
+// Refines an accepted pair by ICP of `to`'s cloud onto `from`'s (camera frames), each prepared
+// with options.icp_options.
+void RefinePair(const strata::visual::IcpCloud& from, const strata::visual::IcpCloud& to,
+                const Options& options, PairResult* pair);
+// The same on clouds not prepared yet (each is prepared for this one pair).
 void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
                 const Options& options, PairResult* pair);
 
