@@ -1,5 +1,5 @@
 strata_library(strata_visual
-  SOURCES rigid.cc matching.cc vocabulary.cc word_scan.cc parallel.cc plane.cc
+  SOURCES rigid.cc matching.cc vocabulary.cc word_scan.cc plane.cc
   DEPS strata_common strata_geometry Eigen3::Eigen)
 # PCL is confined to icp.cc (one translation unit, ~20 s to compile).
 strata_library(strata_visual_icp SOURCES icp.cc DEPS strata_visual ${PCL_LIBRARIES})

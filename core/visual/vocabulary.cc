@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "common/error.h"
-#include "core/visual/parallel.h"
+#include "common/parallel.h"
 #include "core/visual/popcnt_clones.h"
 
 namespace strata::visual {
@@ -39,7 +39,7 @@ std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors
   // In chunks of 64 descriptors, handed out one at a time to the workers.
   constexpr size_t kChunk = 64;
   std::vector<NearestTwo> near(n);
-  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c, int) {
+  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
     const size_t begin = c * kChunk;
     scan_.Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
                  near.data() + begin);

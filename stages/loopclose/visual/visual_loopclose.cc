@@ -14,9 +14,9 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/version.h"
-#include "core/visual/parallel.h"
 #include "core/visual/rigid.h"
 
 namespace strata::loopclose::visual {
@@ -325,7 +325,7 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
   // The geometric checks, independent of each other and of the filter, then their loops in
   // keyframe order.
   std::vector<std::vector<Eigen::Vector3d>> inlier_points(checks.size());
-  strata::visual::ParallelFor(checks.size(), o.threads, [&](size_t k, int) {
+  ParallelFor(checks.size(), o.threads, [&](size_t k) {
     const Check& check = checks[k];
     inlier_points[k] = Verify(kfs[check.query], kfs[check.match], file.intrinsics, o,
                               &result.candidates[check.candidate]);
