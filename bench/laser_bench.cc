@@ -3,9 +3,9 @@
 #include <sys/resource.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 
 #include "stages/import/import.h"
@@ -61,11 +61,33 @@ bool Load() {
   return true;
 }
 
+// Argument: worker threads inside each match (strata-match --threads). The front end's poses and
+// edges must equal the 1-thread ones bit for bit (the run is reported as an error otherwise);
+// cpu_s is the process CPU time per run (wall is the benchmark's own figure).
 void BM_MatchFrontEnd(benchmark::State& state) {
+  match::LaserOptions o;
+  o.threads = static_cast<int>(state.range(0));
+  bool same = true;
+  timespec t0{}, t1{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t0);
   for (auto _ : state) {
-    auto r = match::RunLaserFrontEnd(*g_data->info.laser, g_data->scans, g_data->odometry, {});
+    auto r = match::RunLaserFrontEnd(*g_data->info.laser, g_data->scans, g_data->odometry, o);
+    const match::LaserResult& ref = g_data->front_end;
+    same = same && r.scan_poses.size() == ref.scan_poses.size() &&
+           r.graph.edges.size() == ref.graph.edges.size();
+    for (size_t i = 0; same && i < r.scan_poses.size(); ++i) {
+      const Pose2 &a = r.scan_poses[i], &b = ref.scan_poses[i];
+      same = a.x == b.x && a.y == b.y && a.yaw == b.yaw;
+    }
+    for (size_t k = 0; same && k < r.graph.edges.size(); ++k) {
+      same = r.graph.edges[k].information2 == ref.graph.edges[k].information2;
+    }
     benchmark::DoNotOptimize(r);
   }
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t1);
+  if (!same) state.SkipWithError("the front end differs from the 1-thread run");
+  state.counters["cpu_s"] =
+      (t1.tv_sec - t0.tv_sec + 1e-9 * (t1.tv_nsec - t0.tv_nsec)) / state.iterations();
   state.counters["scans_per_s"] = benchmark::Counter(
       static_cast<double>(g_data->scans.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
@@ -136,7 +158,12 @@ void BM_PlainBresenham(benchmark::State& state) {
       static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
-BENCHMARK(BM_MatchFrontEnd)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_MatchFrontEnd)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 BENCHMARK(BM_LoopClose)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_Rasterize)->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK(BM_PlainBresenham)->Unit(benchmark::kMillisecond)->Iterations(5);
