@@ -68,6 +68,8 @@ struct Summary {
 };
 
 // Runs the stage: reads the log, writes features.feat, clouds/*.ncl, then manifest.json.
+// features.feat is streamed in node order as keyframes finish (features::FeatureWriter), so
+// memory is O(threads) keyframes, not O(keyframes).
 Summary Run(const Options& options);
 
 }  // namespace strata::extract
