@@ -48,7 +48,9 @@ struct SolveOptions {
   double outlier_chi2 = 0.0;
   int max_iterations = 100;  // Levenberg-Marquardt iteration cap per round
   // Relative cost decrease that ends a solve. Near the optimum LM converges linearly on F
-  // (rate ≈ 0.7 on sphere2500), so the gap left is a few times this: far below 0.1 %.
+  // (rate ≈ 0.7 on sphere2500), so the gap left is a few times this: far below 0.1 %. A solve
+  // without a robust loss also ends when the next step's decrease, predicted from the last two,
+  // is below it (and the last step matched its quadratic model): the point Ceres would keep.
   double function_tolerance = 1e-6;
   // Levenberg-Marquardt's first trust region for the solves without a robust loss (their start
   // is the global initialisation); the robust rounds keep Ceres' default (1e4).
@@ -70,9 +72,11 @@ struct SolveReport {
   double init_seconds = 0.0;       // wall time of the initialisation
   double solve_seconds = 0.0;      // wall time of the local solves
   int outliers = 0;                // edges set aside by the robust mode
-  bool converged = false;          // Ceres reported convergence in the last round
-  std::string termination;         // Ceres' message for the last round
-  std::string full_report;         // Ceres' FullReport() of the last round
+  // Ceres reported convergence in the last round, or the solve ended where the next step's
+  // predicted relative decrease was below function_tolerance (solver.cc, IterationCallback)
+  bool converged = false;
+  std::string termination;  // Ceres' message for the last round
+  std::string full_report;  // Ceres' FullReport() of the last round
 };
 
 // Optimises the node poses of `graph` in place. The first node is held fixed. Throws Error when

@@ -28,7 +28,9 @@ using Points = std::vector<Eigen::Vector2d>;
 // Worker threads for the data-parallel loops of one match (the correlative search over
 // rotations, the curvature's score evaluations, the field's stamping). Each loop is cut into one
 // contiguous chunk per thread and every chunk writes only its own outputs, combined afterwards in
-// chunk order: the results do not depend on the thread count.
+// chunk order: the results do not depend on the thread count. Unlike common/parallel.h's
+// ParallelFor (threads started per call, for work items of milliseconds), the threads live as long
+// as the pool: a match runs dozens of loops of tens of microseconds each.
 class WorkerPool {
  public:
   explicit WorkerPool(int threads);  // threads <= 1: every loop runs on the calling thread
