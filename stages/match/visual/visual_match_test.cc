@@ -97,8 +97,8 @@ TEST(VisualMatch, CabinetPipelineDefaultsAte) {
   std::printf(
       "cabinet pipeline: %zu pair reports, %zu lost, %d loops accepted; ATE front end %.4f "
       "m, optimised %.4f m (%d poses)\n",
-      pairs.at("pairs").size(), static_cast<int>(pairs.at("lost").size()),
-      loops.at("accepted").get<int>(), front_end, rmse, ate.at("matched").get<int>());
+      pairs.at("pairs").size(), pairs.at("lost").size(), loops.at("accepted").get<int>(), front_end,
+      rmse, ate.at("matched").get<int>());
   EXPECT_EQ(ate.at("matched").get<int>(), 29);
   EXPECT_LE(rmse, 0.03);
   // The map frame is z up (floor of keyframe 0): the camera path stays within a band in z
