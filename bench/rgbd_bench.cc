@@ -2,6 +2,7 @@
 // figures; asserts nothing. Set STRATA_DATA to ../shared/data (default: that path).
 #include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -145,17 +146,37 @@ int main() {
       "%.1f keyframes/s wall (the CPU rate on %d idle cores: %.1f)\n",
       n / (extract_s + match_s), n / (extract_cpu + match_cpu), cores,
       n / (extract_par_s + match_par_s), cores, cores * n / (extract_par_cpu + match_par_cpu));
-  start = Clock::now();
+  // The stage as the pipeline runs it: RANSAC, then GICP on the node clouds (read from an
+  // extract folder, each prepared once for its pairs) for pairs up to icp_max_gap apart.
+  const fs::path scratch =
+      fs::temp_directory_path() / ("strata-rgbd-bench-" + std::to_string(getpid()));
+  fs::create_directories(scratch / features::kCloudFolder);
+  for (const auto& c : clouds)
+    features::WriteNodeCloud(scratch / features::NodeCloudPath(c.node_id), c);
+  double icp_s[2], icp_cpu[2];
   int refined = 0;
-  for (size_t i = 0; i + 1 < n; ++i) {
-    auto p = match::visual::MatchPair(file.keyframes[i], file.keyframes[i + 1], mo);
-    if (!p.accepted) continue;
-    match::visual::RefinePair(clouds[i], clouds[i + 1], mo, &p);
-    refined += p.icp_refined;
+  for (int pass = 0; pass < 2; ++pass) {
+    mo.threads = pass == 0 ? 1 : cores;
+    start = Clock::now();
+    cpu0 = CpuNow();
+    const auto icp =
+        match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo, scratch);
+    icp_s[pass] = Seconds(start);
+    icp_cpu[pass] = CpuNow() - cpu0;
+    refined = 0;
+    for (const auto& p : icp.pairs) refined += p.icp_refined;
   }
-  const double icp_s = Seconds(start);
-  std::printf("visual match + GICP (voxel %.2f m), consecutive pairs: %.2f pairs/s (%d refined)\n",
-              mo.icp_options.voxel_m, (n - 1) / icp_s, refined);
+  fs::remove_all(scratch);
+  std::printf(
+      "visual match with GICP (stage defaults: voxel %.2f m, pairs up to %d apart, %d refined): "
+      "1 thread %.1f keyframes/s wall, %.1f per CPU-s; %d threads %.1f keyframes/s wall\n",
+      mo.icp_options.voxel_m, mo.icp_max_gap, refined, n / icp_s[0], n / icp_cpu[0], cores,
+      n / icp_s[1]);
+  std::printf(
+      "extract + match with GICP: 1 thread %.1f keyframes/s wall; %d threads %.1f keyframes/s "
+      "wall (the CPU rate on %d idle cores: %.1f)\n",
+      n / (extract_s + icp_s[0]), cores, n / (extract_par_s + icp_s[1]), cores,
+      cores * n / (extract_par_cpu + icp_cpu[1]));
   // Loop closure detection and verification.
   posegraph::Graph chain;
   chain.dimension = posegraph::Dimension::kSE3;
