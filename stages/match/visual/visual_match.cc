@@ -189,12 +189,6 @@ void RefinePair(const strata::visual::IcpCloud& from, const strata::visual::IcpC
   pair->reason += "; ICP refined (rmse " + Format("%.4f m, overlap %.2f)", icp.rmse_m, icp.overlap);
 }
 
-void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
-                const Options& options, PairResult* pair) {
-  RefinePair(strata::visual::IcpCloud(from.points, options.icp_options),
-             strata::visual::IcpCloud(to.points, options.icp_options), options, pair);
-}
-
 Result MatchKeyframeSource(size_t count, const KeyframeSource& next,
                            const Eigen::Isometry3d& base_from_camera, const Options& options,
                            const fs::path& extract_dir) {

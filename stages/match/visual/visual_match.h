@@ -96,11 +96,8 @@ struct Result {
 };
 
 // Refines an accepted pair by ICP of `to`'s cloud onto `from`'s (camera frames), each prepared
-// with options.icp_options.
+// once with options.icp_options.
 void RefinePair(const strata::visual::IcpCloud& from, const strata::visual::IcpCloud& to,
-                const Options& options, PairResult* pair);
-// The same on clouds not prepared yet (each is prepared for this one pair).
-void RefinePair(const features::NodeCloud& from, const features::NodeCloud& to,
                 const Options& options, PairResult* pair);
 
 // The front end on features already read; base_from_camera maps camera edges to base edges.
