@@ -294,17 +294,35 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
     return c.found && c.score >= o.min_score && c.hit_ratio >= o.min_hit_ratio &&
            !(reject_degenerate && c.degenerate);
   };
-  for (Candidate& c1 : result.candidates) {
-    if (!passes(c1)) continue;
-    const size_t q1 = node_index[c1.query], a1 = node_index[c1.anchor];
-    for (const Candidate& c2 : result.candidates) {
-      if (&c1 == &c2 || !passes(c2)) continue;
+  // Partners have both ends within consistency_nodes keyframes: the passing candidates sorted
+  // by query index, each compared with those whose query lies within that many (not all pairs:
+  // a 60-minute log has thousands of candidates).
+  std::vector<size_t> passing;  // candidate indices
+  std::vector<size_t> query_of(result.candidates.size()), anchor_of(result.candidates.size());
+  for (size_t i = 0; i < result.candidates.size(); ++i) {
+    const Candidate& c = result.candidates[i];
+    if (!passes(c)) continue;
+    query_of[i] = node_index[c.query];
+    anchor_of[i] = node_index[c.anchor];
+    passing.push_back(i);
+  }
+  std::stable_sort(passing.begin(), passing.end(),
+                   [&](size_t a, size_t b) { return query_of[a] < query_of[b]; });
+  const int64_t window = std::max(0, o.consistency_nodes);
+  size_t lo = 0;
+  for (size_t p1 = 0; p1 < passing.size(); ++p1) {
+    Candidate& c1 = result.candidates[passing[p1]];
+    const size_t q1 = query_of[passing[p1]], a1 = anchor_of[passing[p1]];
+    while (static_cast<int64_t>(query_of[passing[lo]]) < static_cast<int64_t>(q1) - window) ++lo;
+    for (size_t p2 = lo; p2 < passing.size(); ++p2) {
+      if (static_cast<int64_t>(query_of[passing[p2]]) > static_cast<int64_t>(q1) + window) break;
+      if (p2 == p1) continue;
+      const Candidate& c2 = result.candidates[passing[p2]];
       // A degenerate loop's cycle is checked across its axis only: too weak to vouch for a
       // loop that claims the full pose (a parallel corridor would).
       if (weak_axis_only && c2.degenerate && !c1.degenerate) continue;
-      const size_t q2 = node_index[c2.query], a2 = node_index[c2.anchor];
-      if (std::abs(static_cast<int64_t>(q1) - static_cast<int64_t>(q2)) > o.consistency_nodes ||
-          std::abs(static_cast<int64_t>(a1) - static_cast<int64_t>(a2)) > o.consistency_nodes) {
+      const size_t q2 = query_of[passing[p2]], a2 = anchor_of[passing[p2]];
+      if (std::abs(static_cast<int64_t>(a1) - static_cast<int64_t>(a2)) > o.consistency_nodes) {
         continue;
       }
       // anchor1 -> query1 (loop 1) -> query2 (front end) -> anchor2 (loop 2 reversed) ->
