@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "common/error.h"
 #include "core/visual/icp.h"
 #include "core/visual/rigid.h"
 #include "core/visual/test_poses.h"
@@ -79,6 +80,32 @@ TEST(RefineIcp, RecoversTheMotionFromAnOffGuess) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix6d>(r.information).eigenvalues().minCoeff(), 0);
 }
 
+TEST(RefineIcp, GaussNewtonConvergesInFewIterations) {
+  const Scene s;
+  const IcpResult r = RefineIcp(s.a, s.b, s.guess, s.options);
+  ASSERT_TRUE(r.success);
+  // Re-associating every iteration, Gauss-Newton on the 6x6 normal equations converges from a
+  // 1 cm / 1 degree guess in a handful of steps (PCL's BFGS GICP took 10-30 on the cabinet).
+  EXPECT_GE(r.iterations, 2);
+  EXPECT_LE(r.iterations, 8) << r.iterations;
+}
+
+TEST(RefineIcp, ProjectiveAssociationFindsEveryPointOfTheSameCloud) {
+  Scene s;
+  // A cloud onto itself: every point's nearest is itself (distance 0), wherever it projects, at
+  // every depth band of the index (1 to 3.2 m here), so every point with a normal is a
+  // correspondence of the information pass; the residuals and the motion are zero.
+  const IcpResult r = RefineIcp(s.a, s.a, Eigen::Isometry3d::Identity(), s.options);
+  ASSERT_TRUE(r.success);
+  const IcpCloud a(s.a, s.options);
+  EXPECT_EQ(static_cast<size_t>(r.correspondences), a.planar_size());
+  // Without a normal: only points on the scene's borders (under half their neighbours), 6 %.
+  EXPECT_GT(a.planar_size(), 0.9 * a.size());
+  EXPECT_LT(r.rmse_m, 1e-6);
+  EXPECT_LT(r.a_from_b.translation().norm(), 1e-6);
+  EXPECT_LT(RotationDeg(r.a_from_b), 1e-4);
+}
+
 TEST(RefineIcp, PreparedCloudsGiveTheSameResultFromAnyThread) {
   const Scene s;
   const IcpResult once = RefineIcp(s.a, s.b, s.guess, s.options);
@@ -107,6 +134,9 @@ TEST(RefineIcp, RefusesCloudsThatDoNotOverlap) {
   // Too few points to fit.
   const std::vector<Eigen::Vector3f> few(s.a.begin(), s.a.begin() + 20);
   EXPECT_FALSE(RefineIcp(s.a, few, s.guess, s.options).success);
+  // The index's cell follows the voxel: no voxel, no index.
+  s.options.voxel_m = 0;
+  EXPECT_THROW(IcpCloud(s.a, s.options), Error);
 }
 
 }  // namespace

@@ -40,9 +40,11 @@ int main(int argc, char** argv) {
   app.add_option("--icp-max-gap", v.icp_max_gap,
                  "visual: GICP for pairs at most this many keyframes apart");
   app.add_option("--icp-max-iterations", v.icp_options.max_iterations,
-                 "visual: GICP iterations at most");
+                 "visual: GICP Gauss-Newton steps at most");
   app.add_option("--icp-epsilon", v.icp_options.epsilon_translation_m,
                  "visual: GICP converged when a step moves the translation less, m");
+  app.add_option("--icp-min-cost-decrease", v.icp_options.min_cost_decrease,
+                 "visual: GICP converged when a step lowers the mean cost by less (share)");
   app.add_option("--threads", v.threads,
                  "Worker threads (0 = all cores): visual pairs in parallel; laser: the search, "
                  "fit and field of each match. Outputs are identical for any value");

@@ -43,8 +43,11 @@ void CheckOptions(const Options& o) {
       !(o.lost_sigma_rad > 0)) {
     throw UsageError("sigmas and the information scale must be positive");
   }
-  if (o.icp_options.voxel_m < 0) throw UsageError("--icp-voxel must not be negative");
+  if (!(o.icp_options.voxel_m > 0)) throw UsageError("--icp-voxel must be positive");
   if (o.icp_options.max_iterations < 1) throw UsageError("--icp-max-iterations must be at least 1");
+  if (!(o.icp_options.min_cost_decrease >= 0) || o.icp_options.min_cost_decrease >= 1) {
+    throw UsageError("--icp-min-cost-decrease must be in [0, 1)");
+  }
   if (!(o.icp_options.epsilon_translation_m > 0))
     throw UsageError("--icp-epsilon must be positive");
   if (o.icp_max_gap < 1) throw UsageError("--icp-max-gap must be at least 1");
@@ -399,6 +402,7 @@ Result Run(const Options& options) {
                {"icp_max_iterations", options.icp_options.max_iterations},
                {"icp_epsilon_m", options.icp_options.epsilon_translation_m},
                {"icp_epsilon_rotation", options.icp_options.epsilon_rotation},
+               {"icp_min_cost_decrease", options.icp_options.min_cost_decrease},
                {"icp_min_overlap", options.icp_options.min_overlap},
                {"icp_max_gap", options.icp_max_gap},
                {"icp_information_scale", options.icp_information_scale},
