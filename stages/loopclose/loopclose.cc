@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <tuple>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -177,7 +178,7 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
   for (size_t k = 0; k < n; k += stride) {
     const Eigen::Vector2d q = nodes[k]->pose2.translation();
     const std::vector<int> near = index.Near(q, o.max_radius_m + max_extent);
-    std::vector<std::pair<double, int>> chosen;  // (distance, submap), nearest first
+    std::vector<std::tuple<double, double, int>> chosen;  // (radius, distance, submap)
     for (int j : near) {
       const Submap& m = submaps[j];
       if (m.s_last > s[k] - o.min_travel_m) continue;  // earlier submaps only, far enough back
@@ -185,15 +186,23 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       const double radius = std::min(o.max_radius_m, o.base_radius_m + o.radius_per_m * travel);
       const double distance = (q - m.center).norm();
       if (distance > radius + m.extent_m) continue;
-      chosen.emplace_back(distance, j);
+      // Beyond the caps the drift model's window is larger than the one searched: the true pose
+      // is often outside it (a search that costs the most and fails the most).
+      // The part of the drift model's window the capped search does not cover.
+      const double uncovered =
+          std::max(0.0, o.base_radius_m + o.radius_per_m * travel - o.max_radius_m);
+      chosen.emplace_back(distance + o.uncovered_drift_weight * uncovered, distance, j);
     }
+    // The nearest submaps, those whose drift outgrows the caps ranked as if farther: ranking by
+    // distance alone picks passes from anywhere in the log, whose windows, share of failed
+    // searches and branch-and-bound cost per query grow with the length of the log.
     std::sort(chosen.begin(), chosen.end());
     if (static_cast<int>(chosen.size()) > o.max_candidates_per_query) {
       chosen.resize(std::max(0, o.max_candidates_per_query));
     }
     std::sort(chosen.begin(), chosen.end(),
-              [](const auto& a, const auto& b) { return a.second < b.second; });
-    for (const auto& [distance, j] : chosen) {
+              [](const auto& a, const auto& b) { return std::get<2>(a) < std::get<2>(b); });
+    for (const auto& [window, distance, j] : chosen) {
       const Submap& m = submaps[j];
       const double travel = s[k] - m.s_anchor;
       const double radius = std::min(o.max_radius_m, o.base_radius_m + o.radius_per_m * travel);
@@ -460,6 +469,7 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"degenerate_ratio", o.degenerate_ratio},
               {"degenerate", o.degenerate},
               {"degenerate_min_partners", o.degenerate_min_partners},
+              {"uncovered_drift_weight", o.uncovered_drift_weight},
               {"cache_submaps", o.cache_submaps}};
 }
 

@@ -50,15 +50,20 @@ struct LaserOptions {
   double angle_per_m = 0.002;        // yaw window growth per metre of trajectory, rad/m
   double max_angle_rad = 0.5;        // yaw window cap, radians
   double angular_step_rad = 0.004;   // search step (0: one cell at the farthest point)
-  int max_candidates_per_query = 3;  // the nearest submaps (by centre) are searched
-  double min_score = 0.55;           // candidates scoring below are rejected
-  double min_hit_ratio = 0.5;        // fraction of points within ~1.2 sigma of a surface
-  double strong_score = 0.70;        // accepted without a consistent partner
-  int consistency_nodes = 30;        // partners: both ends within this many keyframes
-  double consistency_m = 0.3;        // cycle translation tolerance, metres
-  double consistency_rad = 0.05;     // cycle rotation tolerance, radians
-  double information_scale = 0.05;   // fit curvature -> information
-  double degenerate_ratio = 0.15;    // Hessian eigenvalue ratio below which a match is degenerate
+  int max_candidates_per_query = 3;  // the nearest submaps (by centre) are searched, ranked by
+  // distance + this x the part of the drift radius (base + growth x travel) beyond max_radius_m:
+  // the log's far past (the true pose ever more often outside the capped window: the costliest
+  // searches, and the most failing) gives way to nearly as near later passes, so the cost per
+  // query does not grow with the length of the log (0: by distance alone)
+  double uncovered_drift_weight = 1.0;
+  double min_score = 0.55;          // candidates scoring below are rejected
+  double min_hit_ratio = 0.5;       // fraction of points within ~1.2 sigma of a surface
+  double strong_score = 0.70;       // accepted without a consistent partner
+  int consistency_nodes = 30;       // partners: both ends within this many keyframes
+  double consistency_m = 0.3;       // cycle translation tolerance, metres
+  double consistency_rad = 0.05;    // cycle rotation tolerance, radians
+  double information_scale = 0.05;  // fit curvature -> information
+  double degenerate_ratio = 0.15;   // Hessian eigenvalue ratio below which a match is degenerate
   // Degenerate (corridor) loops are ambiguous along the corridor's axis: "weak-axis" keeps them
   // with no information along that axis (the rest of the graph places the pose there), their
   // consistency checked across it only; "reject" drops them; "accept" keeps them as they are.

@@ -103,6 +103,54 @@ TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
   EXPECT_EQ(wrong_accepted, 0);
 }
 
+// Nearly three laps with drift caps reached within one lap: the third lap's queries rank the first
+// lap's submaps (twice the drift beyond the caps: the true pose more often outside the searched
+// window) behind the second lap's, for at least as many loops, none wrong.
+TEST(LoopcloseLaser, LaterPassesRankBeforeDriftBeyondTheCaps) {
+  const Sim s = Simulate(2.75, 7);
+  match::LaserOptions mo;
+  mo.information_scale = 0.05;
+  const match::LaserResult fe = match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, mo);
+  LaserOptions o;
+  o.max_radius_m = 1.5;
+  o.max_angle_rad = 0.15;
+  o.max_candidates_per_query = 1;
+  LaserOptions by_distance = o;
+  by_distance.uncovered_drift_weight = 0.0;
+  const LaserResult ranked = CloseLoops(fe.graph, tw::Laser(), s.scans, o);
+  const LaserResult nearest = CloseLoops(fe.graph, tw::Laser(), s.scans, by_distance);
+  const auto lap = static_cast<int64_t>(s.truth.size() / 2.75);
+  auto first_lap_for_third = [&](const LaserResult& r) {
+    int n = 0;
+    for (const Candidate& c : r.candidates) n += c.query >= 2 * lap && c.last < lap;
+    return n;
+  };
+  auto wrong = [&](const LaserResult& r) {
+    int n = 0;
+    for (const Candidate& c : r.candidates) {
+      if (!c.accepted) continue;
+      const Pose2 t = Between(s.truth[c.anchor], s.truth[c.query]);
+      Eigen::Vector2d error(c.measured.x - t.x, c.measured.y - t.y);
+      if (c.degenerate) error -= error.dot(c.weak_axis) * c.weak_axis;
+      n += error.norm() > 0.2 || std::abs(NormalizeAngle(c.measured.yaw - t.yaw)) > 0.02;
+    }
+    return n;
+  };
+  int64_t scored_ranked = 0, scored_nearest = 0;
+  for (const Candidate& c : ranked.candidates) scored_ranked += c.scored;
+  for (const Candidate& c : nearest.candidates) scored_nearest += c.scored;
+  std::cout << "ranked by uncovered drift: " << ranked.accepted << " of "
+            << ranked.candidates.size() << " accepted, " << first_lap_for_third(ranked)
+            << " third-lap queries on first-lap submaps, " << scored_ranked
+            << " scored; by distance: " << nearest.accepted << " of " << nearest.candidates.size()
+            << ", " << first_lap_for_third(nearest) << ", " << scored_nearest << "\n";
+  EXPECT_EQ(ranked.candidates.size(), nearest.candidates.size());
+  EXPECT_GT(first_lap_for_third(nearest), 10);
+  EXPECT_EQ(first_lap_for_third(ranked), 0);
+  EXPECT_GE(ranked.accepted, nearest.accepted);
+  EXPECT_EQ(wrong(ranked), 0);
+}
+
 TEST(LoopcloseLaser, RunWritesGraphAndAudit) {
   const auto dir = testing::ScratchDir();
   const Sim s = Simulate(1.15, 9);
