@@ -324,5 +324,94 @@ TEST(Vocabulary, QuantizeEqualsLinearScanAtAnyThreadCount) {
   EXPECT_THROW(v.Quantize({Descriptor{}}, true, 0), Error);
 }
 
+// The vocabulary tree searched without a budget (checks past the number of words) visits every
+// leaf, so it must give exactly the linear scan's two nearest words: every word is in exactly
+// one leaf, after the build and after inserts that split leaves. With the default budget it
+// finds the exact nearest word for most queries near a word, and two trees of the same words
+// answer the same.
+TEST(WordTree, ExhaustiveSearchEqualsLinearScanAndBudgetedSearchFindsMost) {
+  SplitMix64 rng(51);
+  std::vector<Descriptor> centres;
+  for (int i = 0; i < 400; ++i) centres.push_back(RandomDescriptor(rng));
+  std::vector<Descriptor> words = Around(centres, 6000, 40, rng);
+  const std::vector<Descriptor> later = Around(centres, 3000, 40, rng);
+  std::vector<Descriptor> queries = Around(centres, 400, 30, rng);
+  for (int i = 0; i < 40; ++i) queries.push_back(RandomDescriptor(rng));
+  WordTree::Options all;
+  all.checks = 1 << 30;
+  all.leaf_words = 16;
+  WordTree exhaustive(all), budget, again;
+  exhaustive.Build(words);
+  budget.Build(words);
+  again.Build(words);
+  EXPECT_GT(exhaustive.node_count(), 6000u / 16);
+  for (size_t i = 0; i < later.size(); ++i) {  // inserts: leaves past 32 words split
+    words.push_back(later[i]);
+    exhaustive.Insert(later[i], static_cast<int>(words.size()) - 1);
+    budget.Insert(later[i], static_cast<int>(words.size()) - 1);
+    again.Insert(later[i], static_cast<int>(words.size()) - 1);
+  }
+  EXPECT_EQ(exhaustive.size(), words.size());
+  EXPECT_EQ(exhaustive.built_size(), 6000u);
+  size_t found = 0, with_word = 0;
+  for (int radius : {-1, 0, 44, 256}) {
+    std::vector<NearestTwo> got(queries.size()), approx(queries.size()), same(queries.size());
+    exhaustive.Search(queries.data(), queries.size(), radius, got.data());
+    budget.Search(queries.data(), queries.size(), radius, approx.data());
+    again.Search(queries.data(), queries.size(), radius, same.data());
+    for (size_t q = 0; q < queries.size(); ++q) {
+      const NearestTwo want = LinearNearestTwo(queries[q], words, radius);
+      ASSERT_EQ(got[q].best, want.best) << "radius " << radius << " query " << q;
+      ASSERT_EQ(got[q].second, want.second) << "radius " << radius << " query " << q;
+      ASSERT_EQ(got[q].best_distance, want.best_distance);
+      ASSERT_EQ(got[q].second_distance, want.second_distance);
+      ASSERT_EQ(same[q].best, approx[q].best);
+      ASSERT_EQ(same[q].second, approx[q].second);
+      // The budgeted search offers real words at their true distances, within the radius.
+      if (approx[q].best >= 0) {
+        ASSERT_EQ(approx[q].best_distance, Hamming(queries[q], words[approx[q].best]));
+        ASSERT_LE(approx[q].best_distance, radius);
+        ASSERT_GE(approx[q].best_distance, want.best_distance);
+      }
+      if (radius == 44 && want.best >= 0) {
+        ++with_word;
+        found += approx[q].best == want.best;
+      }
+    }
+  }
+  std::printf("budgeted tree: exact nearest word for %zu of %zu queries\n", found, with_word);
+  EXPECT_GT(with_word, 380u);
+  EXPECT_GE(found, with_word * 9 / 10);
+}
+
+// Quantize through the tree from the first word, with an unlimited budget, is the linear scan:
+// the tree made, grown by inserts and rebuilt at every doubling holds every word once. With the
+// default budget the words are the same at any thread count.
+TEST(Vocabulary, TreeQuantizeExhaustiveEqualsLinearScanAndAnyThreadCount) {
+  VocabularyOptions exhaustive;
+  exhaustive.tree_min_words = 0;
+  exhaustive.tree_leaf_words = 8;
+  exhaustive.tree_checks = 1 << 30;
+  VocabularyOptions budget;
+  budget.tree_min_words = 500;
+  SplitMix64 rng(61);
+  std::vector<Descriptor> places;
+  for (int i = 0; i < 300; ++i) places.push_back(RandomDescriptor(rng));
+  Vocabulary linear, tree(exhaustive), one(budget), two(budget), three(budget);
+  for (int image = 0; image < 16; ++image) {
+    const std::vector<Descriptor> d = Around(places, 150, 50, rng);
+    const std::string at = "image " + std::to_string(image);
+    const std::vector<int> want = linear.QuantizeLinear(d, true);
+    ASSERT_EQ(tree.Quantize(d, true, 2), want) << at;
+    ASSERT_TRUE(tree.uses_tree());
+    const std::vector<int> w1 = one.Quantize(d, true, 1);
+    ASSERT_EQ(two.Quantize(d, true, 2), w1) << at;
+    ASSERT_EQ(three.Quantize(d, true, 3), w1) << at;
+  }
+  EXPECT_TRUE(one.uses_tree());
+  EXPECT_FALSE(linear.uses_tree());
+  EXPECT_EQ(three.word_count(), one.word_count());
+}
+
 }  // namespace
 }  // namespace strata::visual

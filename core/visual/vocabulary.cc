@@ -41,8 +41,13 @@ std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors
   std::vector<NearestTwo> near(n);
   ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
     const size_t begin = c * kChunk;
-    scan_.Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
-                 near.data() + begin);
+    if (tree_) {
+      tree_->Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
+                    near.data() + begin);
+    } else {
+      scan_.Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
+                   near.data() + begin);
+    }
   });
   // 2. In input order: the words this call has made so far, then the decision.
   const int first_new = static_cast<int>(centres_.size());
@@ -65,12 +70,30 @@ std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors
       words.push_back(-1);
     }
   }
+  UpdateTree(first_new);
   return words;
+}
+
+void Vocabulary::UpdateTree(size_t first_new) {
+  const size_t w = centres_.size();
+  if (static_cast<int64_t>(w) < options_.tree_min_words || w == 0) return;
+  if (!tree_ || w >= 2 * tree_->built_size()) {
+    WordTree::Options o;
+    o.branching = options_.tree_branching;
+    o.leaf_words = options_.tree_leaf_words;
+    o.checks = options_.tree_checks;
+    tree_ = std::make_unique<WordTree>(o);
+    tree_->Build(centres_);
+    return;
+  }
+  // The words made since the last call, appended to the tree one at a time (in order).
+  for (size_t i = first_new; i < w; ++i) tree_->Insert(centres_[i], static_cast<int>(i));
 }
 
 // Cloned with and without POPCNT, as MatchDescriptors (core/visual/matching.cc).
 STRATA_POPCNT_CLONES std::vector<int> Vocabulary::QuantizeLinear(
     const std::vector<Descriptor>& descriptors, bool create) {
+  const size_t first_new = centres_.size();
   std::vector<int> words;
   words.reserve(descriptors.size());
   for (const Descriptor& d : descriptors) {
@@ -99,6 +122,7 @@ STRATA_POPCNT_CLONES std::vector<int> Vocabulary::QuantizeLinear(
       words.push_back(-1);
     }
   }
+  UpdateTree(first_new);
   return words;
 }
 

@@ -8,8 +8,12 @@
 // (distance < ratio * second); otherwise it becomes a new word whose centre is that descriptor.
 // Word centres never move, so the assignment of a stored image never changes afterwards.
 // The nearest words come from an exact scan over every word (core/visual/word_scan.h: why not
-// an index), up to the radius beyond which a second word can no longer fail the ratio test;
-// ties go to the lower word index.
+// an exact index), up to the radius beyond which a second word can no longer fail the ratio
+// test; ties go to the lower word index. That costs O(words) per descriptor, so O(N^2) over a
+// log of N keyframes. From `tree_min_words` words on they come from the vocabulary tree
+// (WordTree: O(log words) per descriptor, approximate: a descriptor that misses its nearest
+// word may become a word of its own), built then and rebuilt each time the words have doubled;
+// the words a call creates are still compared exactly with the later descriptors of that call.
 // Threads: the descriptors of one call are compared with the words that existed before it in
 // parallel; the words the call creates are then checked and made in input order, so the
 // result does not depend on the thread count.
@@ -24,7 +28,9 @@
 // of (n_wj / n_j) * log10(N / N_w), N the stored images plus the query, N_w those holding w (the
 // query among them). Unnormalised: only its mean and spread over the candidates matter.
 #include <cstdint>
+#include <limits>
 #include <map>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -36,6 +42,12 @@ namespace strata::visual {
 struct VocabularyOptions {
   int radius_bits = 40;  // a descriptor joins a word within this Hamming distance (of 256)
   double ratio = 0.9;    // and only when nearest < ratio * second nearest
+  // Nearest-word search: the exact scan while the vocabulary holds fewer words than this, the
+  // vocabulary tree (approximate, word_scan.h) from then on. The default never uses the tree.
+  int64_t tree_min_words = INT64_MAX;
+  int tree_branching = 16;   // WordTree::Options: children of an inner node
+  int tree_leaf_words = 64;  // words of a leaf at build
+  int tree_checks = 1024;    // words compared per descriptor, at least
 };
 
 class Vocabulary {
@@ -65,6 +77,8 @@ class Vocabulary {
   // Radius the words are searched to: radius_bits, or more when a second word that far could
   // still fail the ratio test.
   int search_radius() const { return search_radius_; }
+  // True once the nearest words come from the tree.
+  bool uses_tree() const { return tree_ != nullptr; }
 
  private:
   // L1-normalised TF-IDF vector of a bag of words (word -> weight).
@@ -73,6 +87,10 @@ class Vocabulary {
   int search_radius_ = 0;
   std::vector<Descriptor> centres_;
   WordScan scan_;  // centres_ again, transposed for the scan
+  // The vocabulary tree over centres_, made when the words reach tree_min_words and rebuilt
+  // whenever their number has doubled since (amortised O(log W) per word).
+  std::unique_ptr<WordTree> tree_;
+  void UpdateTree(size_t first_new);
   // word -> (image id -> occurrences)
   std::vector<std::map<int, int>> inverted_;
   std::map<int, int> image_sizes_;                  // image id -> number of words

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <functional>
+#include <utility>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
 
 #include "core/visual/popcnt_clones.h"
+#include "core/visual/rigid.h"
 
 namespace strata::visual {
 namespace {
@@ -136,6 +139,232 @@ void WordScan::Search(const Descriptor* queries, size_t n, int radius, NearestTw
   }
 #endif
   ScanScalar(blocks_.data(), size_, queries, n, radius, near);
+}
+
+// ---- WordTree ---------------------------------------------------------------------------------
+
+namespace {
+
+constexpr size_t kSample = 32;  // words per cluster the centres are fitted on, at most
+
+// Nearest of `centres` to `code` (ties: the lower index).
+STRATA_POPCNT_CLONES int NearestCentre(const Descriptor& code,
+                                       const std::vector<Descriptor>& centres, int* distance) {
+  int best = 0, best_d = Hamming(code, centres[0]);
+  for (int c = 1; c < static_cast<int>(centres.size()); ++c) {
+    const int d = Hamming(code, centres[c]);
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  if (distance) *distance = best_d;
+  return best;
+}
+
+// Bitwise majority of `members` (a bit is 1 when more than half have it): the Hamming median.
+Descriptor Majority(const std::vector<const Descriptor*>& members) {
+  int counts[kDescriptorBytes * 8] = {};
+  for (const Descriptor* m : members) {
+    for (int byte = 0; byte < kDescriptorBytes; ++byte) {
+      const uint8_t v = (*m)[byte];
+      for (int bit = 0; bit < 8; ++bit) counts[byte * 8 + bit] += (v >> bit) & 1;
+    }
+  }
+  Descriptor out{};
+  for (int byte = 0; byte < kDescriptorBytes; ++byte) {
+    for (int bit = 0; bit < 8; ++bit) {
+      if (2 * counts[byte * 8 + bit] > static_cast<int>(members.size())) out[byte] |= 1u << bit;
+    }
+  }
+  return out;
+}
+
+// k-medians centres of `codes` (k-means++ seeding, then assignment and bitwise-majority updates),
+// fitted on an evenly spaced sample of at most k * kSample of them.
+std::vector<Descriptor> KMedians(const std::vector<Descriptor>& codes, int k, SplitMix64& rng) {
+  std::vector<const Descriptor*> sample;
+  const size_t want = std::min(codes.size(), static_cast<size_t>(k) * kSample);
+  for (size_t i = 0; i < want; ++i) sample.push_back(&codes[i * codes.size() / want]);
+  std::vector<Descriptor> centres = {*sample[rng.Below(sample.size())]};
+  std::vector<int> nearest(sample.size());
+  for (size_t i = 0; i < sample.size(); ++i) nearest[i] = Hamming(*sample[i], centres[0]);
+  while (static_cast<int>(centres.size()) < k) {
+    uint64_t total = 0;
+    for (int d : nearest) total += static_cast<uint64_t>(d) * d;
+    if (total == 0) break;  // every sample word is a centre already
+    uint64_t pick = rng.Below(total);
+    size_t chosen = 0;
+    for (; chosen < sample.size(); ++chosen) {
+      const uint64_t w = static_cast<uint64_t>(nearest[chosen]) * nearest[chosen];
+      if (pick < w) break;
+      pick -= w;
+    }
+    centres.push_back(*sample[chosen]);
+    for (size_t i = 0; i < sample.size(); ++i) {
+      nearest[i] = std::min(nearest[i], Hamming(*sample[i], centres.back()));
+    }
+  }
+  constexpr int kIterations = 4;
+  std::vector<int> assigned(sample.size(), -1);
+  for (int it = 0; it < kIterations; ++it) {
+    bool changed = false;
+    for (size_t i = 0; i < sample.size(); ++i) {
+      const int c = NearestCentre(*sample[i], centres, nullptr);
+      changed |= c != assigned[i];
+      assigned[i] = c;
+    }
+    if (!changed) break;
+    std::vector<std::vector<const Descriptor*>> members(centres.size());
+    for (size_t i = 0; i < sample.size(); ++i) members[assigned[i]].push_back(sample[i]);
+    for (size_t c = 0; c < centres.size(); ++c) {
+      if (!members[c].empty()) centres[c] = Majority(members[c]);
+    }
+  }
+  return centres;
+}
+
+}  // namespace
+
+WordTree::WordTree(Options options) : options_(options) {
+  options_.branching = std::max(2, options_.branching);
+  options_.leaf_words = std::max(1, options_.leaf_words);
+  nodes_.emplace_back();
+}
+
+void WordTree::Split(int node) {
+  const int k = options_.branching;
+  const int limit = options_.leaf_words;
+  // Depth first, with an explicit stack (degenerate data could nest deeply).
+  std::vector<int> stack = {node};
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    if (static_cast<int>(nodes_[n].ids.size()) <= limit || !nodes_[n].splittable) continue;
+    SplitMix64 rng(options_.seed ^ (0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(n) + 1)));
+    const std::vector<Descriptor> centres = KMedians(nodes_[n].codes, k, rng);
+    std::vector<std::vector<int>> groups(centres.size());
+    for (size_t i = 0; i < nodes_[n].codes.size(); ++i) {
+      groups[NearestCentre(nodes_[n].codes[i], centres, nullptr)].push_back(static_cast<int>(i));
+    }
+    int used = 0;
+    for (const auto& g : groups) used += !g.empty();
+    if (used < 2) {  // identical words: nothing to divide
+      nodes_[n].splittable = false;
+      continue;
+    }
+    const int first = static_cast<int>(nodes_.size());
+    nodes_.resize(nodes_.size() + used);
+    Node& parent = nodes_[n];
+    int child = first;
+    for (size_t c = 0; c < centres.size(); ++c) {
+      if (groups[c].empty()) continue;
+      Node& ch = nodes_[child++];
+      ch.centre = centres[c];
+      for (int i : groups[c]) {
+        ch.ids.push_back(parent.ids[i]);
+        ch.codes.push_back(parent.codes[i]);
+        ch.radius = std::max(ch.radius, Hamming(ch.centre, parent.codes[i]));
+      }
+    }
+    parent.first_child = first;
+    parent.children = used;
+    parent.ids = {};
+    parent.codes = {};
+    for (int c = first + used - 1; c >= first; --c) stack.push_back(c);
+  }
+}
+
+void WordTree::Build(const std::vector<Descriptor>& words) {
+  nodes_.assign(1, Node());
+  Node& root = nodes_[0];
+  for (size_t w = 0; w < words.size(); ++w) {
+    root.ids.push_back(static_cast<int>(w));
+    root.codes.push_back(words[w]);
+  }
+  size_ = built_size_ = words.size();
+  Split(0);
+}
+
+STRATA_POPCNT_CLONES void WordTree::Insert(const Descriptor& code, int id) {
+  int n = 0;
+  while (nodes_[n].children > 0) {
+    const Node& node = nodes_[n];
+    int best = node.first_child, best_d = Hamming(code, nodes_[best].centre);
+    for (int c = node.first_child + 1; c < node.first_child + node.children; ++c) {
+      const int d = Hamming(code, nodes_[c].centre);
+      if (d < best_d) {
+        best_d = d;
+        best = c;
+      }
+    }
+    n = best;
+    nodes_[n].radius = std::max(nodes_[n].radius, best_d);
+  }
+  nodes_[n].ids.push_back(id);
+  nodes_[n].codes.push_back(code);
+  ++size_;
+  if (static_cast<int>(nodes_[n].ids.size()) > 2 * options_.leaf_words) Split(n);
+}
+
+STRATA_POPCNT_CLONES void WordTree::Search(const Descriptor* queries, size_t n, int radius,
+                                           NearestTwo* near) const {
+  // Branches not taken: (distance of the query to their centre, node), the smallest first. A
+  // branch whose words are all farther than needed (the triangle inequality: distance to the
+  // centre minus the branch's radius) is dropped: past the search radius, or past the second
+  // nearest word found so far (ties kept: a word at that distance with a lower index still
+  // counts). Only the `checks` budget makes the search approximate.
+  std::vector<std::pair<int, int>> heap;
+  const auto later = std::greater<std::pair<int, int>>();
+  for (size_t i = 0; i < n; ++i) {
+    NearestTwo& found = near[i];
+    found = NearestTwo();
+    if (radius < 0 || size_ == 0) continue;
+    const Descriptor& q = queries[i];
+    auto limit = [&] { return found.second >= 0 ? found.second_distance : radius; };
+    heap.clear();
+    heap.emplace_back(0, 0);
+    int checked = 0;
+    while (!heap.empty() && checked < options_.checks) {
+      std::pop_heap(heap.begin(), heap.end(), later);
+      int node = heap.back().second;
+      const int node_d = heap.back().first;
+      heap.pop_back();
+      if (node != 0 && node_d - nodes_[node].radius > limit()) continue;
+      bool pruned = false;
+      while (nodes_[node].children > 0) {  // greedy descent, the other children queued
+        const Node& inner = nodes_[node];
+        int best = -1, best_d = 0;
+        for (int c = inner.first_child; c < inner.first_child + inner.children; ++c) {
+          const int d = Hamming(q, nodes_[c].centre);
+          if (d - nodes_[c].radius > limit()) continue;
+          if (best < 0 || d < best_d) {
+            if (best >= 0) {
+              heap.emplace_back(best_d, best);
+              std::push_heap(heap.begin(), heap.end(), later);
+            }
+            best = c;
+            best_d = d;
+          } else {
+            heap.emplace_back(d, c);
+            std::push_heap(heap.begin(), heap.end(), later);
+          }
+        }
+        if (best < 0) {
+          pruned = true;
+          break;
+        }
+        node = best;
+      }
+      if (pruned) continue;
+      const Node& leaf = nodes_[node];
+      for (size_t w = 0; w < leaf.codes.size(); ++w) {
+        const int d = Hamming(q, leaf.codes[w]);
+        if (d <= radius) found.Offer(leaf.ids[w], d);
+      }
+      checked += static_cast<int>(leaf.codes.size());
+    }
+  }
 }
 
 }  // namespace strata::visual

@@ -68,4 +68,59 @@ class WordScan {
   std::vector<uint64_t> blocks_;
 };
 
+// A vocabulary tree over the word centres (Nister & Stewenius, CVPR 2006; DBoW2's and fbow's
+// tree for binary words, Galvez-Lopez & Tardos 2012): hierarchical k-medians in Hamming space
+// (k-means++ seeding, bitwise-majority centres), searched best-bin-first as FLANN's
+// hierarchical clustering index does (Muja & Lowe 2012): the greedy descent to the nearest
+// leaf, then the leaves behind the closest unexplored branches, until `checks` words have been
+// compared. Approximate: it finds the nearest word most of the time, not always.
+//
+// Why written here: DBoW2, DBoW3 and fbow (the trees ORB-SLAM and RTAB-Map can use) are not
+// packaged in Debian, and they train offline on a fixed vocabulary; FLANN's hierarchical
+// clustering index (libflann, cv::flann) adds points but seeds its clustering with the global
+// rand(), so its results depend on whatever else called rand(), and cv::flann cannot be asked
+// for the two nearest within a radius in one call with our tie order. This one is incremental
+// (words appended to the leaf their greedy descent reaches, a full leaf split by k-medians) and
+// rebuilt from scratch by the owner when the number of words has doubled, so the cost of
+// building stays O(log W) amortised per word; every random choice comes from SplitMix64 seeded
+// by `seed` and the node, so the tree depends only on the words, in order.
+struct WordTreeOptions {
+  int branching = 16;   // children of an inner node (k of the k-medians)
+  int leaf_words = 64;  // words of a leaf at build; a leaf splits past twice that
+  int checks = 1024;    // words compared per search, at least (the first leaf in full)
+  uint64_t seed = 1;
+};
+
+class WordTree {
+ public:
+  using Options = WordTreeOptions;
+  explicit WordTree(Options options = {});
+  // Rebuilds the tree over words[0 .. words.size()).
+  void Build(const std::vector<Descriptor>& words);
+  // Adds word `id` (the next one after those indexed) with centre `code`.
+  void Insert(const Descriptor& code, int id);
+  // near[i] = the two nearest words within `radius` bits of queries[i] among those the search
+  // compares (NearestTwo's tie order), i < n. Safe for concurrent calls while nothing is added.
+  void Search(const Descriptor* queries, size_t n, int radius, NearestTwo* near) const;
+  size_t size() const { return size_; }              // words indexed
+  size_t built_size() const { return built_size_; }  // words at the last Build
+  size_t node_count() const { return nodes_.size(); }
+
+ private:
+  struct Node {
+    Descriptor centre{};
+    int radius = 0;        // no word of the subtree is farther from the centre (the root: none)
+    int first_child = -1;  // children first_child .. first_child + children - 1
+    int children = 0;
+    bool splittable = true;         // false: the k-medians could not divide its words
+    std::vector<int> ids;           // leaf: its words
+    std::vector<Descriptor> codes;  // and their centres (read in sequence by the search)
+  };
+  // Turns leaf `node` into an inner node over its words, recursively down to leaf_words.
+  void Split(int node);
+  Options options_;
+  std::vector<Node> nodes_;  // [0] is the root
+  size_t size_ = 0, built_size_ = 0;
+};
+
 }  // namespace strata::visual

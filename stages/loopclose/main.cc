@@ -61,6 +61,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--min-inliers", v.min_inliers, "Visual: RANSAC inliers a loop needs (I)")
       ->capture_default_str();
+  app.add_option("--word-tree-min-words", v.vocabulary.tree_min_words,
+                 "Visual: words from which the nearest word comes from the vocabulary tree "
+                 "(approximate) rather than the exact scan (0: from the start)")
+      ->capture_default_str();
+  app.add_option("--word-tree-checks", v.vocabulary.tree_checks,
+                 "Visual: words the vocabulary tree compares per descriptor, at least")
+      ->capture_default_str();
   l.threads = 0;
   tool.AddThreadsOption(&l.threads);
   return tool.Run(argc, argv, [&] {

@@ -8,6 +8,8 @@
 #include <map>
 #include <set>
 
+#include <time.h>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -48,6 +50,10 @@ void CheckOptions(const Options& o) {
     throw UsageError("--likelihood must be tfidf or l1");
   if (o.min_inliers < 4) throw UsageError("--min-inliers must be at least 4");
   if (o.threads < 1) throw UsageError("--threads must be >= 1");
+  if (o.vocabulary.tree_min_words < 0) throw UsageError("--word-tree-min-words must be >= 0");
+  if (o.vocabulary.tree_branching < 2) throw UsageError("--word-tree-branching must be >= 2");
+  if (o.vocabulary.tree_leaf_words < 1) throw UsageError("--word-tree-leaf-words must be >= 1");
+  if (o.vocabulary.tree_checks < 1) throw UsageError("--word-tree-checks must be >= 1");
 }
 
 posegraph::Matrix6d Information(const std::vector<Eigen::Vector3d>& to_points, double sigma,
@@ -168,6 +174,25 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
   return inlier_points;
 }
 
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Adds the process CPU time since the last call to *into.
+class Stopwatch {
+ public:
+  void Lap(double* into) {
+    const double now = ProcessCpuSeconds();
+    *into += now - last_;
+    last_ = now;
+  }
+
+ private:
+  double last_ = ProcessCpuSeconds();
+};
+
 }  // namespace
 
 std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n, const Options& o) {
@@ -242,12 +267,16 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
   std::vector<Check> checks;
   Progress progress =
       o.progress ? Progress("strata-loopclose", "keyframes", kfs.size()) : Progress::Silent();
+  Timings& time = result.timings;
+  Stopwatch watch;
   for (size_t t = 0; t < kfs.size(); ++t) {
     const std::vector<int> words = vocabulary.Quantize(kfs[t].descriptors, true, o.threads);
+    watch.Lap(&time.quantize_s);
     const int n_hyp = static_cast<int>(t) - o.recent;  // hypotheses: keyframes 0 .. n_hyp-1
     if (n_hyp > 0) {
       // Raw likelihood of every hypothesis (images 0 .. t-1 are stored, by index).
       const auto scores = tfidf ? vocabulary.TfIdfLikelihood(words) : vocabulary.Score(words);
+      watch.Lap(&time.score_s);
       std::vector<double> s(n_hyp);
       for (int i = 0; i < n_hyp; ++i) s[i] = scores[i].second;
       // RTAB-Map's adjustLikelihood: mean and sample standard deviation of the non-zero
@@ -317,11 +346,14 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
       }
       result.candidates.push_back(c);
       previous = std::move(posterior);
+      watch.Lap(&time.filter_s);
     }
     vocabulary.AddImage(static_cast<int>(t), words);
+    watch.Lap(&time.score_s);
     progress.Update(t + 1);
   }
   progress.Finish();
+  result.words = vocabulary.word_count();
   // The geometric checks, independent of each other and of the filter, then their loops in
   // keyframe order.
   std::vector<std::vector<Eigen::Vector3d>> inlier_points(checks.size());
@@ -330,6 +362,7 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
     inlier_points[k] = Verify(kfs[check.query], kfs[check.match], file.intrinsics, o,
                               &result.candidates[check.candidate]);
   });
+  watch.Lap(&time.verify_s);
   for (size_t k = 0; k < checks.size(); ++k) {
     const Candidate& c = result.candidates[checks[k].candidate];
     if (!c.accepted) continue;
@@ -397,6 +430,10 @@ Result Run(const Options& o) {
   m.options = {{"sensor", "visual"},
                {"radius_bits", o.vocabulary.radius_bits},
                {"word_ratio", o.vocabulary.ratio},
+               {"word_tree_min_words", o.vocabulary.tree_min_words},
+               {"word_tree_branching", o.vocabulary.tree_branching},
+               {"word_tree_leaf_words", o.vocabulary.tree_leaf_words},
+               {"word_tree_checks", o.vocabulary.tree_checks},
                {"recent", o.recent},
                {"threshold_h", o.threshold_h},
                {"virtual_place_prior", o.virtual_place_prior},

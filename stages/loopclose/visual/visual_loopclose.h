@@ -50,7 +50,9 @@ struct Options {
   std::filesystem::path graph;     // front-end graph folder (strata-match)
   std::filesystem::path features;  // extract folder (formats/features) of the same keyframes
   std::filesystem::path out;       // folder to write; its manifest is written last
-  strata::visual::VocabularyOptions vocabulary;  // word radius and ratio
+  // Word radius and ratio; the nearest words by the exact scan up to 2^16 words (where the two
+  // cost the same here), by the vocabulary tree beyond (README: the growth with the log).
+  strata::visual::VocabularyOptions vocabulary = {.tree_min_words = 65536};
   int recent = 2;             // keyframes just before the query that are not hypotheses
   double threshold_h = 0.11;  // H: loop probability a hypothesis needs (Rtabmap/LoopThr)
   // p(no loop | no loop), RTAB-Map's Bayes/VirtualPlacePriorThr.
@@ -91,10 +93,20 @@ struct Candidate {
   Eigen::Isometry3d match_from_query = Eigen::Isometry3d::Identity();  // camera frames
 };
 
+// Process CPU seconds of each part of DetectLoops (for the benchmarks; written to no file).
+struct Timings {
+  double quantize_s = 0;  // the vocabulary: nearest words, new words, the tree
+  double score_s = 0;     // likelihood over the inverted index, and adding the image to it
+  double filter_s = 0;    // likelihood adjustment, prediction and posterior over all hypotheses
+  double verify_s = 0;    // descriptor matching and RANSAC of the candidates
+};
+
 struct Result {
   posegraph::Graph graph;             // input graph plus accepted loop edges
   std::vector<Candidate> candidates;  // one per keyframe with hypotheses, in order
   int accepted = 0;
+  size_t words = 0;  // vocabulary size at the end
+  Timings timings;
 };
 
 // RTAB-Map's BayesFilter prediction (generatePrediction and normalize) applied to the previous

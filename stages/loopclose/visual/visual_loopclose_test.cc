@@ -74,9 +74,8 @@ TEST(VisualLoopClose, PredictionIsRtabmapsNormalisedModel) {
 
 // slambook2's loop set: 10 real fr2_desk views; 10 revisits 1. Only view 1 has depth (it is
 // pair/1.png, whose depth is pair/1_depth.png), so the check of 10 -> 1 is 3D-2D.
-TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
-  STRATA_DATA_OR_SKIP(data, "tum_fr2_desk_slambook2");
-  const fs::path dir = testing::ScratchDir();
+// The ten views through strata-extract into dir/extract.
+features::FeatureFile ExtractFr2Loop(const fs::path& data, const fs::path& dir) {
   std::vector<rgbd_testing::ImageFrame> frames;
   for (int i = 1; i <= 10; ++i) {
     rgbd_testing::ImageFrame f;
@@ -90,7 +89,13 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
   eo.out = dir / "extract";
   eo.progress = false;
   extract::Run(eo);
-  const features::FeatureFile f = features::ReadExtractFolder(dir / "extract");
+  return features::ReadExtractFolder(dir / "extract");
+}
+
+TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr2_desk_slambook2");
+  const fs::path dir = testing::ScratchDir();
+  const features::FeatureFile f = ExtractFr2Loop(data, dir);
   ASSERT_EQ(f.keyframes.size(), 10u);
   posegraph::Graph chain = Chain(f);
   Manifest m;
@@ -165,6 +170,44 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
     ++files;
   }
   EXPECT_GE(files, 3);
+}
+
+// The stage's vocabulary takes the exact scan below 2^16 words, so these ten views (16 391
+// words) give exactly the scan's result: the loop 10 -> 1 over H. With the tree from the first
+// word the search is approximate: a few descriptors miss their nearest word and become words of
+// their own (16 404), and this thin loop (0.1106 against H = 0.11) falls to 0.1089, still the
+// best hypothesis but under H. That is why the stage keeps the scan where it is the cheaper.
+TEST(VisualLoopClose, Fr2DeskLoopExactBelowTheTreeThreshold) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr2_desk_slambook2");
+  const fs::path dir = testing::ScratchDir();
+  const features::FeatureFile f = ExtractFr2Loop(data, dir);
+  ASSERT_EQ(f.keyframes.size(), 10u);
+  Options stage;
+  stage.progress = false;
+  ASSERT_EQ(stage.vocabulary.tree_min_words, 65536);
+  Options exact = stage;
+  exact.vocabulary.tree_min_words = INT64_MAX;
+  Options tree = stage;
+  tree.vocabulary.tree_min_words = 0;
+  const Result d = DetectLoops(f, Chain(f), Eigen::Isometry3d::Identity(), stage);
+  const Result e = DetectLoops(f, Chain(f), Eigen::Isometry3d::Identity(), exact);
+  const Result t = DetectLoops(f, Chain(f), Eigen::Isometry3d::Identity(), tree);
+  std::printf("scan %zu words, loop probability %.4f; tree %zu words, %.4f\n", e.words,
+              e.candidates.back().loop_probability, t.words, t.candidates.back().loop_probability);
+  ASSERT_EQ(d.candidates.size(), e.candidates.size());
+  for (size_t i = 0; i < d.candidates.size(); ++i) {
+    EXPECT_EQ(d.candidates[i].match, e.candidates[i].match) << i;
+    EXPECT_EQ(d.candidates[i].loop_probability, e.candidates[i].loop_probability) << i;
+    EXPECT_EQ(d.candidates[i].accepted, e.candidates[i].accepted) << i;
+  }
+  EXPECT_EQ(d.words, e.words);
+  EXPECT_EQ(d.accepted, 1);
+  EXPECT_TRUE(d.candidates.back().accepted);
+  // The tree's words: within 0.2 % of the scan's, and 10 -> 1 still the best hypothesis.
+  EXPECT_GE(t.words, e.words);
+  EXPECT_LE(t.words, e.words + e.words / 500);
+  EXPECT_EQ(t.candidates.back().match, 0);
+  EXPECT_NEAR(t.candidates.back().loop_probability, e.candidates.back().loop_probability, 0.003);
 }
 
 // The vocabulary's blocked, threaded scan against the plain scan on real ORB descriptors: the 29
