@@ -480,11 +480,21 @@ MatchResult BranchAndBoundMatch(const MultiResolutionField& mr, const Points& po
   const int w = static_cast<int>(std::ceil(window.linear_m / field.resolution_m()));
   const double inv_n = 1.0 / static_cast<double>(points.size());
   int64_t scored = 0;
+  // The sum of mr.at(level, cell + (dx, dy)) over the scan's cells, in the same order (the same
+  // value), on the padded arrays directly: one unsigned comparison per axis for "outside".
+  const int pad = mr.pad();
+  const auto pw = static_cast<unsigned>(mr.padded_width());
+  const auto ph = static_cast<unsigned>(mr.padded_height());
   auto score_at = [&](int level, const Candidate& c) {
     ++scored;
+    const float* data = mr.level_data(level);
+    const int ox = c.dx + pad, oy = c.dy + pad;
     double sum = 0.0;
-    for (const auto& cell : scans[c.scan].cells)
-      sum += mr.at(level, cell.x() + c.dx, cell.y() + c.dy);
+    for (const auto& cell : scans[c.scan].cells) {
+      const auto px = static_cast<unsigned>(cell.x() + ox);
+      const auto py = static_cast<unsigned>(cell.y() + oy);
+      if (px < pw && py < ph) sum += data[static_cast<size_t>(py) * pw + px];
+    }
     return sum * inv_n;
   };
   const int top = mr.depth() - 1;

@@ -157,6 +157,12 @@ class MultiResolutionField {
   int depth() const { return static_cast<int>(levels_.size()); }
   // Value of level h at cell (x, y); cells outside are 0.
   float at(int level, int x, int y) const;
+  // Level h as a padded row-major array: cell (x, y) at (y + pad) * padded_width + x + pad, for
+  // 0 <= x + pad < padded_width and 0 <= y + pad < padded_height (0 elsewhere, as at()).
+  const float* level_data(int level) const { return levels_[level].data(); }
+  int pad() const { return pad_; }
+  int padded_width() const { return padded_width_; }
+  int padded_height() const { return padded_height_; }
 
  private:
   LikelihoodField base_;
