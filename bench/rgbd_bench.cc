@@ -122,7 +122,7 @@ int main() {
   const double extract_par_s = Seconds(start), extract_par_cpu = CpuNow() - cpu0;
   std::printf("extract (%d threads, decoded images): %.1f keyframes/s wall (%.2f CPU-s)\n", cores,
               n / extract_par_s, extract_par_cpu);
-  // Match: RANSAC only (one thread, then every core), then with GICP.
+  // Match: RANSAC only (one thread, then every core), then with ICP.
   match::visual::Options mo;
   mo.progress = false;
   mo.threads = 1;
@@ -146,8 +146,9 @@ int main() {
       "%.1f keyframes/s wall (the CPU rate on %d idle cores: %.1f)\n",
       n / (extract_s + match_s), n / (extract_cpu + match_cpu), cores,
       n / (extract_par_s + match_par_s), cores, cores * n / (extract_par_cpu + match_par_cpu));
-  // The stage as the pipeline runs it: RANSAC, then GICP on the node clouds (read from an
-  // extract folder, each prepared once for its pairs) for pairs up to icp_max_gap apart.
+  // The stage as the pipeline runs it: RANSAC, then GICP with projective association and
+  // Gauss-Newton (core/visual/icp.h) on the node clouds (read from an extract folder, each
+  // prepared once for its pairs) for pairs up to icp_max_gap apart.
   const fs::path scratch =
       fs::temp_directory_path() / ("strata-rgbd-bench-" + std::to_string(getpid()));
   fs::create_directories(scratch / features::kCloudFolder);
@@ -168,12 +169,13 @@ int main() {
   }
   fs::remove_all(scratch);
   std::printf(
-      "visual match with GICP (stage defaults: voxel %.2f m, pairs up to %d apart, %d refined): "
-      "1 thread %.1f keyframes/s wall, %.1f per CPU-s; %d threads %.1f keyframes/s wall\n",
-      mo.icp_options.voxel_m, mo.icp_max_gap, refined, n / icp_s[0], n / icp_cpu[0], cores,
-      n / icp_s[1]);
+      "visual match with ICP (stage defaults: voxel %.2f m, pairs up to %d apart, %d refined): "
+      "1 thread %.1f keyframes/s wall, %.1f per CPU-s (%.2f CPU-s); %d threads %.1f keyframes/s "
+      "wall (%.2f CPU-s)\n",
+      mo.icp_options.voxel_m, mo.icp_max_gap, refined, n / icp_s[0], n / icp_cpu[0], icp_cpu[0],
+      cores, n / icp_s[1], icp_cpu[1]);
   std::printf(
-      "extract + match with GICP: 1 thread %.1f keyframes/s wall; %d threads %.1f keyframes/s "
+      "extract + match with ICP: 1 thread %.1f keyframes/s wall; %d threads %.1f keyframes/s "
       "wall (the CPU rate on %d idle cores: %.1f)\n",
       n / (extract_s + icp_s[0]), cores, n / (extract_par_s + icp_s[1]), cores,
       cores * n / (extract_par_cpu + icp_cpu[1]));
