@@ -290,6 +290,8 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
   bool converged = false;
   double best_cost = HUGE_VAL;  // mean cost of `best`
   Eigen::Isometry3d best = t;
+  // The target point of each source point at t (-1: none), and at `best`.
+  std::vector<int> match(b.points.size()), best_match;
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
   // Each pass evaluates the cost at t, then (unless converged) takes one Gauss-Newton step.
@@ -301,7 +303,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
     const Eigen::Matrix3d r = t.linear();
     for (size_t i = 0; i < b.points.size(); ++i) {
       const Eigen::Vector3d p = t * b.points[i].cast<double>();
-      const int j = Nearest(a, p, max_m, max_sq);
+      const int j = match[i] = Nearest(a, p, max_m, max_sq);
       if (j < 0) continue;
       const Eigen::Matrix3d c =
           a.covariances[j].cast<double>() + r * b.covariances[i].cast<double>() * r.transpose();
@@ -329,6 +331,8 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
       const bool small = mean_cost > (1 - options.min_cost_decrease) * best_cost;
       best_cost = mean_cost;
       best = t;
+      best_match.swap(match);
+      match.resize(b.points.size());
       if (small) break;
     } else {
       break;
@@ -350,18 +354,20 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
                 change.topRightCorner<3, 1>().maxCoeff() < options.epsilon_translation_m;
     t = next;
   }
+  if (best_match.empty()) return result;  // no finite cost
   t = best;
   // Re-orthonormalise.
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(t.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
   t.linear() = svd.matrixU() * svd.matrixV().transpose();
-  // Point-to-plane residuals against the target's normals, same association.
+  // Point-to-plane residuals against the target's normals, with the correspondences the cost
+  // at `best` was evaluated with.
   Matrix6d h = Matrix6d::Zero();
   double sum_sq = 0;
   int n = 0;
-  for (const Eigen::Vector3f& source : b.points) {
-    const Eigen::Vector3d pb = source.cast<double>();
+  for (size_t i = 0; i < b.points.size(); ++i) {
+    const Eigen::Vector3d pb = b.points[i].cast<double>();
     const Eigen::Vector3d pa = t * pb;
-    const int j = Nearest(a, pa, max_m, max_sq);
+    const int j = best_match[i];
     if (j < 0 || !a.normals[j].allFinite()) continue;
     const Eigen::Vector3d normal = a.normals[j].cast<double>();
     const double res = normal.dot(pa - a.points[j].cast<double>());
