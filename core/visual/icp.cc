@@ -202,11 +202,10 @@ std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& point
 }
 
 // The nearest point of `target` within max_sq (squared metres) to `p` (target frame), or -1.
-int Nearest(const IcpCloud::Impl& target, const Eigen::Vector3d& p, double max_m, double max_sq) {
+int Nearest(const IcpCloud::Impl& target, const Eigen::Vector3f& q, double max_m, double max_sq) {
   int best = -1;
   double best_sq = max_sq;
-  const Eigen::Vector3f q = p.cast<float>();
-  target.index.ForNeighbours(p, max_m, 1, [&](uint32_t id) {
+  target.index.ForNeighbours(q.cast<double>(), max_m, 1, [&](uint32_t id) {
     const double d2 = (target.points[id] - q).squaredNorm();
     if (d2 < best_sq) {  // ids are visited in a fixed order: ties go to the first
       best_sq = d2;
@@ -300,24 +299,26 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
     Vector6d g = Vector6d::Zero();
     double cost = 0;
     int n = 0;
-    const Eigen::Matrix3d r = t.linear();
+    // Per point in float (the 3x3 inverse of a covariance sum conditioned ~1e3 keeps 4 digits),
+    // sums in double.
+    const Eigen::Matrix3f r = t.linear().cast<float>();
+    const Eigen::Isometry3f tf = t.cast<float>();
     for (size_t i = 0; i < b.points.size(); ++i) {
-      const Eigen::Vector3d p = t * b.points[i].cast<double>();
+      const Eigen::Vector3f p = tf * b.points[i];
       const int j = match[i] = Nearest(a, p, max_m, max_sq);
       if (j < 0) continue;
-      const Eigen::Matrix3d c =
-          a.covariances[j].cast<double>() + r * b.covariances[i].cast<double>() * r.transpose();
-      const Eigen::Matrix3d w = c.inverse();
-      const Eigen::Vector3d e = a.points[j].cast<double>() - p;
+      const Eigen::Matrix3f w = (a.covariances[j] + r * b.covariances[i] * r.transpose()).inverse();
+      const Eigen::Vector3f e = a.points[j] - p;
       // J = ∂e/∂δ = [−I, P], P = [p]×: JᵀWJ = [[W, −WP], [−PᵀW, PᵀWP]], JᵀWe = [−We, PᵀWe].
-      const Eigen::Matrix3d px = Skew(p);
-      const Eigen::Matrix3d wp = w * px;
-      const Eigen::Vector3d we = w * e;
-      h.topLeftCorner<3, 3>() += w;
-      h.topRightCorner<3, 3>() -= wp;
-      h.bottomRightCorner<3, 3>().noalias() -= px * wp;  // Pᵀ = −P
-      g.head<3>() -= we;
-      g.tail<3>() -= px * we;
+      Eigen::Matrix3f px;
+      px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+      const Eigen::Matrix3f wp = w * px;
+      const Eigen::Vector3f we = w * e;
+      h.topLeftCorner<3, 3>() += w.cast<double>();
+      h.topRightCorner<3, 3>() -= wp.cast<double>();
+      h.bottomRightCorner<3, 3>() -= (px * wp).cast<double>();  // Pᵀ = −P
+      g.head<3>() -= we.cast<double>();
+      g.tail<3>() -= (px * we).cast<double>();
       cost += e.dot(we);
       ++n;
     }
