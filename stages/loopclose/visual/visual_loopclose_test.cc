@@ -242,5 +242,69 @@ TEST(VisualLoopClose, VocabularyScanEqualsPlainScanOnRealDescriptors) {
   EXPECT_GT(joined, descriptors / 10) << linear.word_count() << " words";
 }
 
+// The vocabulary tree on real ORB descriptors (the 29 cabinet keyframes, 58 000 descriptors,
+// quantised one after the other): from the first word, the same words at 1 and 2 threads; a few
+// more words than the exact scan makes (descriptors that missed their nearest word), about as
+// many descriptors joining earlier words; and on the scan's own words, the tree's nearest word
+// is the exact one for most descriptors of the last keyframe that have a word within 40 bits.
+TEST(VisualLoopClose, VocabularyTreeOnRealDescriptors) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const features::Intrinsics tum{640, 480, 535.4, 539.2, 320.1, 247.6};
+  extract::Options eo;
+  strata::visual::VocabularyOptions from_start;
+  from_start.tree_min_words = 0;
+  strata::visual::Vocabulary scan, one(from_start), two(from_start);
+  size_t joined_scan = 0, joined_tree = 0;
+  std::vector<strata::visual::Descriptor> last;
+  for (int i = 0; i < 29; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "%04d", i);
+    const cv::Mat color = cv::imread((data / "rgb" / (std::string(name) + "_rgb_raw.jpg")).string(),
+                                     cv::IMREAD_COLOR);
+    const cv::Mat depth = cv::imread(
+        (data / "depth" / (std::string(name) + "_depth_raw.png")).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(color.empty()) << name;
+    const auto d = extract::ExtractFrame(color, depth, tum, 5000.0, eo).keyframe.descriptors;
+    if (i == 28) {
+      last = d;
+      break;
+    }
+    const size_t before_scan = scan.word_count(), before_tree = one.word_count();
+    for (int w : scan.Quantize(d, true, 2)) joined_scan += static_cast<size_t>(w) < before_scan;
+    const std::vector<int> w1 = one.Quantize(d, true, 1);
+    ASSERT_EQ(two.Quantize(d, true, 2), w1) << name;
+    for (int w : w1) joined_tree += static_cast<size_t>(w) < before_tree;
+  }
+  ASSERT_TRUE(one.uses_tree());
+  // The tree over the scan's words against the scan, for the last keyframe's descriptors.
+  std::vector<strata::visual::Descriptor> centres;
+  for (size_t w = 0; w < scan.word_count(); ++w)
+    centres.push_back(scan.centre(static_cast<int>(w)));
+  strata::visual::WordTree tree;
+  tree.Build(centres);
+  strata::visual::WordScan exact;
+  for (const auto& c : centres) exact.Add(c);
+  std::vector<strata::visual::NearestTwo> a(last.size()), b(last.size());
+  tree.Search(last.data(), last.size(), scan.search_radius(), a.data());
+  exact.Search(last.data(), last.size(), scan.search_radius(), b.data());
+  size_t near = 0, same = 0;
+  for (size_t i = 0; i < last.size(); ++i) {
+    if (b[i].best < 0 || b[i].best_distance > 40) continue;
+    ++near;
+    same += a[i].best == b[i].best;
+  }
+  std::printf(
+      "words: scan %zu, tree %zu; joined earlier words: scan %zu, tree %zu; "
+      "exact nearest found for %zu of %zu\n",
+      scan.word_count(), one.word_count(), joined_scan, joined_tree, same, near);
+  EXPECT_EQ(two.word_count(), one.word_count());
+  // Measured: 19 101 and 19 116 words, 4 135 and 4 106 joined, 621 of 649 (95.7 %).
+  EXPECT_GE(one.word_count(), scan.word_count());
+  EXPECT_LE(one.word_count(), scan.word_count() + scan.word_count() / 200);
+  EXPECT_GE(joined_tree, joined_scan * 98 / 100);
+  EXPECT_GT(near, 500u);
+  EXPECT_GE(same, near * 93 / 100);
+}
+
 }  // namespace
 }  // namespace strata::loopclose::visual
