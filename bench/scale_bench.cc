@@ -261,20 +261,48 @@ int main() {
                 r.minutes, "", "", "", "", "total", total_wall, total_cpu, peak / 1024.0,
                 total_cpu / r.minutes, r.sim.wall_s);
   }
+  // Growth between every two lengths: CPU ratio and exponent log(ratio) / log(data ratio) per
+  // stage and for the pipeline (1 = linear); loopclose also per candidate.
   if (rows.size() >= 2) {
-    const Row& a = rows.front();
-    const Row& b = rows.back();
-    double ca = 0, cb = 0;
-    for (const char* stage : kStages) {
-      if (a.stage.count(stage)) ca += a.stage.at(stage).cpu_s;
-      if (b.stage.count(stage)) cb += b.stage.at(stage).cpu_s;
+    std::printf("\ngrowth (CPU ratio, exponent; 1.00 = linear)\n");
+    std::printf("%-9s %5s", "minutes", "data");
+    for (const char* stage : kStages) std::printf(" %18s", stage);
+    std::printf(" %18s %18s\n", "pipeline", "loopclose/cand");
+    for (size_t i = 0; i + 1 < rows.size(); ++i) {
+      for (size_t k = i + 1; k < rows.size(); ++k) {
+        const Row& a = rows[i];
+        const Row& b = rows[k];
+        const double data = static_cast<double>(b.minutes) / a.minutes;
+        auto column = [&](double ca, double cb) {
+          if (ca <= 0 || cb <= 0) {
+            std::printf(" %18s", "-");
+            return;
+          }
+          std::printf("      x%6.2f %5.2f", cb / ca, std::log(cb / ca) / std::log(data));
+        };
+        std::printf("%3d -> %-3d x%4.1f", a.minutes, b.minutes, data);
+        double ca = 0, cb = 0;
+        for (const char* stage : kStages) {
+          const double sa = a.stage.count(stage) ? a.stage.at(stage).cpu_s : 0.0;
+          const double sb = b.stage.count(stage) ? b.stage.at(stage).cpu_s : 0.0;
+          ca += sa;
+          cb += sb;
+          column(sa, sb);
+        }
+        column(ca, cb);
+        // Per candidate the cost should stay flat: its ratio, not an exponent.
+        const double pa = a.candidates > 0 && a.stage.count("loopclose")
+                              ? a.stage.at("loopclose").cpu_s / a.candidates
+                              : 0.0;
+        const double pb = b.candidates > 0 && b.stage.count("loopclose")
+                              ? b.stage.at("loopclose").cpu_s / b.candidates
+                              : 0.0;
+        if (pa > 0 && pb > 0) {
+          std::printf("   %5.2f->%5.2f ms x%.2f", 1e3 * pa, 1e3 * pb, pb / pa);
+        }
+        std::printf("\n");
+      }
     }
-    std::printf(
-        "\ngrowth %d -> %d min: data x%.1f, pipeline CPU x%.2f (linear would be x%.1f; exponent "
-        "%.2f)\n",
-        a.minutes, b.minutes, static_cast<double>(b.minutes) / a.minutes, cb / ca,
-        static_cast<double>(b.minutes) / a.minutes,
-        std::log(cb / ca) / std::log(static_cast<double>(b.minutes) / a.minutes));
   }
 
   if (thread_minutes > 0) {
