@@ -63,25 +63,6 @@ fs::path World(const fs::path& ward, int seconds, const fs::path& dir) {
   return out;
 }
 
-posegraph::Graph Chain(const features::FeatureFile& f) {
-  posegraph::Graph g;
-  g.dimension = posegraph::Dimension::kSE3;
-  for (const auto& k : f.keyframes) {
-    posegraph::Node n;
-    n.id = k.node_id;
-    n.stamp = k.stamp;
-    g.nodes.push_back(n);
-    if (g.nodes.size() > 1) {
-      posegraph::Edge e;
-      e.from = g.nodes[g.nodes.size() - 2].id;
-      e.to = n.id;
-      e.kind = posegraph::EdgeKind::kVisual;
-      g.edges.push_back(e);
-    }
-  }
-  return g;
-}
-
 // Slope of log(y) on log(x).
 double Exponent(const std::vector<double>& x, const std::vector<double>& y) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
@@ -149,7 +130,7 @@ int main(int argc, char** argv) {
     for (const auto& k : f.keyframes) descriptors += k.descriptors.size();
     std::printf("      log %d s: %zu keyframes, %zu descriptors\n", s, f.keyframes.size(),
                 descriptors);
-    const posegraph::Graph chain = Chain(f);
+    const posegraph::Graph chain = loopclose::visual::ChainGraph(f);
     const char* only = std::getenv("VOCAB_BENCH_ONLY");  // "scan" or "tree": that mode alone
     for (int mode = 0; mode < 2; ++mode) {
       if (only && std::string(only) != names[mode]) {

@@ -245,6 +245,25 @@ std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n,
   return prior;
 }
 
+posegraph::Graph ChainGraph(const features::FeatureFile& file) {
+  posegraph::Graph g;
+  g.dimension = posegraph::Dimension::kSE3;
+  for (const auto& k : file.keyframes) {
+    posegraph::Node n;
+    n.id = k.node_id;
+    n.stamp = k.stamp;
+    g.nodes.push_back(n);
+    if (g.nodes.size() > 1) {
+      posegraph::Edge e;
+      e.from = g.nodes[g.nodes.size() - 2].id;
+      e.to = n.id;
+      e.kind = posegraph::EdgeKind::kVisual;
+      g.edges.push_back(e);
+    }
+  }
+  return g;
+}
+
 Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
                    const Eigen::Isometry3d& base_from_camera, const Options& o) {
   CheckOptions(o);

@@ -116,6 +116,10 @@ struct Result {
 std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n,
                                      const Options& options);
 
+// A graph of the keyframes in order joined by a chain of (empty) visual edges: the input tests
+// and benchmarks give DetectLoops when they have no front end's graph.
+posegraph::Graph ChainGraph(const features::FeatureFile& file);
+
 // Detection and verification on features already read (the graph gets the loop edges).
 Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
                    const Eigen::Isometry3d& base_from_camera, const Options& options);

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "stages/extract/extract.h"
@@ -14,23 +15,19 @@ namespace strata::loopclose::visual {
 namespace {
 namespace fs = std::filesystem;
 
-posegraph::Graph Chain(const features::FeatureFile& f) {
-  posegraph::Graph g;
-  g.dimension = posegraph::Dimension::kSE3;
-  for (const auto& k : f.keyframes) {
-    posegraph::Node n;
-    n.id = k.node_id;
-    n.stamp = k.stamp;
-    g.nodes.push_back(n);
-    if (g.nodes.size() > 1) {
-      posegraph::Edge e;
-      e.from = g.nodes[g.nodes.size() - 2].id;
-      e.to = n.id;
-      e.kind = posegraph::EdgeKind::kVisual;
-      g.edges.push_back(e);
-    }
-  }
-  return g;
+posegraph::Graph Chain(const features::FeatureFile& f) { return ChainGraph(f); }
+
+// The ORB descriptors of cabinet keyframe i (strata-extract's defaults).
+std::vector<strata::visual::Descriptor> CabinetDescriptors(const fs::path& data, int i) {
+  const features::Intrinsics tum{640, 480, 535.4, 539.2, 320.1, 247.6};
+  char name[64];
+  std::snprintf(name, sizeof name, "%04d", i);
+  const cv::Mat color =
+      cv::imread((data / "rgb" / (std::string(name) + "_rgb_raw.jpg")).string(), cv::IMREAD_COLOR);
+  const cv::Mat depth = cv::imread(
+      (data / "depth" / (std::string(name) + "_depth_raw.png")).string(), cv::IMREAD_UNCHANGED);
+  if (color.empty()) throw Error(std::string("cabinet keyframe ") + name + " missing");
+  return extract::ExtractFrame(color, depth, tum, 5000.0, extract::Options()).keyframe.descriptors;
 }
 
 // The transition of RTAB-Map's default model: every column sums to 1; from a hypothesis well
@@ -215,19 +212,11 @@ TEST(VisualLoopClose, Fr2DeskLoopExactBelowTheTreeThreshold) {
 // one after the other as the loop closer does, give the same words at 1 and 2 threads.
 TEST(VisualLoopClose, VocabularyScanEqualsPlainScanOnRealDescriptors) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
-  const features::Intrinsics tum{640, 480, 535.4, 539.2, 320.1, 247.6};
-  extract::Options eo;
   strata::visual::Vocabulary linear, one, two;
   size_t descriptors = 0, joined = 0;
   for (int i = 0; i < 29; ++i) {
-    char name[64];
-    std::snprintf(name, sizeof name, "%04d", i);
-    const cv::Mat color = cv::imread((data / "rgb" / (std::string(name) + "_rgb_raw.jpg")).string(),
-                                     cv::IMREAD_COLOR);
-    const cv::Mat depth = cv::imread(
-        (data / "depth" / (std::string(name) + "_depth_raw.png")).string(), cv::IMREAD_UNCHANGED);
-    ASSERT_FALSE(color.empty()) << name;
-    const auto& d = extract::ExtractFrame(color, depth, tum, 5000.0, eo).keyframe.descriptors;
+    const std::string name = std::to_string(i);
+    const auto d = CabinetDescriptors(data, i);
     const size_t before = linear.word_count();
     const std::vector<int> want = linear.QuantizeLinear(d, true);
     ASSERT_EQ(one.Quantize(d, true, 1), want) << name;
@@ -249,22 +238,14 @@ TEST(VisualLoopClose, VocabularyScanEqualsPlainScanOnRealDescriptors) {
 // is the exact one for most descriptors of the last keyframe that have a word within 40 bits.
 TEST(VisualLoopClose, VocabularyTreeOnRealDescriptors) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
-  const features::Intrinsics tum{640, 480, 535.4, 539.2, 320.1, 247.6};
-  extract::Options eo;
   strata::visual::VocabularyOptions from_start;
   from_start.tree_min_words = 0;
   strata::visual::Vocabulary scan, one(from_start), two(from_start);
   size_t joined_scan = 0, joined_tree = 0;
   std::vector<strata::visual::Descriptor> last;
   for (int i = 0; i < 29; ++i) {
-    char name[64];
-    std::snprintf(name, sizeof name, "%04d", i);
-    const cv::Mat color = cv::imread((data / "rgb" / (std::string(name) + "_rgb_raw.jpg")).string(),
-                                     cv::IMREAD_COLOR);
-    const cv::Mat depth = cv::imread(
-        (data / "depth" / (std::string(name) + "_depth_raw.png")).string(), cv::IMREAD_UNCHANGED);
-    ASSERT_FALSE(color.empty()) << name;
-    const auto d = extract::ExtractFrame(color, depth, tum, 5000.0, eo).keyframe.descriptors;
+    const std::string name = std::to_string(i);
+    const auto d = CabinetDescriptors(data, i);
     if (i == 28) {
       last = d;
       break;
