@@ -142,6 +142,15 @@ void Vocabulary::AddImage(int id, const std::vector<int>& words) {
   for (const auto& [w, c] : counts) inverted_[w][id] = c;
   image_sizes_[id] = total;
   image_counts_[id] = std::move(counts);
+  const size_t at = std::lower_bound(ids_.begin(), ids_.end(), id) - ids_.begin();
+  ids_.insert(ids_.begin() + at, id);
+  sizes_.insert(sizes_.begin() + at, total);
+}
+
+size_t Vocabulary::Slot(int id) const {
+  // Ids 0, 1, 2, ... added in order (the loop closer's keyframes) are their own slots.
+  if (id >= 0 && static_cast<size_t>(id) < ids_.size() && ids_[id] == id) return id;
+  return std::lower_bound(ids_.begin(), ids_.end(), id) - ids_.begin();
 }
 
 std::map<int, double> Vocabulary::Weights(const std::map<int, int>& counts, int total) const {
@@ -195,25 +204,27 @@ std::vector<std::pair<int, double>> Vocabulary::Score(const std::vector<int>& wo
 
 std::vector<std::pair<int, double>> Vocabulary::TfIdfLikelihood(
     const std::vector<int>& words) const {
-  std::map<int, double> sums;
-  for (const auto& [id, size] : image_sizes_) sums[id] = 0.0;
+  std::vector<double> sums(ids_.size(), 0.0);
   std::vector<int> distinct;
   for (int w : words) {
     if (w >= 0 && w < static_cast<int>(centres_.size())) distinct.push_back(w);
   }
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
-  const double n = static_cast<double>(image_sizes_.size()) + 1.0;  // the query is a place too
+  const double n = static_cast<double>(ids_.size()) + 1.0;  // the query is a place too
   for (int w : distinct) {
     const double n_w = static_cast<double>(inverted_[w].size()) + 1.0;
     const double idf = std::log10(n / n_w);
     if (idf == 0.0) continue;
     for (const auto& [id, c] : inverted_[w]) {
-      const int n_j = image_sizes_.at(id);
-      if (n_j > 0) sums[id] += static_cast<double>(c) * idf / n_j;
+      const size_t k = Slot(id);
+      const int n_j = sizes_[k];
+      if (n_j > 0) sums[k] += static_cast<double>(c) * idf / n_j;
     }
   }
-  return {sums.begin(), sums.end()};
+  std::vector<std::pair<int, double>> scores(ids_.size());
+  for (size_t k = 0; k < ids_.size(); ++k) scores[k] = {ids_[k], sums[k]};
+  return scores;
 }
 
 }  // namespace strata::visual

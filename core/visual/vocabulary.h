@@ -93,7 +93,11 @@ class Vocabulary {
   void UpdateTree(size_t first_new);
   // word -> (image id -> occurrences)
   std::vector<std::map<int, int>> inverted_;
-  std::map<int, int> image_sizes_;                  // image id -> number of words
+  std::map<int, int> image_sizes_;  // image id -> number of words
+  // The image ids in increasing order and their numbers of words, side by side: the TF-IDF
+  // likelihood's sums live in a plain array of that order (a map per query cost O(N log N)).
+  std::vector<int> ids_, sizes_;
+  size_t Slot(int id) const;
   std::map<int, std::map<int, int>> image_counts_;  // image id -> (word -> occurrences)
 };
 
