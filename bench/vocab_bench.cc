@@ -37,7 +37,13 @@ double CpuNow() {
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
-std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+// Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "'" + s + "'".
+std::string Q(const fs::path& p) {
+  std::string q = "'";
+  q += p.string();
+  q += '\'';
+  return q;
+}
 
 void Run(const std::string& command) {
   if (std::system(command.c_str()) != 0) {
