@@ -487,6 +487,9 @@ LaserResult Run(const Options& options, const std::string& tool) {
   if (dg != "weak-axis" && dg != "reject" && dg != "accept") {
     throw UsageError("--degenerate-loops must be weak-axis, reject or accept, not '" + dg + "'");
   }
+  if (!(options.laser.uncovered_drift_weight >= 0)) {
+    throw UsageError("--uncovered-drift-weight must not be negative");
+  }
   const posegraph::Graph graph = posegraph::ReadGraphFolder(options.graph);
   const std::vector<log::LaserScan> scans = reader.ReadScans();
   Progress progress(tool, "keyframes", graph.nodes.size());

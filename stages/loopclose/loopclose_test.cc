@@ -203,6 +203,12 @@ TEST(LoopcloseLaser, RunWritesGraphAndAudit) {
   o.out = dir / "c";
   EXPECT_THROW(loopclose::Run(o, "strata-loopclose"), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "c/manifest.json"));
+  // A negative ranking weight is a usage error, before anything is written.
+  o.graph = dir / "match";
+  o.out = dir / "d";
+  o.laser.uncovered_drift_weight = -1;
+  EXPECT_THROW(loopclose::Run(o, "strata-loopclose"), UsageError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "d"));
 }
 
 }  // namespace

@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
                  "Consistent partners a weak-axis (degenerate) loop needs, whatever its score")
       ->capture_default_str();
   app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
+  app.add_option("--uncovered-drift-weight", l.uncovered_drift_weight,
+                 "Candidate ranking: metres added per metre of drift radius beyond --max-radius "
+                 "(0: by distance alone)")
+      ->capture_default_str();
   // Visual (--sensor visual): RTAB-Map's Bayes filter and the geometric check.
   strata::loopclose::visual::Options v;
   app.add_option("--threshold-h", v.threshold_h,
