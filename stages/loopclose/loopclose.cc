@@ -186,9 +186,8 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
       const double radius = std::min(o.max_radius_m, o.base_radius_m + o.radius_per_m * travel);
       const double distance = (q - m.center).norm();
       if (distance > radius + m.extent_m) continue;
-      // Beyond the caps the drift model's window is larger than the one searched: the true pose
-      // is often outside it (a search that costs the most and fails the most).
-      // The part of the drift model's window the capped search does not cover.
+      // The part of the drift model's radius the capped search does not cover: beyond the caps
+      // the true pose is often outside the window (a search that costs the most and fails most).
       const double uncovered =
           std::max(0.0, o.base_radius_m + o.radius_per_m * travel - o.max_radius_m);
       chosen.emplace_back(distance + o.uncovered_drift_weight * uncovered, distance, j);
