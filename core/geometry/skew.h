@@ -5,8 +5,11 @@
 
 namespace strata {
 
-inline Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
+// Of the vector's scalar type (the visual ICP's per-point terms are in float).
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, 3, 3> Skew(const Eigen::MatrixBase<Derived>& v) {
+  EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
+  Eigen::Matrix<typename Derived::Scalar, 3, 3> m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return m;
 }

@@ -310,8 +310,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
       const Eigen::Matrix3f w = (a.covariances[j] + r * b.covariances[i] * r.transpose()).inverse();
       const Eigen::Vector3f e = a.points[j] - p;
       // J = ∂e/∂δ = [−I, P], P = [p]×: JᵀWJ = [[W, −WP], [−PᵀW, PᵀWP]], JᵀWe = [−We, PᵀWe].
-      Eigen::Matrix3f px;
-      px << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+      const Eigen::Matrix3f px = Skew(p);
       const Eigen::Matrix3f wp = w * px;
       const Eigen::Vector3f we = w * e;
       h.topLeftCorner<3, 3>() += w.cast<double>();
