@@ -8,6 +8,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "common/cpu_time.h"
 #include "stages/import/import.h"
 #include "stages/loopclose/loopclose.h"
 #include "stages/match/match.h"
@@ -68,8 +69,7 @@ void BM_MatchFrontEnd(benchmark::State& state) {
   match::LaserOptions o;
   o.threads = static_cast<int>(state.range(0));
   bool same = true;
-  timespec t0{}, t1{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t0);
+  const double cpu0 = ProcessCpuSeconds();
   for (auto _ : state) {
     auto r = match::RunLaserFrontEnd(*g_data->info.laser, g_data->scans, g_data->odometry, o);
     const match::LaserResult& ref = g_data->front_end;
@@ -84,10 +84,9 @@ void BM_MatchFrontEnd(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(r);
   }
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t1);
+  const double cpu_s = ProcessCpuSeconds() - cpu0;
   if (!same) state.SkipWithError("the front end differs from the 1-thread run");
-  state.counters["cpu_s"] =
-      (t1.tv_sec - t0.tv_sec + 1e-9 * (t1.tv_nsec - t0.tv_nsec)) / state.iterations();
+  state.counters["cpu_s"] = cpu_s / state.iterations();
   state.counters["scans_per_s"] = benchmark::Counter(
       static_cast<double>(g_data->scans.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }

@@ -14,10 +14,10 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <map>
 #include <sstream>
 
+#include "common/cpu_time.h"
 #include "core/posegraph_solver/costs.h"
 #include "core/posegraph_solver/solver.h"
 #include "formats/posegraph/posegraph.h"
@@ -35,12 +35,6 @@ std::map<std::string, std::map<std::string, Figures>> g_table;  // graph -> meth
 const char* const kGraphs[] = {"intel.g2o",          "CSAIL.g2o",      "manhattan.g2o",
                                "city10000.g2o",      "sphere2500.g2o", "torus3D.g2o",
                                "parking-garage.g2o", "cubicle.g2o"};
-
-double CpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 // ---- The plain set-up --------------------------------------------------------------------------
 
@@ -181,7 +175,7 @@ void Run(benchmark::State& state, const std::string& file, const std::string& me
       ++runs;
       posegraph::Graph g = input;
       const auto wall0 = std::chrono::steady_clock::now();
-      const double cpu0 = CpuSeconds();
+      const double cpu0 = ProcessCpuSeconds();
       Figures f;
       if (method == "plain ceres") {
         f = SolvePlain(g);
@@ -196,7 +190,7 @@ void Run(benchmark::State& state, const std::string& file, const std::string& me
         if (std::getenv("STRATA_BENCH_REPORT"))
           std::printf("init %.4f s\n%s\n", r.init_seconds, r.full_report.c_str());
       }
-      f.cpu_s = CpuSeconds() - cpu0;
+      f.cpu_s = ProcessCpuSeconds() - cpu0;
       f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       f.chi2 = pgo::Chi2(g);
       f.sesync = pgo::SeSyncObjective(g);

@@ -1,7 +1,6 @@
 // RGB-D stage throughput on the real TUM fr3_cabinet keyframes (29 frames, 640x480). Prints
 // figures; asserts nothing. Set STRATA_DATA to ../shared/data (default: that path).
 #include <sys/resource.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -17,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/cpu_time.h"
 #include "stages/cloudfuse/cloud_ops.h"
 #include "stages/cloudfuse/cloudfuse.h"
 #include "stages/extract/extract.h"
@@ -30,13 +30,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a) {
   return std::chrono::duration<double>(Clock::now() - a).count();
-}
-
-// CPU seconds of the whole process (every thread): the figure that holds on a loaded machine.
-double CpuNow() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 double PeakMiB() {
@@ -73,7 +66,7 @@ int main() {
   cv::setNumThreads(1);
   // Bare OpenCV ORB on the same decoded images, same settings.
   auto start = Clock::now();
-  double cpu0 = CpuNow();
+  double cpu0 = ProcessCpuSeconds();
   for (size_t i = 0; i < n; ++i) {
     cv::Mat gray;
     cv::cvtColor(colors[i], gray, cv::COLOR_BGR2GRAY);
@@ -83,12 +76,12 @@ int main() {
     cv::Mat d;
     orb->detectAndCompute(gray, cv::noArray(), kp, d);
   }
-  const double orb_s = Seconds(start), orb_cpu = CpuNow() - cpu0;
+  const double orb_s = Seconds(start), orb_cpu = ProcessCpuSeconds() - cpu0;
   features::FeatureFile file;
   file.intrinsics = k;
   std::vector<features::NodeCloud> clouds;
   start = Clock::now();
-  cpu0 = CpuNow();
+  cpu0 = ProcessCpuSeconds();
   for (size_t i = 0; i < n; ++i) {
     auto r = extract::ExtractFrame(colors[i], depths[i], k, 5000.0, eo);
     r.keyframe.node_id = static_cast<int64_t>(i);
@@ -97,7 +90,7 @@ int main() {
     file.keyframes.push_back(std::move(r.keyframe));
     clouds.push_back(std::move(r.cloud));
   }
-  const double extract_s = Seconds(start), extract_cpu = CpuNow() - cpu0;
+  const double extract_s = Seconds(start), extract_cpu = ProcessCpuSeconds() - cpu0;
   std::printf(
       "extract (1 thread, decoded images): %.1f keyframes/s wall, %.1f per CPU-s; bare OpenCV ORB "
       "%.1f keyframes/s wall, %.1f per CPU-s; ratio extract/ORB %.2f wall, %.2f CPU\n",
@@ -106,7 +99,7 @@ int main() {
   // The same frames on every core (strata-extract's --threads): one frame per task.
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   start = Clock::now();
-  cpu0 = CpuNow();
+  cpu0 = ProcessCpuSeconds();
   {
     std::atomic<size_t> next{0};
     auto work = [&] {
@@ -119,7 +112,7 @@ int main() {
     work();
     for (auto& t : pool) t.join();
   }
-  const double extract_par_s = Seconds(start), extract_par_cpu = CpuNow() - cpu0;
+  const double extract_par_s = Seconds(start), extract_par_cpu = ProcessCpuSeconds() - cpu0;
   std::printf("extract (%d threads, decoded images): %.1f keyframes/s wall (%.2f CPU-s)\n", cores,
               n / extract_par_s, extract_par_cpu);
   // Match: RANSAC only (one thread, then every core), then with ICP.
@@ -127,18 +120,18 @@ int main() {
   mo.progress = false;
   mo.threads = 1;
   start = Clock::now();
-  cpu0 = CpuNow();
+  cpu0 = ProcessCpuSeconds();
   const auto ransac = match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo);
-  const double match_s = Seconds(start), match_cpu = CpuNow() - cpu0;
+  const double match_s = Seconds(start), match_cpu = ProcessCpuSeconds() - cpu0;
   std::printf(
       "visual match, window %d, RANSAC only, 1 thread: %.1f keyframes/s wall, %.1f per CPU-s "
       "(%zu pairs)\n",
       mo.window, n / match_s, n / match_cpu, ransac.pairs.size());
   mo.threads = cores;
   start = Clock::now();
-  cpu0 = CpuNow();
+  cpu0 = ProcessCpuSeconds();
   match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo);
-  const double match_par_s = Seconds(start), match_par_cpu = CpuNow() - cpu0;
+  const double match_par_s = Seconds(start), match_par_cpu = ProcessCpuSeconds() - cpu0;
   std::printf("visual match, RANSAC only, %d threads: %.1f keyframes/s wall (%.2f CPU-s)\n", cores,
               n / match_par_s, match_par_cpu);
   std::printf(
@@ -159,11 +152,11 @@ int main() {
   for (int pass = 0; pass < 2; ++pass) {
     mo.threads = pass == 0 ? 1 : cores;
     start = Clock::now();
-    cpu0 = CpuNow();
+    cpu0 = ProcessCpuSeconds();
     const auto icp =
         match::visual::MatchKeyframes(file, Eigen::Isometry3d::Identity(), mo, scratch);
     icp_s[pass] = Seconds(start);
-    icp_cpu[pass] = CpuNow() - cpu0;
+    icp_cpu[pass] = ProcessCpuSeconds() - cpu0;
     refined = 0;
     for (const auto& p : icp.pairs) refined += p.icp_refined;
   }

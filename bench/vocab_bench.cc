@@ -11,7 +11,6 @@
 // Past the world's 180 s the route is repeated (scale_bench's laps).
 // The graph is a chain over the keyframes (no front-end window): the loop candidates are those
 // of the filter alone.
-#include <time.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -23,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/cpu_time.h"
 #include "common/manifest.h"
 #include "formats/features/features.h"
 #include "stages/loopclose/visual/visual_loopclose.h"
@@ -30,12 +30,6 @@
 namespace {
 namespace fs = std::filesystem;
 using namespace strata;
-
-double CpuNow() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "'" + s + "'".
 std::string Q(const fs::path& p) {
@@ -156,10 +150,10 @@ int main(int argc, char** argv) {
       if (mode == 1 && std::getenv("VOCAB_TREE_BRANCHING")) {
         o.vocabulary.tree_branching = std::atoi(std::getenv("VOCAB_TREE_BRANCHING"));
       }
-      const double start = CpuNow();
+      const double start = ProcessCpuSeconds();
       const auto r = loopclose::visual::DetectLoops(f, chain, Eigen::Isometry3d::Identity(), o);
       Row row;
-      row.total = CpuNow() - start;
+      row.total = ProcessCpuSeconds() - start;
       row.keyframes = static_cast<double>(f.keyframes.size());
       row.words = static_cast<double>(r.words);
       row.t = r.timings;

@@ -8,11 +8,10 @@
 #include <map>
 #include <set>
 
-#include <time.h>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "common/cpu_time.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
@@ -172,12 +171,6 @@ std::vector<Eigen::Vector3d> Verify(const features::Keyframe& t, const features:
               " >= H, 3D-2D PnP RANSAC " + std::to_string(c->inliers) + " inliers of " +
               std::to_string(c->matches) + " >= I";
   return inlier_points;
-}
-
-double ProcessCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 // Adds the process CPU time since the last call to *into.
