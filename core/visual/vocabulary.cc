@@ -127,8 +127,10 @@ STRATA_POPCNT_CLONES std::vector<int> Vocabulary::QuantizeLinear(
 }
 
 void Vocabulary::AddImage(int id, const std::vector<int>& words) {
-  if (image_sizes_.count(id))
+  const size_t at = std::lower_bound(ids_.begin(), ids_.end(), id) - ids_.begin();
+  if (at < ids_.size() && ids_[at] == id) {
     throw Error("vocabulary: image " + std::to_string(id) + " added twice");
+  }
   std::map<int, int> counts;
   int total = 0;
   for (int w : words) {
@@ -140,9 +142,7 @@ void Vocabulary::AddImage(int id, const std::vector<int>& words) {
     ++total;
   }
   for (const auto& [w, c] : counts) inverted_[w][id] = c;
-  image_sizes_[id] = total;
   image_counts_[id] = std::move(counts);
-  const size_t at = std::lower_bound(ids_.begin(), ids_.end(), id) - ids_.begin();
   ids_.insert(ids_.begin() + at, id);
   sizes_.insert(sizes_.begin() + at, total);
 }
@@ -156,7 +156,7 @@ size_t Vocabulary::Slot(int id) const {
 std::map<int, double> Vocabulary::Weights(const std::map<int, int>& counts, int total) const {
   std::map<int, double> weights;
   if (total == 0) return weights;
-  const double n = static_cast<double>(image_sizes_.size());
+  const double n = static_cast<double>(ids_.size());
   double norm = 0.0;
   for (const auto& [w, c] : counts) {
     const double df = static_cast<double>(inverted_[w].size());
@@ -181,24 +181,22 @@ std::vector<std::pair<int, double>> Vocabulary::Score(const std::vector<int>& wo
     ++total;
   }
   const std::map<int, double> q = Weights(counts, total);
-  std::map<int, double> sums;
-  for (const auto& [id, size] : image_sizes_) sums[id] = 0.0;
+  std::vector<double> sums(ids_.size(), 0.0);
   // Image weights depend on the current N and N_w; compute them for images sharing a word.
   std::map<int, std::map<int, double>> image_weights;
   for (const auto& [w, qw] : q) {
     for (const auto& [id, c] : inverted_[w]) {
       auto it = image_weights.find(id);
       if (it == image_weights.end()) {
-        it = image_weights.emplace(id, Weights(image_counts_.at(id), image_sizes_.at(id))).first;
+        it = image_weights.emplace(id, Weights(image_counts_.at(id), sizes_[Slot(id)])).first;
       }
       const auto jw = it->second.find(w);
       if (jw == it->second.end()) continue;
-      sums[id] += std::abs(qw) + std::abs(jw->second) - std::abs(qw - jw->second);
+      sums[Slot(id)] += std::abs(qw) + std::abs(jw->second) - std::abs(qw - jw->second);
     }
   }
-  std::vector<std::pair<int, double>> scores;
-  scores.reserve(sums.size());
-  for (const auto& [id, s] : sums) scores.emplace_back(id, 0.5 * s);
+  std::vector<std::pair<int, double>> scores(ids_.size());
+  for (size_t k = 0; k < ids_.size(); ++k) scores[k] = {ids_[k], 0.5 * sums[k]};
   return scores;
 }
 

@@ -72,7 +72,7 @@ class Vocabulary {
   std::vector<std::pair<int, double>> TfIdfLikelihood(const std::vector<int>& words) const;
 
   size_t word_count() const { return centres_.size(); }
-  size_t image_count() const { return image_sizes_.size(); }
+  size_t image_count() const { return ids_.size(); }
   const Descriptor& centre(int word) const { return centres_[word]; }
   // Radius the words are searched to: radius_bits, or more when a second word that far could
   // still fail the ratio test.
@@ -93,9 +93,8 @@ class Vocabulary {
   void UpdateTree(size_t first_new);
   // word -> (image id -> occurrences)
   std::vector<std::map<int, int>> inverted_;
-  std::map<int, int> image_sizes_;  // image id -> number of words
-  // The image ids in increasing order and their numbers of words, side by side: the TF-IDF
-  // likelihood's sums live in a plain array of that order (a map per query cost O(N log N)).
+  // The image ids in increasing order and their numbers of words, side by side: the scores'
+  // sums live in a plain array of that order (a map per query cost O(N log N)).
   std::vector<int> ids_, sizes_;
   size_t Slot(int id) const;
   std::map<int, std::map<int, int>> image_counts_;  // image id -> (word -> occurrences)
