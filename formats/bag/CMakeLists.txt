@@ -1,0 +1,1 @@
+strata_library(strata_format_bag SOURCES bag.cc DEPS strata_common)
