@@ -84,7 +84,7 @@ struct PlainSe3 {
 };
 
 Figures SolvePlain(posegraph::Graph& g) {
-  const auto ends = pgo::EdgeEndpoints(g);
+  const auto ends = posegraph_solver::EdgeEndpoints(g);
   const size_t n = g.nodes.size();
   std::vector<double> pos(n * 3), rot(n * 4);
   for (size_t i = 0; i < n; ++i) {
@@ -106,12 +106,12 @@ Figures SolvePlain(posegraph::Graph& g) {
     const auto& e = g.edges[k];
     const size_t a = ends[k].first, b = ends[k].second;
     if (g.is_se2()) {
-      auto* f = new PlainSe2{e.measurement2, pgo::SqrtInformation(e, g.dimension)};
+      auto* f = new PlainSe2{e.measurement2, posegraph_solver::SqrtInformation(e, g.dimension)};
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlainSe2, 3, 2, 1, 2, 1>(f), nullptr,
                                &pos[3 * a], &rot[4 * a], &pos[3 * b], &rot[4 * b]);
     } else {
       auto* f = new PlainSe3{Eigen::Quaterniond(e.measurement3.linear()),
-                             e.measurement3.translation(), pgo::SqrtInformation(e, g.dimension)};
+                             e.measurement3.translation(), posegraph_solver::SqrtInformation(e, g.dimension)};
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlainSe3, 6, 3, 4, 3, 4>(f), nullptr,
                                &pos[3 * a], &rot[4 * a], &pos[3 * b], &rot[4 * b]);
     }
@@ -180,20 +180,20 @@ void Run(benchmark::State& state, const std::string& file, const std::string& me
       if (method == "plain ceres") {
         f = SolvePlain(g);
       } else {
-        pgo::SolveOptions options;
+        posegraph_solver::SolveOptions options;
         options.objective =
-            method == "strata sesync" ? pgo::Objective::kSeSync : pgo::Objective::kChi2;
+            method == "strata sesync" ? posegraph_solver::Objective::kSeSync : posegraph_solver::Objective::kChi2;
         options.verbose = std::getenv("STRATA_BENCH_REPORT") != nullptr;
         Progress p = Progress::Silent();
-        const pgo::SolveReport r = pgo::Solve(g, options, p);
+        const posegraph_solver::SolveReport r = posegraph_solver::Solve(g, options, p);
         f.iterations = r.iterations;
         if (std::getenv("STRATA_BENCH_REPORT"))
           std::printf("init %.4f s\n%s\n", r.init_seconds, r.full_report.c_str());
       }
       f.cpu_s = ProcessCpuSeconds() - cpu0;
       f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-      f.chi2 = pgo::Chi2(g);
-      f.sesync = pgo::SeSyncObjective(g);
+      f.chi2 = posegraph_solver::Chi2(g);
+      f.sesync = posegraph_solver::SeSyncObjective(g);
       if (best.cpu_s == 0 || f.cpu_s < best.cpu_s) best = f;
       if (f.cpu_s >= kRepeatBelowS) break;
     }

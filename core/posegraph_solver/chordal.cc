@@ -9,7 +9,7 @@
 #include "common/error.h"
 #include "core/posegraph_solver/costs.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 using posegraph::Graph;
 
@@ -243,4 +243,4 @@ void ChordalInitialize(Graph& graph, const std::vector<std::pair<size_t, size_t>
   }
 }
 
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

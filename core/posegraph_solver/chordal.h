@@ -16,7 +16,7 @@
 
 #include "formats/posegraph/posegraph.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 // Overwrites every node pose with the chordal estimate. Only edges with `edge_mask[k]` (all when
 // empty) are used. Throws Error if those edges do not connect every node to the first one.
@@ -25,4 +25,4 @@ void ChordalInitialize(posegraph::Graph& graph, const std::vector<bool>& edge_ma
 void ChordalInitialize(posegraph::Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
                        const std::vector<bool>& edge_mask);
 
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

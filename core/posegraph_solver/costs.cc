@@ -8,7 +8,7 @@
 
 #include "common/error.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 using posegraph::Dimension;
 using posegraph::Edge;
@@ -150,4 +150,4 @@ double SeSyncObjective(const Graph& graph, const std::vector<std::pair<size_t, s
   return Sum(graph, ends, edge_mask, EdgeSeSync);
 }
 
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

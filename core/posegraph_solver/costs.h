@@ -18,7 +18,7 @@
 
 #include "formats/posegraph/posegraph.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 struct IsotropicWeights {
   double kappa = 0.0;  // rotation weight
@@ -57,4 +57,4 @@ double SeSyncObjective(const posegraph::Graph& graph,
                        const std::vector<std::pair<size_t, size_t>>& ends,
                        const std::vector<bool>& edge_mask);
 
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

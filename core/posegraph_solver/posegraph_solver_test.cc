@@ -9,10 +9,11 @@
 
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
+#include "core/posegraph_solver/residuals.h"
 #include "core/posegraph_solver/solver.h"
 #include "tests/support/testing.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 namespace {
 
 using posegraph::Dimension;
@@ -180,7 +181,7 @@ TEST(Se2Chi2Cost, AnalyticJacobiansMatchCentralDifferences) {
   sqrt_info << 2.0, 0.3, -0.1, 0.0, 1.5, 0.2, 0.0, 0.0, 4.0;
   for (int trial = 0; trial < 50; ++trial) {
     const Pose2 z{u(rng), u(rng), u(rng)};
-    std::unique_ptr<ceres::CostFunction> cost(NewSe2Chi2Cost(z, sqrt_info));
+    std::unique_ptr<ceres::CostFunction> cost(new Se2Chi2Analytic(z, sqrt_info));
     double p[2][3] = {{u(rng), u(rng), u(rng)}, {u(rng), u(rng), 0}};
     p[1][2] = p[0][2] + z.yaw + small(rng);
     double j[2][9], r[3];
@@ -214,4 +215,4 @@ TEST(Solver, DisconnectedGraphIsAnError) {
 }
 
 }  // namespace
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

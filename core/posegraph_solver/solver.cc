@@ -14,8 +14,9 @@
 #include "common/error.h"
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
+#include "core/posegraph_solver/residuals.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 using posegraph::Edge;
 using posegraph::Graph;
@@ -65,153 +66,6 @@ const char* Name(Initialization i) {
 }
 
 namespace {
-
-template <typename T>
-T WrapAngle(const T& a) {
-  const T two_pi = T(2.0 * M_PI);
-  return a - two_pi * ceres::floor((a + T(M_PI)) / two_pi);
-}
-
-// ---- SE(2) ----------------------------------------------------------------------------------
-// Parameters per node: (x, y, θ).
-
-// g2o EdgeSE2: e = (Z⁻¹ · (A⁻¹ · B)) as (x, y, wrap θ); residual U e with Uᵀ U = Ω. Analytic
-// Jacobians (SE(2) graphs are solved in a few milliseconds, where autodiff's evaluation counts):
-// with l = R_aᵀ(t_b − t_a) and e_xy = R_zᵀ(l − t_z), ∂e_xy/∂t_a = −R_zᵀR_aᵀ, ∂e_xy/∂t_b = R_zᵀR_aᵀ,
-// ∂e_xy/∂θ_a = R_zᵀ(l_y, −l_x), ∂e_θ/∂θ_a = −1, ∂e_θ/∂θ_b = 1; r = U e, J = U ∂e. Checked against
-// Ceres' numeric derivatives by ceres::GradientChecker (posegraph_solver_test).
-class Se2Chi2Analytic : public ceres::SizedCostFunction<3, 3, 3> {
- public:
-  Se2Chi2Analytic() = default;
-  Se2Chi2Analytic(const Pose2& z, const Eigen::Matrix3d& u) { Set(z, u); }
-  void Set(const Pose2& z, const Eigen::Matrix3d& u) {
-    z_ = z;
-    u_ = u;
-    cz_ = std::cos(z.yaw);
-    sz_ = std::sin(z.yaw);
-  }
-  bool Evaluate(double const* const* p, double* r, double** jacobians) const override {
-    const double* a = p[0];
-    const double* b = p[1];
-    const double ca = std::cos(a[2]), sa = std::sin(a[2]);
-    const double dx = b[0] - a[0], dy = b[1] - a[1];
-    const double lx = ca * dx + sa * dy, ly = -sa * dx + ca * dy;
-    const double ex = lx - z_.x, ey = ly - z_.y;
-    const Eigen::Vector3d e(cz_ * ex + sz_ * ey, -sz_ * ex + cz_ * ey,
-                            WrapAngle(b[2] - a[2] - z_.yaw));
-    Eigen::Map<Eigen::Vector3d> residual(r);
-    residual = u_ * e;
-    if (jacobians == nullptr) return true;
-    // R_zᵀR_aᵀ: rotation by −(θ_z + θ_a).
-    const double c = cz_ * ca - sz_ * sa, s = sz_ * ca + cz_ * sa;
-    Eigen::Matrix3d de_db;
-    de_db << c, s, 0, -s, c, 0, 0, 0, 1;
-    using RowMajor = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-    if (jacobians[0] != nullptr) {
-      Eigen::Matrix3d de_da = -de_db;
-      de_da(0, 2) = cz_ * ly - sz_ * lx;
-      de_da(1, 2) = -sz_ * ly - cz_ * lx;
-      Eigen::Map<RowMajor> j_a(jacobians[0]);
-      j_a = u_ * de_da;
-    }
-    if (jacobians[1] != nullptr) {
-      Eigen::Map<RowMajor> j_b(jacobians[1]);
-      j_b = u_ * de_db;
-    }
-    return true;
-  }
-
- private:
-  Pose2 z_;
-  Eigen::Matrix3d u_ = Eigen::Matrix3d::Identity();
-  double cz_ = 1.0, sz_ = 0.0;
-};
-
-}  // namespace
-
-ceres::CostFunction* NewSe2Chi2Cost(const Pose2& z, const Eigen::Matrix3d& sqrt_information) {
-  return new Se2Chi2Analytic(z, sqrt_information);
-}
-
-namespace {
-
-// SE-Sync: √(2κ)(first column of R_b − R_a R̃) and √τ (t_b − t_a − R_a t̃); the squared norm is
-// κ‖R_b − R_a R̃‖²_F + τ‖…‖² because a rotation's two columns have equal norm differences.
-struct Se2SeSync {
-  Se2SeSync(const Pose2& z, const IsotropicWeights& w)
-      : z_(z), sk_(std::sqrt(2.0 * w.kappa)), st_(std::sqrt(w.tau)) {}
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* r) const {
-    const T az = a[2] + T(z_.yaw);
-    r[0] = T(sk_) * (ceres::cos(b[2]) - ceres::cos(az));
-    r[1] = T(sk_) * (ceres::sin(b[2]) - ceres::sin(az));
-    const T ca = ceres::cos(a[2]), sa = ceres::sin(a[2]);
-    r[2] = T(st_) * (b[0] - a[0] - (ca * T(z_.x) - sa * T(z_.y)));
-    r[3] = T(st_) * (b[1] - a[1] - (sa * T(z_.x) + ca * T(z_.y)));
-    return true;
-  }
-  Pose2 z_;
-  double sk_, st_;
-};
-
-// ---- SE(3) ----------------------------------------------------------------------------------
-// Parameters per node: (tx, ty, tz, qx, qy, qz, qw) on ℝ³ × S³ (EigenQuaternionManifold).
-
-// g2o EdgeSE3: e = (t, vec(q)) of Z⁻¹ · (A⁻¹ · B), q with w ≥ 0; residual U e.
-struct Se3Chi2 {
-  Se3Chi2(const Eigen::Isometry3d& z, const Eigen::Matrix<double, 6, 6>& u)
-      : qz_inv_(Eigen::Quaterniond(z.linear()).conjugate()), tz_(z.translation()), u_(u) {}
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* r) const {
-    using Q = Eigen::Quaternion<T>;
-    using V = Eigen::Matrix<T, 3, 1>;
-    const Eigen::Map<const V> ta(a), tb(b);
-    const Eigen::Map<const Q> qa(a + 3), qb(b + 3);
-    const Q qa_inv = qa.conjugate();
-    const Q qzi = qz_inv_.cast<T>();
-    Q qd = qzi * (qa_inv * qb);
-    const V td = qzi * (qa_inv * (tb - ta) - tz_.cast<T>());
-    Eigen::Matrix<T, 6, 1> e;
-    e.template head<3>() = td;
-    if (qd.w() < T(0)) {
-      e.template tail<3>() = -qd.vec();
-    } else {
-      e.template tail<3>() = qd.vec();
-    }
-    Eigen::Map<Eigen::Matrix<T, 6, 1>> out(r);
-    out = u_.cast<T>() * e;
-    return true;
-  }
-  Eigen::Quaterniond qz_inv_;
-  Eigen::Vector3d tz_;
-  Eigen::Matrix<double, 6, 6> u_;
-};
-
-// SE-Sync: √κ vec(R_b − R_a R̃) (9) and √τ (t_b − t_a − R_a t̃) (3).
-struct Se3SeSync {
-  Se3SeSync(const Eigen::Isometry3d& z, const IsotropicWeights& w)
-      : rz_(z.linear()), tz_(z.translation()), sk_(std::sqrt(w.kappa)), st_(std::sqrt(w.tau)) {}
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* r) const {
-    using Q = Eigen::Quaternion<T>;
-    using V = Eigen::Matrix<T, 3, 1>;
-    using M = Eigen::Matrix<T, 3, 3>;
-    const Eigen::Map<const V> ta(a), tb(b);
-    const Eigen::Map<const Q> qa(a + 3), qb(b + 3);
-    const M ra = qa.toRotationMatrix();
-    const M rb = qb.toRotationMatrix();
-    const M dr = rb - ra * rz_.cast<T>();
-    for (int c = 0; c < 3; ++c) {
-      for (int k = 0; k < 3; ++k) r[3 * c + k] = T(sk_) * dr(k, c);
-    }
-    const V dt = tb - ta - ra * tz_.cast<T>();
-    for (int k = 0; k < 3; ++k) r[9 + k] = T(st_) * dt(k);
-    return true;
-  }
-  Eigen::Matrix3d rz_;
-  Eigen::Vector3d tz_;
-  double sk_, st_;
-};
 
 // Dynamic covariance scaling (Agarwal et al. 2013) as a loss on s = ‖r‖²: the robust weight
 // ρ'(s) = min(1, 2Φ/(Φ+s))² is DCS's scale squared; ρ(s) = s for s ≤ Φ, Φ(3s − Φ)/(s + Φ) beyond.
@@ -359,6 +213,16 @@ double ObjectiveValue(const Graph& g, const std::vector<std::pair<size_t, size_t
   return o == Objective::kChi2 ? Chi2(g, ends, mask) : SeSyncObjective(g, ends, mask);
 }
 
+// One local Levenberg-Marquardt solve's outcome.
+struct LocalResult {
+  int iterations = 0;
+  bool converged = false;
+  std::string termination;
+  std::string full_report;  // Ceres' FullReport()
+};
+
+// One local Levenberg-Marquardt solve of `objective` over the edges in `edge_mask` (all when
+// empty) from the current poses, with `robust` on switchable edges.
 LocalResult SolveLocalWithEnds(Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
                                Objective objective, Robust robust, double robust_scale,
                                const std::vector<bool>& edge_mask, const SolveOptions& options,
@@ -481,13 +345,6 @@ LocalResult SolveLocalWithEnds(Graph& graph, const std::vector<std::pair<size_t,
 
 }  // namespace
 
-LocalResult SolveLocal(Graph& graph, Objective objective, Robust robust, double robust_scale,
-                       const std::vector<bool>& edge_mask, const SolveOptions& options,
-                       Progress* progress) {
-  return SolveLocalWithEnds(graph, EdgeEndpoints(graph), objective, robust, robust_scale, edge_mask,
-                            options, progress);
-}
-
 SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress) {
   SolveReport report;
   if (graph.nodes.empty()) throw Error("pose graph has no nodes");
@@ -586,4 +443,4 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
   return report;
 }
 
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

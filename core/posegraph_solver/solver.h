@@ -6,17 +6,10 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 #include "common/progress.h"
-#include "core/geometry/pose2.h"
 #include "formats/posegraph/posegraph.h"
 
-namespace ceres {
-class CostFunction;
-}
-
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 
 enum class Objective { kChi2, kSeSync };
 enum class Robust { kNone, kHuber, kCauchy, kDcs };
@@ -83,20 +76,4 @@ struct SolveReport {
 // the graph is not connected or the solver fails numerically.
 SolveReport Solve(posegraph::Graph& graph, const SolveOptions& options, Progress& progress);
 
-// One local Levenberg-Marquardt solve of `objective` over the edges in `edge_mask` (all when
-// empty) from the current poses, with `robust` on switchable edges. Returns Ceres' iterations.
-struct LocalResult {
-  int iterations = 0;
-  bool converged = false;
-  std::string termination;
-  std::string full_report;  // Ceres' FullReport()
-};
-LocalResult SolveLocal(posegraph::Graph& graph, Objective objective, Robust robust,
-                       double robust_scale, const std::vector<bool>& edge_mask,
-                       const SolveOptions& options, Progress* progress);
-
-// The g2o EdgeSE2 χ² residual U e of measurement `z` as a Ceres cost with analytic Jacobians
-// (parameter blocks: the (x, y, θ) of the edge's two nodes); exposed for its derivative test.
-ceres::CostFunction* NewSe2Chi2Cost(const Pose2& z, const Eigen::Matrix3d& sqrt_information);
-
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

@@ -250,8 +250,8 @@ GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* sol
   score.nodes = graph.nodes.size();
   score.edges = graph.edges.size();
   if (solution == nullptr) {
-    score.chi2 = pgo::Chi2(graph);
-    score.sesync = pgo::SeSyncObjective(graph);
+    score.chi2 = posegraph_solver::Chi2(graph);
+    score.sesync = posegraph_solver::SeSyncObjective(graph);
     return score;
   }
   if (solution->dimension != graph.dimension)
@@ -266,8 +266,8 @@ GraphScore ScoreGraph(const posegraph::Graph& graph, const posegraph::Graph* sol
     n.pose2 = solution->nodes[it->second].pose2;
     n.pose3 = solution->nodes[it->second].pose3;
   }
-  score.chi2 = pgo::Chi2(posed);
-  score.sesync = pgo::SeSyncObjective(posed);
+  score.chi2 = posegraph_solver::Chi2(posed);
+  score.sesync = posegraph_solver::SeSyncObjective(posed);
   return score;
 }
 

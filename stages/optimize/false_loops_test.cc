@@ -12,7 +12,7 @@
 #include "tests/support/false_loops.h"
 #include "tests/support/testing.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 namespace {
 
 struct Case {
@@ -65,4 +65,4 @@ INSTANTIATE_TEST_SUITE_P(IntelAndManhattan, FalseLoops,
                          });
 
 }  // namespace
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

@@ -43,10 +43,10 @@ Json OptionsJson(const Options& o, int threads) {
 }  // namespace
 
 Result Run(const Options& options, Progress& progress) {
-  pgo::SolveOptions solve;
-  solve.objective = pgo::ParseObjective(options.objective);
-  solve.robust = pgo::ParseRobust(options.robust);
-  solve.initialization = pgo::ParseInitialization(options.init);
+  posegraph_solver::SolveOptions solve;
+  solve.objective = posegraph_solver::ParseObjective(options.objective);
+  solve.robust = posegraph_solver::ParseRobust(options.robust);
+  solve.initialization = posegraph_solver::ParseInitialization(options.init);
   if (!(options.robust_scale >= 0.0)) throw UsageError("--robust-scale must not be negative");
   if (options.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
   solve.robust_scale = options.robust_scale;
@@ -56,9 +56,9 @@ Result Run(const Options& options, Progress& progress) {
 
   Result result;
   result.graph = posegraph::ReadAnyGraph(options.graph);
-  result.input_chi2 = pgo::Chi2(result.graph);
-  result.input_sesync = pgo::SeSyncObjective(result.graph);
-  result.report = pgo::Solve(result.graph, solve, progress);
+  result.input_chi2 = posegraph_solver::Chi2(result.graph);
+  result.input_sesync = posegraph_solver::SeSyncObjective(result.graph);
+  result.report = posegraph_solver::Solve(result.graph, solve, progress);
 
   EnsureWritableDirectory(options.out);
   // An old manifest would vouch for files this run is about to replace.
@@ -79,7 +79,7 @@ Result Run(const Options& options, Progress& progress) {
     trajectory::WriteTum(options.out / "trajectory.tum", NodeTrajectory(result.graph));
     manifest.AddFile(options.out, "trajectory", "trajectory.tum");
   }
-  const pgo::SolveReport& r = result.report;
+  const posegraph_solver::SolveReport& r = result.report;
   const Json report = {{"format", kReportFormat},
                        {"version", kReportVersion},
                        {"objective", options.objective},

@@ -34,12 +34,12 @@ struct Options {
   std::string init = "chordal";      // chordal (global), tree (odometry chain), none (as given)
   int max_iterations = 100;          // Levenberg-Marquardt iteration cap per round
   double function_tolerance = 1e-6;  // relative cost decrease that ends the solve
-  int threads = 1;                   // accepted; the solve runs on one thread (pgo::SolveOptions)
+  int threads = 1;                   // accepted; the solve runs on one thread (posegraph_solver::SolveOptions)
 };
 
 struct Result {
   posegraph::Graph graph;     // the optimised graph
-  pgo::SolveReport report;    // costs, iterations, timings
+  posegraph_solver::SolveReport report;    // costs, iterations, timings
   double input_chi2 = 0.0;    // χ² of the graph as read (its own initial poses)
   double input_sesync = 0.0;  // F of the graph as read
 };

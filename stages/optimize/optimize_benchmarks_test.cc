@@ -10,7 +10,7 @@
 #include "core/posegraph_solver/solver.h"
 #include "tests/support/testing.h"
 
-namespace strata::pgo {
+namespace strata::posegraph_solver {
 namespace {
 
 struct Benchmark {
@@ -69,4 +69,4 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 }  // namespace
-}  // namespace strata::pgo
+}  // namespace strata::posegraph_solver

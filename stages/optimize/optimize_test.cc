@@ -31,9 +31,9 @@ TEST(OptimizeTool, IntelChi2ReachesTheOptimumAndWritesEveryFile) {
   ASSERT_EQ(g2o.nodes.size(), input.nodes.size());
   for (size_t i = 0; i < g2o.nodes.size(); ++i) ASSERT_EQ(g2o.nodes[i].id, input.nodes[i].id);
   // The χ² optimum of intel.g2o is 45.00 (F there is about 54.5, not F* = 52.35).
-  const double chi2 = pgo::Chi2(g2o);
+  const double chi2 = posegraph_solver::Chi2(g2o);
   EXPECT_NEAR(chi2, 45.00, 0.045);
-  EXPECT_GT(pgo::SeSyncObjective(g2o), 54.0);
+  EXPECT_GT(posegraph_solver::SeSyncObjective(g2o), 54.0);
   // Our folder reads back to the same graph, and solve.json agrees.
   const posegraph::Graph ours = posegraph::ReadAnyGraph(out);
   EXPECT_EQ(posegraph::EncodeGraph(ours),
@@ -65,7 +65,7 @@ TEST(OptimizeTool, CsailWithoutVerticesReachesTheSeSyncOptimum) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const posegraph::Graph g = posegraph::ReadG2oFile(out / "graph.g2o");
   EXPECT_EQ(g.nodes.size(), 1045u);
-  EXPECT_NEAR(pgo::SeSyncObjective(g), 31.70, 31.70 * 1e-3);  // SE-Sync certified f*
+  EXPECT_NEAR(posegraph_solver::SeSyncObjective(g), 31.70, 31.70 * 1e-3);  // SE-Sync certified f*
 }
 
 // A start far from the truth (every pose scrambled) must not matter: the chordal

@@ -223,8 +223,8 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
     for (int k = 0; k < 2; ++k) gb.nodes[k].pose3 = gc.nodes[k].pose3 * base_from_camera.inverse();
     posegraph::Edge e = eb;
     e.information3 = base_information;
-    return std::make_pair(pgo::EdgeChi2(gc, ec, gc.nodes[0], gc.nodes[1]),
-                          pgo::EdgeChi2(gb, e, gb.nodes[0], gb.nodes[1]));
+    return std::make_pair(posegraph_solver::EdgeChi2(gc, ec, gc.nodes[0], gc.nodes[1]),
+                          posegraph_solver::EdgeChi2(gb, e, gb.nodes[0], gb.nodes[1]));
   };
   const auto [tc, tb] = chi2(pose(0, 0, 0, 0.004, -0.003, 0.002), eb.information3);
   EXPECT_GT(tc, 1.0);
