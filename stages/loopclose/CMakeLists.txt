@@ -1,6 +1,7 @@
 # The laser loop closer is this folder's library; other sensors (e.g. visual/) are sub-folders
 # with their own libraries, added before the tool so main.cc can link them.
-strata_library(strata_loopclose SOURCES loopclose.cc
+strata_library(strata_loopclose
+  SOURCES loopclose.cc submaps.cc candidates.cc matching.cc acceptance.cc
   DEPS strata_common strata_geometry strata_scan_matching strata_match strata_format_log
        strata_format_posegraph)
 strata_add_modules()
