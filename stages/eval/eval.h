@@ -8,6 +8,8 @@
 //   strata-eval graph GRAPH [--solution G]                      g2o χ² and SE-Sync F
 //   strata-eval grid A.yaml B.yaml                              occupancy agreement
 //   strata-eval markers EST.json REF.json                       marker position errors
+//   strata-eval corrected TRAJ.tum RAW_LOG CORRECTED_LOG [--grid A.yaml --reference-grid B.yaml]
+//                     ATE against a corrected CARMEN log of the same recording (corrected.h)
 //
 // each printing a JSON object on stdout ("format": "strata.metrics", "version": 1) and, with
 // --out DIR, writing it to DIR/metrics.json (then DIR/manifest.json).

@@ -7,6 +7,8 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
+#include "formats/log/log.h"
+#include "stages/eval/corrected.h"
 #include "tests/support/testing.h"
 
 namespace strata::eval {
@@ -228,6 +230,50 @@ TEST(Grid, AgreementCountsCellsKnownInBoth) {
   EXPECT_EQ(m["metric"], "grid");
   EXPECT_EQ(m["agree"], 3);
   EXPECT_EQ(m["known_both"], 4);
+}
+
+// The GMapping-corrected CSAIL log keeps 406 scans of the raw mit-csail log, ranges unchanged and
+// stamps printed with %g: each is found by its ranges, in order. A trajectory made of the
+// corrected poses themselves (moved rigidly) scores 0; one with every other pose 0.1 m off
+// scores 0.1 / sqrt(2) (before the alignment absorbs a little of it).
+TEST(CorrectedRealData, CsailScansMatchTheRawLogByRanges) {
+  STRATA_DATA_OR_SKIP(clf, "carmen/mit-csail/mit-csail.clf");
+  STRATA_DATA_OR_SKIP(corrected, "carmen/corrected/csail-corrected.log.gz");
+  const fs::path dir = testing::ScratchDir();
+  const std::string import = testing::ToolPath("import").string();
+  for (const std::string& c :
+       {import + " carmen " + clf.string() + " --out " + (dir / "raw").string(),
+        import + " carmen " + corrected.string() + " --restamp 0.2 --odometry synthetic --out " +
+            (dir / "corrected").string()}) {
+    const auto r = testing::RunCommand(c + " 2>&1");
+    ASSERT_EQ(r.exit_code, 0) << c << "\n" << r.output;
+  }
+  const log::LogReader raw(dir / "raw"), cor(dir / "corrected");
+  const std::vector<log::LaserScan> raw_scans = raw.ReadScans();
+  const ScanCorrespondence m = MatchScansByRanges(raw_scans, cor.ReadScans());
+  EXPECT_EQ(m.corrected_scans, 406u);
+  EXPECT_EQ(m.matched, 406u);
+  EXPECT_EQ(m.repeated, 0u);
+  for (size_t k = 1; k < m.matched; ++k) EXPECT_LT(m.raw_index[k - 1], m.raw_index[k]);
+  const Trajectory truth = cor.ReadGroundTruth();
+  ASSERT_EQ(truth.size(), 406u);
+  Trajectory ours, off;
+  const Eigen::Isometry3d moved = Planar(3, -2, 0.7);
+  for (size_t k = 0; k < m.matched; ++k) {
+    const double stamp = raw_scans[m.raw_index[k]].stamp;
+    ours.push_back({stamp, moved * truth[m.corrected_index[k]].pose});
+    Eigen::Isometry3d p = ours.back().pose;
+    if (k % 2 == 1) p.translation().x() += 0.1;
+    off.push_back({stamp, p});
+  }
+  const CorrectedScore exact = ScoreAgainstCorrected(ours, raw, cor);
+  EXPECT_EQ(exact.scored, 406u);
+  EXPECT_LT(exact.ate.translation_m.rmse, 1e-6);
+  const CorrectedScore shifted = ScoreAgainstCorrected(off, raw, cor);
+  EXPECT_NEAR(shifted.ate.translation_m.rmse, 0.05, 0.002);
+  // Outside the trajectory's stamps nothing is scored: the first half only.
+  off.resize(203);
+  EXPECT_EQ(ScoreAgainstCorrected(off, raw, cor).scored, 203u);
 }
 
 TEST(Markers, ErrorsByName) {

@@ -3,6 +3,8 @@
 
 #include "common/cli.h"
 #include "common/error.h"
+#include "formats/log/log.h"
+#include "stages/eval/corrected.h"
 #include "stages/eval/eval.h"
 
 namespace fs = std::filesystem;
@@ -73,6 +75,23 @@ int main(int argc, char** argv) {
   markers_cmd->add_option("reference", b, "Reference markers (strata.markers JSON)")->required();
   markers_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
+  CLI::App* corrected_cmd = app.add_subcommand(
+      "corrected",
+      "ATE of a raw log's trajectory against a corrected CARMEN log of the same recording, its "
+      "scans matched by identical ranges (and the grid agreement with --grid)");
+  fs::path raw_log, corrected_log, grid_a, grid_b;
+  corrected_cmd->add_option("trajectory", a, "Trajectory of the raw log (TUM)")->required();
+  corrected_cmd->add_option("raw_log", raw_log, "The raw log (strata log folder)")->required();
+  corrected_cmd
+      ->add_option("corrected_log", corrected_log,
+                   "The corrected log (strata log folder imported from the corrected CARMEN file, "
+                   "with its groundtruth.tum)")
+      ->required();
+  corrected_cmd->add_option("--grid", grid_a, "Our map YAML (nav2), in the trajectory's frame");
+  corrected_cmd->add_option("--reference-grid", grid_b,
+                            "Map YAML rasterised from the corrected log's poses");
+  corrected_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+
   return tool.Run(argc, argv, [&] {
     Json metrics;
     Json options = Json::object();
@@ -97,6 +116,25 @@ int main(int argc, char** argv) {
           strata::grid::ReadMap(a), strata::grid::ReadMap(b), tolerance_cells));
       options = {{"tolerance_cells", tolerance_cells}};
       inputs.push_back(b);
+    } else if (corrected_cmd->parsed()) {
+      if (grid_a.empty() != grid_b.empty()) {
+        throw strata::UsageError("--grid and --reference-grid go together");
+      }
+      std::optional<strata::grid::OccupancyGrid> ga, gb;
+      if (!grid_a.empty()) {
+        ga = strata::grid::ReadMap(grid_a);
+        gb = strata::grid::ReadMap(grid_b);
+      }
+      const strata::log::LogReader raw(raw_log), corrected(corrected_log);
+      metrics = strata::eval::ToJson(
+          strata::eval::ScoreAgainstCorrected(strata::trajectory::ReadTum(a), raw, corrected,
+                                              ga ? &*ga : nullptr, gb ? &*gb : nullptr));
+      inputs.push_back(raw.manifest_path());
+      inputs.push_back(corrected.manifest_path());
+      if (!grid_a.empty()) {
+        inputs.push_back(grid_a);
+        inputs.push_back(grid_b);
+      }
     } else if (markers_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::CompareMarkers(strata::markers::ReadMarkers(a),
                                                                   strata::markers::ReadMarkers(b)));
