@@ -2,7 +2,8 @@
 # with their own libraries, added before the tool so main.cc can link them.
 strata_library(strata_loopclose
   SOURCES loopclose.cc submaps.cc candidates.cc matching.cc acceptance.cc
-  DEPS strata_common strata_geometry strata_scan_matching strata_match strata_format_log
+          revisits.cc
+  DEPS strata_common strata_geometry strata_scan_matching strata_match strata_format_log strata_truth
        strata_format_posegraph)
 strata_add_modules()
 strata_tool(loopclose SOURCES main.cc DEPS strata_loopclose strata_loopclose_visual)

@@ -1,6 +1,7 @@
 #include "stages/loopclose/loopclose.h"
 
 #include <cmath>
+#include <optional>
 
 #include "common/error.h"
 #include "common/file_io.h"
@@ -10,6 +11,7 @@
 #include "stages/loopclose/acceptance.h"
 #include "stages/loopclose/candidates.h"
 #include "stages/loopclose/matching.h"
+#include "stages/loopclose/revisits.h"
 #include "stages/loopclose/submaps.h"
 #include "stages/match/match.h"
 
@@ -35,7 +37,7 @@ namespace {
 
 Json PoseJson(const Pose2& p) { return Json::array({p.x, p.y, p.yaw}); }
 
-Json AuditJson(const LaserResult& r, const LaserOptions& o) {
+Json AuditJson(const LaserResult& r, const LaserOptions& o, const RevisitAudit* revisits) {
   Json candidates = Json::array();
   for (const Candidate& c : r.candidates) {
     Json j = {{"query", c.query},
@@ -62,15 +64,19 @@ Json AuditJson(const LaserResult& r, const LaserOptions& o) {
     j["reason"] = c.reason;
     candidates.push_back(std::move(j));
   }
-  return Json{{"format", kAuditFormat},
-              {"version", kAuditVersion},
-              {"sensor", "laser"},
-              {"candidates_total", r.candidates.size()},
-              {"accepted", r.accepted},
-              {"min_score", o.min_score},
-              {"min_hit_ratio", o.min_hit_ratio},
-              {"strong_score", o.strong_score},
-              {"candidates", std::move(candidates)}};
+  Json audit = Json{{"format", kAuditFormat},
+                    {"version", kAuditVersion},
+                    {"sensor", "laser"},
+                    {"candidates_total", r.candidates.size()},
+                    {"accepted", r.accepted},
+                    {"min_score", o.min_score},
+                    {"min_hit_ratio", o.min_hit_ratio},
+                    {"strong_score", o.strong_score},
+                    {"candidates", std::move(candidates)}};
+  // With the log's ground truth: the true revisits, covered or not (and why), and the loops
+  // checked against the true relative poses.
+  if (revisits != nullptr) audit["revisits"] = ToJson(*revisits);
+  return audit;
 }
 
 Json LaserOptionsJson(const LaserOptions& o) {
@@ -129,8 +135,15 @@ LaserResult Run(const Options& options, const std::string& tool) {
   Progress progress(tool, "keyframes", graph.nodes.size());
   LaserResult result = CloseLoops(graph, *reader.info().laser, scans, options.laser);
   progress.Finish();
+  std::optional<RevisitAudit> revisits;
+  if (reader.info().has_ground_truth) {
+    const Keyframes keyframes = KeyframesOf(graph, *reader.info().laser, scans, options.laser);
+    revisits = AuditRevisits(keyframes, BuildSubmaps(keyframes, options.laser), result.candidates,
+                             reader.ReadGroundTruth(), options.laser);
+  }
   EnsureWritableDirectory(options.out);
-  WriteJsonFile(options.out / "loops.json", AuditJson(result, options.laser));
+  WriteJsonFile(options.out / "loops.json",
+                AuditJson(result, options.laser, revisits ? &*revisits : nullptr));
   Manifest manifest;
   manifest.tool = tool;
   manifest.tool_version = kVersion;
@@ -146,6 +159,11 @@ LaserResult Run(const Options& options, const std::string& tool) {
   }
   manifest.extra["loops"] = {{"candidates", result.candidates.size()},
                              {"accepted", result.accepted}};
+  if (revisits) {
+    manifest.extra["metrics"] = {{"loop_recall", revisits->recall},
+                                 {"true_revisits", revisits->revisits},
+                                 {"false_loops", revisits->false_loops.size()}};
+  }
   manifest.extra["node_ids"] = "scan index in the log";
   posegraph::WriteGraphFolder(options.out, result.graph, manifest);
   return result;

@@ -9,6 +9,8 @@
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "core/scan_matching/test_world.h"
+#include "stages/loopclose/revisits.h"
+#include "stages/loopclose/submaps.h"
 #include "stages/match/match.h"
 #include "tests/support/testing.h"
 
@@ -149,6 +151,55 @@ TEST(LoopcloseLaser, LaterPassesRankBeforeDriftBeyondTheCaps) {
   EXPECT_EQ(first_lap_for_third(ranked), 0);
   EXPECT_GE(ranked.accepted, nearest.accepted);
   EXPECT_EQ(wrong(ranked), 0);
+}
+
+// The audit against the truth: the 0.3 lap past the start revisits the first lap; each revisit
+// has an accepted loop near it or is listed with why not, and a loop moved 1 m off the truth is
+// counted false.
+TEST(LoopcloseLaser, RevisitAuditAgainstTheTruth) {
+  const Sim s = Simulate(1.3, 5);
+  const match::LaserResult fe = match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, {});
+  const LaserOptions o;
+  LaserResult r = CloseLoops(fe.graph, tw::Laser(), s.scans, o);
+  trajectory::Trajectory truth;
+  for (size_t i = 0; i < s.truth.size(); ++i) {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.linear() = Eigen::AngleAxisd(s.truth[i].yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    p.translation() = Eigen::Vector3d(s.truth[i].x, s.truth[i].y, 0);
+    truth.push_back({s.scans[i].stamp, p});
+  }
+  const Keyframes kf = KeyframesOf(fe.graph, tw::Laser(), s.scans, o);
+  const std::vector<Submap> submaps = BuildSubmaps(kf, o);
+  const RevisitAudit a = AuditRevisits(kf, submaps, r.candidates, truth, o);
+  std::cout << a.revisits << " revisits, " << a.covered << " covered, " << a.accepted
+            << " loops checked, " << a.false_loops.size() << " false\n";
+  ASSERT_GT(a.revisits, 20u);
+  EXPECT_EQ(a.accepted, r.accepted);
+  EXPECT_EQ(a.covered + a.missed.size(), a.revisits);
+  EXPECT_GE(a.recall, 0.95);
+  EXPECT_TRUE(a.false_loops.empty());
+  for (const MissedRevisit& m : a.missed) EXPECT_FALSE(m.why.empty());
+  // No accepted loop: every revisit missed, each with the reason of a candidate or of its absence.
+  std::vector<Candidate> none = r.candidates;
+  for (Candidate& c : none) c.accepted = false;
+  const RevisitAudit b = AuditRevisits(kf, submaps, none, truth, o);
+  EXPECT_EQ(b.covered, 0u);
+  ASSERT_EQ(b.missed.size(), a.revisits);
+  for (const MissedRevisit& m : b.missed) {
+    EXPECT_TRUE(m.why.find("accepted") != std::string::npos ||
+                m.why.find("no candidate") != std::string::npos)
+        << m.why;
+  }
+  // One accepted (full-information) loop moved 1 m off: false.
+  std::vector<Candidate> moved = r.candidates;
+  for (Candidate& c : moved) {
+    if (!c.accepted || c.degenerate) continue;
+    c.measured.x += 1.0;
+    break;
+  }
+  const RevisitAudit f = AuditRevisits(kf, submaps, moved, truth, o);
+  ASSERT_EQ(f.false_loops.size(), 1u);
+  EXPECT_NEAR(f.false_loops[0].error_m, 1.0, 0.1);
 }
 
 TEST(LoopcloseLaser, RunWritesGraphAndAudit) {
