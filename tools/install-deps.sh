@@ -9,6 +9,10 @@ packages=(
   pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
   # voice destinations (strata-route) and the spoken test commands
   libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox
+  # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml; the
+  # command-line codecs are bag_bench's floor; python3-rosbag is the tests' reference reader
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev bzip2 lz4 zstd
+  python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
   # checking exports with the tools their users use
   python3-open3d nodejs npm chromium
 )

@@ -83,6 +83,10 @@ class Reader {
   // the index / summary where present, else by a scan) and leaves the reader before the first
   // message.
   static std::unique_ptr<Reader> Open(const std::filesystem::path& path);
+  // The same over a whole file's bytes in memory (a ROS 1 bag, an MCAP file or one rosbag2
+  // database), `name` naming it in errors: for fuzz targets and tests.
+  static std::unique_ptr<Reader> OpenBytes(std::vector<uint8_t> bytes,
+                                           const std::filesystem::path& name);
   virtual ~Reader() = default;
 
   virtual Container container() const = 0;
