@@ -16,6 +16,8 @@ export STRATA_DATA
 
 help:
 	@echo "make map  [DATA=log dir] [OUT=dir] [PIPELINE=laser|rgbd|full]  compile a map bundle"
+	@echo "make fleet FLEET=fleet.tsv OUT=dir [ENGINE=local|slurm]  compile many logs (formats/fleet)"
+	@echo "make fleet-status FLEET=… OUT=…  every row's state, exit code, error, time, memory"
 	@echo "make test                       install deps, build, run every test (CTest)"
 	@echo "make bench                      run the benchmarks, write bench/results.json"
 	@echo "make test-sanitize              test-asan, then test-tsan"
@@ -102,3 +104,4 @@ clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD)
 
 include pipelines/map.mk
+include pipelines/fleet.mk

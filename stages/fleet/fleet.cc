@@ -1,0 +1,621 @@
+#include "stages/fleet/fleet.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <regex>
+#include <thread>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/version.h"
+#include "stages/fleet/process.h"
+
+namespace strata::fleet {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kRowFormat[] = "strata.fleet-row";
+constexpr char kStampFormat[] = "strata.fleet-stamp";
+constexpr char kStatusFormat[] = "strata.fleet-status";
+constexpr int kRowVersion = 1;
+constexpr int kStampVersion = 1;
+constexpr int kStatusVersion = 1;
+
+// Slurm states that end a job without our task having finished it.
+bool IsSlurmFailure(const std::string& state) {
+  return state == "NODE_FAIL" || state == "TIMEOUT" || state == "OUT_OF_MEMORY" ||
+         state == "CANCELLED" || state == "BOOT_FAIL" || state == "DEADLINE" ||
+         state == "PREEMPTED";
+}
+bool IsSlurmActive(const std::string& state) {
+  return state == "PENDING" || state == "RUNNING" || state == "REQUEUED" ||
+         state == "CONFIGURING" || state == "COMPLETING" || state == "REQUEUE_HOLD" ||
+         state == "REQUEUE_FED" || state == "RESIZING" || state == "SUSPENDED";
+}
+
+std::optional<Json> ReadJsonIf(const fs::path& path, const char* format, int version) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
+  const Json json = ReadJsonFile(path);
+  if (!json.is_object() || json.value("format", "") != format) {
+    throw ErrorInFile(path, std::string("expected format ") + format);
+  }
+  if (json.value("version", -1) != version) {
+    throw ErrorInFile(
+        path, std::string(format) + " version " + json.value("version", Json()).dump() +
+                  " is not supported (this build reads version " + std::to_string(version) + ")");
+  }
+  return json;
+}
+
+std::string Attempt(const std::string& engine) {
+  if (engine == "slurm") {
+    const char* job = std::getenv("SLURM_JOB_ID");
+    const char* restart = std::getenv("SLURM_RESTART_COUNT");
+    return std::string("s") + (job ? job : "0") + "." + (restart ? restart : "0");
+  }
+  return "p" + std::to_string(getpid());
+}
+
+std::string SlurmJobOfTask() {
+  const char* array = std::getenv("SLURM_ARRAY_JOB_ID");
+  const char* task = std::getenv("SLURM_ARRAY_TASK_ID");
+  if (array && task) return std::string(array) + "_" + task;
+  const char* job = std::getenv("SLURM_JOB_ID");
+  return job ? job : "";
+}
+
+// An exclusive lock on a row for one task's whole run (released by the kernel when the task
+// dies, so a requeued task is never locked out by a killed one).
+class RowLock {
+ public:
+  explicit RowLock(const fs::path& path) {
+    fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw ErrorInFile(path, "cannot open the row's lock file");
+    while (flock(fd_, LOCK_EX) != 0) {
+      if (errno != EINTR) throw ErrorInFile(path, "cannot lock the row");
+    }
+  }
+  ~RowLock() { close(fd_); }
+  RowLock(const RowLock&) = delete;
+  RowLock& operator=(const RowLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+void WriteRecord(const Context& context, const Row& row, const Json& fields) {
+  Json json = Json::object();
+  json["format"] = kRowFormat;
+  json["version"] = kRowVersion;
+  json["building"] = row.building;
+  json["name"] = row.name;
+  json["line"] = row.line;
+  for (const auto& [k, v] : fields.items()) json[k] = v;
+  const fs::path path = RecordFile(context, row);
+  fs::create_directories(path.parent_path());
+  WriteJsonFile(path, json);
+}
+
+// Removes what killed attempts of this row left beside its bundle (caller holds the row lock).
+void RemoveStaleAttempts(const Context& context, const Row& row) {
+  const fs::path dir = BundleDir(context, row).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  const std::string tmp_prefix = "." + row.name + ".tmp.";
+  const std::string old_prefix = "." + row.name + ".old.";
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(tmp_prefix, 0) == 0 || n.rfind(old_prefix, 0) == 0) fs::remove_all(e.path());
+  }
+}
+
+// Sum of the stages' wall times and their largest peak, from the bundle's resources.json.
+void ReadResources(const fs::path& bundle, RowStatus* status) {
+  std::error_code ec;
+  const fs::path path = bundle / "resources.json";
+  if (!fs::is_regular_file(path, ec)) return;
+  try {
+    const Json json = ReadJsonFile(path);
+    const Json* stages = json.contains("stages") ? &json["stages"] : nullptr;
+    if (stages == nullptr || !stages->is_array()) return;
+    for (const Json& s : *stages) {
+      status->wall_s += s.value("wall_s", 0.0);
+      status->peak_mib = std::max(status->peak_mib, s.value("peak_rss_mib", 0.0));
+    }
+  } catch (const Error&) {
+    // resources.json is a report, not part of the bundle's promise: a bad one shows as zeros.
+  }
+}
+
+}  // namespace
+
+Context MakeContext(const fs::path& fleet_file, const fs::path& out, const fs::path& repo,
+                    const fs::path& bin) {
+  Context c;
+  c.fleet = ReadFleet(fs::absolute(fleet_file).lexically_normal());
+  c.out = fs::absolute(out).lexically_normal();
+  c.repo = fs::absolute(repo).lexically_normal();
+  c.bin = fs::absolute(bin).lexically_normal();
+  if (!fs::exists(c.repo / "Makefile")) {
+    throw UsageError("--repo " + c.repo.string() + " has no Makefile (the strata checkout)");
+  }
+  return c;
+}
+
+std::string ToolsHash(const Context& context) {
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(context.bin)) {
+    if (e.is_regular_file() && e.path().filename().string().rfind("strata-", 0) == 0) {
+      files.push_back(e.path());
+    }
+  }
+  files.push_back(context.repo / "Makefile");
+  for (const fs::directory_entry& e : fs::directory_iterator(context.repo / "pipelines")) {
+    if (e.path().extension() == ".mk") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::string text;
+  for (const fs::path& f : files) text += f.filename().string() + " " + Sha256OfFile(f) + "\n";
+  return Sha256Hex(text);
+}
+
+std::string LogHash(const fs::path& log) {
+  std::error_code ec;
+  if (fs::is_regular_file(log, ec)) return Sha256OfFile(log);
+  if (!fs::is_directory(log, ec)) throw ErrorInFile(log, "no such log (file or folder)");
+  std::vector<std::pair<std::string, fs::path>> files;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(log)) {
+    if (e.is_regular_file()) {
+      files.emplace_back(e.path().lexically_relative(log).generic_string(), e.path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  std::string text;
+  for (const auto& [rel, path] : files) text += rel + " " + Sha256OfFile(path) + "\n";
+  return Sha256Hex(text);
+}
+
+std::string RowKey(const Row& row, const std::string& tools_hash) {
+  auto options = MakeOptions(row);
+  std::sort(options.begin(), options.end());
+  std::string text = "strata.fleet-key 1\nstrata " + std::string(kVersion) + "\ntools " +
+                     tools_hash + "\nlog " + LogHash(row.log) + "\n";
+  for (const auto& [k, v] : options) text += "option " + k + "=" + v + "\n";
+  return Sha256Hex(text);
+}
+
+fs::path BundleDir(const Context& c, const Row& row) { return c.out / row.building / row.name; }
+fs::path StampFile(const Context& c, const Row& row) {
+  return c.out / row.building / (row.name + ".stamp");
+}
+fs::path RecordFile(const Context& c, const Row& row) {
+  return c.out / ".fleet" / "rows" / row.building / (row.name + ".json");
+}
+fs::path RowLogFile(const Context& c, const Row& row) {
+  return c.out / ".fleet" / "rows" / row.building / (row.name + ".log");
+}
+
+std::string FirstErrorLine(const std::string& output) {
+  static const std::regex kToolError("^strata-[a-z0-9-]+: (usage )?error: .*");
+  std::string last;
+  size_t start = 0;
+  while (start < output.size()) {
+    size_t end = output.find('\n', start);
+    if (end == std::string::npos) end = output.size();
+    const std::string line = output.substr(start, end - start);
+    if (std::regex_match(line, kToolError)) return line;
+    if (!line.empty()) last = line;
+    start = end + 1;
+  }
+  return last;
+}
+
+int FailedRecipeCode(const std::string& output, int fallback) {
+  static const std::regex kRecipe(R"(\*\*\* \[[^\]]*\] Error ([0-9]+))");
+  int code = fallback;
+  for (auto it = std::sregex_iterator(output.begin(), output.end(), kRecipe);
+       it != std::sregex_iterator(); ++it) {
+    code = std::stoi((*it)[1].str());
+    break;  // the innermost make reports first: the stage's own exit code
+  }
+  return code;
+}
+
+SlurmJobInfo ParseScontrolJob(const std::string& output) {
+  SlurmJobInfo info;
+  std::smatch m;
+  if (std::regex_search(output, m, std::regex(R"(JobState=([A-Z_]+))"))) info.state = m[1];
+  if (std::regex_search(output, m, std::regex(R"(Restarts=([0-9]+))"))) {
+    info.restarts = std::stoi(m[1]);
+  }
+  if (std::regex_search(output, m, std::regex(R"(Reason=([^ \n]+))"))) info.reason = m[1];
+  return info;
+}
+
+TaskResources ResourcesFor(const Row& row, uint64_t log_bytes) {
+  // From the measured per-log figures (README "Many logs"): a few hundred MiB for the bundled
+  // ward, growing with the log's size; two cores once a log is large enough to keep them busy.
+  const uint64_t mib = log_bytes >> 20;
+  TaskResources r;
+  r.cpus = mib >= 64 ? 2 : 1;
+  r.mem_mb = static_cast<long>(std::min<uint64_t>(1024 + 8 * mib, 64 * 1024));
+  r.cpus = SlurmResource(row, "SLURM_CPUS", r.cpus);
+  r.mem_mb = SlurmResource(row, "SLURM_MEM_MB", r.mem_mb);
+  r.time_min = SlurmResource(row, "SLURM_TIME_MIN", 0);
+  return r;
+}
+
+std::vector<RowStatus> CollectStatus(const Context& context, bool query_slurm) {
+  const std::string tools = ToolsHash(context);
+  std::vector<RowStatus> rows;
+  for (size_t i = 0; i < context.fleet.rows.size(); ++i) {
+    const Row& row = context.fleet.rows[i];
+    RowStatus s;
+    s.index = i;
+    s.state = "pending";
+    try {
+      s.key = RowKey(row, tools);
+    } catch (const Error& e) {
+      s.state = "failed";
+      s.exit_code = 1;
+      s.error = e.what();
+      rows.push_back(s);
+      continue;
+    }
+    const std::optional<Json> stamp =
+        ReadJsonIf(StampFile(context, row), kStampFormat, kStampVersion);
+    const std::optional<Json> record =
+        ReadJsonIf(RecordFile(context, row), kRowFormat, kRowVersion);
+    if (record && record->value("key", "") == s.key) {
+      s.engine = record->value("engine", "");
+      s.job = record->value("job", "");
+      s.exit_code = record->value("exit_code", 0);
+      s.error = record->value("error", "");
+    }
+    if (stamp && stamp->value("key", "") == s.key && fs::is_directory(BundleDir(context, row))) {
+      s.state = "done";
+      s.exit_code = 0;
+      s.error.clear();
+      ReadResources(BundleDir(context, row), &s);
+    } else if (record && record->value("key", "") == s.key) {
+      s.state = record->value("state", "pending");
+      if ((s.state == "queued" || s.state == "running") && s.engine == "slurm" && query_slurm &&
+          !s.job.empty()) {
+        const ProcessResult r = RunCaptured({"scontrol", "show", "job", "-o", s.job});
+        const SlurmJobInfo info = ParseScontrolJob(r.output);
+        s.restarts = info.restarts;
+        if (IsSlurmFailure(info.state)) {
+          s.state = "slurm-failed";
+          s.error = "Slurm " + info.state +
+                    (info.reason.empty() || info.reason == "None" ? "" : " (" + info.reason + ")");
+        } else if (IsSlurmActive(info.state)) {
+          s.state = info.state == "RUNNING" ? "running" : "queued";
+        } else if (info.state.empty()) {
+          s.state = "slurm-failed";
+          s.error = "Slurm no longer knows job " + s.job + " and the task left no result";
+        } else {
+          // COMPLETED or FAILED without our record being final: the task died before writing.
+          s.state = "slurm-failed";
+          s.error = "Slurm " + info.state + " before the task wrote its result";
+        }
+      } else if (s.state == "running" && s.engine == "local") {
+        const long long pid = record->value("pid", 0LL);
+        if (pid <= 0 || kill(static_cast<pid_t>(pid), 0) != 0) {
+          s.state = "interrupted";
+          s.error = "the local task (pid " + std::to_string(pid) + ") ended without a result";
+        }
+      }
+    }
+    rows.push_back(s);
+  }
+  return rows;
+}
+
+void WriteStatus(const Context& context, const std::vector<RowStatus>& rows, std::FILE* out) {
+  Json json = Json::object();
+  json["format"] = kStatusFormat;
+  json["version"] = kStatusVersion;
+  json["fleet"] = context.fleet.file.filename().string();
+  Json counts = Json::object();
+  Json list = Json::array();
+  std::fprintf(out, "%-16s %-24s %-13s %4s %8s %9s  %s\n", "building", "log", "state", "exit",
+               "wall_s", "peak_MiB", "error");
+  for (const RowStatus& s : rows) {
+    const Row& row = context.fleet.rows[s.index];
+    counts[s.state] = counts.value(s.state, 0) + 1;
+    Json r = Json::object();
+    r["building"] = row.building;
+    r["name"] = row.name;
+    r["line"] = row.line;
+    r["log"] = row.log.generic_string();
+    r["state"] = s.state;
+    r["exit_code"] = s.exit_code;
+    r["error"] = s.error;
+    r["engine"] = s.engine;
+    r["job"] = s.job;
+    r["restarts"] = s.restarts;
+    r["wall_s"] = std::round(s.wall_s * 1000) / 1000;
+    r["peak_mib"] = std::round(s.peak_mib * 10) / 10;
+    r["key"] = s.key;
+    list.push_back(r);
+    std::fprintf(out, "%-16s %-24s %-13s %4d %8.1f %9.1f  %s\n", row.building.c_str(),
+                 row.name.c_str(), s.state.c_str(), s.exit_code, s.wall_s, s.peak_mib,
+                 s.error.c_str());
+  }
+  json["counts"] = counts;
+  json["rows"] = list;
+  fs::create_directories(context.out);
+  WriteJsonFile(context.out / "fleet.json", json);
+}
+
+std::vector<size_t> RowsToRun(const std::vector<RowStatus>& status, bool retry_failed) {
+  std::vector<size_t> rows;
+  for (const RowStatus& s : status) {
+    if (s.state == "done" || s.state == "queued" || s.state == "running") continue;
+    if (s.state == "failed" && !retry_failed) continue;
+    rows.push_back(s.index);
+  }
+  return rows;
+}
+
+int RunRow(const Context& context, size_t index, const std::string& engine) {
+  if (index >= context.fleet.rows.size()) {
+    throw UsageError("--row " + std::to_string(index) + ": the fleet has " +
+                     std::to_string(context.fleet.rows.size()) + " rows");
+  }
+  const Row& row = context.fleet.rows[index];
+  const fs::path bundle = BundleDir(context, row);
+  fs::create_directories(bundle.parent_path());
+  fs::create_directories(RecordFile(context, row).parent_path());
+  RowLock lock(bundle.parent_path() / ("." + row.name + ".lock"));
+  RemoveStaleAttempts(context, row);
+
+  const std::string attempt = Attempt(engine);
+  const std::string job = engine == "slurm" ? SlurmJobOfTask() : "";
+  const auto started = std::chrono::steady_clock::now();
+  std::string key;
+  try {
+    key = RowKey(row, ToolsHash(context));
+  } catch (const Error& e) {
+    WriteRecord(context, row,
+                {{"key", ""},
+                 {"state", "failed"},
+                 {"exit_code", 1},
+                 {"error", e.what()},
+                 {"engine", engine},
+                 {"job", job},
+                 {"attempt", attempt}});
+    std::fprintf(stderr, "strata-fleet: error: %s\n", e.what());
+    return 1;
+  }
+  if (const auto stamp = ReadJsonIf(StampFile(context, row), kStampFormat, kStampVersion);
+      stamp && stamp->value("key", "") == key && fs::is_directory(bundle)) {
+    std::fprintf(stderr, "strata-fleet: %s/%s is current (key %.12s), nothing to do\n",
+                 row.building.c_str(), row.name.c_str(), key.c_str());
+    return 0;
+  }
+  WriteRecord(context, row,
+              {{"key", key},
+               {"state", "running"},
+               {"engine", engine},
+               {"job", job},
+               {"attempt", attempt},
+               {"pid", static_cast<long long>(getpid())}});
+
+  const fs::path tmp =
+      bundle.parent_path() / ("." + row.name + ".tmp." + key.substr(0, 12) + "." + attempt);
+  const fs::path log = RowLogFile(context, row);
+  fs::remove(log);
+  // The inner make is a fresh one: no jobserver of an outer `make fleet` leaks into it.
+  unsetenv("MAKEFLAGS");
+  unsetenv("MFLAGS");
+  unsetenv("MAKELEVEL");
+  std::vector<std::string> argv = {"make",
+                                   "-C",
+                                   context.repo.string(),
+                                   "--no-print-directory",
+                                   "map",
+                                   "MAP_BUILD=",
+                                   "BIN=" + context.bin.string(),
+                                   "DATA=" + row.log.string(),
+                                   "OUT=" + tmp.string()};
+  for (const auto& [k, v] : MakeOptions(row)) argv.push_back(k + "=" + v);
+  const ProcessResult result = RunLogged(argv, log);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::string output;
+  try {
+    output = ReadFileText(log, uint64_t{64} << 20);
+  } catch (const Error&) {
+  }
+  if (result.exit_code != 0 || !fs::exists(tmp / "manifest.json")) {
+    const int code = FailedRecipeCode(output, result.exit_code == 0 ? 1 : result.exit_code);
+    const std::string error = FirstErrorLine(output);
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    WriteRecord(context, row,
+                {{"key", key},
+                 {"state", "failed"},
+                 {"exit_code", code},
+                 {"error", error},
+                 {"engine", engine},
+                 {"job", job},
+                 {"attempt", attempt},
+                 {"wall_s", std::round(wall * 1000) / 1000}});
+    std::fprintf(stderr, "strata-fleet: %s/%s failed (exit %d): %s\n", row.building.c_str(),
+                 row.name.c_str(), code, error.c_str());
+    return code;
+  }
+  // Into place: the old stamp goes first, so a crash between the renames leaves a row that
+  // is not current (and is run again), never a stamp that vouches for another bundle.
+  fs::remove(StampFile(context, row));
+  const fs::path old = bundle.parent_path() / ("." + row.name + ".old." + attempt);
+  if (fs::exists(bundle)) fs::rename(bundle, old);
+  fs::rename(tmp, bundle);
+  std::error_code ec;
+  fs::remove_all(old, ec);
+  Json stamp = Json::object();
+  stamp["format"] = kStampFormat;
+  stamp["version"] = kStampVersion;
+  stamp["key"] = key;
+  stamp["building"] = row.building;
+  stamp["name"] = row.name;
+  WriteJsonFile(StampFile(context, row), stamp);
+  WriteRecord(context, row,
+              {{"key", key},
+               {"state", "done"},
+               {"exit_code", 0},
+               {"error", ""},
+               {"engine", engine},
+               {"job", job},
+               {"attempt", attempt},
+               {"wall_s", std::round(wall * 1000) / 1000}});
+  std::fprintf(stderr, "strata-fleet: %s/%s done in %.1f s\n", row.building.c_str(),
+               row.name.c_str(), wall);
+  return 0;
+}
+
+void WriteLocalMakefile(const Context& context, const std::vector<size_t>& rows,
+                        const fs::path& self, const fs::path& makefile) {
+  std::string text =
+      "# strata-fleet: the local engine's rules, one per row to run (`make -k -j` over them).\n"
+      ".PHONY: all";
+  for (size_t i : rows) text += " row-" + std::to_string(i);
+  text += "\nall:";
+  for (size_t i : rows) text += " row-" + std::to_string(i);
+  text += "\n";
+  for (size_t i : rows) {
+    const Row& row = context.fleet.rows[i];
+    text += "# " + row.building + "/" + row.name + " (line " + std::to_string(row.line) + ")\n";
+    text += "row-" + std::to_string(i) + ":\n\t@'" + self.string() + "' run-row '" +
+            context.fleet.file.string() + "' --out '" + context.out.string() + "' --repo '" +
+            context.repo.string() + "' --bin '" + context.bin.string() + "' --row " +
+            std::to_string(i) + " --engine local\n";
+  }
+  fs::create_directories(makefile.parent_path());
+  WriteFileAtomic(makefile, text);
+}
+
+std::vector<std::string> SubmitSlurm(const Context& context, const std::vector<size_t>& rows,
+                                     const SlurmOptions& options) {
+  // One array per building, in the order the buildings first appear.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<size_t>> by_building;
+  for (size_t i : rows) {
+    const std::string& b = context.fleet.rows[i].building;
+    if (!by_building.count(b)) order.push_back(b);
+    by_building[b].push_back(i);
+  }
+  const fs::path dir = context.out / ".fleet" / "slurm";
+  fs::create_directories(dir);
+  const std::string tools = ToolsHash(context);
+  std::vector<std::string> jobs;
+  for (const std::string& building : order) {
+    const std::vector<size_t>& indices = by_building[building];
+    TaskResources res;
+    res.cpus = 0;
+    res.mem_mb = 0;
+    std::string array;
+    for (size_t i : indices) {
+      const Row& row = context.fleet.rows[i];
+      uint64_t bytes = 0;
+      std::error_code ec;
+      if (fs::is_regular_file(row.log, ec)) {
+        bytes = fs::file_size(row.log);
+      } else if (fs::is_directory(row.log, ec)) {
+        for (const auto& e : fs::recursive_directory_iterator(row.log)) {
+          if (e.is_regular_file()) bytes += e.file_size();
+        }
+      }
+      // An array shares one resource request: the largest of its rows'.
+      const TaskResources r = ResourcesFor(row, bytes);
+      res.cpus = std::max(res.cpus, r.cpus);
+      res.mem_mb = std::max(res.mem_mb, r.mem_mb);
+      res.time_min = std::max(res.time_min, r.time_min);
+      array += (array.empty() ? "" : ",") + std::to_string(i);
+    }
+    const fs::path script = dir / (building + ".sh");
+    WriteFileAtomic(script,
+                    "#!/bin/bash\n"
+                    "# strata-fleet: one task of building " +
+                        building +
+                        "'s array; the task id is the row's index in the fleet file.\n"
+                        "exec '" +
+                        options.self.string() + "' run-row '" + context.fleet.file.string() +
+                        "' --out '" + context.out.string() + "' --repo '" + context.repo.string() +
+                        "' --bin '" + context.bin.string() +
+                        "' --row \"$SLURM_ARRAY_TASK_ID\" --engine slurm\n");
+    fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
+                    fs::perm_options::add);
+    std::vector<std::string> argv = {"sbatch",
+                                     "--parsable",
+                                     "--job-name=strata-" + building,
+                                     "--array=" + array,
+                                     "--requeue",
+                                     "--cpus-per-task=" + std::to_string(res.cpus),
+                                     "--mem=" + std::to_string(res.mem_mb),
+                                     "--chdir=" + context.repo.string(),
+                                     "--output=" + (dir / (building + "_%A_%a.out")).string()};
+    if (res.time_min > 0) argv.push_back("--time=" + std::to_string(res.time_min));
+    if (!options.partition.empty()) argv.push_back("--partition=" + options.partition);
+    argv.push_back(script.string());
+    const ProcessResult r = RunCaptured(argv);
+    if (r.exit_code != 0) {
+      throw Error("strata-fleet: sbatch for building " + building + " failed (exit " +
+                  std::to_string(r.exit_code) + "): " + FirstErrorLine(r.output));
+    }
+    std::string id = r.output.substr(0, r.output.find_first_of(";\n"));
+    jobs.push_back(id);
+    for (size_t i : indices) {
+      WriteRecord(context, context.fleet.rows[i],
+                  {{"key", RowKey(context.fleet.rows[i], tools)},
+                   {"state", "queued"},
+                   {"engine", "slurm"},
+                   {"job", id + "_" + std::to_string(i)}});
+    }
+    std::fprintf(stderr,
+                 "strata-fleet: building %s: job array %s over rows %s (%ld CPUs, %ld MB)\n",
+                 building.c_str(), id.c_str(), array.c_str(), res.cpus, res.mem_mb);
+  }
+  return jobs;
+}
+
+bool WaitSlurm(const Context& context, double timeout_s) {
+  // The jobs the rows' records name (no log hashing: this polls every two seconds).
+  std::vector<std::string> jobs;
+  for (const Row& row : context.fleet.rows) {
+    const std::optional<Json> record =
+        ReadJsonIf(RecordFile(context, row), kRowFormat, kRowVersion);
+    if (!record || record->value("engine", "") != "slurm") continue;
+    const std::string state = record->value("state", "");
+    if (state == "queued" || state == "running") jobs.push_back(record->value("job", ""));
+  }
+  if (jobs.empty()) return true;
+  std::string list;
+  for (const std::string& j : jobs) list += (list.empty() ? "" : ",") + j;
+  const auto start = std::chrono::steady_clock::now();
+  while (true) {
+    const ProcessResult r = RunCaptured({"squeue", "-h", "-o", "%i", "-j", list});
+    // squeue exits non-zero once every job it was asked about has left the queue.
+    if (r.exit_code != 0 || r.output.find_first_not_of(" \n") == std::string::npos) return true;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+        timeout_s) {
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+  }
+}
+
+}  // namespace strata::fleet
