@@ -8,7 +8,8 @@
 #  2. Slurm engine: the same bundles, the same status;
 #  3. fault: slurmd and the running task killed with -9 mid-task; Slurm marks the node down and
 #     requeues the task when slurmd is back; the same bundles, no temporary folder left;
-#  4. a second `make fleet` submits nothing; one row's changed options re-run that row only.
+#  4. a second `make fleet` submits nothing; one row's changed options re-run that row only;
+#  5. a task cancelled by Slurm shows as slurm-failed, told apart from our own failures.
 # Exit 77 (CTest: skipped) when not root or Slurm is not installed, unless STRATA_REQUIRE_SLURM=1.
 set -euo pipefail
 src=$(cd "$1" && pwd) bin=$(cd "$2" && pwd) scratch=$3
@@ -179,13 +180,31 @@ for i in $(seq 1 60); do
   sleep 1
 done
 scontrol show job -o "$job" | grep -q 'Restarts=[1-9]' || fail "task $job was not requeued"
-# A requeued job waits out Slurm's hold before it is eligible again; the site's admin (here the
-# test) may release it at once.
-scontrol update JobId="$job" StartTime=now >/dev/null 2>&1 || true
+# A requeued job waits out Slurm's hold (about 120 s) before it is eligible again; the site's
+# admin (here the test) may release it at once: every task of the arrays the kill requeued.
+for array in $(squeue -h -t PD -o %F | sort -u); do
+  scontrol update JobId="$array" StartTime=now >/dev/null 2>&1 || true
+done
 "$bin/strata-fleet" wait "$fleet" --out "$out" --repo "$src" --bin "$bin" --timeout 150 ||
   fail "the fleet did not finish after the fault"
 for g in "${good[@]}"; do same_bundle "$scratch/alone/$g" "$out/$g"; done
 no_temporaries "$out"
 check_status "$out" >/dev/null
 note "fault: task $job requeued ($(scontrol show job -o "$job" | grep -o 'Restarts=[0-9]*')), bundles as alone"
+# ---- 5. Slurm's own ending of a task is told apart from ours ------------------------------------
+fleet=$scratch/fleet-one.tsv
+printf '# strata.fleet 1\neast\tlogs/east-3\n' > "$fleet"
+out=$scratch/cancel
+fleet_make "$out" fleet ENGINE=slurm >"$scratch/cancel.log" 2>&1 || fail "cancel submit"
+for i in $(seq 1 150); do
+  grep -q '"state": "running"' "$out/.fleet/rows/east/east-3.json" 2>/dev/null && break
+  sleep 0.2
+done
+scancel --full "$(squeue -h -o %F | head -1)"
+"$bin/strata-fleet" wait "$fleet" --out "$out" --repo "$src" --bin "$bin" --timeout 60 || true
+status=$(fleet_make "$out" fleet-status 2>&1 || true)
+echo "$status"
+grep -q "^east *east-3 *slurm-failed .*Slurm CANCELLED" <<<"$status" ||
+  fail "a cancelled task must show as slurm-failed (Slurm CANCELLED)"
+note "cancelled task: slurm-failed"
 echo "fleet_slurm_test: passed in $((SECONDS - t0)) s"
