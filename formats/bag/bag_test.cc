@@ -226,6 +226,25 @@ TEST(BagRos1, FixturesAllCompressionsAndATopicOnTwoConnectionsOfTwoTypes) {
   }
 }
 
+// A bag whose recorder died before writing the index (index_pos 0, no index section): the
+// connections come from a scan of the chunks.
+TEST(BagRos1, UnindexedBagIsScanned) {
+  const std::vector<uint8_t> bag = Bytes(TestData("ros1_lz4.bag"));
+  const size_t field = Find(bag, "index_pos=") + 10;
+  uint64_t index_pos;
+  std::memcpy(&index_pos, &bag[field], 8);
+  std::vector<uint8_t> unindexed(bag.begin(), bag.begin() + index_pos);
+  std::memset(&unindexed[field], 0, 8);
+  auto reader = Reader::OpenBytes(unindexed, "unindexed.bag");
+  const std::vector<Message> messages = ReadAll(*reader);
+  EXPECT_EQ(messages, ReadAll(*Reader::Open(TestData("ros1_lz4.bag"))));
+  EXPECT_EQ(reader->connections().size(), 4u);
+  const Summary s = reader->Summarize();
+  EXPECT_FALSE(s.from_index);
+  EXPECT_EQ(s.compression, std::vector<std::string>{"lz4"});
+  ExpectSummaryMatchesMessages(*reader, messages);
+}
+
 TEST(BagRos1, OldFormatAndOtherVersionsAreRefusedByName) {
   const fs::path dir = ::strata::testing::ScratchDir();
   WriteFileAtomic(dir / "old.bag", std::string("#ROSRECORD V1.2\n") + std::string(100, '\0'));
@@ -408,6 +427,18 @@ TEST(BagMcap, FixturesAllCompressionsAndProfiles) {
   EXPECT_EQ(c.definition_encoding, "ros1msg");
   EXPECT_EQ(c.md5sum, "992ce8a1687cec8c8bd883ec73ca41d1");
   EXPECT_EQ(ReadAll(*ros1).size(), 12u);
+}
+
+// A file whose footer points to no summary: schemas and channels come from a scan.
+TEST(BagMcap, FileWithoutSummaryIsScanned) {
+  std::vector<uint8_t> bytes = Bytes(TestData("mcap_lz4.mcap"));
+  std::memset(&bytes[bytes.size() - 8 - 20], 0, 20);  // summary_start, summary_offset_start, crc
+  auto reader = Reader::OpenBytes(bytes, "nosummary.mcap");
+  EXPECT_EQ(reader->connections().size(), 2u);
+  const std::vector<Message> messages = ReadAll(*reader);
+  EXPECT_EQ(messages, ReadAll(*Reader::Open(TestData("mcap_lz4.mcap"))));
+  EXPECT_FALSE(reader->Summarize().from_index);
+  ExpectSummaryMatchesMessages(*reader, messages);
 }
 
 // Records of op codes the reader does not know are skipped, as the specification says (here

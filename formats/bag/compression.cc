@@ -15,7 +15,8 @@ namespace {
 // Grows `out` for the next output block: doubling from a first guess, capped at `limit`.
 size_t Grow(std::vector<uint8_t>* out, size_t used, uint64_t limit, size_t in_size) {
   if (used < out->size()) return out->size();
-  const uint64_t first = std::max<uint64_t>(uint64_t{64} << 10, uint64_t{4} * in_size);
+  // A first guess that holds most chunks at once (typical ratios are 2-10), then doubling.
+  const uint64_t first = std::max<uint64_t>(uint64_t{64} << 10, uint64_t{16} * in_size);
   const uint64_t want = std::min<uint64_t>(limit, out->empty() ? first : 2 * out->size());
   out->resize(static_cast<size_t>(std::max<uint64_t>(want, used)));
   return out->size();

@@ -161,6 +161,7 @@ class Ros1Reader : public Reader {
       // An unindexed bag (recording killed before closing): connections only inside the chunks.
       data_end_ = file_.size();
       MessageView m;
+      Rewind();
       scanning_ = true;
       while (Next(&m)) {
       }
