@@ -17,6 +17,8 @@ packages=(
   slurmctld slurmd slurm-client munge
   # checking exports with the tools their users use
   python3-open3d nodejs npm chromium
+  # ROS message tests (formats/rosmsg, tests/bag): genpy's serialiser and PIL for the RGB-D bags
+  python3-genpy python3-pil python3-numpy
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -39,15 +41,19 @@ $sudo apt-get install -y -qq "${missing[@]}"
 fi
 
 # npm packages of the viewer page and of the glTF/viewer tests (three, esbuild, gltf-validator,
-# playwright-core; viewer/package-lock.json): `npm ci` when viewer/node_modules is missing or was
-# installed from another lock file. No browser is downloaded (Debian's chromium is used).
-viewer="$(cd "$(dirname "$0")/../viewer" && pwd)"
-lock_sum="$(sha256sum "$viewer/package-lock.json" | cut -d' ' -f1)"
-stamp="$viewer/node_modules/.strata-lock.sha256"
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$lock_sum" ]; then
-  echo "deps: viewer/node_modules up to date"
-else
-  echo "deps: npm ci in viewer/"
-  (cd "$viewer" && npm ci --no-audit --no-fund)
-  echo "$lock_sum" > "$stamp"
-fi
+# playwright-core; viewer/package-lock.json), and of the bag tests' MCAP/CDR fixture writers
+# (@mcap/core, @foxglove/rosmsg2-serialization; tests/bag/package-lock.json): `npm ci` when a
+# node_modules is missing or was installed from another lock file. No browser is downloaded
+# (Debian's chromium is used).
+for folder in viewer tests/bag; do
+  dir="$(cd "$(dirname "$0")/../$folder" && pwd)"
+  lock_sum="$(sha256sum "$dir/package-lock.json" | cut -d' ' -f1)"
+  stamp="$dir/node_modules/.strata-lock.sha256"
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$lock_sum" ]; then
+    echo "deps: $folder/node_modules up to date"
+  else
+    echo "deps: npm ci in $folder/"
+    (cd "$dir" && npm ci --no-audit --no-fund)
+    echo "$lock_sum" > "$stamp"
+  fi
+done

@@ -47,3 +47,7 @@ strata_fuzz_target(fleet DEPS strata_format_fleet)
 strata_fuzz_target(bag_ros1 DEPS strata_format_bag)
 strata_fuzz_target(bag_rosbag2 DEPS strata_format_bag)
 strata_fuzz_target(bag_mcap DEPS strata_format_bag)
+# One per message decoder of formats/rosmsg (rosmsg_fuzz.h).
+foreach(message laserscan odometry tf image compressedimage camerainfo)
+  strata_fuzz_target(rosmsg_${message} DEPS strata_format_rosmsg)
+endforeach()
