@@ -1,7 +1,7 @@
 strata_library(strata_eval
-  SOURCES eval.cc corrected.cc
+  SOURCES eval.cc corrected.cc crispness.cc
   DEPS strata_posegraph_solver strata_format_posegraph strata_format_trajectory strata_format_grid
-    strata_format_markers strata_format_log strata_truth strata_common Eigen3::Eigen)
+    strata_format_markers strata_format_log strata_truth strata_common Eigen3::Eigen opencv_imgproc)
 strata_tool(eval SOURCES main.cc DEPS strata_eval)
 strata_test(eval_test SOURCES eval_test.cc DEPS strata_eval LABELS e2e realdata)
 add_dependencies(eval_test strata-import)

@@ -10,6 +10,7 @@
 //   strata-eval markers EST.json REF.json                       marker position errors
 //   strata-eval corrected TRAJ.tum RAW_LOG CORRECTED_LOG [--grid A.yaml --reference-grid B.yaml]
 //                     ATE against a corrected CARMEN log of the same recording (corrected.h)
+//   strata-eval crispness GRID.yaml TRAJ.tum LOG                grid crispness of a map
 //
 // each printing a JSON object on stdout ("format": "strata.metrics", "version": 1) and, with
 // --out DIR, writing it to DIR/metrics.json (then DIR/manifest.json).
@@ -23,6 +24,7 @@
 
 #include "common/manifest.h"
 #include "formats/grid/grid.h"
+#include "formats/log/log.h"
 #include "formats/markers/markers.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
@@ -151,7 +153,26 @@ struct MarkerErrors {
 MarkerErrors CompareMarkers(const markers::MarkerSet& estimate,
                             const markers::MarkerSet& reference);
 
+// Grid crispness: the distance, in cells, from every scan end point (a return within the range
+// limits, placed by its scan's pose) to the nearest occupied cell of the grid (exact Euclidean
+// distance between cell centres; 0 on an occupied cell). `map_from_base` holds one pose per scan
+// with the scan's stamp (rasterize's trajectory.tum). End points outside the grid are counted.
+struct CrispnessOptions {
+  double max_range_m = 30.0;  // returns beyond are not scored (rasterize's default max range)
+};
+struct CrispnessResult {
+  size_t scans = 0, points = 0, outside = 0, on_occupied = 0, occupied_cells = 0;
+  double resolution_m = 0;
+  ErrorStats distance_cells;  // its median is the crispness figure
+};
+CrispnessResult ComputeCrispness(const grid::OccupancyGrid& grid,
+                                 const trajectory::Trajectory& map_from_base,
+                                 const std::vector<log::LaserScan>& scans,
+                                 const log::LaserCalibration& laser,
+                                 const CrispnessOptions& options = {});
+
 Json ToJson(const ErrorStats& s);
+Json ToJson(const CrispnessResult& r);
 Json ToJson(const GridAgreement& r);
 Json ToJson(const MarkerErrors& r);
 Json ToJson(const AteResult& r);

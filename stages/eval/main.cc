@@ -91,6 +91,19 @@ int main(int argc, char** argv) {
   corrected_cmd->add_option("--reference-grid", grid_b,
                             "Map YAML rasterised from the corrected log's poses");
   corrected_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
+  CLI::App* crisp_cmd = app.add_subcommand(
+      "crispness",
+      "Median distance, in cells, from every scan end point on the optimised poses to the nearest "
+      "occupied cell of the grid");
+  fs::path log_dir;
+  strata::eval::CrispnessOptions crisp;
+  crisp_cmd->add_option("grid", a, "Map YAML (nav2), e.g. rasterize's grid.yaml")->required();
+  crisp_cmd->add_option("trajectory", b, "One pose per scan (TUM), e.g. rasterize's trajectory.tum")
+      ->required();
+  crisp_cmd->add_option("log", log_dir, "The strata log the map was made from")->required();
+  crisp_cmd->add_option("--max-range", crisp.max_range_m, "Returns beyond are not scored, metres")
+      ->capture_default_str();
+  crisp_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   return tool.Run(argc, argv, [&] {
     Json metrics;
@@ -135,6 +148,17 @@ int main(int argc, char** argv) {
         inputs.push_back(grid_a);
         inputs.push_back(grid_b);
       }
+    } else if (crisp_cmd->parsed()) {
+      const strata::log::LogReader reader(log_dir);
+      if (!reader.info().laser) {
+        throw strata::Error(reader.manifest_path().string() + ": the log has no laser scans");
+      }
+      metrics = strata::eval::ToJson(
+          strata::eval::ComputeCrispness(strata::grid::ReadMap(a), strata::trajectory::ReadTum(b),
+                                         reader.ReadScans(), *reader.info().laser, crisp));
+      options = {{"max_range_m", crisp.max_range_m}};
+      inputs.push_back(b);
+      inputs.push_back(reader.manifest_path());
     } else if (markers_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::CompareMarkers(strata::markers::ReadMarkers(a),
                                                                   strata::markers::ReadMarkers(b)));
