@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   app.add_option("--voxel", l.voxel_m, "Thinning of the matched scan, m");
   app.add_option("--window-linear", l.window_linear_m, "Correlative search half-width, m");
   app.add_option("--window-angular", l.window_angular_rad, "Correlative search half-width, rad");
+  app.add_option("--no-odometry-window-linear", l.no_odometry_window_linear_m,
+                 "Search half-width without odometry (constant-velocity seed), m");
+  app.add_option("--no-odometry-window-angular", l.no_odometry_window_angular_rad,
+                 "Search half-width without odometry (constant-velocity seed), rad");
   app.add_option("--angular-step", l.angular_step_rad, "Correlative search step, rad");
   app.add_option("--min-score", l.min_score, "Matches scoring below use odometry");
   app.add_option("--degenerate-ratio", l.degenerate_ratio,

@@ -76,6 +76,9 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
   std::vector<Pose2> odom(n);
   for (size_t i = 0; i < n; ++i) odom[i] = OdometryAt(odometry, scans[i].stamp);
   const bool have_odometry = !odometry.empty();
+  const double window_linear = have_odometry ? o.window_linear_m : o.no_odometry_window_linear_m;
+  const double window_angular =
+      have_odometry ? o.window_angular_rad : o.no_odometry_window_angular_rad;
 
   sm::WorkerPool pool(o.threads > 0 ? o.threads : cli::DefaultThreads());
   std::deque<sm::Points> submap;  // keyframe scans in the map frame, beam order
@@ -84,7 +87,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
   auto rebuild_field = [&] {
     std::vector<sm::Points> scans_map(submap.begin(), submap.end());
     field = std::make_unique<sm::LikelihoodField>(scans_map, o.resolution_m, o.sigma_m,
-                                                  o.window_linear_m + 1.0, o.max_gap_m, &pool);
+                                                  window_linear + 1.0, o.max_gap_m, &pool);
   };
 
   size_t last_kf = 0;
@@ -131,14 +134,14 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
     if (static_cast<int>(points.size()) < o.min_points || field == nullptr) {
       ++result.stats.skipped;
     } else {
-      const sm::MatchResult coarse = sm::BruteForceMatch(
-          *field, points, predicted, {o.window_linear_m, o.window_angular_rad, o.angular_step_rad},
-          0.0, 0.0, &pool);
+      const sm::MatchResult coarse =
+          sm::BruteForceMatch(*field, points, predicted,
+                              {window_linear, window_angular, o.angular_step_rad}, 0.0, 0.0, &pool);
       fine = sm::Refine(*field, points, coarse.pose, coarse.pose,
                         {o.translation_weight, o.rotation_weight, 20}, &pool);
       const double jump = std::hypot(fine.pose.x - predicted.x, fine.pose.y - predicted.y);
-      if (fine.score >= o.min_score && jump <= 2.0 * o.window_linear_m + 0.1 &&
-          std::abs(NormalizeAngle(fine.pose.yaw - predicted.yaw)) <= 2.0 * o.window_angular_rad) {
+      if (fine.score >= o.min_score && jump <= 2.0 * window_linear + 0.1 &&
+          std::abs(NormalizeAngle(fine.pose.yaw - predicted.yaw)) <= 2.0 * window_angular) {
         accepted = true;
         pose = fine.pose;
         degeneracy = sm::DetectDegeneracy(fine.hessian, o.degenerate_ratio);
@@ -282,6 +285,15 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
                                  {"keyframes", s.keyframes},   {"matched", s.matched},
                                  {"rejected", s.rejected},     {"skipped", s.skipped},
                                  {"degenerate", s.degenerate}, {"mean_score", s.mean_score}};
+  // Only a log without odometry records the prior (the manifests of the others stay as they are).
+  if (odometry.empty()) {
+    manifest.extra["front_end"]["odometry_prior"] = {
+        {"prior",
+         "none: the log has no odometry; each scan seeded by the previous motion "
+         "(constant velocity)"},
+        {"window_linear_m", options.laser.no_odometry_window_linear_m},
+        {"window_angular_rad", options.laser.no_odometry_window_angular_rad}};
+  }
   manifest.extra["node_ids"] = "scan index in the log";
   posegraph::WriteGraphFolder(options.out, result.graph, manifest);
 }

@@ -52,6 +52,10 @@ struct LaserOptions {
   double odom_rot_per_m = 0.01;     // rotation sigma per metre travelled, rad/m
   double odom_min_trans_m = 0.005;  // translation sigma floor, metres
   double odom_min_rot_rad = 0.002;  // rotation sigma floor, radians
+  // A log without odometry: each scan is seeded by the previous scan's motion (constant
+  // velocity) and searched over these wider half-widths instead of the window above.
+  double no_odometry_window_linear_m = 0.3;
+  double no_odometry_window_angular_rad = 0.25;
   // Worker threads inside each match (the correlative search over rotations, the fit's
   // curvature, the field's stamping; 0 = all cores). The scans stay one sequential chain and the
   // output is byte-identical for any value (not an option of the manifest).
