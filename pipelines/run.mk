@@ -20,12 +20,14 @@ LOG := $(DATA)
 else
 LOG := $(W)/log
 IMPORT_KIND := $(strip \
+  $(if $(filter %.bag %.mcap %.db3,$(DATA)),bag,\
+  $(if $(wildcard $(DATA)/metadata.yaml),bag,\
   $(if $(filter %.clf %.log %.log.gz %.clf.gz,$(DATA)),carmen,\
   $(if $(wildcard $(DATA)/rgb.txt),tum,\
   $(if $(wildcard $(DATA)/intrinsics.txt),icl,\
-  $(if $(wildcard $(DATA)/associations.txt),tum,)))))
+  $(if $(wildcard $(DATA)/associations.txt),tum,)))))))
 ifeq ($(IMPORT_KIND),)
-$(error DATA=$(DATA) is neither a strata log folder, a CARMEN log, nor a TUM/ICL RGB-D folder)
+$(error DATA=$(DATA) is neither a strata log folder, a ROS bag (.bag, .mcap, .db3 or a rosbag2 folder), a CARMEN log, nor a TUM/ICL RGB-D folder)
 endif
 OPTS_import := $(IMPORT_OPTS)
 $(LOG)/manifest.json: $(DATA) $(BIN)/strata-import $(W)/import.opts

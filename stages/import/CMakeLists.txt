@@ -1,7 +1,8 @@
 find_package(ZLIB REQUIRED)
 strata_library(strata_import
-  SOURCES import.cc carmen.cc rgbd.cc graph.cc
-  DEPS strata_common strata_geometry strata_format_log strata_format_trajectory strata_format_posegraph ZLIB::ZLIB
+  SOURCES import.cc carmen.cc rgbd.cc graph.cc bag.cc tf_tree.cc
+  DEPS strata_common strata_geometry strata_format_log strata_format_trajectory strata_format_posegraph strata_format_bag
+       strata_format_rosmsg ZLIB::ZLIB
        opencv_core opencv_imgcodecs)
 strata_tool(import SOURCES main.cc DEPS strata_import)
 strata_test(import_test SOURCES import_test.cc DEPS strata_import LABELS e2e realdata)

@@ -24,6 +24,10 @@ void CheckChoice(const std::string& value, const std::vector<std::string>& allow
 }
 
 void Run(const Options& options, const std::string& tool) {
+  if (options.source == "bag" && options.bag.list) {
+    ImportBag(options, tool);
+    return;
+  }
   if (options.out.empty()) throw UsageError("--out is required");
   if (options.source == "carmen") {
     ImportCarmen(options, tool);
@@ -33,8 +37,11 @@ void Run(const Options& options, const std::string& tool) {
     ImportIcl(options, tool);
   } else if (options.source == "g2o" || options.source == "toro") {
     ImportGraph(options, tool);
+  } else if (options.source == "bag") {
+    ImportBag(options, tool);
   } else {
-    throw UsageError("unknown source '" + options.source + "' (carmen, tum, icl, g2o or toro)");
+    throw UsageError("unknown source '" + options.source +
+                     "' (carmen, tum, icl, g2o, toro or bag)");
   }
 }
 

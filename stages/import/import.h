@@ -9,6 +9,9 @@
 //   strata-import icl DIR --out DIR       ICL-NUIM / Redwood folders (mm depth, intrinsics.txt,
 //                                         TUM poses or a Redwood .log trajectory)
 //   strata-import g2o|toro FILE --out DIR pose graphs into a pose-graph folder (formats/posegraph)
+//   strata-import bag PATH --out DIR      ROS 1 bags, rosbag2 folders / .db3 files, MCAP files
+//                                         (LaserScan, Odometry or /tf, Image / CompressedImage +
+//                                         CameraInfo; extrinsics from the TF tree); --list
 //
 // Spec of the conversions: stages/import/README.md. The output folder's manifest is written
 // last; on any error nothing is left that passes for a log.
@@ -53,12 +56,28 @@ struct RgbdOptions {
   double fps = 30.0;                      // ICL: stamps = frame index / fps when none are given
 };
 
+struct BagOptions {
+  bool list = false;              // print the bag's topics and what the import would use
+  std::string scan_topic;         // sensor_msgs/LaserScan topic ("" = the only one)
+  std::string odom_topic;         // nav_msgs/Odometry topic, or "/tf" for the odom -> base TF
+  std::string rgb_topic;          // colour Image / CompressedImage topic
+  std::string depth_topic;        // depth Image / CompressedImage topic
+  std::string camera_info_topic;  // sensor_msgs/CameraInfo topic
+  std::string base_frame;         // robot base frame ("" = odometry's child frame, base_link, ...)
+  std::string odom_frame;         // odometry frame ("" = odometry's frame, else "odom")
+  std::string unordered_stamps = "error";  // error|drop: header stamps that jump or repeat
+  double stamp_jump_s = 10.0;     // a stamp this far before/after the previous message is a jump
+  double depth_scale = 1000.0;    // units per metre of 16UC1/mono16 depth (ROS: millimetres)
+  std::string groundtruth_frame;  // TF frame whose transform to the base is the ground truth
+};
+
 struct Options {
-  std::string source;           // carmen|tum|icl
+  std::string source;           // carmen|tum|icl|g2o|toro|bag
   std::filesystem::path input;  // CARMEN file, or the RGB-D folder
   std::filesystem::path out;    // log folder to write; its manifest is written last
   CarmenOptions carmen;
   RgbdOptions rgbd;
+  BagOptions bag;
 };
 
 // Converts options.input into a log in options.out. Throws Error (bad data: file and line) or
@@ -70,5 +89,8 @@ void ImportTum(const Options& options, const std::string& tool);
 void ImportIcl(const Options& options, const std::string& tool);
 // g2o (VERTEX_SE2/EDGE_SE2, VERTEX_SE3:QUAT/EDGE_SE3:QUAT) or TORO 2D graph -> pose-graph folder.
 void ImportGraph(const Options& options, const std::string& tool);
+// ROS 1 bag, rosbag2 folder or .db3, or MCAP file -> Strata log (README "ROS bags"); with
+// options.bag.list prints the topics and the choice instead.
+void ImportBag(const Options& options, const std::string& tool);
 
 }  // namespace strata::import

@@ -6,7 +6,8 @@
 int main(int argc, char** argv) {
   strata::cli::Tool tool("strata-import",
                          "Converts a public recording (CARMEN laser log, TUM RGB-D or ICL-NUIM / "
-                         "Redwood folder) into a Strata log, or a g2o / TORO graph into a Strata "
+                         "Redwood folder, ROS bag, rosbag2 or MCAP) into a Strata log, or a g2o / "
+                         "TORO graph into a Strata "
                          "pose graph.");
   strata::import::Options options;
   CLI::App& app = tool.app();
@@ -93,6 +94,42 @@ int main(int argc, char** argv) {
   CLI::App* toro = app.add_subcommand("toro", "TORO 2D pose graph (VERTEX2/EDGE2)");
   toro->fallthrough();
   toro->add_option("graph", options.input, "TORO .graph file")->required();
+
+  strata::import::BagOptions& b = options.bag;
+  CLI::App* bag = app.add_subcommand(
+      "bag", "ROS 1 bag, rosbag2 folder or .db3, or MCAP file (recognised from its bytes)");
+  bag->fallthrough();
+  bag->add_option("path", options.input, "The bag file or rosbag2 folder")->required();
+  bag->add_flag("--list", b.list,
+                "Print the topics, types, counts, stamps and compression, and which topics the "
+                "import would use (no --out needed)");
+  bag->add_option("--scan-topic", b.scan_topic,
+                  "sensor_msgs/LaserScan topic (default: the only one)");
+  bag->add_option("--odom-topic", b.odom_topic,
+                  "nav_msgs/Odometry topic, or /tf for the odom -> base transform (default: the "
+                  "only Odometry topic, else /tf)");
+  bag->add_option("--rgb-topic", b.rgb_topic, "Colour Image or CompressedImage topic");
+  bag->add_option("--depth-topic", b.depth_topic, "Depth Image or CompressedImage topic");
+  bag->add_option("--camera-info-topic", b.camera_info_topic,
+                  "sensor_msgs/CameraInfo topic (default: the one of the images' frame)");
+  bag->add_option("--base-frame", b.base_frame,
+                  "Robot base frame (default: the odometry's child frame, else base_link or "
+                  "base_footprint in the TF tree)");
+  bag->add_option("--odom-frame", b.odom_frame,
+                  "Odometry frame (default: the odometry's frame, else odom)");
+  bag->add_option("--unordered-stamps", b.unordered_stamps,
+                  "error|drop: a header stamp that jumps (see --stamp-jump) or repeats is an "
+                  "error, or the message is dropped; messages merely out of order are sorted");
+  bag->add_option("--stamp-jump", b.stamp_jump_s,
+                  "Seconds: a header stamp this far before or after the previous message of its "
+                  "topic is a jump");
+  bag->add_option("--depth-scale", b.depth_scale,
+                  "Units per metre of 16UC1 depth images (ROS: millimetres, 1000; a TUM "
+                  "recording's own PNGs: 5000)");
+  bag->add_option("--groundtruth-frame", b.groundtruth_frame,
+                  "A TF frame (e.g. a motion-capture 'world') whose transform to the base at each "
+                  "scan or RGB-D frame is written as the log's ground truth");
+  app.get_option("--out")->required(false);
 
   return tool.Run(argc, argv, [&] {
     options.source = app.get_subcommands().front()->get_name();

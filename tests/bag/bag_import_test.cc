@@ -1,0 +1,404 @@
+// `strata-import bag` and `make map DATA=<bag>` on the real recordings of data/rosbag (issue 16),
+// checked against independent readers: Debian's python3-rosbag (ROS 1), Python's sqlite3 with a
+// CDR decoder written in Python (rosbag2, tests/bag/tf_static_chain.py), and bad bags written by
+// python3-rosbag and sqlite3 (tests/bag/write_bad_bags.py).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "formats/bag/bag.h"
+#include "formats/log/log.h"
+#include "formats/rosmsg/builtin.h"
+#include "formats/rosmsg/decode.h"
+#include "formats/rosmsg/messages.h"
+#include "tests/support/testing.h"
+
+namespace strata {
+namespace {
+namespace fs = std::filesystem;
+using testing::RunCommand;
+
+#define EXPECT_CONTAINS(haystack, needle)                              \
+  do {                                                                 \
+    const std::string h_ = (haystack);                                 \
+    EXPECT_NE(h_.find(needle), std::string::npos) << "output: " << h_; \
+  } while (0)
+
+std::string Quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+testing::CommandResult Import(const std::string& args) {
+  return RunCommand(Quoted(testing::ToolPath("import")) + " bag " + args + " 2>&1");
+}
+
+log::LogReader ImportOk(const fs::path& bag, const fs::path& out, const std::string& args = "") {
+  const testing::CommandResult r = Import(Quoted(bag) + " " + args + " --out " + Quoted(out));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return log::LogReader(out);
+}
+
+fs::path Tools() { return testing::SourceDir() / "tests" / "bag"; }
+
+double Wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// Whitespace-separated numbers per line of a command's output.
+std::vector<std::vector<double>> Rows(const std::string& text) {
+  std::vector<std::vector<double>> rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream l(line);
+    std::vector<double> row;
+    double v;
+    while (l >> v) row.push_back(v);
+    if (!row.empty()) rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(BagImport, TurtleBot4Rosbag2ScansOdometryAndLaserMountFromTfStatic) {
+  STRATA_DATA_OR_SKIP(folder, "rosbag/ros2/turtlebot4_macfirst_floor_take_2");
+  const fs::path out = testing::ScratchDir() / "log";
+  const log::LogReader log = ImportOk(folder, out);
+  EXPECT_EQ(log.ReadScans().size(), 357u);
+  EXPECT_EQ(log.ReadOdometry().size(), 920u);
+  ASSERT_TRUE(log.info().laser);
+  const log::LaserCalibration& l = *log.info().laser;
+  EXPECT_EQ(l.beam_count, 720);
+  // The base_link -> rplidar_link chain of /tf_static, read by an independent decoder.
+  const testing::CommandResult ref =
+      RunCommand("/usr/bin/python3 " + Quoted(Tools() / "tf_static_chain.py") + " " +
+                 Quoted(folder / "macfirst_floor_take_2_0.db3") + " base_link rplidar_link");
+  ASSERT_EQ(ref.exit_code, 0) << ref.output;
+  const std::vector<double> t = Rows(ref.output).at(0);
+  ASSERT_EQ(t.size(), 7u);
+  const double yaw =
+      std::atan2(2 * (t[6] * t[5] + t[3] * t[4]), 1 - 2 * (t[4] * t[4] + t[5] * t[5]));
+  EXPECT_NEAR(l.base_from_laser.x, t[0], 1e-12);
+  EXPECT_NEAR(l.base_from_laser.y, t[1], 1e-12);
+  EXPECT_NEAR(Wrap(l.base_from_laser.yaw - yaw), 0.0, 1e-12);
+  EXPECT_NEAR(l.mount_height_m, t[2], 1e-12);
+  EXPECT_NEAR(l.base_from_laser.yaw, M_PI / 2, 1e-9);  // the RPLIDAR is mounted turned 90 degrees
+  const Json manifest = ParseJson(ReadFileText(out / "manifest.json"), out / "manifest.json");
+  EXPECT_EQ(manifest["odometry_source"], "nav_msgs/Odometry on /odom");
+  EXPECT_EQ(manifest["report"]["skipped_types"]["/cmd_vel"]["messages"], 192);
+  EXPECT_EQ(manifest["report"]["skipped_types"]["/robot_description"]["messages"], 1);
+  EXPECT_EQ(manifest["report"]["tf_messages"], 955);
+}
+
+TEST(BagImport, ListPrintsTopicsAndTheChoice) {
+  STRATA_DATA_OR_SKIP(folder, "rosbag/ros2/turtlebot4_macfirst_floor_take_2");
+  const testing::CommandResult r = Import(Quoted(folder) + " --list");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_CONTAINS(r.output, "container:   rosbag2");
+  EXPECT_CONTAINS(r.output, "messages:    2425");
+  EXPECT_CONTAINS(r.output, "/scan");
+  EXPECT_CONTAINS(r.output, "sensor_msgs/msg/LaserScan");
+  EXPECT_CONTAINS(r.output, "scans:       /scan");
+  EXPECT_CONTAINS(r.output, "odometry:    nav_msgs/Odometry on /odom");
+  EXPECT_CONTAINS(r.output, "frames:      base base_link, odom odom");
+}
+
+TEST(BagImport, HuskyBz2OdometryEqualsPythonRosbag) {
+  STRATA_DATA_OR_SKIP(bag, "rosbag/ros1/husky_robot_localization_test1.bag");
+  const fs::path out = testing::ScratchDir() / "log";
+  const log::LogReader log = ImportOk(bag, out);
+  const std::vector<log::OdometrySample> odom = log.ReadOdometry();
+  // Debian's python3-rosbag: header stamps, x, y and yaw, sorted by stamp.
+  const std::string script =
+      "import math, rosbag\n"
+      "rows = []\n"
+      "for _, m, _ in rosbag.Bag('" +
+      bag.string() +
+      "').read_messages("
+      "topics=['/husky_velocity_controller/odom']):\n"
+      "  q = m.pose.pose.orientation\n"
+      "  rows.append((m.header.stamp.to_nsec(), m.pose.pose.position.x, m.pose.pose.position.y,"
+      " math.atan2(2*(q.w*q.z + q.x*q.y), 1 - 2*(q.y*q.y + q.z*q.z))))\n"
+      "for r in sorted(rows): print('%d %.17g %.17g %.17g' % r)\n";
+  const fs::path py = testing::ScratchDir() / "read.py";
+  WriteFileAtomic(py, script);
+  const testing::CommandResult ref = RunCommand("/usr/bin/python3 " + Quoted(py));
+  ASSERT_EQ(ref.exit_code, 0) << ref.output;
+  const auto rows = Rows(ref.output);
+  ASSERT_EQ(rows.size(), 3952u);
+  ASSERT_EQ(odom.size(), rows.size());
+  double worst = 0, worst_stamp = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    worst = std::max({worst, std::abs(odom[i].odom_from_base.x - rows[i][1]),
+                      std::abs(odom[i].odom_from_base.y - rows[i][2]),
+                      std::abs(Wrap(odom[i].odom_from_base.yaw - rows[i][3]))});
+    // A stamp of 1.4e9 s as a double is exact to its last bit only (2.4e-7 s).
+    worst_stamp = std::max(worst_stamp, std::abs(odom[i].stamp - rows[i][0] * 1e-9));
+  }
+  EXPECT_LE(worst, 1e-9);
+  EXPECT_LE(worst_stamp, 2 * 2.4e-7);
+  std::printf(
+      "husky: %zu odometry samples, largest pose difference to python3-rosbag %.3g, "
+      "stamps %.3g s\n",
+      odom.size(), worst, worst_stamp);
+}
+
+// The stream files and the manifest without its inputs (which name the source file).
+std::map<std::string, std::string> LogBytes(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string rel = e.path().lexically_relative(dir).generic_string();
+    if (rel == "resources.json") continue;  // the run's time and memory, not part of the log
+    std::string bytes = ReadFileText(e.path());
+    if (rel == "manifest.json") {
+      Json m = ParseJson(bytes, e.path());
+      m.erase("inputs");
+      bytes = m.dump(2);
+    }
+    files[rel] = bytes;
+  }
+  return files;
+}
+
+TEST(BagImport, TfRecordingAsRos1Lz4AndRosbag2SchemaV4GiveIdenticalLogs) {
+  STRATA_DATA_OR_SKIP(ros1, "rosbag/ros1/evo_tf_example.bag");
+  STRATA_DATA_OR_SKIP(ros2, "rosbag/ros2/evo_tf_example");
+  const fs::path a = testing::ScratchDir() / "ros1";
+  const fs::path b = testing::ScratchDir() / "ros2";
+  const log::LogReader la = ImportOk(ros1, a);
+  ImportOk(ros2, b);
+  const auto files_a = LogBytes(a);
+  const auto files_b = LogBytes(b);
+  ASSERT_EQ(files_a.size(), 2u);  // manifest.json, odometry.txt
+  for (const auto& [name, bytes] : files_a) {
+    ASSERT_TRUE(files_b.count(name)) << name;
+    EXPECT_TRUE(bytes == files_b.at(name)) << name << " differs";
+  }
+  EXPECT_EQ(files_a.size(), files_b.size());
+  // odom -> base_footprint (/tf) then base_footprint -> base_link (/tf_static): every /tf sample.
+  EXPECT_EQ(la.ReadOdometry().size(), 517u);
+  EXPECT_EQ(la.info().odometry_source, "/tf odom -> base_link");
+}
+
+TEST(BagImport, McapOdomTopicAgreesWithItsOdomToBaseTf) {
+  STRATA_DATA_OR_SKIP(mcap, "rosbag/mcap/evo_nav2_turtlebot.mcap");
+  const fs::path a = testing::ScratchDir() / "odom";
+  const fs::path b = testing::ScratchDir() / "tf";
+  const std::vector<log::OdometrySample> topic = ImportOk(mcap, a).ReadOdometry();
+  const std::vector<log::OdometrySample> tf = ImportOk(mcap, b, "--odom-topic /tf").ReadOdometry();
+  ASSERT_GT(topic.size(), 2000u);
+  ASSERT_GT(tf.size(), 1000u);
+  // At the stamps both have, the poses agree.
+  std::map<double, Pose2> by_stamp;
+  for (const auto& s : topic) by_stamp[s.stamp] = s.odom_from_base;
+  size_t common = 0;
+  double worst_m = 0, worst_rad = 0;
+  for (const auto& s : tf) {
+    const auto it = by_stamp.find(s.stamp);
+    if (it == by_stamp.end()) continue;
+    ++common;
+    worst_m = std::max(
+        worst_m, std::hypot(it->second.x - s.odom_from_base.x, it->second.y - s.odom_from_base.y));
+    worst_rad = std::max(worst_rad, std::abs(Wrap(it->second.yaw - s.odom_from_base.yaw)));
+  }
+  std::printf("mcap: %zu /odom, %zu /tf samples, %zu at common stamps: %.3g m, %.3g rad\n",
+              topic.size(), tf.size(), common, worst_m, worst_rad);
+  EXPECT_GT(common, 1000u);
+  EXPECT_LT(worst_m, 1e-6);
+  EXPECT_LT(worst_rad, 1e-6);
+}
+
+// Every message of a bag's topic decoded through formats/bag + formats/rosmsg.
+std::vector<rosmsg::Value> Messages(const fs::path& path, const std::string& topic,
+                                    std::vector<rosmsg::Schema>* keep) {
+  auto reader = bag::Reader::Open(path);
+  std::vector<rosmsg::Value> out;
+  bag::MessageView m;
+  while (reader->Next(&m)) {
+    if (m.connection->topic != topic) continue;
+    keep->push_back(rosmsg::ParseDefinition(m.connection->type, m.connection->definition,
+                                            rosmsg::Dialect::kRos1, topic));
+    rosmsg::CheckAgainstBuiltin(keep->back(), topic);
+    out.push_back(rosmsg::Decode(
+        keep->back(), std::string_view(reinterpret_cast<const char*>(m.data.data()), m.data.size()),
+        rosmsg::Encoding::kRos1, topic));
+  }
+  return out;
+}
+
+double Psnr(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  d.convertTo(d, CV_64F);
+  const double mse = cv::mean(d.mul(d))[0];
+  return 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+TEST(BagImport, SpotFramesDecodeToTheSamePictureFromRawAndCompressedBags) {
+  STRATA_DATA_OR_SKIP(raw, "rosbag/ros1/spot_image_transport_raw.bag");
+  STRATA_DATA_OR_SKIP(compressed, "rosbag/ros1/spot_image_transport_compressed.bag");
+  STRATA_DATA_OR_SKIP(cdepth, "rosbag/ros1/spot_image_transport_compressedDepth.bag");
+  std::vector<rosmsg::Schema> schemas;
+  schemas.reserve(64);
+  const std::string depth_topic = "/spot/depth/frontleft/image";
+  const auto raw_depth = Messages(raw, depth_topic, &schemas);
+  const auto png_depth = Messages(compressed, depth_topic + "/compressed", &schemas);
+  const auto cd_depth = Messages(cdepth, depth_topic + "/compressedDepth", &schemas);
+  ASSERT_EQ(raw_depth.size(), 1u);
+  ASSERT_EQ(png_depth.size(), 1u);
+  ASSERT_EQ(cd_depth.size(), 1u);
+  const cv::Mat d0 = rosmsg::ImageToDepth(rosmsg::ToImage(raw_depth[0], "raw"), "raw");
+  const cv::Mat d1 =
+      rosmsg::CompressedToDepth(rosmsg::ToCompressedImage(png_depth[0], "png"), "png");
+  const cv::Mat d2 = rosmsg::CompressedToDepth(rosmsg::ToCompressedImage(cd_depth[0], "cd"), "cd");
+  ASSERT_EQ(d0.size(), cv::Size(424, 240));
+  ASSERT_EQ(d1.size(), d0.size());
+  ASSERT_EQ(d2.size(), d0.size());
+  EXPECT_EQ(cv::countNonZero(d0 != d1), 0);  // bit for bit
+  EXPECT_EQ(cv::countNonZero(d0 != d2), 0);
+  EXPECT_GT(cv::countNonZero(d0), 1000);  // a real depth picture, not an empty one
+  for (const char* camera : {"/spot/camera/frontleft/image", "/spot/camera/hand_color/image",
+                             "/spot/camera/hand_mono/image"}) {
+    const auto r = Messages(raw, camera, &schemas);
+    const auto c = Messages(compressed, std::string(camera) + "/compressed", &schemas);
+    ASSERT_EQ(r.size(), 1u);
+    ASSERT_EQ(c.size(), 1u);
+    const cv::Mat a = rosmsg::ImageToColor(rosmsg::ToImage(r[0], camera), camera);
+    const cv::Mat b = rosmsg::CompressedToColor(rosmsg::ToCompressedImage(c[0], camera), camera);
+    ASSERT_EQ(a.size(), b.size());
+    const double psnr = Psnr(a, b);
+    std::printf("spot %s: %dx%d, JPEG PSNR %.2f dB against the raw frame\n", camera, a.cols, a.rows,
+                psnr);
+    EXPECT_GE(psnr, 30.0) << camera;
+  }
+}
+
+// The TUM cabinet keyframes as bags written by independent writers: python3-rosbag (ROS 1, raw
+// Image and CompressedImage, lz4 chunks), @mcap/core + @foxglove/rosmsg2-serialization (MCAP,
+// zstd and lz4 chunks) and Python's sqlite3 with the same CDR bytes (rosbag2).
+const fs::path& CabinetBags(const fs::path& folder) {
+  static const fs::path dir = [&] {
+    const fs::path d = testing::ProcessScratchDir("cabinet-bags");
+    const std::string f = Quoted(folder);
+    const std::string py = "/usr/bin/python3 " + Quoted(Tools() / "write_rgbd_ros1.py") + " " + f;
+    const std::string node = "node " + Quoted(Tools() / "write_rgbd_mcap.mjs") + " " + f;
+    for (const std::string& command :
+         {py + " " + Quoted(d / "raw.bag") + " raw",
+          py + " " + Quoted(d / "compressed.bag") + " compressed",
+          node + " " + Quoted(d / "zstd.mcap") + " zstd " + Quoted(d / "cdr.jsonl"),
+          node + " " + Quoted(d / "lz4.mcap") + " lz4",
+          "/usr/bin/python3 " + Quoted(Tools() / "write_rgbd_rosbag2.py") + " " +
+              Quoted(d / "cdr.jsonl") + " " + Quoted(d / "cabinet_rosbag2")}) {
+      const testing::CommandResult r = RunCommand(command + " 2>&1");
+      EXPECT_EQ(r.exit_code, 0) << command << "\n" << r.output;
+    }
+    return d;
+  }();
+  return dir;
+}
+
+TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
+  STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
+  const fs::path& bags = CabinetBags(folder);
+  const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
+  std::map<std::string, std::map<std::string, std::string>> logs;
+  for (const char* bag :
+       {"compressed.bag", "zstd.mcap", "lz4.mcap", "cabinet_rosbag2", "raw.bag"}) {
+    const fs::path out = testing::ScratchDir() / bag;
+    const log::LogReader log = ImportOk(bags / bag, out, opts);
+    EXPECT_EQ(log.ReadRgbdIndex().size(), 29u) << bag;
+    EXPECT_EQ(log.ReadGroundTruth().size(), 29u) << bag;
+    logs[bag] = LogBytes(out);
+  }
+  for (const auto& [bag, files] : logs) {
+    ASSERT_EQ(files.size(), logs.at("zstd.mcap").size()) << bag;
+    for (const auto& [name, bytes] : files) {
+      EXPECT_TRUE(bytes == logs.at("zstd.mcap").at(name)) << bag << ": " << name << " differs";
+    }
+  }
+  // Against the folder's own import: the same pixels, stamps, intrinsics and ground truth.
+  const fs::path ref_dir = testing::ScratchDir() / "folder";
+  const testing::CommandResult r =
+      RunCommand(Quoted(testing::ToolPath("import")) + " tum " + Quoted(folder) + " --out " +
+                 Quoted(ref_dir) + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const log::LogReader ref(ref_dir);
+  const log::LogReader bag(testing::ScratchDir() / "zstd.mcap");
+  const auto ref_frames = ref.ReadRgbdIndex();
+  const auto bag_frames = bag.ReadRgbdIndex();
+  ASSERT_EQ(ref_frames.size(), bag_frames.size());
+  for (size_t i = 0; i < ref_frames.size(); ++i) {
+    EXPECT_EQ(ref_frames[i].stamp, bag_frames[i].stamp);
+    EXPECT_EQ(cv::countNonZero(ref.LoadDepth(ref_frames[i]) != bag.LoadDepth(bag_frames[i])), 0);
+    cv::Mat diff;
+    cv::absdiff(ref.LoadColor(ref_frames[i]), bag.LoadColor(bag_frames[i]), diff);
+    EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << "frame " << i;
+  }
+  const log::CameraCalibration& a = *ref.info().camera;
+  const log::CameraCalibration& b = *bag.info().camera;
+  EXPECT_EQ(a.fx, b.fx);
+  EXPECT_EQ(a.cy, b.cy);
+  EXPECT_EQ(a.depth_scale, b.depth_scale);
+  const auto ta = ref.ReadGroundTruth();
+  const auto tb = bag.ReadGroundTruth();
+  ASSERT_EQ(ta.size(), tb.size());
+  for (size_t i = 0; i < ta.size(); ++i) {
+    EXPECT_NEAR((ta[i].pose.translation() - tb[i].pose.translation()).norm(), 0.0, 1e-9);
+    EXPECT_NEAR(Eigen::AngleAxisd(ta[i].pose.linear().transpose() * tb[i].pose.linear()).angle(),
+                0.0, 1e-9);
+  }
+}
+
+// The bad bags, written once per process by python3-rosbag and sqlite3.
+const fs::path& BadBags() {
+  static const fs::path dir = [] {
+    const fs::path d = testing::ProcessScratchDir("bad-bags");
+    const testing::CommandResult r = RunCommand(
+        "/usr/bin/python3 " + Quoted(Tools() / "write_bad_bags.py") + " " + Quoted(d) + " 2>&1");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return d;
+  }();
+  return dir;
+}
+
+// A failing import: the exit code, the message, and nothing at --out.
+void ExpectFailure(const std::string& bag, const std::string& args, int code,
+                   const std::string& message) {
+  SCOPED_TRACE(bag + " " + message);
+  const fs::path out = testing::ScratchDir() / ("out-" + bag);
+  const testing::CommandResult r =
+      Import(Quoted(BadBags() / bag) + " " + args + " --out " + Quoted(out));
+  EXPECT_EQ(r.exit_code, code) << r.output;
+  EXPECT_CONTAINS(r.output, message);
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& e : fs::directory_iterator(out.parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+  }
+}
+
+TEST(BagImport, BadMessagesAreClearErrorsAndWriteNothing) {
+  ExpectFailure("zero_scans.db3", "", 1, "topic /scan (sensor_msgs/LaserScan) has zero messages");
+  ExpectFailure("bad_step.bag", "", 1,
+                "topic /camera/rgb: image data is 18 bytes, expected step 10 x height 2 = 20");
+  ExpectFailure("md5_mismatch.bag", "", 1,
+                "topic /scan: the definition of sensor_msgs/LaserScan has md5sum");
+  ExpectFailure("disagreeing.bag", "", 1,
+                "topic /scan: the definition of sensor_msgs/LaserScan disagrees with the "
+                "standard one");
+  ExpectFailure("two_scans.bag", "", 2,
+                "several sensor_msgs/LaserScan topics: /front/scan (3 messages), /rear/scan (3 "
+                "messages); choose one with --scan-topic");
+  ExpectFailure("two_scans.bag", "--scan-topic /side/scan", 2,
+                "--scan-topic /side/scan: no sensor_msgs/LaserScan topic of that name");
+  // With the choice made, the same bag imports.
+  const fs::path out = testing::ScratchDir() / "chosen";
+  EXPECT_EQ(
+      ImportOk(BadBags() / "two_scans.bag", out, "--scan-topic /rear/scan").ReadScans().size(), 3u);
+}
+
+}  // namespace
+}  // namespace strata

@@ -1,0 +1,70 @@
+// `make map DATA=<bag>` as a user runs it (tests/e2e/make_map.sh) on the real TurtleBot 4
+// rosbag2 folder and on the 2010 laser bag without odometry, scored with strata-eval crispness:
+// the median distance, in cells, from every scan end point on the optimised poses to the nearest
+// occupied cell of the bundle's grid.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "tests/support/testing.h"
+
+namespace strata {
+namespace {
+namespace fs = std::filesystem;
+using testing::RunCommand;
+
+std::string Quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Maps `relative` (under STRATA_DATA) into a fresh bundle folder; returns it.
+fs::path MakeMap(const std::string& relative) {
+  const fs::path out = testing::ScratchDir() / "bundle";
+  const fs::path build = testing::ToolPath("import").parent_path().parent_path();
+  const testing::CommandResult r =
+      RunCommand("bash " + Quoted(testing::SourceDir() / "tests/e2e/make_map.sh") + " " +
+                 Quoted(testing::SourceDir()) + " " + Quoted(build) + " " + Quoted(out) + " 2 " +
+                 Quoted(relative) + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  std::printf("%s", r.output.c_str());
+  return out;
+}
+
+Json Crispness(const fs::path& bundle) {
+  const testing::CommandResult r = RunCommand(
+      Quoted(testing::ToolPath("eval")) + " crispness " + Quoted(bundle / "grid.yaml") + " " +
+      Quoted(bundle / "trajectory.tum") + " " + Quoted(bundle / "work" / "log") + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return ParseJson(r.output, "strata-eval crispness");
+}
+
+TEST(BagMap, TurtleBot4FolderMapsCrisply) {
+  STRATA_DATA_OR_SKIP(folder, "rosbag/ros2/turtlebot4_macfirst_floor_take_2");
+  const fs::path bundle = MakeMap("rosbag/ros2/turtlebot4_macfirst_floor_take_2");
+  ASSERT_TRUE(fs::exists(bundle / "manifest.json"));
+  const Json c = Crispness(bundle);
+  const double median = c["median_distance_cells"].get<double>();
+  std::printf("turtlebot4: crispness %.3f cells (%s points, %.1f %% on occupied cells)\n", median,
+              c["points"].dump().c_str(), 100.0 * c["on_occupied_share"].get<double>());
+  EXPECT_EQ(c["scans"], 357);
+  EXPECT_LT(median, 1.5);
+}
+
+TEST(BagMap, LaserBagWithoutOdometryMaps) {
+  STRATA_DATA_OR_SKIP(bag, "rosbag/ros1/ccny_scan_matcher_demo.bag");
+  const fs::path bundle = MakeMap("rosbag/ros1/ccny_scan_matcher_demo.bag");
+  ASSERT_TRUE(fs::exists(bundle / "manifest.json"));
+  // The front end says it ran without an odometry prior.
+  const Json match = ParseJson(ReadFileText(bundle / "work/match/manifest.json"), "match");
+  EXPECT_EQ(match["front_end"]["odometry_prior"]["prior"].get<std::string>().rfind("none", 0), 0u);
+  const Json c = Crispness(bundle);
+  const double median = c["median_distance_cells"].get<double>();
+  std::printf("ccny 2010 (no odometry): crispness %.3f cells (%s points, %.1f %% on occupied)\n",
+              median, c["points"].dump().c_str(), 100.0 * c["on_occupied_share"].get<double>());
+  EXPECT_EQ(c["scans"], 360);
+  EXPECT_LT(median, 1.5);
+}
+
+}  // namespace
+}  // namespace strata
