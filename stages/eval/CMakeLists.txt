@@ -5,3 +5,4 @@ strata_library(strata_eval
 strata_tool(eval SOURCES main.cc DEPS strata_eval)
 strata_test(eval_test SOURCES eval_test.cc DEPS strata_eval LABELS e2e realdata)
 add_dependencies(eval_test strata-import)
+strata_test(crispness_test SOURCES crispness_test.cc DEPS strata_eval LABELS unit)
