@@ -123,7 +123,7 @@ TEST(BagImport, HuskyBz2OdometryEqualsPythonRosbag) {
       "  rows.append((m.header.stamp.to_nsec(), m.pose.pose.position.x, m.pose.pose.position.y,"
       " math.atan2(2*(q.w*q.z + q.x*q.y), 1 - 2*(q.y*q.y + q.z*q.z))))\n"
       "for r in sorted(rows): print('%d %.17g %.17g %.17g' % r)\n";
-  const fs::path py = testing::ScratchDir() / "read.py";
+  const fs::path py = out.parent_path() / "read.py";
   WriteFileAtomic(py, script);
   const testing::CommandResult ref = RunCommand("/usr/bin/python3 " + Quoted(py));
   ASSERT_EQ(ref.exit_code, 0) << ref.output;
@@ -306,13 +306,21 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
   const fs::path& bags = CabinetBags(folder);
   const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
   std::map<std::string, std::map<std::string, std::string>> logs;
+  const fs::path scratch = testing::ScratchDir();  // (each call empties it)
   for (const char* bag :
        {"compressed.bag", "zstd.mcap", "lz4.mcap", "cabinet_rosbag2", "raw.bag"}) {
-    const fs::path out = testing::ScratchDir() / bag;
+    const fs::path out = scratch / bag;
     const log::LogReader log = ImportOk(bags / bag, out, opts);
     EXPECT_EQ(log.ReadRgbdIndex().size(), 29u) << bag;
     EXPECT_EQ(log.ReadGroundTruth().size(), 29u) << bag;
     logs[bag] = LogBytes(out);
+    // The manifest's options and report name the topics, which differ between raw and
+    // compressed images, and its name is the file's: the log's content is the rest.
+    Json m = ParseJson(logs[bag].at("manifest.json"), out);
+    m.erase("options");
+    m.erase("report");
+    m.erase("name");
+    logs[bag]["manifest.json"] = m.dump(2);
   }
   for (const auto& [bag, files] : logs) {
     ASSERT_EQ(files.size(), logs.at("zstd.mcap").size()) << bag;
@@ -321,13 +329,13 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
     }
   }
   // Against the folder's own import: the same pixels, stamps, intrinsics and ground truth.
-  const fs::path ref_dir = testing::ScratchDir() / "folder";
+  const fs::path ref_dir = scratch / "folder";
   const testing::CommandResult r =
       RunCommand(Quoted(testing::ToolPath("import")) + " tum " + Quoted(folder) + " --out " +
                  Quoted(ref_dir) + " 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const log::LogReader ref(ref_dir);
-  const log::LogReader bag(testing::ScratchDir() / "zstd.mcap");
+  const log::LogReader bag(scratch / "zstd.mcap");
   const auto ref_frames = ref.ReadRgbdIndex();
   const auto bag_frames = bag.ReadRgbdIndex();
   ASSERT_EQ(ref_frames.size(), bag_frames.size());
