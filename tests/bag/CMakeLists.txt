@@ -8,4 +8,4 @@ add_dependencies(bag_import_test strata-import)
 strata_test(bag_map_test SOURCES bag_map_test.cc DEPS strata_common LABELS e2e realdata slow
   TIMEOUT 900)
 add_dependencies(bag_map_test strata-import strata-match strata-loopclose strata-optimize
-  strata-rasterize strata-bundle strata-eval)
+  strata-rasterize strata-bundle strata-eval strata-extract strata-cloudfuse)

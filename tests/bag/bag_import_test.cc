@@ -19,6 +19,7 @@
 #include "formats/rosmsg/builtin.h"
 #include "formats/rosmsg/decode.h"
 #include "formats/rosmsg/messages.h"
+#include "tests/bag/cabinet_bags.h"
 #include "tests/support/testing.h"
 
 namespace strata {
@@ -277,33 +278,9 @@ TEST(BagImport, SpotFramesDecodeToTheSamePictureFromRawAndCompressedBags) {
   }
 }
 
-// The TUM cabinet keyframes as bags written by independent writers: python3-rosbag (ROS 1, raw
-// Image and CompressedImage, lz4 chunks), @mcap/core + @foxglove/rosmsg2-serialization (MCAP,
-// zstd and lz4 chunks) and Python's sqlite3 with the same CDR bytes (rosbag2).
-const fs::path& CabinetBags(const fs::path& folder) {
-  static const fs::path dir = [&] {
-    const fs::path d = testing::ProcessScratchDir("cabinet-bags");
-    const std::string f = Quoted(folder);
-    const std::string py = "/usr/bin/python3 " + Quoted(Tools() / "write_rgbd_ros1.py") + " " + f;
-    const std::string node = "node " + Quoted(Tools() / "write_rgbd_mcap.mjs") + " " + f;
-    for (const std::string& command :
-         {py + " " + Quoted(d / "raw.bag") + " raw",
-          py + " " + Quoted(d / "compressed.bag") + " compressed",
-          node + " " + Quoted(d / "zstd.mcap") + " zstd " + Quoted(d / "cdr.jsonl"),
-          node + " " + Quoted(d / "lz4.mcap") + " lz4",
-          "/usr/bin/python3 " + Quoted(Tools() / "write_rgbd_rosbag2.py") + " " +
-              Quoted(d / "cdr.jsonl") + " " + Quoted(d / "cabinet_rosbag2")}) {
-      const testing::CommandResult r = RunCommand(command + " 2>&1");
-      EXPECT_EQ(r.exit_code, 0) << command << "\n" << r.output;
-    }
-    return d;
-  }();
-  return dir;
-}
-
 TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
   STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
-  const fs::path& bags = CabinetBags(folder);
+  const fs::path& bags = testing::CabinetBags(folder);
   const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
   std::map<std::string, std::map<std::string, std::string>> logs;
   const fs::path scratch = testing::ScratchDir();  // (each call empties it)

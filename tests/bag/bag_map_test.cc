@@ -9,6 +9,7 @@
 
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "tests/bag/cabinet_bags.h"
 #include "tests/support/testing.h"
 
 namespace strata {
@@ -64,6 +65,52 @@ TEST(BagMap, LaserBagWithoutOdometryMaps) {
               median, c["points"].dump().c_str(), 100.0 * c["on_occupied_share"].get<double>());
   EXPECT_EQ(c["scans"], 360);
   EXPECT_LT(median, 1.5);
+}
+
+// `make map DATA=<absolute path> IMPORT_OPTS=...` into `out` (the top Makefile, the tools of this
+// build tree).
+void MakeMapAt(const fs::path& data, const fs::path& out, const std::string& import_opts) {
+  const fs::path build = testing::ToolPath("import").parent_path().parent_path();
+  const testing::CommandResult r = RunCommand(
+      "cd " + Quoted(testing::SourceDir()) +
+      " && env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory -j2 -o build map "
+      "BUILD=" +
+      Quoted(build) + " OUT=" + Quoted(out) + " DATA=" + Quoted(data) + " IMPORT_OPTS='" +
+      import_opts + "' 2>&1 | tail -n 30");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "manifest.json")) << r.output;
+}
+
+Json Ate(const fs::path& trajectory, const fs::path& truth) {
+  const testing::CommandResult r = RunCommand(Quoted(testing::ToolPath("eval")) + " ate " +
+                                              Quoted(trajectory) + " " + Quoted(truth) + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return ParseJson(r.output, "strata-eval ate");
+}
+
+// The cabinet keyframes as a ROS 1 bag (python3-rosbag), an MCAP file (@mcap/core, zstd) and a
+// rosbag2 folder (sqlite3): each maps to the bundle of the folder itself, the same trajectory
+// to the byte and so the same ATE against the motion-capture truth.
+TEST(BagMap, CabinetBagsMapLikeTheFolder) {
+  STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
+  const fs::path& bags = testing::CabinetBags(folder);
+  const fs::path scratch = testing::ScratchDir();
+  MakeMapAt(folder, scratch / "folder", "");
+  const std::string reference = ReadFileText(scratch / "folder" / "trajectory.tum");
+  const Json ate = Ate(scratch / "folder" / "trajectory.tum", folder / "groundtruth.txt");
+  const double rmse = ate["translation_m"]["rmse"].get<double>();
+  std::printf("cabinet folder: ATE %.4f m\n", rmse);
+  for (const char* bag : {"compressed.bag", "zstd.mcap", "cabinet_rosbag2"}) {
+    const fs::path out = scratch / bag;
+    MakeMapAt(bags / bag, out, "--depth-scale 5000 --groundtruth-frame world");
+    EXPECT_TRUE(ReadFileText(out / "trajectory.tum") == reference) << bag;
+    const double bag_rmse =
+        Ate(out / "trajectory.tum", folder / "groundtruth.txt")["translation_m"]["rmse"]
+            .get<double>();
+    std::printf("cabinet %s: ATE %.4f m\n", bag, bag_rmse);
+    EXPECT_EQ(bag_rmse, rmse) << bag;
+  }
+  EXPECT_LE(rmse, 0.0139);  // the folder's own figure (stages/match/README.md: 1.38 cm)
 }
 
 }  // namespace
