@@ -7,3 +7,4 @@ strata_library(strata_import
 strata_tool(import SOURCES main.cc DEPS strata_import)
 strata_test(import_test SOURCES import_test.cc DEPS strata_import LABELS e2e realdata)
 add_dependencies(import_test strata-import)
+strata_test(tf_tree_test SOURCES tf_tree_test.cc DEPS strata_import LABELS unit)

@@ -379,6 +379,23 @@ TEST(BagImport, BadMessagesAreClearErrorsAndWriteNothing) {
                 "messages); choose one with --scan-topic");
   ExpectFailure("two_scans.bag", "--scan-topic /side/scan", 2,
                 "--scan-topic /side/scan: no sensor_msgs/LaserScan topic of that name");
+  ExpectFailure("jumping_stamps.bag", "", 1,
+                "topic /scan: header stamp 100.000000 jumps forwards from 3.000000");
+  // Under --unordered-stamps drop the far stamp goes, the rest is sorted, and both are reported.
+  {
+    const fs::path out = testing::ScratchDir() / "dropped";
+    const log::LogReader log =
+        ImportOk(BadBags() / "jumping_stamps.bag", out, "--unordered-stamps drop");
+    std::vector<double> stamps;
+    for (const log::LaserScan& s : log.ReadScans()) stamps.push_back(s.stamp);
+    EXPECT_EQ(stamps, (std::vector<double>{1, 2, 3, 4, 5, 5.2, 5.5}));
+    const Json m = ParseJson(ReadFileText(out / "manifest.json"), out);
+    const Json& scans = m["report"]["streams"]["scans"];
+    EXPECT_EQ(scans["reordered"], 1);
+    ASSERT_EQ(scans["jumps"].size(), 2u);
+    EXPECT_NE(scans["jumps"][0].get<std::string>().find("jumping_stamps.bag: offset "),
+              std::string::npos);
+  }
   // With the choice made, the same bag imports.
   const fs::path out = testing::ScratchDir() / "chosen";
   EXPECT_EQ(

@@ -10,6 +10,8 @@ sqlite3 (rosbag2, old schema), for the importer's bad-input tests:
   disagreeing.bag     ROS 1: a LaserScan definition (with its own, consistent md5sum) that is not
                       the standard one (angle_min as float64)
   two_scans.bag       ROS 1: two LaserScan topics (ambiguous)
+  jumping_stamps.bag  ROS 1: LaserScan header stamps 1 2 3 100 4 5 5.5 5.2 (one far jump and back,
+                      one message out of order)
 """
 import hashlib
 import io
@@ -102,5 +104,14 @@ def main(out):
             b.write("/rear/scan", scan(i + 1), genpy.Time(i + 1, 1))
 
 
+def jumping(out):
+    with rosbag.Bag(f"{out}/jumping_stamps.bag", "w") as b:
+        for i, sec in enumerate([1, 2, 3, 100, 4, 5, 5.5, 5.2]):
+            m = scan(0)
+            m.header.stamp = genpy.Time.from_sec(sec)
+            b.write("/scan", m, genpy.Time(i + 1, 0))
+
+
 if __name__ == "__main__":
+    jumping(sys.argv[1])
     main(sys.argv[1])
