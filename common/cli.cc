@@ -39,6 +39,11 @@ int DefaultThreads() {
 
 namespace {
 
+Json& ResourceFigures() {
+  static Json figures = Json::object();
+  return figures;
+}
+
 void WriteResources(const std::string& tool, const std::filesystem::path& out, double wall_s) {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -49,10 +54,13 @@ void WriteResources(const std::string& tool, const std::filesystem::path& out, d
                {"cpu_s", usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
                              1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec)},
                {"peak_rss_mib", usage.ru_maxrss / 1024.0}};
+  for (const auto& [key, value] : ResourceFigures().items()) json[key] = value;
   WriteJsonFile(out / "resources.json", json);
 }
 
 }  // namespace
+
+void RecordResourceFigure(const std::string& key, double value) { ResourceFigures()[key] = value; }
 
 int Tool::Run(int argc, char** argv, const std::function<void()>& body) {
   const auto start = std::chrono::steady_clock::now();

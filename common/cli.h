@@ -57,4 +57,8 @@ class Tool {
 // Number of worker threads for `--threads 0` (all cores).
 int DefaultThreads();
 
+// Adds a stage's own timing (e.g. strata-optimize's certificate seconds) to the resources.json
+// its Tool writes next, beside the wall time: like it, outside the byte-identical outputs.
+void RecordResourceFigure(const std::string& key, double value);
+
 }  // namespace strata::cli

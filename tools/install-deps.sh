@@ -5,6 +5,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libpcl-dev libopencv-dev libceres-dev liboctomap-dev libeigen3-dev libtinygltf-dev
   libopenexr-dev nlohmann-json3-dev libcli11-dev libssl-dev
+  # SE-Sync certificate of the pose graph: a sparse symmetric eigensolver (CHOLMOD comes with Ceres)
+  libspectra-dev libsuitesparse-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
   # voice destinations (strata-route) and the spoken test commands

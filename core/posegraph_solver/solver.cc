@@ -15,6 +15,7 @@
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
 #include "core/posegraph_solver/residuals.h"
+#include "core/posegraph_solver/sesync.h"
 
 namespace strata::posegraph_solver {
 
@@ -37,7 +38,10 @@ Initialization ParseInitialization(const std::string& name) {
   if (name == "chordal") return Initialization::kChordal;
   if (name == "tree") return Initialization::kSpanningTree;
   if (name == "none") return Initialization::kNone;
-  throw UsageError("unknown initialisation '" + name + "' (expected chordal, tree or none)");
+  if (name == "random") return Initialization::kRandom;
+  if (name == "twisted") return Initialization::kTwisted;
+  throw UsageError("unknown initialisation '" + name +
+                   "' (expected chordal, tree, random, twisted or none)");
 }
 const char* Name(Objective o) { return o == Objective::kChi2 ? "chi2" : "sesync"; }
 const char* Name(Robust r) {
@@ -61,6 +65,10 @@ const char* Name(Initialization i) {
       return "tree";
     case Initialization::kNone:
       return "none";
+    case Initialization::kRandom:
+      return "random";
+    case Initialization::kTwisted:
+      return "twisted";
   }
   return "none";
 }
@@ -354,19 +362,47 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     const auto start = std::chrono::steady_clock::now();
     if (init == Initialization::kChordal) ChordalInitialize(graph, ends, m);
     if (init == Initialization::kSpanningTree) posegraph::InitializeBySpanningTree(graph);
+    if (init == Initialization::kRandom) RandomInitialize(graph, ends, m);
+    if (init == Initialization::kTwisted) TwistedInitialize(graph);
     report.init_seconds += Seconds(start);
+  };
+  // The last solve, over the edges `kept`: SE-Sync's F by the Riemannian trust region with its
+  // certificate and escape (sesync.h) when F is the objective or a certificate is asked for;
+  // with the χ² objective, Levenberg-Marquardt on χ² then starts from that (certified) F optimum.
+  auto final_solve = [&](const std::vector<bool>& kept, bool start_is_chordal) {
+    const auto start = std::chrono::steady_clock::now();
+    if (options.objective == Objective::kSeSync || options.certify) {
+      SeSyncOptions sesync;
+      sesync.certify = options.certify;
+      sesync.eta = options.certificate_eta;
+      sesync.escape = options.escape;
+      sesync.start_is_chordal = start_is_chordal;
+      report.sesync_report = SolveSeSync(graph, ends, kept, sesync);
+      report.certificate_seconds = report.sesync_report.certificate_seconds;
+      if (options.objective == Objective::kSeSync) {
+        report.iterations += report.sesync_report.iterations;
+        report.converged = report.sesync_report.converged;
+        report.termination =
+            "Riemannian trust region: " + std::to_string(report.sesync_report.iterations) +
+            " iterations, " + std::to_string(report.sesync_report.hessian_products) +
+            " Hessian products, |grad F| " + std::to_string(report.sesync_report.gradient_norm);
+        report.full_report = report.termination;
+      }
+    }
+    if (options.objective == Objective::kChi2) {
+      const LocalResult r = SolveLocalWithEnds(graph, ends, Objective::kChi2, Robust::kNone, 1.0,
+                                               kept, options, &progress);
+      report.iterations += r.iterations;
+      report.converged = r.converged;
+      report.termination = r.termination;
+      report.full_report = r.full_report;
+    }
+    report.solve_seconds += Seconds(start) - report.certificate_seconds;
   };
   if (options.robust == Robust::kNone) {
     initialise(options.initialization, mask);
     report.initial_objective = ObjectiveValue(graph, ends, options.objective, mask);
-    const auto start = std::chrono::steady_clock::now();
-    const LocalResult r = SolveLocalWithEnds(graph, ends, options.objective, Robust::kNone, 1.0,
-                                             mask, options, &progress);
-    report.solve_seconds += Seconds(start);
-    report.iterations = r.iterations;
-    report.converged = r.converged;
-    report.termination = r.termination;
-    report.full_report = r.full_report;
+    final_solve(mask, options.initialization == Initialization::kChordal);
   } else {
     // Rounds: solve with the robust loss on all edges; set aside the switchable edges whose
     // robust weight ρ'(s) fell below 1/4; redo the global initialisation on the edges kept;
@@ -427,15 +463,9 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     }
     report.outliers = static_cast<int>(std::count(kept.begin(), kept.end(), false));
     // Last: the plain objective over the edges kept, so that a correct classification gives
-    // exactly the optimum of the clean graph.
-    const auto start = std::chrono::steady_clock::now();
-    const LocalResult r = SolveLocalWithEnds(graph, ends, options.objective, Robust::kNone, 1.0,
-                                             kept, options, &progress);
-    report.solve_seconds += Seconds(start);
-    report.iterations += r.iterations;
-    report.converged = r.converged;
-    report.termination = r.termination;
-    report.full_report = r.full_report;
+    // exactly the optimum of the clean graph; its certificate is that of this final
+    // (reweighted: 1 kept, 0 set aside) least-squares problem.
+    final_solve(kept, false);
   }
   report.chi2 = Chi2(graph, ends, {});
   report.sesync = SeSyncObjective(graph, ends, {});

@@ -7,16 +7,17 @@
 #include <vector>
 
 #include "common/progress.h"
+#include "core/posegraph_solver/sesync.h"
 #include "formats/posegraph/posegraph.h"
 
 namespace strata::posegraph_solver {
 
 enum class Objective { kChi2, kSeSync };
 enum class Robust { kNone, kHuber, kCauchy, kDcs };
-enum class Initialization { kChordal, kSpanningTree, kNone };
+enum class Initialization { kChordal, kSpanningTree, kNone, kRandom, kTwisted };
 
-// Parses "chi2"|"sesync", "none"|"huber"|"cauchy"|"dcs", "chordal"|"tree"|"none"; UsageError
-// otherwise.
+// Parses "chi2"|"sesync", "none"|"huber"|"cauchy"|"dcs",
+// "chordal"|"tree"|"random"|"twisted"|"none"; UsageError otherwise.
 Objective ParseObjective(const std::string& name);
 Robust ParseRobust(const std::string& name);
 Initialization ParseInitialization(const std::string& name);
@@ -54,22 +55,33 @@ struct SolveOptions {
   // and the gain measured was none (0.96x on the 10-minute ward log).
   int threads = 1;
   bool verbose = false;  // print Ceres' per-iteration lines
+  // SE-Sync's certificate of the last solve (sesync.h). F is always minimised by the Riemannian
+  // trust region; with certify, its optimum over the final edges is certified (escaping
+  // uncertified points as `escape` allows), and with the χ² objective the χ² solve starts from
+  // that certified F optimum: the certificate is of the SE-Sync problem on the same edges, χ²
+  // itself (anisotropic, quaternion errors) has none.
+  bool certify = true;
+  Escape escape = Escape::kAuto;
+  double certificate_eta = 1e-6;  // certified when λ_min(S) ≥ −η
 };
 
 struct SolveReport {
-  double initial_objective = 0.0;  // the chosen objective at the start of the local solve
-  double final_objective = 0.0;    // … at the end (χ² or F, the full sum, no factor ½)
-  double chi2 = 0.0;               // g2o χ² of the solution
-  double sesync = 0.0;             // SE-Sync F of the solution
-  int iterations = 0;              // Levenberg-Marquardt iterations, all rounds
-  double init_seconds = 0.0;       // wall time of the initialisation
-  double solve_seconds = 0.0;      // wall time of the local solves
-  int outliers = 0;                // edges set aside by the robust mode
+  double initial_objective = 0.0;    // the chosen objective at the start of the local solve
+  double final_objective = 0.0;      // … at the end (χ² or F, the full sum, no factor ½)
+  double chi2 = 0.0;                 // g2o χ² of the solution
+  double sesync = 0.0;               // SE-Sync F of the solution
+  int iterations = 0;                // Levenberg-Marquardt iterations, all rounds
+  double init_seconds = 0.0;         // wall time of the initialisation
+  double solve_seconds = 0.0;        // wall time of the local solves (without the certificate)
+  double certificate_seconds = 0.0;  // wall time of the certificates (and their escapes' solves
+                                     // are in solve_seconds)
+  int outliers = 0;                  // edges set aside by the robust mode
   // Ceres reported convergence in the last round, or the solve ended where the next step's
   // predicted relative decrease was below function_tolerance (solver.cc, IterationCallback)
   bool converged = false;
-  std::string termination;  // Ceres' message for the last round
-  std::string full_report;  // Ceres' FullReport() of the last round
+  std::string termination;     // Ceres' message for the last round
+  std::string full_report;     // Ceres' FullReport() of the last round
+  SeSyncReport sesync_report;  // the F solve and its certificate (certificate_computed)
 };
 
 // Optimises the node poses of `graph` in place. The first node is held fixed. Throws Error when

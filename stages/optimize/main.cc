@@ -27,8 +27,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--init", options.init,
-                 "Initialisation: chordal (global), tree (odometry chain), none")
-      ->check(CLI::IsMember({"chordal", "tree", "none"}))
+                 "Initialisation: chordal (global), tree (odometry chain), random (uniform "
+                 "rotations, fixed seed), twisted (odometry chain wound one turn about z: a poor "
+                 "start, for testing the certificate), none")
+      ->check(CLI::IsMember({"chordal", "tree", "random", "twisted", "none"}))
       ->capture_default_str();
   app.add_option("--max-iterations", options.max_iterations,
                  "Levenberg-Marquardt iteration cap per round")
@@ -37,6 +39,17 @@ int main(int argc, char** argv) {
   app.add_option("--function-tolerance", options.function_tolerance,
                  "Relative cost decrease that ends the solve")
       ->check(CLI::Range(1e-16, 1e-1))
+      ->capture_default_str();
+  app.add_flag("!--no-certify", options.certify,
+               "Skip SE-Sync's certificate of global optimality (certificate.json)");
+  app.add_option("--escape", options.escape,
+                 "When the certificate fails: none, chordal (restart from the chordal estimate), "
+                 "staircase (Riemannian staircase), auto (chordal, then staircase)")
+      ->check(CLI::IsMember({"none", "chordal", "staircase", "auto"}))
+      ->capture_default_str();
+  app.add_option("--certificate-eta", options.certificate_eta,
+                 "Certified when the smallest eigenvalue of the certificate matrix is >= -eta")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   tool.AddThreadsOption(&options.threads);
   return tool.Run(argc, argv, [&] {
@@ -53,5 +66,13 @@ int main(int argc, char** argv) {
                  result.report.outliers > 0
                      ? (", " + std::to_string(result.report.outliers) + " outliers").c_str()
                      : "");
+    const strata::posegraph_solver::SeSyncReport& s = result.report.sesync_report;
+    if (s.certificate_computed) {
+      const std::string verdict =
+          strata::optimize::CertificateVerdict(result.report, options.objective == "chi2");
+      std::fprintf(stderr, "strata-optimize: %s%s (solve %.3f s, certificate %.3f s)\n",
+                   s.certificate.certified ? "" : "warning: ", verdict.c_str(),
+                   result.report.solve_seconds, result.report.certificate_seconds);
+    }
   });
 }

@@ -1,6 +1,7 @@
 #include "stages/optimize/optimize.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "common/cli.h"
 #include "common/error.h"
@@ -35,12 +36,88 @@ trajectory::Trajectory NodeTrajectory(const posegraph::Graph& graph) {
 
 Json OptionsJson(const Options& o, int threads) {
   // `threads` is left out: outputs do not depend on it, and the manifest must not either.
-  return {{"objective", o.objective},           {"robust", o.robust},
-          {"robust_scale", o.robust_scale},     {"init", o.init},
-          {"max_iterations", o.max_iterations}, {"function_tolerance", o.function_tolerance}};
+  return {{"objective", o.objective},
+          {"robust", o.robust},
+          {"robust_scale", o.robust_scale},
+          {"init", o.init},
+          {"max_iterations", o.max_iterations},
+          {"function_tolerance", o.function_tolerance},
+          {"certify", o.certify},
+          {"escape", o.escape},
+          {"certificate_eta", o.certificate_eta}};
+}
+
+// certificate.json: what was certified, the verdict and its bounds (certificate.h).
+Json CertificateJson(const Options& o, const Result& result) {
+  const posegraph_solver::SeSyncReport& s = result.report.sesync_report;
+  const posegraph_solver::Certificate& c = s.certificate;
+  const size_t edges = result.graph.edges.size();
+  const size_t kept = edges - static_cast<size_t>(result.report.outliers);
+  std::string problem = "SE-Sync's F over the graph's " + std::to_string(kept) + " edges";
+  if (o.robust != "none") {
+    problem = "the final reweighted least-squares problem of --robust " + o.robust +
+              ": F over the " + std::to_string(kept) + " edges kept (weight 1), the " +
+              std::to_string(result.report.outliers) +
+              " set aside weight 0; certified for these weights only";
+  }
+  const std::string solution =
+      o.objective == "sesync"
+          ? "the poses written (graph.g2o)"
+          : "the F optimum that the chi2 solve started from; chi2 (anisotropic, quaternion "
+            "errors) itself has no such certificate";
+  return {{"format", kCertificateFormat},
+          {"version", kCertificateVersion},
+          {"certified", c.certified},
+          {"lambda_min", c.lambda_min},
+          {"lambda_converged", c.lambda_converged},
+          {"eta", c.eta},
+          {"objective_F", c.objective},
+          {"lower_bound", c.lower_bound},
+          {"duality_gap", c.duality_gap},
+          {"relative_suboptimality_bound", c.relative_suboptimality_bound},
+          {"rank", c.rank},
+          {"problem", problem},
+          {"robust", o.robust},
+          {"edges_certified", kept},
+          {"edges_set_aside", result.report.outliers},
+          {"certified_solution", solution},
+          {"output_F", result.report.sesync},
+          {"first_lambda_min", s.first.lambda_min},
+          {"first_certified", s.first.certified},
+          {"escape_allowed", o.escape},
+          {"escape", s.escape},
+          {"staircase_rank", s.staircase_rank},
+          {"limit_reached", s.limit_reached},
+          {"tolerance_tightenings", s.tightenings},
+          {"time", "resources.json certificate_s (outside the deterministic files)"}};
 }
 
 }  // namespace
+
+std::string CertificateWarning(const posegraph_solver::SolveReport& r) {
+  const posegraph_solver::Certificate& c = r.sesync_report.certificate;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "not certified globally optimal: lambda_min %.3g < -eta %.3g (a local minimum "
+                "or saddle of F %.6g; escape: %s%s)",
+                c.lambda_min, c.eta, c.objective, r.sesync_report.escape.c_str(),
+                r.sesync_report.limit_reached ? ", limit reached" : "");
+  return text;
+}
+
+std::string CertificateVerdict(const posegraph_solver::SolveReport& r, bool chi2) {
+  const posegraph_solver::Certificate& c = r.sesync_report.certificate;
+  if (!c.certified) return CertificateWarning(r);
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "certified globally optimal%s: lambda_min %.3g >= -eta %.3g, F %.6g, duality gap "
+                "%.3g, relative suboptimality bound %.3g%s%s",
+                chi2 ? " (the SE-Sync F optimum chi2 was refined from)" : "", c.lambda_min, c.eta,
+                c.objective, c.duality_gap, c.relative_suboptimality_bound,
+                r.sesync_report.escape == "none" ? "" : ", after escape: ",
+                r.sesync_report.escape == "none" ? "" : r.sesync_report.escape.c_str());
+  return text;
+}
 
 Result Run(const Options& options, Progress& progress) {
   posegraph_solver::SolveOptions solve;
@@ -53,6 +130,10 @@ Result Run(const Options& options, Progress& progress) {
   solve.max_iterations = options.max_iterations;
   solve.function_tolerance = options.function_tolerance;
   solve.threads = options.threads == 0 ? cli::DefaultThreads() : options.threads;
+  solve.certify = options.certify;
+  solve.escape = posegraph_solver::ParseEscape(options.escape);
+  if (!(options.certificate_eta > 0.0)) throw UsageError("--certificate-eta must be positive");
+  solve.certificate_eta = options.certificate_eta;
 
   Result result;
   result.graph = posegraph::ReadAnyGraph(options.graph);
@@ -99,6 +180,22 @@ Result Run(const Options& options, Progress& progress) {
   manifest.AddFile(options.out, "report", "solve.json");
   manifest.extra["chi2"] = r.chi2;
   manifest.extra["sesync"] = r.sesync;
+  if (r.sesync_report.certificate_computed) {
+    const Json certificate = CertificateJson(options, result);
+    WriteJsonFile(options.out / "certificate.json", certificate);
+    manifest.AddFile(options.out, "certificate", "certificate.json");
+    const posegraph_solver::Certificate& c = r.sesync_report.certificate;
+    manifest.extra["certified"] = c.certified;
+    if (!c.certified) manifest.extra["warnings"] = Json::array({CertificateWarning(r)});
+    // The bundle gathers every stage's metrics into its manifest and report.html.
+    manifest.extra["metrics"] = {
+        {"pose_graph_certified", c.certified},
+        {"pose_graph_lambda_min", c.lambda_min},
+        {"pose_graph_relative_suboptimality_bound", c.relative_suboptimality_bound},
+        {"pose_graph_certificate", CertificateVerdict(r, options.objective == "chi2")}};
+    cli::RecordResourceFigure("certificate_s", r.certificate_seconds);
+    cli::RecordResourceFigure("solve_s", r.solve_seconds);
+  }
   posegraph::WriteGraphFolder(options.out, result.graph, manifest);
   return result;
 }

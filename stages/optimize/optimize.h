@@ -12,6 +12,11 @@
 //                    has a stamp (formats/trajectory)
 //   solve.json       format "strata.optimize_report" v1: objective values before and after, χ²,
 //                    SE-Sync F, iterations, outliers (no times: the file is deterministic)
+//   certificate.json format "strata.certificate" v1 (unless --no-certify): SE-Sync's dual
+//                    certificate of the final problem (core/posegraph_solver/certificate.h):
+//                    certified, λ_min, η, duality gap, relative suboptimality bound, the escape
+//                    taken; its time goes to resources.json (certificate_s), as the file is
+//                    deterministic
 //   manifest.json    written last
 #include <filesystem>
 #include <string>
@@ -24,25 +29,36 @@ namespace strata::optimize {
 
 inline constexpr const char* kReportFormat = "strata.optimize_report";
 inline constexpr int kReportVersion = 1;
+inline constexpr const char* kCertificateFormat = "strata.certificate";
+inline constexpr int kCertificateVersion = 1;
 
 struct Options {
-  std::filesystem::path graph;       // input pose graph (folder, .pgr, .g2o, .graph)
-  std::filesystem::path out;         // output folder; its manifest is written last
-  std::string objective = "chi2";    // chi2 (g2o maximum likelihood) or sesync (SE-Sync's F)
-  std::string robust = "none";       // loss on loop closures: none, huber, cauchy, dcs
-  double robust_scale = 0.0;         // Huber/Cauchy scale (√χ²); DCS Φ (χ²); 0 = automatic
-  std::string init = "chordal";      // chordal (global), tree (odometry chain), none (as given)
-  int max_iterations = 100;          // Levenberg-Marquardt iteration cap per round
+  std::filesystem::path graph;     // input pose graph (folder, .pgr, .g2o, .graph)
+  std::filesystem::path out;       // output folder; its manifest is written last
+  std::string objective = "chi2";  // chi2 (g2o maximum likelihood) or sesync (SE-Sync's F)
+  std::string robust = "none";     // loss on loop closures: none, huber, cauchy, dcs
+  double robust_scale = 0.0;       // Huber/Cauchy scale (√χ²); DCS Φ (χ²); 0 = automatic
+  std::string init = "chordal";  // chordal, tree (odometry chain), random, twisted, none (as given)
+  int max_iterations = 100;      // Levenberg-Marquardt iteration cap per round
   double function_tolerance = 1e-6;  // relative cost decrease that ends the solve
-  int threads = 1;                   // accepted; the solve runs on one thread (posegraph_solver::SolveOptions)
+  int threads = 1;      // accepted; the solve runs on one thread (posegraph_solver::SolveOptions)
+  bool certify = true;  // SE-Sync's certificate of the result (certificate.json)
+  std::string escape = "auto";    // when uncertified: none, chordal, staircase, auto (both)
+  double certificate_eta = 1e-6;  // certified when λ_min(S) ≥ −η
 };
 
 struct Result {
-  posegraph::Graph graph;     // the optimised graph
-  posegraph_solver::SolveReport report;    // costs, iterations, timings
-  double input_chi2 = 0.0;    // χ² of the graph as read (its own initial poses)
-  double input_sesync = 0.0;  // F of the graph as read
+  posegraph::Graph graph;                // the optimised graph
+  posegraph_solver::SolveReport report;  // costs, iterations, timings
+  double input_chi2 = 0.0;               // χ² of the graph as read (its own initial poses)
+  double input_sesync = 0.0;             // F of the graph as read
 };
+
+// One line on the certificate of `report` (certified or not, λ_min, η, bounds, escape; `chi2`:
+// the objective was χ², refined from the certified F optimum) and the warning alone, for stderr
+// and the manifest.
+std::string CertificateVerdict(const posegraph_solver::SolveReport& report, bool chi2);
+std::string CertificateWarning(const posegraph_solver::SolveReport& report);
 
 // Reads, optimises and writes. Throws Error (bad input, solver failure) or UsageError (bad
 // option values) before anything is written to DIR.

@@ -52,8 +52,59 @@ TEST(OptimizeTool, IntelChi2ReachesTheOptimumAndWritesEveryFile) {
   const auto r2 = testing::RunCommand(testing::ToolPath("optimize").string() + " " +
                                       intel.string() + " --threads 2 --out " + again.string());
   ASSERT_EQ(r2.exit_code, 0) << r2.output;
-  for (const char* f : {"graph.g2o", "graph.pgr", "solve.json", "manifest.json"}) {
+  for (const char* f :
+       {"graph.g2o", "graph.pgr", "solve.json", "certificate.json", "manifest.json"}) {
     EXPECT_EQ(ReadFileText(out / f), ReadFileText(again / f)) << f;
+  }
+
+  // The certificate: of the SE-Sync F optimum (52.35, SE-Sync's f*) the χ² solve started from.
+  const Json c = ReadJsonFile(out / "certificate.json");
+  EXPECT_EQ(c["format"], "strata.certificate");
+  EXPECT_EQ(c["version"], 1);
+  EXPECT_TRUE(c["certified"].get<bool>());
+  EXPECT_GE(c["lambda_min"].get<double>(), -c["eta"].get<double>());
+  EXPECT_NEAR(c["objective_F"].get<double>(), 52.35, 0.005);
+  EXPECT_LE(c["relative_suboptimality_bound"].get<double>(), 1e-6);
+  EXPECT_EQ(c["escape"], "none");
+  EXPECT_EQ(manifest["certified"], true);
+  EXPECT_NE(r.output.find("certified globally optimal"), std::string::npos) << r.output;
+  EXPECT_TRUE(ReadJsonFile(out / "resources.json").contains("certificate_s"));
+}
+
+// A local minimum caught: MIT.g2o from its odometry chain ends at a stationary point of F
+// (355.9) far above the optimum (61.15); with the escape off the certificate fails (λ_min
+// clearly negative), the tool still exits 0 and warns on stderr and in the manifest. With each
+// escape the same start ends certified at the optimum.
+TEST(OptimizeTool, LocalMinimumFromOdometryIsCaughtAndEscaped) {
+  STRATA_DATA_OR_SKIP(mit, "posegraphs/sesync/MIT.g2o");
+  const fs::path dir = testing::ScratchDir();
+  const std::string common = mit.string() + " --objective sesync --init tree";
+  const auto stuck = testing::RunCommand(testing::ToolPath("optimize").string() + " " + common +
+                                         " --escape none --out " + (dir / "none").string());
+  ASSERT_EQ(stuck.exit_code, 0) << stuck.output;
+  EXPECT_NE(stuck.output.find("warning: not certified"), std::string::npos) << stuck.output;
+  const Json c = ReadJsonFile(dir / "none/certificate.json");
+  EXPECT_FALSE(c["certified"].get<bool>());
+  EXPECT_LT(c["lambda_min"].get<double>(), -0.1);
+  EXPECT_GT(c["objective_F"].get<double>(), 1.5 * 61.15);
+  const Json manifest = ReadJsonFile(dir / "none/manifest.json");
+  EXPECT_EQ(manifest["certified"], false);
+  ASSERT_TRUE(manifest.contains("warnings"));
+  EXPECT_NE(manifest["warnings"][0].get<std::string>().find("not certified"), std::string::npos);
+  for (const char* escape : {"chordal", "staircase"}) {
+    const fs::path out = dir / escape;
+    const auto r = testing::RunCommand(testing::ToolPath("optimize").string() + " " + common +
+                                       " --escape " + escape + " --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const Json e = ReadJsonFile(out / "certificate.json");
+    EXPECT_TRUE(e["certified"].get<bool>()) << escape;
+    EXPECT_EQ(e["escape"], std::string(escape) == "chordal" ? "chordal restart" : "staircase");
+    EXPECT_NEAR(e["objective_F"].get<double>(), 61.1541, 61.1541 * 1e-6) << escape;
+    EXPECT_NEAR(posegraph_solver::SeSyncObjective(posegraph::ReadG2oFile(out / "graph.g2o")),
+                61.1541, 61.1541 * 1e-6);
+    if (std::string(escape) == "staircase") {
+      EXPECT_GT(e["staircase_rank"].get<int>(), 2);
+    }
   }
 }
 
@@ -85,11 +136,18 @@ TEST(Optimize, PoorStartReachesTheSameOptimum) {
   const Result r = optimize::Run(o, p);
   EXPECT_GT(r.input_chi2, 1e6);
   EXPECT_NEAR(r.report.chi2, 45.00, 0.045);
-  // From the scrambled poses without a global initialisation, the local solver is stuck.
+  // From the scrambled poses without a global initialisation, Levenberg-Marquardt alone is
+  // stuck; the certified F solve it starts from by default is not.
   o.init = "none";
+  o.certify = false;
   o.out = dir / "out-none";
   const Result stuck = optimize::Run(o, p);
   EXPECT_GT(stuck.report.chi2, 2 * r.report.chi2);
+  o.certify = true;
+  o.out = dir / "out-none-certified";
+  const Result certified = optimize::Run(o, p);
+  EXPECT_TRUE(certified.report.sesync_report.certificate.certified);
+  EXPECT_NEAR(certified.report.chi2, 45.00, 0.045);
 }
 
 TEST(Optimize, StampedGraphWritesTrajectory) {
