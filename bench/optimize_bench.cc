@@ -1,13 +1,17 @@
 // Pose-graph solve figures (printed, never asserted), on the eight SE-Sync benchmark graphs:
-//   strata chi2     strata-optimize's default: chordal initialisation, then LM on the g2o χ²
-//   strata sesync   --objective sesync: chordal initialisation, then LM on SE-Sync's F
-//   plain ceres     the baseline of issue 10: autodiff residuals in the layout of Ceres'
-//                   examples/slam (position and yaw / position and quaternion blocks), default
-//                   Solver::Options, the odometry start (the file's vertices, or edges chained),
-//                   the same g2o χ² with the correct (upper) square-root information
-// For each: wall and process CPU seconds (the machine is shared: CPU time is the steadier
-// figure), iterations, final χ² and F. The table at the end gives the speed-up of "strata chi2"
-// over "plain ceres" and whether it reached an equal or lower χ².
+//   strata sesync   --objective sesync: chordal initialisation, the Riemannian trust region on
+//                   SE-Sync's F, then SE-Sync's certificate (core/posegraph_solver/sesync.h)
+//   strata chi2     strata-optimize's default: the same certified F solve, then LM on the g2o χ²
+//   ceres examples  Ceres 2.1's examples/slam configuration: pose_graph_2d (x, y, yaw blocks,
+//                   yaw normalised, max_num_iterations 100) and pose_graph_3d (position and
+//                   quaternion blocks, residual (p_ab − p̃_ab, 2 vec(q̃_ab q_abᵀ)), max 200), both
+//                   SPARSE_NORMAL_CHOLESKY, the odometry start (the file's vertices, or edges
+//                   chained), the square-root information corrected to the upper factor U
+//                   (the examples' matrixL() is only right for diagonal Ω; ../shared/NOTES.md)
+// For each: process CPU and wall seconds (best of up to 5 runs under 0.5 s), iterations, final χ²
+// and F; for strata sesync also the chordal initialisation, the solve and the certificate
+// separately, and the certificate's verdict. The table at the end sets them beside SE-Sync's
+// published times (IJRR 2019, Tables 1-2: a laptop Xeon, the algorithm without file I/O).
 // Environment: STRATA_DATA (data root), STRATA_BENCH_GRAPHS (comma list of file names to run).
 #include <benchmark/benchmark.h>
 #include <ceres/ceres.h>
@@ -29,7 +33,15 @@ using namespace strata;
 struct Figures {
   double wall_s = 0, cpu_s = 0, chi2 = 0, sesync = 0;
   int iterations = 0;
+  double init_s = 0, certificate_s = 0, certificate_cpu_s = 0, lambda_min = 0, bound = 0;
+  bool certified = false;
 };
+
+// SE-Sync's published times, seconds (reference/sesync_optimal_costs.csv).
+const std::map<std::string, double> kSeSyncSeconds = {
+    {"intel.g2o", 0.071},          {"CSAIL.g2o", 0.010},      {"manhattan.g2o", 0.080},
+    {"city10000.g2o", 1.576},      {"sphere2500.g2o", 0.580}, {"torus3D.g2o", 0.284},
+    {"parking-garage.g2o", 0.468}, {"cubicle.g2o", 0.754}};
 std::map<std::string, std::map<std::string, Figures>> g_table;  // graph -> method -> figures
 
 const char* const kGraphs[] = {"intel.g2o",          "CSAIL.g2o",      "manhattan.g2o",
@@ -62,6 +74,8 @@ struct PlainSe2 {
   }
 };
 
+// pose_graph_3d's residual: the relative pose of b in a against the measurement, the rotation
+// part as twice the vector of q̃_ab · q_abᵀ; r = U (δp, 2 vec δq).
 struct PlainSe3 {
   Eigen::Quaterniond qz;
   Eigen::Vector3d tz;
@@ -72,11 +86,10 @@ struct PlainSe3 {
     const Eigen::Map<const Eigen::Quaternion<T>> qa(qa_), qb(qb_);
     const Eigen::Quaternion<T> qab = qa.conjugate() * qb;
     const Eigen::Matrix<T, 3, 1> tab = qa.conjugate() * (tb - ta);
-    const Eigen::Quaternion<T> qd = qz.conjugate().cast<T>() * qab;
+    const Eigen::Quaternion<T> dq = qz.cast<T>() * qab.conjugate();
     Eigen::Matrix<T, 6, 1> e;
-    e.template head<3>() = qz.conjugate().cast<T>() * (tab - tz.cast<T>());
-    e.template tail<3>() =
-        qd.w() < T(0) ? Eigen::Matrix<T, 3, 1>(-qd.vec()) : Eigen::Matrix<T, 3, 1>(qd.vec());
+    e.template head<3>() = tab - tz.cast<T>();
+    e.template tail<3>() = T(2.0) * dq.vec();
     Eigen::Map<Eigen::Matrix<T, 6, 1>> out(r);
     out = u.cast<T>() * e;
     return true;
@@ -110,8 +123,9 @@ Figures SolvePlain(posegraph::Graph& g) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlainSe2, 3, 2, 1, 2, 1>(f), nullptr,
                                &pos[3 * a], &rot[4 * a], &pos[3 * b], &rot[4 * b]);
     } else {
-      auto* f = new PlainSe3{Eigen::Quaterniond(e.measurement3.linear()),
-                             e.measurement3.translation(), posegraph_solver::SqrtInformation(e, g.dimension)};
+      auto* f =
+          new PlainSe3{Eigen::Quaterniond(e.measurement3.linear()), e.measurement3.translation(),
+                       posegraph_solver::SqrtInformation(e, g.dimension)};
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlainSe3, 6, 3, 4, 3, 4>(f), nullptr,
                                &pos[3 * a], &rot[4 * a], &pos[3 * b], &rot[4 * b]);
     }
@@ -124,7 +138,9 @@ Figures SolvePlain(posegraph::Graph& g) {
   }
   problem.SetParameterBlockConstant(&pos[0]);
   problem.SetParameterBlockConstant(&rot[0]);
-  ceres::Solver::Options options;  // defaults
+  ceres::Solver::Options options;  // the examples' options
+  options.max_num_iterations = g.is_se2() ? 100 : 200;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   for (size_t i = 0; i < n; ++i) {
@@ -177,16 +193,22 @@ void Run(benchmark::State& state, const std::string& file, const std::string& me
       const auto wall0 = std::chrono::steady_clock::now();
       const double cpu0 = ProcessCpuSeconds();
       Figures f;
-      if (method == "plain ceres") {
+      if (method == "ceres examples") {
         f = SolvePlain(g);
       } else {
         posegraph_solver::SolveOptions options;
-        options.objective =
-            method == "strata sesync" ? posegraph_solver::Objective::kSeSync : posegraph_solver::Objective::kChi2;
+        options.objective = method == "strata sesync" ? posegraph_solver::Objective::kSeSync
+                                                      : posegraph_solver::Objective::kChi2;
         options.verbose = std::getenv("STRATA_BENCH_REPORT") != nullptr;
         Progress p = Progress::Silent();
         const posegraph_solver::SolveReport r = posegraph_solver::Solve(g, options, p);
         f.iterations = r.iterations;
+        f.init_s = r.init_seconds;
+        f.certificate_s = r.certificate_seconds;
+        f.certificate_cpu_s = r.sesync_report.certificate_cpu_seconds;
+        f.certified = r.sesync_report.certificate.certified;
+        f.lambda_min = r.sesync_report.certificate.lambda_min;
+        f.bound = r.sesync_report.certificate.relative_suboptimality_bound;
         if (std::getenv("STRATA_BENCH_REPORT"))
           std::printf("init %.4f s\n%s\n", r.init_seconds, r.full_report.c_str());
       }
@@ -217,18 +239,36 @@ void PrintTable() {
                   f.cpu_s, f.iterations, f.chi2, f.sesync);
     }
   }
+  // Solve = chordal initialisation + trust region (CPU: the whole solve minus the certificate's
+  // CPU); the certificate's share of it; SE-Sync's published time and the ratio to it.
   std::printf(
-      "\nspeed-up of strata chi2 over plain ceres (CPU time), and final chi2 ratio (strata / "
-      "plain):\n");
+      "\nstrata sesync: CPU s of solve (init + trust region) and certificate, certificate / solve,"
+      " vs SE-Sync's published time; the certificate\n");
+  std::printf("%-19s %8s %8s %7s %8s %7s %9s %10s %10s\n", "graph", "solve", "cert", "cert/s",
+              "SE-Sync", "ratio", "certified", "lambda_min", "rel_bound");
   for (const char* file : kGraphs) {
-    if (!g_table.count(file) || !g_table[file].count("plain ceres") ||
-        !g_table[file].count("strata chi2"))
-      continue;
-    const Figures& s = g_table[file]["strata chi2"];
-    const Figures& p = g_table[file]["plain ceres"];
-    std::printf("%-19s %6.2fx cpu %6.2fx wall   chi2 %.6g vs %.6g (%.4f)%s\n", file,
-                p.cpu_s / s.cpu_s, p.wall_s / s.wall_s, s.chi2, p.chi2, s.chi2 / p.chi2,
-                s.chi2 <= p.chi2 * (1 + 1e-6) ? "" : "  (plain is lower)");
+    if (!g_table.count(file) || !g_table[file].count("strata sesync")) continue;
+    const Figures& f = g_table[file]["strata sesync"];
+    const double solve = f.cpu_s - f.certificate_cpu_s;
+    const double sesync = kSeSyncSeconds.count(file) ? kSeSyncSeconds.at(file) : 0.0;
+    std::printf("%-19s %8.3f %8.3f %6.0f%% %8.3f %6.2fx %9s %10.3g %10.3g\n", file, solve,
+                f.certificate_cpu_s, 100.0 * f.certificate_cpu_s / solve, sesync,
+                sesync > 0 ? solve / sesync : 0.0, f.certified ? "yes" : "NO", f.lambda_min,
+                f.bound);
+  }
+  std::printf(
+      "\nstrata sesync and strata chi2 against the Ceres examples' configuration (CPU time "
+      "ratio; F and chi2 each reached):\n");
+  for (const char* file : kGraphs) {
+    if (!g_table.count(file) || !g_table[file].count("ceres examples")) continue;
+    const Figures& p = g_table[file]["ceres examples"];
+    for (const char* method : {"strata sesync", "strata chi2"}) {
+      if (!g_table[file].count(method)) continue;
+      const Figures& s = g_table[file][method];
+      std::printf("%-19s %-14s %6.2fx cpu   F %.6g vs %.6g (%.4f)   chi2 %.6g vs %.6g (%.4f)\n",
+                  file, method, p.cpu_s / s.cpu_s, s.sesync, p.sesync, p.sesync / s.sesync, s.chi2,
+                  p.chi2, p.chi2 / s.chi2);
+    }
   }
 }
 
@@ -242,7 +282,7 @@ int main(int argc, char** argv) {
     for (std::string item; std::getline(list, item, ',');) graphs.push_back(item);
   }
   for (const std::string& file : graphs) {
-    for (const char* method : {"strata chi2", "strata sesync", "plain ceres"}) {
+    for (const char* method : {"strata chi2", "strata sesync", "ceres examples"}) {
       benchmark::RegisterBenchmark(("BM_Solve/" + file + "/" + method).c_str(),
                                    [file, method](benchmark::State& s) { Run(s, file, method); })
           ->Iterations(1)

@@ -32,4 +32,5 @@ map: $(MAP_BUILD)
 	 fi; \
 	 echo "map: $$log -> $(OUT) with the $$pipeline pipeline"; \
 	 $(RUN_MK) PIPELINE=$$pipeline bundle
+	@sed -n 's/^ *"pose_graph_certificate": "\(.*\)",\{0,1\}$$/map: pose graph \1/p' $(OUT)/manifest.json
 	@echo "map: bundle ready in $(OUT)/ (open $(OUT)/report.html, $(OUT)/map.glb)"

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/cpu_time.h"
+
 namespace strata::posegraph_solver {
 
 namespace {
@@ -38,6 +40,7 @@ class ShiftInvertOp {
 
 Certificate Certify(const SeSyncProblem& problem, const Eigen::MatrixXd& x, double eta) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   const int d = problem.d();
   Certificate c;
   c.eta = eta;
@@ -91,6 +94,7 @@ Certificate Certify(const SeSyncProblem& problem, const Eigen::MatrixXd& x, doub
   c.relative_suboptimality_bound =
       c.lower_bound > 0.0 ? c.duality_gap / c.lower_bound : (c.duality_gap > 0.0 ? INFINITY : 0.0);
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  c.cpu_seconds = ProcessCpuSeconds() - cpu_start;
   return c;
 }
 

@@ -41,6 +41,7 @@ struct Certificate {
   int factorizations = 0;                     // sparse Cholesky factorisations of K
   int products = 0;                           // Lanczos operator applications
   double seconds = 0.0;                       // wall time of the certificate
+  double cpu_seconds = 0.0;                   // process CPU time of the certificate
   Eigen::VectorXd eigenvector;                // of λ_min (dn), unit norm
 };
 

@@ -102,6 +102,7 @@ SeSyncReport SolveSeSync(Graph& graph, const std::vector<std::pair<size_t, size_
   auto certify = [&](const Eigen::MatrixXd& x) {
     Certificate c = Certify(problem, x, options.eta);
     report.certificate_seconds += c.seconds;
+    report.certificate_cpu_seconds += c.cpu_seconds;
     return c;
   };
 

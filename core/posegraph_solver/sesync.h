@@ -56,6 +56,7 @@ struct SeSyncReport {
   bool converged = false;            // the last trust-region solve met a tolerance
   double solve_seconds = 0.0;        // trust-region solves, rounding, preconditioner
   double certificate_seconds = 0.0;  // all certificates
+  double certificate_cpu_seconds = 0.0;
 };
 
 // Minimises F over the edges in `edge_mask` (all when empty) from the graph's poses, certifies

@@ -371,6 +371,13 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
   // with the χ² objective, Levenberg-Marquardt on χ² then starts from that (certified) F optimum.
   auto final_solve = [&](const std::vector<bool>& kept, bool start_is_chordal) {
     const auto start = std::chrono::steady_clock::now();
+    // The χ² solve never returns worse than its start (a graph given at its χ² optimum, --init
+    // none, stays there): the start is kept when Levenberg-Marquardt from the F optimum ends
+    // above it.
+    const bool chi2 = options.objective == Objective::kChi2;
+    const std::vector<posegraph::Node> start_nodes =
+        chi2 && options.certify ? graph.nodes : std::vector<posegraph::Node>{};
+    const double start_chi2 = chi2 && options.certify ? Chi2(graph, ends, kept) : 0.0;
     if (options.objective == Objective::kSeSync || options.certify) {
       SeSyncOptions sesync;
       sesync.certify = options.certify;
@@ -396,6 +403,7 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
       report.converged = r.converged;
       report.termination = r.termination;
       report.full_report = r.full_report;
+      if (options.certify && Chi2(graph, ends, kept) > start_chi2) graph.nodes = start_nodes;
     }
     report.solve_seconds += Seconds(start) - report.certificate_seconds;
   };

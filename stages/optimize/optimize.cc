@@ -63,8 +63,8 @@ Json CertificateJson(const Options& o, const Result& result) {
   const std::string solution =
       o.objective == "sesync"
           ? "the poses written (graph.g2o)"
-          : "the F optimum that the chi2 solve started from; chi2 (anisotropic, quaternion "
-            "errors) itself has no such certificate";
+          : "the F optimum that the chi2 solve started from (the start is kept when its chi2 "
+            "is lower); chi2 (anisotropic, quaternion errors) itself has no such certificate";
   return {{"format", kCertificateFormat},
           {"version", kCertificateVersion},
           {"certified", c.certified},
