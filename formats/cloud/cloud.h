@@ -48,6 +48,22 @@ void WritePcd(const std::filesystem::path& path, const Cloud& cloud, const std::
 // Errors name the file: unreadable header, missing fields, sizes that disagree with the file.
 Cloud ReadPcd(const std::filesystem::path& path);
 
+// The cells one scan changes, cast by OctoMapBuilder::Cast and applied by its Apply* calls.
+class OctoMapScan {
+ public:
+  OctoMapScan();
+  ~OctoMapScan();
+  OctoMapScan(OctoMapScan&&) noexcept;
+  OctoMapScan& operator=(OctoMapScan&&) noexcept;
+  size_t free_cells() const;
+  size_t occupied_cells() const;
+
+ private:
+  friend class OctoMapBuilder;
+  struct Cells;
+  std::unique_ptr<Cells> cells_;
+};
+
 // An occupancy map built by ray casting scans into an OcTree and a ColorOcTree.
 class OctoMapBuilder {
  public:
@@ -56,9 +72,23 @@ class OctoMapBuilder {
   OctoMapBuilder(const OctoMapBuilder&) = delete;
   OctoMapBuilder& operator=(const OctoMapBuilder&) = delete;
   // Inserts one scan (map frame) seen from `origin`: free space along each ray, occupied at the
-  // end; colours (r, g, b per point, or empty) are averaged into the colour tree.
+  // end; colours (r, g, b per point, or empty) are averaged into the colour tree. The same as
+  // Cast, then ApplyOccupancy and ApplyColor.
   void InsertScan(const std::vector<Eigen::Vector3f>& points,
                   const std::vector<std::array<uint8_t, 3>>& colors, const Eigen::Vector3f& origin);
+  // The ray casting of InsertScan (OctoMap's insertPointCloud with discretize: one ray per end
+  // cell), cast once for both trees. Reads only the trees' geometry, never their nodes: calls
+  // may run in parallel with each other and with the Apply* calls. The colours are kept in the
+  // result for ApplyColor.
+  OctoMapScan Cast(const std::vector<Eigen::Vector3f>& points,
+                   const std::vector<std::array<uint8_t, 3>>& colors,
+                   const Eigen::Vector3f& origin) const;
+  // A cast scan into the occupancy tree, and into the colour tree (its cells, then the colour
+  // of every point), in the order insertPointCloud updates them, so scans applied in their
+  // order give InsertScan's trees, byte for byte. The two touch different trees: they may run
+  // at the same time (not two calls of the same one).
+  void ApplyOccupancy(const OctoMapScan& scan);
+  void ApplyColor(const OctoMapScan& scan);
   // Writes the occupancy tree (.bt, pruned, maximum likelihood) and the colour tree (.ot).
   void WriteBt(const std::filesystem::path& path);
   void WriteOt(const std::filesystem::path& path);

@@ -12,9 +12,11 @@
 #include <malloc.h>
 #endif
 
+#include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/text.h"
 #include "common/version.h"
@@ -48,6 +50,20 @@ void ReleaseFreedMemory() {
 #endif
 }
 
+// One keyframe on its way into the maps: its points in the map frame, their voxels, its rays.
+struct Placed {
+  bool placed = false;  // false: no pose (trajectory input), left out
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
+  std::vector<Eigen::Vector3f> points;
+  std::vector<std::array<uint8_t, 3>> colors;
+  VoxelMap::Buckets buckets;
+  cloud::OctoMapScan scan;
+};
+
+int ShardOf(uint64_t key) {
+  return static_cast<int>((key * 0x9E3779B97F4A7C15ull) >> 60) % VoxelMap::kShards;
+}
+
 void CheckOptions(const Options& o) {
   if (!(o.voxel_m > 0)) throw UsageError("--voxel-m must be positive");
   if (!(o.octomap_resolution_m > 0)) throw UsageError("--octomap-resolution-m must be positive");
@@ -58,9 +74,8 @@ void CheckOptions(const Options& o) {
 
 }  // namespace
 
-void VoxelMap::Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
-                      const Eigen::Vector3f& viewpoint) {
-  Cell& c = cells_[Key(p.x(), p.y(), p.z(), voxel_m_)];
+void VoxelMap::Accumulate(Cell& c, const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
+                          const Eigen::Vector3f& viewpoint) {
   c.x += p.x();
   c.y += p.y();
   c.z += p.z();
@@ -73,12 +88,56 @@ void VoxelMap::Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rg
   ++c.n;
 }
 
+void VoxelMap::Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
+                      const Eigen::Vector3f& viewpoint) {
+  const uint64_t key = Key(p.x(), p.y(), p.z(), voxel_m_);
+  Accumulate(shards_[ShardOf(key)][key], p, rgb, viewpoint);
+}
+
+VoxelMap::Buckets VoxelMap::Bucket(const std::vector<Eigen::Vector3f>& points) const {
+  Buckets b;
+  b.keys.resize(points.size());
+  std::array<uint32_t, kShards> count{};
+  std::vector<uint8_t> shard(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    b.keys[i] = Key(points[i].x(), points[i].y(), points[i].z(), voxel_m_);
+    shard[i] = static_cast<uint8_t>(ShardOf(b.keys[i]));
+    ++count[shard[i]];
+  }
+  b.start[0] = 0;
+  for (int k = 0; k < kShards; ++k) b.start[k + 1] = b.start[k] + count[k];
+  std::array<uint32_t, kShards> next;
+  std::copy(b.start.begin(), b.start.end() - 1, next.begin());
+  b.order.resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i) b.order[next[shard[i]]++] = static_cast<uint32_t>(i);
+  return b;
+}
+
+void VoxelMap::InsertShard(int shard, const std::vector<Eigen::Vector3f>& points,
+                           const Buckets& buckets,
+                           const std::vector<std::array<uint8_t, 3>>& colors,
+                           const Eigen::Vector3f& viewpoint) {
+  auto& cells = shards_[shard];
+  for (uint32_t j = buckets.start[shard]; j < buckets.start[shard + 1]; ++j) {
+    const uint32_t i = buckets.order[j];
+    Accumulate(cells[buckets.keys[i]], points[i], colors[i], viewpoint);
+  }
+}
+
+size_t VoxelMap::size() const {
+  size_t n = 0;
+  for (const auto& cells : shards_) n += cells.size();
+  return n;
+}
+
 void VoxelMap::TakeCentroids(std::vector<Eigen::Vector3f>* points,
                              std::vector<Eigen::Vector3f>* viewpoints,
                              std::vector<std::array<uint8_t, 3>>* colors) {
   std::vector<std::pair<uint64_t, const Cell*>> order;
-  order.reserve(cells_.size());
-  for (const auto& [key, cell] : cells_) order.emplace_back(key, &cell);
+  order.reserve(size());
+  for (const auto& cells : shards_) {
+    for (const auto& [key, cell] : cells) order.emplace_back(key, &cell);
+  }
   std::sort(order.begin(), order.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   points->clear();
@@ -97,11 +156,12 @@ void VoxelMap::TakeCentroids(std::vector<Eigen::Vector3f>* points,
                        static_cast<uint8_t>((c->b + c->n / 2) / c->n)});
   }
   order = {};
-  std::unordered_map<uint64_t, Cell>().swap(cells_);  // gives the memory back
+  for (auto& cells : shards_) std::unordered_map<uint64_t, Cell>().swap(cells);  // memory back
 }
 
 std::vector<std::pair<uint64_t, VoxelMap::Cell>> VoxelMap::Sorted() const {
-  std::vector<std::pair<uint64_t, Cell>> out(cells_.begin(), cells_.end());
+  std::vector<std::pair<uint64_t, Cell>> out;
+  for (const auto& cells : shards_) out.insert(out.end(), cells.begin(), cells.end());
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;
 }
@@ -183,8 +243,16 @@ Summary Run(const Options& input) {
   }
   Progress progress =
       o.progress ? Progress("strata-cloudfuse", "nodes", node_ids.size()) : Progress::Silent();
-  size_t done = 0;
-  for (const int64_t id : node_ids) {
+  const int threads = o.threads > 0 ? o.threads : cli::DefaultThreads();
+  // Keyframes go through in blocks, two stages at a time on one ParallelFor: the keyframes of
+  // block b are read, placed and ray cast (each alone), while block b-1, complete, is fused into
+  // the trees (one job per tree) and into the voxel map (one job per shard), every one of them
+  // in keyframe order. So every tree node and voxel sees its updates in the order of the
+  // single-threaded loop, and the outputs are the same bytes for any thread count.
+  const size_t block = 4 * static_cast<size_t>(threads);
+  std::vector<Placed> current, previous;
+  auto place = [&](size_t index, Placed* out) {
+    const int64_t id = node_ids[index];
     const std::string rel = features::NodeCloudPath(id);
     const auto digest = cloud_digests.find(rel);
     if (digest == cloud_digests.end()) {
@@ -197,32 +265,62 @@ Summary Run(const Options& input) {
         digest->second) {
       throw ErrorInFile(path, "SHA-256 differs from the extract manifest");
     }
-    const features::NodeCloud c = features::DecodeNodeCloud(std::move(bytes), path);
+    features::NodeCloud c = features::DecodeNodeCloud(std::move(bytes), path);
     if (c.node_id != id) {
       throw ErrorInFile(
           path, "holds node " + std::to_string(c.node_id) + ", expected " + std::to_string(id));
     }
-    progress.Update(++done);
     Eigen::Isometry3d map_from_base;
     if (from_trajectory) {
-      if (!PoseAt(base_trajectory, c.stamp, o.max_pose_gap_s, &map_from_base)) {
-        ++s.unplaced;
-        continue;
-      }
+      if (!PoseAt(base_trajectory, c.stamp, o.max_pose_gap_s, &map_from_base)) return;
     } else {
       map_from_base = graph_poses.at(id);
     }
     const Eigen::Isometry3f map_from_camera = (map_from_base * base_from_camera).cast<float>();
-    const Eigen::Vector3f origin = map_from_camera.translation();
-    std::vector<Eigen::Vector3f> moved;
-    moved.reserve(c.points.size());
-    for (size_t i = 0; i < c.points.size(); ++i) {
-      moved.push_back(map_from_camera * c.points[i]);
-      map.Insert(moved.back(), c.colors[i], origin);
+    out->placed = true;
+    out->origin = map_from_camera.translation();
+    out->points.reserve(c.points.size());
+    for (const auto& p : c.points) out->points.push_back(map_from_camera * p);
+    out->buckets = map.Bucket(out->points);
+    out->colors = std::move(c.colors);
+    if (octo) out->scan = octo->Cast(out->points, out->colors, out->origin);
+  };
+  const size_t tree_jobs = octo ? 2 : 0;
+  for (size_t first = 0; first < node_ids.size() + block; first += block) {
+    const size_t count = first < node_ids.size() ? std::min(block, node_ids.size() - first) : 0;
+    current.clear();
+    current.resize(count);
+    const size_t fuse_jobs = previous.empty() ? 0 : tree_jobs + VoxelMap::kShards;
+    ParallelFor(fuse_jobs + count, threads, [&](size_t job) {
+      if (job >= fuse_jobs) {
+        place(first + job - fuse_jobs, &current[job - fuse_jobs]);
+      } else if (job < tree_jobs) {
+        for (const Placed& p : previous) {
+          if (!p.placed) continue;
+          if (job == 0) {
+            octo->ApplyOccupancy(p.scan);
+          } else {
+            octo->ApplyColor(p.scan);
+          }
+        }
+      } else {
+        const int shard = static_cast<int>(job - tree_jobs);
+        for (const Placed& p : previous) {
+          if (p.placed) map.InsertShard(shard, p.points, p.buckets, p.colors, p.origin);
+        }
+      }
+    });
+    for (const Placed& p : previous) {
+      if (p.placed) {
+        s.input_points += p.points.size();
+        ++s.nodes;
+      } else {
+        ++s.unplaced;
+      }
     }
-    if (octo) octo->InsertScan(moved, c.colors, origin);
-    s.input_points += c.points.size();
-    ++s.nodes;
+    progress.Update(std::min(first, node_ids.size()));
+    previous = std::move(current);
+    current = std::vector<Placed>();
   }
   if (s.nodes == 0) {
     throw ErrorInFile(o.graph, "no keyframe of " + features_manifest.string() + " has a pose (" +
@@ -241,15 +339,17 @@ Summary Run(const Options& input) {
     octo.reset();
   }
   ReleaseFreedMemory();
-  // Centroids (the voxel map is freed), then outlier removal, normals, labels.
-  std::vector<Eigen::Vector3f> kept, kept_views;
+  // Centroids (the voxel map is freed), then outlier removal and normals over one k-d tree,
+  // labels.
+  std::vector<Eigen::Vector3f> kept, kept_views, normals;
   std::vector<std::array<uint8_t, 3>> kept_colors;
   {
     std::vector<Eigen::Vector3f> points, views;
     std::vector<std::array<uint8_t, 3>> colors;
     map.TakeCentroids(&points, &views, &colors);
     ReleaseFreedMemory();
-    const auto keep = StatisticalInliers(points, o.outlier_k, o.outlier_std);
+    const PointNeighbours neighbours(points);
+    const auto keep = neighbours.StatisticalInliers(o.outlier_k, o.outlier_std, threads);
     const size_t n_kept = static_cast<size_t>(std::count(keep.begin(), keep.end(), 1));
     kept.reserve(n_kept);
     kept_views.reserve(n_kept);
@@ -260,8 +360,11 @@ Summary Run(const Options& input) {
       kept_views.push_back(views[i]);
       kept_colors.push_back(colors[i]);
     }
+    points = {};
+    views = {};
+    colors = {};
+    normals = neighbours.KeptNormals(keep, o.normal_k, kept_views, threads);
   }
-  auto normals = EstimateNormals(kept, o.normal_k, kept_views);
   kept_views = {};
   const Eigen::Vector3f up = o.up.cast<float>();
   const float cos_limit = static_cast<float>(std::cos(o.ground_normal_deg * M_PI / 180.0));

@@ -61,6 +61,7 @@ struct Options {
   // Trajectory input: a keyframe is placed only when the trajectory has poses at most this far
   // (seconds) before and after its stamp (or, at an end, one pose this close).
   double max_pose_gap_s = 0.25;
+  int threads = 0;       // worker threads (0 = all cores); the outputs never depend on it
   bool progress = true;  // progress lines on stderr
 };
 
@@ -78,13 +79,29 @@ struct Summary {
   size_t octomap_leaves = 0;
 };
 
-// Incremental voxel map: centroid, mean colour and mean viewpoint per voxel.
+// Incremental voxel map: centroid, mean colour and mean viewpoint per voxel. The cells are
+// kept in kShards hash maps by key, so that a batch of points can be inserted shard by shard
+// in parallel; each cell still sums its points in the order they are inserted.
 class VoxelMap {
  public:
+  static constexpr int kShards = 16;
   explicit VoxelMap(double voxel_m) : voxel_m_(voxel_m) {}
   void Insert(const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
               const Eigen::Vector3f& viewpoint);
-  size_t size() const { return cells_.size(); }
+  // The voxel key of each point, and the points grouped by shard (point order within each).
+  // Throws for a point outside the key range. Touches no cell: safe on any thread.
+  struct Buckets {
+    std::vector<uint64_t> keys;
+    std::vector<uint32_t> order;                // point indices, shard by shard
+    std::array<uint32_t, kShards + 1> start{};  // shard k: order[start[k] .. start[k+1])
+  };
+  Buckets Bucket(const std::vector<Eigen::Vector3f>& points) const;
+  // Inserts those of `points` (bucketed by Bucket) that fall in `shard`, in their order.
+  // Calls for different shards may run at the same time.
+  void InsertShard(int shard, const std::vector<Eigen::Vector3f>& points, const Buckets& buckets,
+                   const std::vector<std::array<uint8_t, 3>>& colors,
+                   const Eigen::Vector3f& viewpoint);
+  size_t size() const;
   struct Cell {
     double x = 0, y = 0, z = 0;
     uint32_t r = 0, g = 0, b = 0, n = 0;
@@ -98,8 +115,10 @@ class VoxelMap {
                      std::vector<std::array<uint8_t, 3>>* colors);
 
  private:
+  static void Accumulate(Cell& c, const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
+                         const Eigen::Vector3f& viewpoint);
   double voxel_m_;
-  std::unordered_map<uint64_t, Cell> cells_;
+  std::array<std::unordered_map<uint64_t, Cell>, kShards> shards_;
 };
 
 // map_from_base at `stamp` from a trajectory sorted by stamp: linear in position, slerp in

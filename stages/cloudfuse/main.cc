@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
                  "Trajectory input: largest gap (s) to the poses around a keyframe's stamp");
+  tool.AddThreadsOption(&o.threads);
   return tool.Run(argc, argv, [&] {
     o.up = Eigen::Vector3d(up[0], up[1], up[2]);
     const auto s = strata::cloudfuse::Run(o);

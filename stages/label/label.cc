@@ -1,20 +1,19 @@
 #include "stages/label/label.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <map>
-#include <mutex>
 #include <set>
-#include <thread>
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 
 #include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/version.h"
 #include "formats/grid/grid.h"
 #include "formats/log/log.h"
@@ -182,68 +181,52 @@ Summary Run(const Options& options) {
   EnsureWritableDirectory(options.out);
 
   std::vector<FrameResult> results(ids.size());
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::string first_error;
   Progress progress =
       options.progress ? Progress(kTool, "keyframes", ids.size()) : Progress::Silent();
   const int threads = std::max(1, options.threads > 0 ? options.threads : cli::DefaultThreads());
-  auto work = [&] {
-    for (size_t j = next++; j < ids.size(); j = next++) {
-      try {
+  if (threads > 1) cv::setNumThreads(1);  // parallel over keyframes instead
+  ParallelFor(
+      ids.size(), threads,
+      [&](size_t j) {
         const log::RgbdFrame& frame = all_frames[ids[j]];
         FrameResult& r = results[j];
         r.id = ids[j];
         r.stamp = frame.stamp;
         Eigen::Isometry3d map_from_base;
         r.has_pose = PoseAt(trajectory, frame.stamp, options.max_pose_gap_s, &map_from_base);
-        if (r.has_pose) {
-          const cv::Mat color = log.LoadColor(frame);
-          const cv::Mat depth = log.LoadDepth(frame);
-          const Eigen::Isometry3d map_from_camera = map_from_base * camera.base_from_camera;
-          for (const Detection& d : DetectObjects(db, color, options.detector)) {
-            const objectdb::Object& object = db.objects[d.object];
-            FrameDetection fd;
-            fd.object = d.object;
-            fd.inliers = d.inliers;
-            fd.outline = d.outline;
-            std::string why;
-            const std::optional<Centroid> c =
-                ObjectCentroid(depth, k, d.outline, object.depth_m, options.centroid, &why);
-            if (!c) {
-              fd.rejected = "centroid: " + why;
-            } else {
-              fd.camera = c->object_camera;
-              fd.map = map_from_camera * c->object_camera;
-              if (const auto size = OutlineSizeOnPlane(d.outline, k, *c)) fd.size_m = *size;
-              const double r_max = options.max_size_ratio;
-              auto off = [&](double measured, double known) {
-                return known > 0 && r_max > 0 &&
-                       (measured > r_max * known || measured * r_max < known);
-              };
-              if (off(fd.size_m.x(), object.width_m) || off(fd.size_m.y(), object.height_m)) {
-                fd.rejected = "size: outline measures " + std::to_string(fd.size_m.x()) + " x " +
-                              std::to_string(fd.size_m.y()) + " m";
-              }
+        if (!r.has_pose) return;
+        const cv::Mat color = log.LoadColor(frame);
+        const cv::Mat depth = log.LoadDepth(frame);
+        const Eigen::Isometry3d map_from_camera = map_from_base * camera.base_from_camera;
+        for (const Detection& d : DetectObjects(db, color, options.detector)) {
+          const objectdb::Object& object = db.objects[d.object];
+          FrameDetection fd;
+          fd.object = d.object;
+          fd.inliers = d.inliers;
+          fd.outline = d.outline;
+          std::string why;
+          const std::optional<Centroid> c =
+              ObjectCentroid(depth, k, d.outline, object.depth_m, options.centroid, &why);
+          if (!c) {
+            fd.rejected = "centroid: " + why;
+          } else {
+            fd.camera = c->object_camera;
+            fd.map = map_from_camera * c->object_camera;
+            if (const auto size = OutlineSizeOnPlane(d.outline, k, *c)) fd.size_m = *size;
+            const double r_max = options.max_size_ratio;
+            auto off = [&](double measured, double known) {
+              return known > 0 && r_max > 0 &&
+                     (measured > r_max * known || measured * r_max < known);
+            };
+            if (off(fd.size_m.x(), object.width_m) || off(fd.size_m.y(), object.height_m)) {
+              fd.rejected = "size: outline measures " + std::to_string(fd.size_m.x()) + " x " +
+                            std::to_string(fd.size_m.y()) + " m";
             }
-            r.detections.push_back(std::move(fd));
           }
+          r.detections.push_back(std::move(fd));
         }
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (first_error.empty()) first_error = e.what();
-        next = ids.size();
-      }
-      const size_t d = ++done;
-      std::lock_guard<std::mutex> lock(error_mutex);  // Progress is not thread-safe (TSan)
-      progress.Update(d);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (!first_error.empty()) throw Error(first_error);
+      },
+      [&](size_t done) { progress.Update(done); });
   progress.Finish();
 
   Summary summary;

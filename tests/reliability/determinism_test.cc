@@ -1,6 +1,7 @@
 // Every stage with a --threads option gives byte-identical outputs with 1 and 2 threads
 // (SHA-256 of every file but resources.json), on small inputs: a 1.5-second simulated ward log
-// (strata-sim), its keyframes (strata-extract), its markers (strata-label), the visual pairs of
+// (strata-sim), its keyframes (strata-extract), its map (strata-cloudfuse), its markers
+// (strata-label), the visual pairs of
 // its keyframes (strata-match --sensor visual), the laser front end on a 10-second laser-only
 // ward log (strata-match), the loop closures of a 20-second laser-only ward log
 // (strata-loopclose) and a benchmark pose graph (strata-optimize). `make test-sanitize` runs
@@ -76,6 +77,21 @@ TEST_F(Determinism, Label) {
       "label",
       Q(SimLog()) + " " + Q(SimLog() / "groundtruth.tum") + " --db " + Q(db) + " --every-n 4",
       scratch);
+}
+
+TEST_F(Determinism, Cloudfuse) {
+  // Every keyframe of the log on its true trajectory: with 2 threads the keyframes are read and
+  // ray cast in parallel, the trees and the voxel map's shards fused by both workers.
+  ASSERT_TRUE(fs::exists(SimLog() / "manifest.json"));
+  const fs::path scratch = testing::ScratchDir();
+  const fs::path extract = scratch / "extract";
+  const testing::CommandResult r =
+      testing::RunCommand(Q(testing::ToolPath("extract")) + " " + Q(SimLog()) +
+                          " --by-motion false --out " + Q(extract) + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path out = ExpectSameForThreads(
+      "cloudfuse", Q(SimLog() / "groundtruth.tum") + " " + Q(extract), scratch);
+  EXPECT_GT(ReadJsonFile(out / "manifest.json").value("nodes", 0), 4);
 }
 
 TEST_F(Determinism, MatchVisual) {
