@@ -350,6 +350,19 @@ TEST(BagRosbag2, FixturesSplitFilesInOrderCompressionAndSchemas) {
   EXPECT_EQ(Reader::Open(TestData("rosbag2_old_schema.db3"))->connections()[0].definition, "");
 }
 
+// rosbag2's mcap storage: metadata.yaml beside MCAP split files, read in order as one bag.
+TEST(BagRosbag2, McapStorageSplitsReadInOrder) {
+  auto reader = Reader::Open(TestData("rosbag2_mcap"));
+  EXPECT_EQ(reader->container(), Container::kRosbag2);
+  EXPECT_EQ(Texts(*reader), Texts(*Reader::Open(TestData("mcap_zstd.mcap"))));
+  EXPECT_EQ(reader->connections().size(), 2u);
+  const Summary s = reader->Summarize();
+  EXPECT_EQ(s.files.size(), 2u);
+  EXPECT_EQ(s.compression, std::vector<std::string>{"zstd"});
+  reader->Rewind();
+  ExpectSummaryMatchesMessages(*reader, ReadAll(*reader));
+}
+
 TEST(BagRosbag2, NotARosbag2DatabaseAndAMissingSplitFile) {
   const fs::path dir = ::strata::testing::ScratchDir();
   sqlite3* db = nullptr;

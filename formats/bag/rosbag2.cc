@@ -1,6 +1,7 @@
-// rosbag2 with the sqlite3 storage: a folder with metadata.yaml and split .db3 files, or one
-// .db3. Tables topics(id, name, type, serialization_format, offered_qos_profiles) and
-// messages(id, topic_id, timestamp, data); schema v4 (2023) adds schema, metadata and
+// rosbag2: a folder with metadata.yaml and split files, or one .db3. The sqlite3 storage (.db3)
+// is read here; the mcap storage (storage_identifier mcap) hands each split to the MCAP reader.
+// Tables topics(id, name, type, serialization_format, offered_qos_profiles) and messages(id,
+// topic_id, timestamp, data); schema v4 (2023) adds schema, metadata and
 // message_definitions(topic_type, encoding, encoded_message_definition). Compression (metadata
 // compression_format "zstd"): mode MESSAGE compresses each data blob, mode FILE each split file.
 // Databases are read through Debian's libsqlite3, metadata.yaml through yaml-cpp.
@@ -226,6 +227,15 @@ class Rosbag2Reader : public Reader {
     } else {
       splits_.push_back({path, 0});
     }
+    if (mcap_storage_) {
+      if (message_zstd_ || file_zstd_) {
+        throw ErrorInFile(metadata_,
+                          "rosbag2 compression on mcap storage (MCAP compresses its own chunks)");
+      }
+      OpenMcapSplits();
+      Rewind();
+      return;
+    }
     // Every split's topics, merged by (name, type) into one list of connections.
     for (size_t i = 0; i < splits_.size(); ++i) {
       OpenSplit(i);
@@ -241,9 +251,11 @@ class Rosbag2Reader : public Reader {
   void Rewind() override {
     CloseSplit();
     split_ = 0;
+    for (auto& r : mcap_readers_) r->Rewind();
   }
 
   bool Next(MessageView* message) override {
+    if (mcap_storage_) return NextMcap(message);
     for (;;) {
       if (!db_) {
         if (split_ >= splits_.size()) return false;
@@ -289,6 +301,7 @@ class Rosbag2Reader : public Reader {
   }
 
   Summary Summarize() override {
+    if (mcap_storage_) return SummarizeMcap();
     // Counts and times from each database's own rows (an indexed query; no blob is read).
     Summary s;
     s.container = Container::kRosbag2;
@@ -321,6 +334,62 @@ class Rosbag2Reader : public Reader {
   }
 
  private:
+  // rosbag2's mcap storage: each split file is an MCAP file, read by the MCAP reader; channels are
+  // merged by (topic, type) across the splits as sqlite3 topics are.
+  void OpenMcapSplits() {
+    for (size_t i = 0; i < splits_.size(); ++i) {
+      mcap_readers_.push_back(OpenMcap({splits_[i].path, nullptr}));
+      topic_ids_.emplace_back();
+      for (const Connection& channel : mcap_readers_.back()->connections()) {
+        topic_ids_[i][channel.id] = Merge(channel);
+      }
+    }
+  }
+
+  // The index of the connection for (topic, type), added when new.
+  size_t Merge(Connection c) {
+    for (size_t k = 0; k < connections_.size(); ++k) {
+      if (connections_[k].topic == c.topic && connections_[k].type == c.type) return k;
+    }
+    c.id = static_cast<uint32_t>(connections_.size());
+    connections_.push_back(std::move(c));
+    return connections_.size() - 1;
+  }
+
+  bool NextMcap(MessageView* message) {
+    while (split_ < mcap_readers_.size()) {
+      if (mcap_readers_[split_]->Next(message)) {
+        message->connection = &connections_[topic_ids_[split_].at(message->connection->id)];
+        return true;
+      }
+      ++split_;
+    }
+    return false;
+  }
+
+  Summary SummarizeMcap() {
+    Summary s;
+    s.container = Container::kRosbag2;
+    s.from_index = true;
+    std::set<std::string> compression;
+    for (size_t i = 0; i < mcap_readers_.size(); ++i) {
+      const Summary part = mcap_readers_[i]->Summarize();
+      s.files.push_back(splits_[i].path);
+      s.size_bytes += part.size_bytes;
+      s.chunk_count += part.chunk_count;
+      s.from_index = s.from_index && part.from_index;
+      compression.insert(part.compression.begin(), part.compression.end());
+      for (const TopicSummary& t : part.topics) {
+        if (t.message_count == 0) continue;
+        const size_t k = topic_ids_[i].at(t.connection_ids.front());
+        CountMessages(&s, connections_[k], t.message_count, t.first_time_ns, t.last_time_ns);
+      }
+    }
+    s.compression.assign(compression.begin(), compression.end());
+    FinishSummary(&s, connections_);
+    return s;
+  }
+
   void ReadMetadata(const fs::path& yaml_path) {
     metadata_ = yaml_path;
     YAML::Node root;
@@ -335,11 +404,11 @@ class Rosbag2Reader : public Reader {
         throw ErrorAtLine(yaml_path, 1, "expected the map rosbag2_bagfile_information");
       const std::string storage =
           info["storage_identifier"] ? info["storage_identifier"].as<std::string>() : "sqlite3";
-      if (storage != "sqlite3") {
-        throw ErrorAtLine(
-            yaml_path, info["storage_identifier"].Mark().line + 1,
-            "storage_identifier '" + storage +
-                "': only sqlite3 rosbag2 folders are read (open an MCAP file directly)");
+      if (storage == "mcap") {
+        mcap_storage_ = true;
+      } else if (storage != "sqlite3") {
+        throw ErrorAtLine(yaml_path, info["storage_identifier"].Mark().line + 1,
+                          "storage_identifier '" + storage + "' (expected sqlite3 or mcap)");
       }
       const std::string format =
           info["compression_format"] ? info["compression_format"].as<std::string>() : "";
@@ -430,14 +499,7 @@ class Rosbag2Reader : public Reader {
         c.definition_encoding = d->second.first;
         c.definition = d->second.second;
       }
-      size_t index = connections_.size();
-      for (size_t k = 0; k < connections_.size(); ++k) {
-        if (connections_[k].topic == c.topic && connections_[k].type == c.type) index = k;
-      }
-      if (index == connections_.size()) {
-        c.id = static_cast<uint32_t>(connections_.size());
-        connections_.push_back(std::move(c));
-      }
+      const size_t index = Merge(std::move(c));
       topic_ids_[split][sqlite3_column_int64(q.stmt, 0)] = index;
     }
   }
@@ -447,6 +509,8 @@ class Rosbag2Reader : public Reader {
   std::vector<SplitFile> splits_;
   bool message_zstd_ = false;
   bool file_zstd_ = false;
+  bool mcap_storage_ = false;
+  std::vector<std::unique_ptr<Reader>> mcap_readers_;  // mcap storage: one per split
   std::vector<Connection> connections_;
   std::vector<std::map<int64_t, size_t>> topic_ids_;  // per split: topics.id -> connection index
   // Reading state.

@@ -3,7 +3,7 @@
 // level) and a ros1 profile file. Run: NODE_PATH=<folder with node_modules> node make_mcap.mjs OUT
 // (tests/bag's package.json holds @mcap/core).
 import { execFileSync } from "node:child_process";
-import { writeFileSync } from "node:fs";
+import { mkdirSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
 
 const require = createRequire(process.env.NODE_PATH + "/");
@@ -40,7 +40,7 @@ function ros1String(text) {
   return out;
 }
 
-async function write(path, { profile = "ros2", compress, useChunks = true }) {
+async function write(path, { profile = "ros2", compress, useChunks = true, first = 0, count = 12 }) {
   const w = new Buffered();
   const writer = new McapWriter({ writable: w, useChunks, chunkSize: 256, compressChunk: compress });
   await writer.start({ profile, library: "@mcap/core" });
@@ -53,7 +53,7 @@ async function write(path, { profile = "ros2", compress, useChunks = true }) {
   const metadata = ros2 ? new Map() : new Map([["md5sum", "992ce8a1687cec8c8bd883ec73ca41d1"]]);
   const chatter = await writer.registerChannel({ topic: "/chatter", schemaId: schema, messageEncoding: ros2 ? "cdr" : "ros1", metadata });
   const status = await writer.registerChannel({ topic: "/status", schemaId: schema, messageEncoding: ros2 ? "cdr" : "ros1", metadata });
-  for (let i = 0; i < 12; ++i) {
+  for (let i = first; i < first + count; ++i) {
     const t = 1700000000000000000n + BigInt(i) * 100000000n;
     await writer.addMessage({
       channelId: i % 3 ? chatter : status, sequence: i, logTime: t, publishTime: t,
@@ -70,3 +70,7 @@ await write(`${out}/mcap_lz4.mcap`, { compress: tool("lz4") });
 await write(`${out}/mcap_none.mcap`, {});
 await write(`${out}/mcap_unchunked.mcap`, { useChunks: false });
 await write(`${out}/mcap_ros1.mcap`, { profile: "ros1", compress: tool("zstd") });
+// A rosbag2 folder of the mcap storage: two split files (metadata.yaml by make_rosbag2.py).
+mkdirSync(`${out}/rosbag2_mcap`, { recursive: true });
+await write(`${out}/rosbag2_mcap/bag_0.mcap`, { compress: tool("zstd"), first: 0, count: 7 });
+await write(`${out}/rosbag2_mcap/bag_1.mcap`, { compress: tool("zstd"), first: 7, count: 5 });

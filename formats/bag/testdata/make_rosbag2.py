@@ -70,12 +70,12 @@ def rows(first, count):
             for i in range(first, first + count)]
 
 
-def metadata(folder, files, all_rows, compression_format='', compression_mode=''):
+def metadata(folder, files, all_rows, compression_format='', compression_mode='', storage='sqlite3'):
     counts = {}
     for topic, _, _ in all_rows:
         counts[topic] = counts.get(topic, 0) + 1
     info = {'rosbag2_bagfile_information': {
-        'version': 5, 'storage_identifier': 'sqlite3', 'relative_file_paths': files,
+        'version': 5, 'storage_identifier': storage, 'relative_file_paths': files,
         'duration': {'nanoseconds': all_rows[-1][1] - all_rows[0][1]},
         'starting_time': {'nanoseconds_since_epoch': all_rows[0][1]},
         'message_count': len(all_rows),
@@ -112,3 +112,6 @@ if __name__ == '__main__':
     write_db(f'{d}/bag_0.db3', rows(0, 6), v4=True)
     subprocess.run(['zstd', '-q', '--rm', '-19', f'{d}/bag_0.db3', '-o', f'{d}/bag_0.db3.zstd'], check=True)
     metadata(d, ['bag_0.db3.zstd'], rows(0, 6), 'zstd', 'FILE')
+    # The mcap storage: metadata.yaml beside two MCAP split files written by make_mcap.mjs.
+    os.makedirs(f'{out}/rosbag2_mcap', exist_ok=True)
+    metadata(f'{out}/rosbag2_mcap', ['bag_0.mcap', 'bag_1.mcap'], rows(0, 12), storage='mcap')
