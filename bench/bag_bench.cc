@@ -3,14 +3,15 @@
 // messages/s and MB/s (file bytes) of Open + every message, against floors run on the same
 // machine in the same run — the chunks' compressed bytes through the bzip2 / lz4 / zstd
 // command-line tools, `cat` for uncompressed files, the sqlite3 tool reading every blob — and
-// against Debian's python3-rosbag reading the ROS 1 bags. Each run is its own process (fork,
-// exec, wait4), so the peak RSS is that run's; best of 3 by wall time. Rates are per CPU second.
+// against Debian's python3-rosbag reading the ROS 1 bags. Each run is its own process (wall and
+// CPU from wait4, peak RSS from /usr/bin/time); best of 3 by wall time. Rates are per CPU second.
 // Prints figures; asserts nothing.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -67,12 +68,26 @@ Run Measure(const std::function<uint64_t()>& child) {
   return r;
 }
 
+// Runs a shell command. Its peak RSS comes from GNU time, whose child starts from time's small
+// image: a child forked from this process would report this process's RSS (Linux keeps the
+// high-water mark across exec).
 Run Command(const std::string& shell) {
-  return Measure([&] {
-    execl("/bin/sh", "sh", "-c", shell.c_str(), static_cast<char*>(nullptr));
+  const std::string rss_file =
+      (fs::temp_directory_path() / ("strata-bag-bench-rss-" + std::to_string(getpid()))).string();
+  Run r = Measure([&] {
+    execl("/usr/bin/time", "time", "-f", "%M", "-o", rss_file.c_str(), "/bin/sh", "-c",
+          shell.c_str(), static_cast<char*>(nullptr));
     _exit(127);
     return uint64_t{0};
   });
+  std::ifstream in(rss_file);
+  double kib = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) kib = std::stod(line);
+  }
+  std::remove(rss_file.c_str());
+  r.peak_mib = kib / 1024.0;
+  return r;
 }
 
 Run Best(const std::function<Run()>& f, int times = 3) {

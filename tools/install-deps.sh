@@ -13,7 +13,7 @@ packages=(
   libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox
   # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml; the
   # command-line codecs are bag_bench's floor; python3-rosbag is the tests' reference reader
-  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev bzip2 lz4 zstd
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev bzip2 lz4 zstd time
   python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
   # fleets on Slurm (make fleet ENGINE=slurm; the fleet test starts a one-node cluster of its own)
   slurmctld slurmd slurm-client munge
