@@ -92,36 +92,40 @@ std::unique_ptr<Reader> Reader::OpenBytes(std::vector<uint8_t> bytes,
 
 namespace detail {
 
+namespace {
+// The entry of `topic` in `summary`, added when new.
+TopicSummary& TopicOf(Summary* summary, const std::string& topic) {
+  for (TopicSummary& t : summary->topics) {
+    if (t.topic == topic) return t;
+  }
+  summary->topics.emplace_back();
+  summary->topics.back().topic = topic;
+  return summary->topics.back();
+}
+}  // namespace
+
 void CountMessages(Summary* summary, const Connection& connection, uint64_t count, int64_t first_ns,
                    int64_t last_ns) {
   if (count == 0) return;
-  TopicSummary* topic = nullptr;
-  for (TopicSummary& t : summary->topics) {
-    if (t.topic == connection.topic) topic = &t;
-  }
-  if (topic == nullptr) {
-    summary->topics.emplace_back();
-    topic = &summary->topics.back();
-    topic->topic = connection.topic;
-  }
-  if (topic->message_count == 0 || first_ns < topic->first_time_ns) topic->first_time_ns = first_ns;
-  if (topic->message_count == 0 || last_ns > topic->last_time_ns) topic->last_time_ns = last_ns;
-  topic->message_count += count;
+  TopicSummary& topic = TopicOf(summary, connection.topic);
+  if (topic.message_count == 0 || first_ns < topic.first_time_ns) topic.first_time_ns = first_ns;
+  if (topic.message_count == 0 || last_ns > topic.last_time_ns) topic.last_time_ns = last_ns;
+  topic.message_count += count;
   summary->message_count += count;
+}
+
+void SortConnections(std::vector<Connection>* connections,
+                     std::unordered_map<uint32_t, size_t>* index) {
+  std::sort(connections->begin(), connections->end(),
+            [](const Connection& a, const Connection& b) { return a.id < b.id; });
+  index->clear();
+  for (size_t i = 0; i < connections->size(); ++i) (*index)[(*connections)[i].id] = i;
 }
 
 void FinishSummary(Summary* summary, const std::vector<Connection>& connections) {
   // Topics without messages are listed too, as `rosbag info` does.
   for (const Connection& c : connections) {
-    TopicSummary* topic = nullptr;
-    for (TopicSummary& t : summary->topics) {
-      if (t.topic == c.topic) topic = &t;
-    }
-    if (topic == nullptr) {
-      summary->topics.emplace_back();
-      topic = &summary->topics.back();
-      topic->topic = c.topic;
-    }
+    TopicSummary* topic = &TopicOf(summary, c.topic);
     topic->connection_ids.push_back(c.id);
     if (std::find(topic->types.begin(), topic->types.end(), c.type) == topic->types.end()) {
       topic->types.push_back(c.type);

@@ -140,10 +140,7 @@ class McapReader : public Reader {
       }
       scanning_ = false;
     }
-    std::sort(connections_.begin(), connections_.end(),
-              [](const Connection& a, const Connection& b) { return a.id < b.id; });
-    by_id_.clear();
-    for (size_t i = 0; i < connections_.size(); ++i) by_id_[connections_[i].id] = i;
+    SortConnections(&connections_, &by_id_);
     opening_ = false;
     Rewind();
   }

@@ -2,6 +2,7 @@
 // The three container readers behind Reader::Open (one .cc each) and what they share.
 #include <filesystem>
 #include <memory>
+#include <unordered_map>
 
 #include "formats/bag/bag.h"
 #include "formats/bag/file.h"
@@ -27,6 +28,9 @@ void CountAllMessages(Reader& reader, Summary* summary);
 // tallies of `summary` (topics sorted at the end by FinishSummary).
 void CountMessages(Summary* summary, const Connection& connection, uint64_t count, int64_t first_ns,
                    int64_t last_ns);
+// Sorts `connections` by id and rebuilds `index` (id -> position).
+void SortConnections(std::vector<Connection>* connections,
+                     std::unordered_map<uint32_t, size_t>* index);
 // Sorts the topics, fills the types and connection ids from `connections` and the bag's start and
 // end from the topics.
 void FinishSummary(Summary* summary, const std::vector<Connection>& connections);

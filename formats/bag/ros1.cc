@@ -167,10 +167,7 @@ class Ros1Reader : public Reader {
       }
       scanning_ = false;
     }
-    std::sort(connections_.begin(), connections_.end(),
-              [](const Connection& a, const Connection& b) { return a.id < b.id; });
-    by_id_.clear();
-    for (size_t i = 0; i < connections_.size(); ++i) by_id_[connections_[i].id] = i;
+    SortConnections(&connections_, &by_id_);
     opening_ = false;
     Rewind();
   }
@@ -318,6 +315,23 @@ class Ros1Reader : public Reader {
     return connections_[it->second];
   }
 
+  // A message data record (header `f`, at `at` in the file or the current chunk) into `message`;
+  // false while Open scans for connections.
+  bool FillMessage(const Fields& f, std::span<const uint8_t> data, uint64_t at, bool in_chunk,
+                   MessageView* message) const {
+    const Connection& c = ConnectionOf(f.U32("conn"), at, in_chunk);
+    const int64_t time = f.Time("time");
+    if (scanning_) return false;
+    message->connection = &c;
+    message->record_time_ns = time;
+    message->data = data;
+    message->file = file_.name();
+    message->offset = at;
+    message->offset_in_chunk = in_chunk;
+    message->chunk_offset = in_chunk ? chunk_offset_ : 0;
+    return true;
+  }
+
   // One top-level record at pos_; true when it was a message (filled in).
   bool TopRecord(MessageView* message) {
     const uint64_t at = pos_;
@@ -377,19 +391,8 @@ class Ros1Reader : public Reader {
       case kOpChunkInfo:
         return false;
       case kOpMessage: {
-        const uint32_t conn = f.U32("conn");
-        const int64_t time = f.Time("time");
-        const Connection& c = ConnectionOf(conn, at, false);
         file_.Read(data_offset, length, &data_, "a message's data");
-        if (scanning_) return false;
-        message->connection = &c;
-        message->record_time_ns = time;
-        message->data = data_;
-        message->file = file_.name();
-        message->offset = at;
-        message->offset_in_chunk = false;
-        message->chunk_offset = 0;
-        return true;
+        return FillMessage(f, data_, at, false, message);
       }
       case kOpBagHeader:
         throw ErrorAtOffset(file_.path(), at, "a second bag header record (op 0x03)");
@@ -428,18 +431,7 @@ class Ros1Reader : public Reader {
       if (op != kOpMessage)
         fail(at, "expected a message (0x02) or connection (0x07) record in a chunk, found op " +
                      Hex(op));
-      const uint32_t conn = f.U32("conn");
-      const int64_t time = f.Time("time");
-      const Connection& c = ConnectionOf(conn, at, true);
-      if (scanning_) return false;
-      message->connection = &c;
-      message->record_time_ns = time;
-      message->data = data;
-      message->file = file_.name();
-      message->offset = at;
-      message->offset_in_chunk = true;
-      message->chunk_offset = chunk_offset_;
-      return true;
+      return FillMessage(f, data, at, true, message);
     }
   }
 
