@@ -132,6 +132,17 @@ cv::Mat MetresToMillimetres(const cv::Mat& metres) {
   return mm;
 }
 
+// Only JPEG and PNG are decoded: OpenCV's imdecode would also try every other codec it has
+// (JPEG 2000, TIFF, ...) on untrusted bytes.
+void CheckJpegOrPng(std::string_view data, const std::string& where, const std::string& format) {
+  const bool jpeg = data.size() >= 3 && data.substr(0, 3) == "\xff\xd8\xff";
+  const bool png = data.size() >= 8 && data.substr(0, 8) == "\x89PNG\r\n\x1a\n";
+  if (!jpeg && !png) {
+    throw Error(where + ": CompressedImage (format '" + format +
+                "') data is neither JPEG (FF D8 FF) nor PNG (89 50 4E 47 0D 0A 1A 0A)");
+  }
+}
+
 }  // namespace
 
 std::string FrameName(const std::string& frame) {
@@ -327,6 +338,7 @@ cv::Mat CompressedToColor(const CompressedImageMsg& m, const std::string& where)
   if (IsDepthFormat(m.format)) {
     throw Error(where + ": CompressedImage format '" + m.format + "' is depth, not colour");
   }
+  CheckJpegOrPng(m.data, where, m.format);
   const cv::Mat raw(1, static_cast<int>(m.data.size()), CV_8UC1, const_cast<char*>(m.data.data()));
   cv::Mat img = cv::imdecode(raw, cv::IMREAD_COLOR);
   if (img.empty()) {
@@ -352,6 +364,7 @@ cv::Mat CompressedToDepth(const CompressedImageMsg& m, const std::string& where)
     png.remove_prefix(12);
     inverse = m.format.rfind("32FC1", 0) == 0;
   }
+  CheckJpegOrPng(png, where, m.format);
   const cv::Mat raw(1, static_cast<int>(png.size()), CV_8UC1, const_cast<char*>(png.data()));
   cv::Mat img = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
   if (img.empty()) {

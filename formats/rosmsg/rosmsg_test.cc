@@ -261,5 +261,19 @@ TEST(Rosmsg, ImageWhoseStepAndSizeDisagreeIsAnError) {
             std::string::npos);
 }
 
+TEST(Rosmsg, CompressedImageOtherThanJpegOrPngIsRefused) {
+  CompressedImageMsg m;
+  m.format = "jpeg";
+  m.data = std::string("II*\0", 4) + "not decoded";  // a TIFF header
+  EXPECT_NE(ErrorMessage([&] {
+              CompressedToColor(m, "b.bag: topic /c");
+            }).find("b.bag: topic /c: CompressedImage (format 'jpeg') data is neither JPEG"),
+            std::string::npos);
+  m.format = "16UC1; compressedDepth";
+  m.data = std::string(12, '\0') + "GIF89a";
+  EXPECT_NE(ErrorMessage([&] { CompressedToDepth(m, "b.bag: topic /d"); }).find("neither JPEG"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace strata::rosmsg
