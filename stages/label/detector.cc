@@ -9,6 +9,9 @@
 
 #include <bit>
 #include <cstring>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include "common/error.h"
 
 namespace strata::label {
@@ -82,8 +85,90 @@ __attribute__((target("popcnt"))) void KnnHardware(const cv::Mat& q, const cv::M
   }
 }
 
+#if defined(__x86_64__)
+// KnnLoop<true, false> with AVX-512 VPOPCNTDQ: the train descriptors transposed in blocks of 8
+// (part p of the 8 side by side), 8 distances per instruction, and the nearest two kept per
+// lane (lane l sees trains l, l + 8, ...; ties to the earlier one, as in KnnLoop). The lanes are
+// then merged: the best is the least distance, ties to the lower train index; the second is the
+// least of every lane's second and the other lanes' best, i.e. the second smallest distance, as
+// KnnLoop's. So the results are KnnLoop's, exactly.
+__attribute__((target("avx512f,avx512vpopcntdq"))) void KnnAvx512(const cv::Mat& query,
+                                                                  const cv::Mat& train,
+                                                                  KnnResult* r) {
+  constexpr int kMax = 1 << 20;
+  const int nq = query.rows, nt = train.rows;
+  r->best.assign(nq, -1);
+  r->best_distance.assign(nq, kMax);
+  r->second_distance.assign(nq, kMax);
+  r->best_for_train.clear();
+  if (nt == 0) return;
+  const int blocks = (nt + 7) / 8;
+  std::vector<uint64_t> words(static_cast<size_t>(blocks) * 32, 0);
+  for (int j = 0; j < nt; ++j) {
+    uint64_t parts[4];
+    std::memcpy(parts, train.ptr(j), 32);
+    for (int p = 0; p < 4; ++p) words[static_cast<size_t>(j / 8) * 32 + 8 * p + j % 8] = parts[p];
+  }
+  // Lanes past the last train never win: their distance is forced to kMax.
+  const __mmask8 last_valid = static_cast<__mmask8>((1u << (nt - 8 * (blocks - 1))) - 1);
+  const __m512i max = _mm512_set1_epi64(kMax);
+  const __m512i lane = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i eight = _mm512_set1_epi64(8);
+  alignas(64) int64_t b1[8], b2[8], i1[8];
+  for (int i = 0; i < nq; ++i) {
+    uint64_t qp[4];
+    std::memcpy(qp, query.ptr<uint8_t>(i), 32);
+    const __m512i q0 = _mm512_set1_epi64(static_cast<int64_t>(qp[0]));
+    const __m512i q1 = _mm512_set1_epi64(static_cast<int64_t>(qp[1]));
+    const __m512i q2 = _mm512_set1_epi64(static_cast<int64_t>(qp[2]));
+    const __m512i q3 = _mm512_set1_epi64(static_cast<int64_t>(qp[3]));
+    __m512i best = max, second = max, index = _mm512_set1_epi64(-1), at = lane;
+    const uint64_t* w = words.data();
+    for (int b = 0; b < blocks; ++b, w += 32) {
+      __m512i d = _mm512_add_epi64(
+          _mm512_add_epi64(_mm512_popcnt_epi64(_mm512_xor_si512(_mm512_loadu_si512(w), q0)),
+                           _mm512_popcnt_epi64(_mm512_xor_si512(_mm512_loadu_si512(w + 8), q1))),
+          _mm512_add_epi64(_mm512_popcnt_epi64(_mm512_xor_si512(_mm512_loadu_si512(w + 16), q2)),
+                           _mm512_popcnt_epi64(_mm512_xor_si512(_mm512_loadu_si512(w + 24), q3))));
+      if (b == blocks - 1) d = _mm512_mask_blend_epi64(last_valid, max, d);
+      const __mmask8 nearer = _mm512_cmplt_epi64_mask(d, best);
+      second = _mm512_min_epi64(second, _mm512_max_epi64(best, d));
+      best = _mm512_min_epi64(best, d);
+      index = _mm512_mask_blend_epi64(nearer, index, at);
+      at = _mm512_add_epi64(at, eight);
+    }
+    _mm512_store_si512(b1, best);
+    _mm512_store_si512(b2, second);
+    _mm512_store_si512(i1, index);
+    int win = 0;
+    for (int l = 1; l < 8; ++l) {
+      if (b1[l] < b1[win] || (b1[l] == b1[win] && i1[l] >= 0 && (i1[win] < 0 || i1[l] < i1[win]))) {
+        win = l;
+      }
+    }
+    int64_t s = b2[win];
+    for (int l = 0; l < 8; ++l) {
+      if (l != win) s = std::min(s, std::min(b1[l], b2[l]));
+    }
+    if (b1[win] < kMax) {
+      r->best[i] = static_cast<int>(i1[win]);
+      r->best_distance[i] = static_cast<int>(b1[win]);
+    }
+    r->second_distance[i] = static_cast<int>(std::min<int64_t>(s, kMax));
+  }
+}
+#endif
+
 KnnResult MatchKnn(const cv::Mat& query, const cv::Mat& train, bool mutual) {
   KnnResult r;
+#if defined(__x86_64__)
+  static const bool vector =
+      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vpopcntdq");
+  if (vector && !mutual) {
+    KnnAvx512(query, train, &r);
+    return r;
+  }
+#endif
   static const bool hardware = __builtin_cpu_supports("popcnt");
   if (hardware) {
     KnnHardware(query, train, mutual, &r);
