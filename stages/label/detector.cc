@@ -132,8 +132,10 @@ __attribute__((target("avx512f,avx512vpopcntdq"))) void KnnAvx512(const cv::Mat&
                            _mm512_popcnt_epi64(_mm512_xor_si512(_mm512_loadu_si512(w + 24), q3))));
       if (b == blocks - 1) d = _mm512_mask_blend_epi64(last_valid, max, d);
       const __mmask8 nearer = _mm512_cmplt_epi64_mask(d, best);
-      second = _mm512_min_epi64(second, _mm512_max_epi64(best, d));
-      best = _mm512_min_epi64(best, d);
+      // The masked forms with every lane set: GCC 12's plain min/max pass an undefined source
+      // vector that -Wmaybe-uninitialized reports.
+      second = _mm512_mask_min_epi64(second, 0xff, second, _mm512_mask_max_epi64(d, 0xff, best, d));
+      best = _mm512_mask_min_epi64(best, 0xff, best, d);
       index = _mm512_mask_blend_epi64(nearer, index, at);
       at = _mm512_add_epi64(at, eight);
     }
