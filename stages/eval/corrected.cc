@@ -71,12 +71,14 @@ CorrectedScore ScoreAgainstCorrected(const trajectory::Trajectory& trajectory,
   r.correspondence = MatchScansByRanges(raw_scans, corrected_scans);
   const auto truth = TruthPerScan(corrected_scans, corrected.ReadGroundTruth());
   // Both trajectories on the raw log's stamps, so ATE's association pairs them exactly.
-  trajectory::Trajectory ours, reference;
+  trajectory::Trajectory ours;
+  trajectory::Trajectory& reference = r.reference;
   for (size_t k = 0; k < r.correspondence.matched; ++k) {
     const double stamp = raw_scans[r.correspondence.raw_index[k]].stamp;
     const auto& ref = truth[r.correspondence.corrected_index[k]];
+    if (!ref) continue;
     const std::optional<Eigen::Isometry3d> est = truth::PoseAt(trajectory, stamp);
-    if (!ref || !est) continue;
+    if (!est) continue;
     ours.push_back({stamp, *est});
     reference.push_back({stamp, *ref});
   }

@@ -30,8 +30,9 @@ ScanCorrespondence MatchScansByRanges(const std::vector<log::LaserScan>& raw,
 
 struct CorrectedScore {
   ScanCorrespondence correspondence;
-  size_t scored = 0;  // matched scans within the trajectory's stamps
-  AteResult ate;      // SE(3) Umeyama alignment of ours onto the corrected poses
+  size_t scored = 0;                 // matched scans within the trajectory's stamps
+  AteResult ate;                     // SE(3) Umeyama alignment of ours onto the corrected poses
+  trajectory::Trajectory reference;  // the corrected poses at the raw stamps of their scans
   std::optional<GridAgreement> grid;
 };
 // Scores `trajectory` (the raw log's stamps) against the corrected log's ground truth (its

@@ -90,6 +90,10 @@ int main(int argc, char** argv) {
   corrected_cmd->add_option("--grid", grid_a, "Our map YAML (nav2), in the trajectory's frame");
   corrected_cmd->add_option("--reference-grid", grid_b,
                             "Map YAML rasterised from the corrected log's poses");
+  fs::path reference_out;
+  corrected_cmd->add_option("--reference-out", reference_out,
+                            "Write the corrected poses at the raw log's stamps (TUM): a ground "
+                            "truth for the raw log at those scans");
   corrected_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
   CLI::App* crisp_cmd = app.add_subcommand(
       "crispness",
@@ -139,9 +143,10 @@ int main(int argc, char** argv) {
         gb = strata::grid::ReadMap(grid_b);
       }
       const strata::log::LogReader raw(raw_log), corrected(corrected_log);
-      metrics = strata::eval::ToJson(
-          strata::eval::ScoreAgainstCorrected(strata::trajectory::ReadTum(a), raw, corrected,
-                                              ga ? &*ga : nullptr, gb ? &*gb : nullptr));
+      const strata::eval::CorrectedScore score = strata::eval::ScoreAgainstCorrected(
+          strata::trajectory::ReadTum(a), raw, corrected, ga ? &*ga : nullptr, gb ? &*gb : nullptr);
+      if (!reference_out.empty()) strata::trajectory::WriteTum(reference_out, score.reference);
+      metrics = strata::eval::ToJson(score);
       inputs.push_back(raw.manifest_path());
       inputs.push_back(corrected.manifest_path());
       if (!grid_a.empty()) {
