@@ -4,6 +4,7 @@ strata_library(strata_loopclose
   SOURCES loopclose.cc submaps.cc candidates.cc matching.cc acceptance.cc
           revisits.cc
   DEPS strata_common strata_geometry strata_scan_matching strata_match strata_format_log strata_truth
+       strata_posegraph_solver
        strata_format_posegraph)
 strata_add_modules()
 strata_tool(loopclose SOURCES main.cc DEPS strata_loopclose strata_loopclose_visual)

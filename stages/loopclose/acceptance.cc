@@ -10,6 +10,17 @@
 
 namespace strata::loopclose {
 
+posegraph::Edge LoopEdge(const Candidate& c) {
+  posegraph::Edge e;
+  e.from = c.anchor;
+  e.to = c.query;
+  e.kind = posegraph::EdgeKind::kLoop;
+  e.switchable = true;
+  e.measurement2 = c.measured;
+  e.information2 = c.information;
+  return e;
+}
+
 int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
                 std::vector<Candidate>* candidates_out, posegraph::Graph* graph) {
   std::vector<Candidate>& candidates = *candidates_out;
@@ -49,6 +60,10 @@ int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
       if (static_cast<int64_t>(query_of[passing[p2]]) > static_cast<int64_t>(q1) + window) break;
       if (p2 == p1) continue;
       const Candidate& c2 = candidates[passing[p2]];
+      // A partner is independent evidence only with another query scan and another submap: one
+      // scan matched wrongly to two submaps of a repeated structure agrees with itself, and so do
+      // neighbouring scans matched to the same wrong place of one submap.
+      if (o.independent_partners && (c2.query == c1.query || c2.submap == c1.submap)) continue;
       // A degenerate loop's cycle is checked across its axis only: too weak to vouch for a
       // loop that claims the full pose (a parallel corridor would).
       if (weak_axis_only && c2.degenerate && !c1.degenerate) continue;
@@ -106,14 +121,7 @@ int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
       c.reason += "; degenerate (corridor): no information along its axis";
     }
     if (!c.accepted) continue;
-    posegraph::Edge e;
-    e.from = c.anchor;
-    e.to = c.query;
-    e.kind = posegraph::EdgeKind::kLoop;
-    e.switchable = true;
-    e.measurement2 = c.measured;
-    e.information2 = c.information;
-    graph->edges.push_back(e);
+    graph->edges.push_back(LoopEdge(c));
     ++accepted;
   }
   return accepted;

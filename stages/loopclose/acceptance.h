@@ -11,6 +11,9 @@
 
 namespace strata::loopclose {
 
+// The switchable loop edge anchor -> query of an accepted candidate.
+posegraph::Edge LoopEdge(const Candidate& candidate);
+
 // Sets consistent_partners, accepted and reason of every matched candidate, appends the loop
 // edges to `graph`; returns the number accepted.
 int AcceptLoops(const Keyframes& keyframes, const LaserOptions& options,

@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <optional>
+#include <unordered_set>
 
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/posegraph_solver/solver.h"
 #include "stages/loopclose/acceptance.h"
 #include "stages/loopclose/candidates.h"
 #include "stages/loopclose/matching.h"
@@ -18,11 +20,14 @@
 namespace strata::loopclose {
 namespace fs = std::filesystem;
 
-LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibration& laser,
-                       const std::vector<log::LaserScan>& scans, const LaserOptions& o) {
+namespace {
+
+// One search: candidates from the poses of `graph`, matched and accepted; `result.graph` is
+// `graph` plus the loop edges.
+LaserResult ClosePass(const posegraph::Graph& graph, const log::LaserCalibration& laser,
+                      const std::vector<log::LaserScan>& scans, const LaserOptions& o) {
   LaserResult result;
   result.graph = graph;
-  if (!graph.is_se2()) throw Error("loopclose: expected an SE(2) graph");
   const Keyframes keyframes = KeyframesOf(graph, laser, scans, o);
   if (keyframes.nodes.empty()) return result;
   const std::vector<Submap> submaps = BuildSubmaps(keyframes, o);
@@ -30,6 +35,41 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
   result.candidates = FindCandidates(keyframes, submaps, o, &query_index);
   MatchCandidates(keyframes, submaps, query_index, o, &result.candidates);
   result.accepted = AcceptLoops(keyframes, o, &result.candidates, &result.graph);
+  return result;
+}
+
+}  // namespace
+
+LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibration& laser,
+                       const std::vector<log::LaserScan>& scans, const LaserOptions& o) {
+  if (!graph.is_se2()) throw Error("loopclose: expected an SE(2) graph");
+  LaserResult result = ClosePass(graph, laser, scans, o);
+  result.searched = graph;
+  // Later passes search from the poses the loops found so far give (optimised), where the
+  // front end's drift no longer hides the places it revisits. They add the loops of the queries
+  // still without one; the loops found before stay (where the first pass closed a place, its
+  // submaps from the front end's poses are the more consistent locally).
+  for (int pass = 1; pass < o.passes && result.accepted > 0; ++pass) {
+    posegraph::Graph searched = result.graph;
+    Progress silent = Progress::Silent();
+    posegraph_solver::Solve(searched, {}, silent);
+    searched.edges = graph.edges;
+    std::unordered_set<int64_t> closed;
+    for (const Candidate& c : result.candidates) {
+      if (c.accepted) closed.insert(c.query);
+    }
+    LaserResult next = ClosePass(searched, laser, scans, o);
+    for (Candidate& c : next.candidates) {
+      if (closed.count(c.query) != 0) continue;
+      c.pass = pass + 1;
+      if (c.accepted) {
+        result.graph.edges.push_back(LoopEdge(c));
+        ++result.accepted;
+      }
+      result.candidates.push_back(std::move(c));
+    }
+    result.searched = std::move(searched);
+  }
   return result;
 }
 
@@ -44,6 +84,7 @@ Json AuditJson(const LaserResult& r, const LaserOptions& o, const RevisitAudit* 
               {"submap", c.submap},
               {"anchor", c.anchor},
               {"submap_nodes", Json::array({c.first, c.last})},
+              {"pass", c.pass},
               {"initial", PoseJson(c.initial)},
               {"search_radius_m", c.radius_m},
               {"search_angle_rad", c.angle_rad},
@@ -103,6 +144,7 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"min_hit_ratio", o.min_hit_ratio},
               {"strong_score", o.strong_score},
               {"consistency_nodes", o.consistency_nodes},
+              {"independent_partners", o.independent_partners},
               {"consistency_m", o.consistency_m},
               {"consistency_rad", o.consistency_rad},
               {"information_scale", o.information_scale},
@@ -110,7 +152,8 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"degenerate", o.degenerate},
               {"degenerate_min_partners", o.degenerate_min_partners},
               {"uncovered_drift_weight", o.uncovered_drift_weight},
-              {"cache_submaps", o.cache_submaps}};
+              {"cache_submaps", o.cache_submaps},
+              {"passes", o.passes}};
 }
 
 }  // namespace
@@ -137,7 +180,8 @@ LaserResult Run(const Options& options, const std::string& tool) {
   progress.Finish();
   std::optional<RevisitAudit> revisits;
   if (reader.info().has_ground_truth) {
-    const Keyframes keyframes = KeyframesOf(graph, *reader.info().laser, scans, options.laser);
+    const Keyframes keyframes =
+        KeyframesOf(result.searched, *reader.info().laser, scans, options.laser);
     revisits = AuditRevisits(keyframes, BuildSubmaps(keyframes, options.laser), result.candidates,
                              reader.ReadGroundTruth(), options.laser);
   }

@@ -56,14 +56,15 @@ struct LaserOptions {
   // searches, and the most failing) gives way to nearly as near later passes, so the cost per
   // query does not grow with the length of the log (0: by distance alone)
   double uncovered_drift_weight = 1.0;
-  double min_score = 0.55;          // candidates scoring below are rejected
-  double min_hit_ratio = 0.5;       // fraction of points within ~1.2 sigma of a surface
-  double strong_score = 0.70;       // accepted without a consistent partner
-  int consistency_nodes = 30;       // partners: both ends within this many keyframes
-  double consistency_m = 0.3;       // cycle translation tolerance, metres
-  double consistency_rad = 0.05;    // cycle rotation tolerance, radians
-  double information_scale = 0.05;  // fit curvature -> information
-  double degenerate_ratio = 0.15;   // Hessian eigenvalue ratio below which a match is degenerate
+  double min_score = 0.55;           // candidates scoring below are rejected
+  double min_hit_ratio = 0.5;        // fraction of points within ~1.2 sigma of a surface
+  double strong_score = 0.70;        // accepted without a consistent partner
+  int consistency_nodes = 30;        // partners: both ends within this many keyframes...
+  bool independent_partners = true;  // ...and another query and another submap
+  double consistency_m = 0.3;        // cycle translation tolerance, metres
+  double consistency_rad = 0.05;     // cycle rotation tolerance, radians
+  double information_scale = 0.05;   // fit curvature -> information
+  double degenerate_ratio = 0.15;    // Hessian eigenvalue ratio below which a match is degenerate
   // Degenerate (corridor) loops are ambiguous along the corridor's axis: "weak-axis" keeps them
   // with no information along that axis (the rest of the graph places the pose there), their
   // consistency checked across it only; "reject" drops them; "accept" keeps them as they are.
@@ -71,6 +72,11 @@ struct LaserOptions {
   // Weak-axis degenerate loops are checked across the corridor only, so a parallel corridor can
   // look consistent: they need this many consistent partners, whatever their score.
   int degenerate_min_partners = 2;
+  // Searches: each after the first starts from the poses the graph optimised with the loops
+  // found so far takes, and adds the loops of the queries still without one (Cartographer closes
+  // loops as it goes; offline, the front end's drift would otherwise hide the places it revisits
+  // beyond the capped windows).
+  int passes = 2;
   int cache_submaps = 8;  // multi-resolution stacks kept in memory (per thread)
   int threads = 1;        // candidates matched in parallel; the output does not depend on it
 };
@@ -102,10 +108,12 @@ struct Candidate {
   bool accepted = false;
   std::string reason;
   int64_t scored = 0;  // branch-and-bound candidates scored
+  int pass = 1;        // the search that made it (LaserOptions::passes)
 };
 
 struct LaserResult {
-  posegraph::Graph graph;  // input graph plus the accepted loop edges
+  posegraph::Graph graph;     // input graph plus the accepted loop edges
+  posegraph::Graph searched;  // the poses the last pass searched from (its candidates' frame)
   std::vector<Candidate> candidates;
   int accepted = 0;
 };

@@ -45,6 +45,13 @@ int main(int argc, char** argv) {
   app.add_option("--degenerate-min-partners", l.degenerate_min_partners,
                  "Consistent partners a weak-axis (degenerate) loop needs, whatever its score")
       ->capture_default_str();
+  app.add_option("--independent-partners", l.independent_partners,
+                 "A consistent partner needs another query and another submap (true|false)")
+      ->capture_default_str();
+  app.add_option("--passes", l.passes,
+                 "Loop searches: each after the first from the poses optimised with the loops "
+                 "found before")
+      ->capture_default_str();
   app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
   app.add_option("--uncovered-drift-weight", l.uncovered_drift_weight,
                  "Candidate ranking: metres added per metre of drift radius beyond --max-radius "
