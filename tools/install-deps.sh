@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
   # voice destinations (strata-route) and the spoken test commands
-  libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox
+  libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox time
   # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml; the
   # command-line codecs are bag_bench's floor; python3-rosbag is the tests' reference reader
   libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev bzip2 lz4 zstd time

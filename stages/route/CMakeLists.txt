@@ -14,7 +14,7 @@ target_include_directories(strata_route_speech SYSTEM INTERFACE ${route_speech_i
 target_link_libraries(strata_route_speech INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
 
 strata_library(strata_route
-  SOURCES destination.cc voice.cc cloud_points.cc route.cc route_scene.cc
+  SOURCES destination.cc wav.cc voice.cc confirm.cc cloud_points.cc route.cc route_scene.cc
   DEPS strata_common strata_planning strata_route_speech strata_format_grid strata_format_markers
        strata_format_trajectory strata_format_gltf ${PCL_LIBRARIES} opencv_core opencv_imgproc
        opencv_imgcodecs)

@@ -1,4 +1,4 @@
-// strata-route BUNDLE --to NAME|X,Y [--from NAME|X,Y,YAW] [--voice WAV] --out DIR
+// strata-route BUNDLE --to NAME|X,Y [--from NAME|X,Y,YAW] [--voice WAV [--confirm]] --out DIR
 #include "common/cli.h"
 #include "stages/route/route.h"
 
@@ -17,8 +17,25 @@ int main(int argc, char** argv) {
   app.add_option("--from", o.from,
                  "Start: a marker name, or X,Y,YAW (m, rad); default: the trajectory's last pose");
   app.add_option("--voice", o.voice,
-                 "Spoken destination, 16 kHz mono 16-bit PCM WAV (\"go to the <name>\")")
+                 "Spoken destination, 16 kHz mono 16-bit PCM WAV (\"take me to the <name>\", the "
+                 "name alone, ...); refused below the confidence thresholds")
       ->check(CLI::ExistingFile);
+  app.add_flag("--confirm", o.confirm,
+               "Print the destination understood and wait for yes/no on stdin (or --confirm-voice) "
+               "before planning is written out");
+  app.add_option("--confirm-voice", o.confirm_voice,
+                 "With --confirm: the spoken answer (yes/no) as a second WAV instead of stdin")
+      ->check(CLI::ExistingFile);
+  app.add_option("--voice-max-gap", o.speech.max_gap_per_frame,
+                 "Refuse an utterance whose best marker explains the destination words this much "
+                 "worse than free phones (log units per frame; default chosen on the development "
+                 "set)");
+  app.add_option("--voice-min-margin", o.speech.min_margin_per_frame,
+                 "Refuse (as ambiguous) when the best marker beats the second by less than this "
+                 "(log units per frame; default chosen on the development set)");
+  app.add_option("--voice-max-seconds", o.speech.max_seconds,
+                 "Longest recording accepted, s (longer ones are refused from the WAV header)")
+      ->check(CLI::PositiveNumber);
   tool.AddOutOption(&o.out);
   app.add_flag("--astar", o.planner.astar, "Plan with A* instead of Dijkstra (same optimal cost)");
   app.add_flag("--gltf", o.gltf, "Also write map.glb with the path layer");

@@ -1,7 +1,9 @@
 #include "stages/route/route.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <iostream>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -15,6 +17,7 @@
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/route/cloud_points.h"
+#include "stages/route/confirm.h"
 #include "stages/route/route_scene.h"
 
 namespace strata::route {
@@ -189,7 +192,14 @@ planning::Costmap MakeCostmap(const Map& map, const Options& options,
   return planning::BuildCostmap(map.frame, map.occupancy, map.obstacle_points, o, stats);
 }
 
-RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Options& options) {
+Recognition Listen(const Map& map, const Options& options) {
+  const Pcm16 audio = ReadCommandWav(options.voice, options.speech.max_seconds);
+  Recognizer recognizer(map.places, options.speech);
+  return recognizer.Recognize(audio);
+}
+
+RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Options& options,
+                      const Recognition* heard) {
   RouteResult r;
   // Start.
   if (options.from.empty()) {
@@ -213,13 +223,15 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
   // Destination.
   std::string query = options.to;
   if (!options.voice.empty()) {
-    const Recognition rec =
-        RecognizeCommand(ReadWav16kMono(options.voice), map.places, options.speech, options.voice);
-    r.recognised_text = rec.text;
-    query = rec.destination;
+    r.recognition = heard != nullptr ? *heard : Listen(map, options);
+    const VoiceCandidate& c =
+        AcceptedCandidate(*r.recognition, map.places, options.speech, options.voice);
+    r.recognised_text = c.text;
     r.destination_source = "voice";
-  }
-  if (const auto xy = ParseXY(query); xy && options.voice.empty()) {
+    r.match = DestinationMatch{c.place, c.term, "voice", 0};
+    r.marker_name = map.marker_names[c.place];
+    r.target_m = map.marker_positions[c.place].head<2>();
+  } else if (const auto xy = ParseXY(query)) {
     r.target_m = *xy;
     r.destination_source = "coordinates";
   } else {
@@ -280,7 +292,7 @@ RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Op
   return r;
 }
 
-Json PathJson(const RouteResult& r, const Options& options) {
+Json PathJson(const RouteResult& r, const Map& map, const Options& options) {
   Json poses = Json::array();
   for (const Pose2& p : r.poses) poses.push_back({p.x, p.y, p.yaw});
   Json destination = {{"source", r.destination_source},
@@ -295,6 +307,9 @@ Json PathJson(const RouteResult& r, const Options& options) {
     destination["marker"] = nullptr;
   }
   if (!r.recognised_text.empty()) destination["recognised_text"] = r.recognised_text;
+  if (r.recognition) {
+    destination["voice"] = RecognitionJson(*r.recognition, map.places, options.speech);
+  }
   return Json{{"format", kPathFormat},
               {"version", kPathVersion},
               {"frame", "map"},
@@ -328,15 +343,32 @@ void Run(const Options& options, Progress& progress) {
   if (options.to.empty() == options.voice.empty()) {
     throw UsageError("give exactly one of --to NAME|X,Y and --voice WAV");
   }
+  if (!options.confirm_voice.empty() && !options.confirm) {
+    throw UsageError("--confirm-voice needs --confirm");
+  }
   ParseUnknown(options.unknown);
   const Map map = LoadMap(options.bundle, options.use_cloud);
   planning::CostmapStats stats;
   const planning::Costmap costmap = MakeCostmap(map, options, &stats);
   RouteResult r = PlanRoute(map, costmap, options);
   r.costmap_stats = stats;
+  if (options.confirm) {
+    std::string question = r.marker_name.empty() ? "the point " + PointText(r.target_m)
+                                                 : "the " + NormalizeName(r.marker_name);
+    question[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(question[0])));
+    if (!r.recognised_text.empty()) question = "heard \"" + r.recognised_text + "\": " + question;
+    question += "?";
+    if (!AskYesNo(question, options.confirm_voice, options.speech,
+                  options.confirm_input ? *options.confirm_input : std::cin,
+                  options.confirm_output ? *options.confirm_output : std::cout)) {
+      throw Error("destination " +
+                  (r.marker_name.empty() ? PointText(r.target_m) : "'" + r.marker_name + "'") +
+                  " not confirmed (answer: no): nothing routed");
+    }
+  }
 
   EnsureWritableDirectory(options.out);
-  WriteJsonFile(options.out / "path.json", PathJson(r, options));
+  WriteJsonFile(options.out / "path.json", PathJson(r, map, options));
   WritePreview(options.out / "route.png", map, costmap, r);
   grid::Costmap nav2_costmap;
   nav2_costmap.geometry = {map.frame.resolution_m, map.frame.origin_m, map.frame.width,
@@ -352,9 +384,15 @@ void Run(const Options& options, Progress& progress) {
     manifest.AddInput(options.out, input, input.filename().string());
   }
   if (!options.voice.empty()) manifest.AddInput(options.out, options.voice, "voice");
+  if (!options.confirm_voice.empty()) {
+    manifest.AddInput(options.out, options.confirm_voice, "confirm_voice");
+  }
   manifest.options = {{"to", options.to},
                       {"from", options.from},
                       {"voice", !options.voice.empty()},
+                      {"confirm", options.confirm},
+                      {"max_gap_per_frame", options.speech.max_gap_per_frame},
+                      {"min_margin_per_frame", options.speech.min_margin_per_frame},
                       {"use_cloud", options.use_cloud},
                       {"unknown", options.unknown},
                       {"footprint_radius_m", options.costmap.footprint_radius_m},

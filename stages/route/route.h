@@ -19,6 +19,7 @@
 // An unknown or ambiguous destination, an unreachable goal, silence or an unknown spoken word is
 // an Error (exit 1) and nothing is written.
 #include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,17 +42,23 @@ inline constexpr const char* kManifestFormat = "strata.route";
 inline constexpr int kManifestVersion = 1;
 
 struct Options {
-  std::filesystem::path bundle;      // the map bundle folder
-  std::string to;                    // destination: marker name or alias, or "X,Y" in metres
-  std::string from;                  // start: marker name, "X,Y,YAW"; empty: last trajectory pose
-  std::filesystem::path voice;       // spoken destination (16 kHz mono 16-bit WAV) instead of --to
-  std::filesystem::path out;         // folder to write; its manifest is written last
-  bool use_cloud = true;             // add the cloud's obstacle points to the costmap
-  bool gltf = false;                 // also write map.glb with the path layer
-  std::string unknown = "lethal";    // unknown space: "lethal", "free" or "cost"
-  planning::CostmapOptions costmap;  // footprint, inflation, height band
-  planning::PlannerOptions planner;  // Dijkstra/A*, cost weight
-  planning::GoalSearchOptions goal;  // how far from a marker its goal cell may be
+  std::filesystem::path bundle;  // the map bundle folder
+  std::string to;                // destination: marker name or alias, or "X,Y" in metres
+  std::string from;              // start: marker name, "X,Y,YAW"; empty: last trajectory pose
+  std::filesystem::path voice;   // spoken destination (16 kHz mono 16-bit WAV) instead of --to
+  // Ask before planning: print the destination understood and read "yes" or "no" from
+  // confirm_input (stdin in the tool) or, when confirm_voice is set, hear it from that WAV.
+  bool confirm = false;
+  std::filesystem::path confirm_voice;
+  std::istream* confirm_input = nullptr;   // default std::cin
+  std::ostream* confirm_output = nullptr;  // default std::cout
+  std::filesystem::path out;               // folder to write; its manifest is written last
+  bool use_cloud = true;                   // add the cloud's obstacle points to the costmap
+  bool gltf = false;                       // also write map.glb with the path layer
+  std::string unknown = "lethal";          // unknown space: "lethal", "free" or "cost"
+  planning::CostmapOptions costmap;        // footprint, inflation, height band
+  planning::PlannerOptions planner;        // Dijkstra/A*, cost weight
+  planning::GoalSearchOptions goal;        // how far from a marker its goal cell may be
   // Margins beyond the footprint (inscribed radius) for map error. The goal cell keeps
   // goal_margin_m more from every mapped obstacle when such a cell is within reach (else the
   // nearest footprint-safe one is taken, and path.json says so): an object's support can be
@@ -74,16 +81,17 @@ struct RouteResult {
   double start_snap_m = 0.0;       // path distance from the start pose to that cell
   Eigen::Vector2d target_m;        // the destination point (marker or coordinates)
   std::string destination_source;  // "text", "voice" or "coordinates"
-  std::optional<DestinationMatch> match;  // for a named destination
-  std::string marker_name;                // the matched marker's name
-  std::string recognised_text;            // for --voice
-  Eigen::Vector2d goal_cell_m;            // centre of the goal cell
-  double goal_distance_m = 0.0;           // path distance from the target to the goal cell
-  bool goal_margin_kept = false;          // the goal cell keeps goal_margin_m (see Options)
-  planning::GridPath grid_path;           // the optimal 8-connected path
-  std::vector<Pose2> poses;               // the shortened path with headings
-  double length_m = 0.0;                  // length of the shortened path
-  double cost = 0.0;                      // cost of the shortened path (planner metric)
+  std::optional<DestinationMatch> match;   // for a named destination
+  std::string marker_name;                 // the matched marker's name
+  std::string recognised_text;             // for --voice
+  std::optional<Recognition> recognition;  // for --voice: the n-best list and its measures
+  Eigen::Vector2d goal_cell_m;             // centre of the goal cell
+  double goal_distance_m = 0.0;            // path distance from the target to the goal cell
+  bool goal_margin_kept = false;           // the goal cell keeps goal_margin_m (see Options)
+  planning::GridPath grid_path;            // the optimal 8-connected path
+  std::vector<Pose2> poses;                // the shortened path with headings
+  double length_m = 0.0;                   // length of the shortened path
+  double cost = 0.0;                       // cost of the shortened path (planner metric)
   planning::CostmapStats costmap_stats;
 };
 
@@ -103,15 +111,20 @@ Map LoadMap(const std::filesystem::path& bundle, bool use_cloud);
 // The costmap of the map under `options` (unknown space policy parsed from options.unknown).
 planning::Costmap MakeCostmap(const Map& map, const Options& options,
                               planning::CostmapStats* stats = nullptr);
-// Plans on a loaded map and costmap; `query` is the destination text (or recognised speech).
-RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Options& options);
+// What options.voice says, decoded against the map's markers (not yet judged: see
+// AcceptedCandidate). Throws Error for a WAV of another format.
+Recognition Listen(const Map& map, const Options& options);
+// Plans on a loaded map and costmap to options.to, or to what options.voice says (`heard`, when
+// given, is its Listen result; a refused utterance is an Error naming the best guesses).
+RouteResult PlanRoute(const Map& map, const planning::Costmap& costmap, const Options& options,
+                      const Recognition* heard = nullptr);
 
 // Parses "X,Y" / "X,Y,YAW" (metres, radians); nullopt if `text` is not of that form.
 std::optional<Eigen::Vector2d> ParseXY(const std::string& text);
 std::optional<Pose2> ParseXYYaw(const std::string& text);
 
 // path.json's content.
-Json PathJson(const RouteResult& result, const Options& options);
+Json PathJson(const RouteResult& result, const Map& map, const Options& options);
 
 // The whole stage.
 void Run(const Options& options, Progress& progress);

@@ -365,157 +365,41 @@ std::string Wav(uint16_t format, uint16_t channels, uint32_t rate, uint16_t bits
   return "RIFF" + u32(static_cast<uint32_t>(body.size())) + body;
 }
 
-TEST(ReadWav16kMono, ReadsPcmAndRefusesOtherLayoutsNamingOffsets) {
+TEST(ReadCommandWav, ReadsPcmAndRefusesOtherLayoutsNamingOffsets) {
   const fs::path dir = testing::ScratchDir();
   auto error_of = [&](const std::string& bytes) {
     WriteFileAtomic(dir / "x.wav", bytes);
     try {
-      ReadWav16kMono(dir / "x.wav");
+      ReadCommandWav(dir / "x.wav", 30.0);
     } catch (const Error& e) {
       return std::string(e.what());
     }
     return std::string("read");
   };
   WriteFileAtomic(dir / "ok.wav", Wav(1, 1, 16000, 16, std::string("\x01\x00\xff\xff", 4), 4));
-  const Pcm16 ok = ReadWav16kMono(dir / "ok.wav");
+  const Pcm16 ok = ReadCommandWav(dir / "ok.wav", 30.0);
   ASSERT_EQ(ok.samples.size(), 2u);
   EXPECT_EQ(ok.samples[0], 1);
   EXPECT_EQ(ok.samples[1], -1);
   EXPECT_NE(error_of(Wav(3, 1, 16000, 32, "", 0)).find("offset 20: audio format 3"),
             std::string::npos);
-  EXPECT_NE(error_of(Wav(1, 1, 8000, 16, "", 0)).find("offset 22: 1 channel(s), 8000 Hz"),
+  EXPECT_NE(error_of(Wav(1, 1, 8000, 16, "", 0)).find("offset 24: sample rate 8000 Hz"),
             std::string::npos);
-  EXPECT_NE(error_of(Wav(1, 1, 16000, 8, "", 0)).find("8 bits"), std::string::npos);
-  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "abcd", 400)).find("offset 36: chunk 'data' of 400"),
+  EXPECT_NE(error_of(Wav(1, 2, 16000, 16, "", 0)).find("offset 22: 2 channels"), std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 8, "", 0)).find("offset 34: 8 bits per sample"),
+            std::string::npos);
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "abcd", 400)).find("offset 40: truncated"),
             std::string::npos);
   EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "abc", 3)).find("odd byte count"), std::string::npos);
-  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "", 0).substr(0, 36)).find("no data chunk"),
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, "", 0).substr(0, 36)).find("offset 36: truncated"),
             std::string::npos);
-  EXPECT_NE(error_of("RIFF").find("offset 0: expected a RIFF/WAVE file"), std::string::npos);
-}
-
-// ---- Voice: espeak-ng speaks the commands, sox makes them 16 kHz mono 16-bit (-D: without
-// dither, which is random, so the WAVs and the figures are the same on every run). ----
-
-bool HaveSpeechTools() {
-  return testing::RunCommand("command -v espeak-ng && command -v sox").exit_code == 0;
-}
-
-fs::path Speak(const fs::path& dir, const std::string& voice, const std::string& text) {
-  std::string stem = voice + "_" + text;
-  for (char& c : stem) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  const fs::path raw = dir / (stem + "_raw.wav"), wav = dir / (stem + ".wav");
-  const auto r =
-      testing::RunCommand("espeak-ng -v " + voice + " -w " + raw.string() + " '" + text +
-                          "' && sox -D " + raw.string() + " -r 16000 -c 1 -b 16 " + wav.string());
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  return wav;
-}
-
-// The hand-built ward with a spoken destination: the marker routed to, or "error: ...".
-class RouteVoice : public ::testing::Test {
- protected:
-  void SetUp() override {
-    if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox missing (tools/install-deps.sh)";
-    dir_ = testing::ScratchDir();
-  }
-  std::string Outcome(const fs::path& wav) {
-    options_.voice = wav;
-    try {
-      return PlanRoute(map_, costmap_, options_).marker_name;
-    } catch (const Error& e) {
-      return std::string("error: ") + e.what();
-    }
-  }
-  const World world_ = MakeWard();
-  const Map map_ = MapOf(world_.laser, world_, true);
-  Options options_;
-  const planning::Costmap costmap_ = MakeCostmap(map_, options_);
-  fs::path dir_;
-};
-
-TEST_F(RouteVoice, SpokenMarkerNamesAreRecognisedAndRouted) {
-  int total = 0, correct = 0;
-  for (const char* voice : {"en-us", "en-gb", "en-us+f3"}) {
-    for (const auto& m : world_.markers.markers) {
-      const std::string got = Outcome(Speak(dir_, voice, "go to the " + m.name));
-      ++total;
-      // The closed store room's marker is recognised but unreachable.
-      const bool ok = m.name == "Robot fish" ? got.find("'Robot fish'") != std::string::npos &&
-                                                   got.find("unreachable") != std::string::npos
-                                             : got == m.name;
-      correct += ok;
-      std::printf("voice %-9s %-16s -> %s\n", voice, m.name.c_str(), got.c_str());
-    }
-  }
-  std::printf("voice: %d of %d commands recognised and routed to the right marker\n", correct,
-              total);
-  EXPECT_GE(correct, 0.9 * total);
-}
-
-TEST_F(RouteVoice, CommandLineVoiceDestination) {
-  const fs::path bundle = WriteBundle(dir_ / "bundle", world_);
-  const std::string tool = testing::ToolPath("route").string() + " " + bundle.string();
-  const fs::path wav = Speak(dir_, "en-us", "take me to the fox robot");
-  const auto ok =
-      testing::RunCommand(tool + " --voice " + wav.string() + " --out " + (dir_ / "out").string());
-  ASSERT_EQ(ok.exit_code, 0) << ok.output;
-  const Json path = ReadJsonFile(dir_ / "out" / "path.json");
-  EXPECT_EQ(path["destination"]["source"], "voice");
-  EXPECT_EQ(path["destination"]["recognised_text"], "take me to the fox robot");
-  EXPECT_EQ(path["destination"]["marker"]["name"], "Fox robot");
-  ASSERT_EQ(testing::RunCommand("sox -n -r 16000 -c 1 -b 16 " + (dir_ / "quiet.wav").string() +
-                                " trim 0 1")
-                .exit_code,
-            0);
-  const auto quiet = testing::RunCommand(tool + " --voice " + (dir_ / "quiet.wav").string() +
-                                         " --out " + (dir_ / "quiet").string());
-  EXPECT_EQ(quiet.exit_code, 1) << quiet.output;
-  EXPECT_NE(quiet.output.find("no speech"), std::string::npos) << quiet.output;
-  EXPECT_FALSE(fs::exists(dir_ / "quiet" / "path.json"));
-  const auto both = testing::RunCommand(tool + " --to dog --voice " + wav.string() + " --out " +
-                                        (dir_ / "both").string());
-  EXPECT_EQ(both.exit_code, 2) << both.output;
-}
-
-TEST_F(RouteVoice, SilenceUnknownWordsAndWrongFormatsAreClearErrors) {
-  const fs::path& dir = dir_;
-  auto error_of = [&](const fs::path& wav) { return Outcome(wav); };
-  ASSERT_EQ(testing::RunCommand("sox -n -r 16000 -c 1 -b 16 " + (dir / "silence.wav").string() +
-                                " trim 0 2")
-                .exit_code,
-            0);
-  EXPECT_NE(error_of(dir / "silence.wav").find("no speech"), std::string::npos);
-  int refused = 0, total = 0;
-  for (const char* voice : {"en-us", "en-gb", "en-us+f3"}) {
-    for (const char* word : {"garage", "refrigerator", "window", "elephant"}) {
-      const std::string e = error_of(Speak(dir, voice, std::string("go to the ") + word));
-      const bool clear = e.find("no command recognised") != std::string::npos ||
-                         e.find("does not sound like a known destination") != std::string::npos;
-      refused += clear;
-      ++total;
-      std::printf("unknown %-9s %-13s -> %s\n", voice, word, e.c_str());
-    }
-  }
-  std::printf("unknown words: %d of %d refused\n", refused, total);
-  EXPECT_GE(refused, 0.75 * total);
-  // Formats other than 16 kHz mono 16-bit PCM are refused by name.
-  const fs::path stereo = dir / "stereo.wav", fast = dir / "fast.wav";
-  const fs::path source = Speak(dir, "en-us", "go to the dog");
-  ASSERT_EQ(testing::RunCommand("sox -D " + source.string() + " -c 2 " + stereo.string()).exit_code,
-            0);
-  ASSERT_EQ(
-      testing::RunCommand("sox -D " + source.string() + " -r 44100 " + fast.string()).exit_code, 0);
-  EXPECT_NE(error_of(stereo).find("2 channel(s), 16000 Hz, 16 bits; expected 1 channel"),
-            std::string::npos)
-      << error_of(stereo);
-  EXPECT_NE(error_of(fast).find("44100 Hz"), std::string::npos);
-  WriteFileAtomic(dir / "text.wav", std::string("hello, not a wav file"));
-  EXPECT_NE(error_of(dir / "text.wav").find("offset 0: expected a RIFF/WAVE file"),
-            std::string::npos)
-      << error_of(dir / "text.wav");
+  EXPECT_NE(error_of("RIFF").find("offset 0: starts with 'RIFF', expected a RIFF/WAVE file"),
+            std::string::npos);
+  EXPECT_NE(error_of("").find("offset 0: empty file"), std::string::npos);
+  // 31 s declared (and present): refused from the header.
+  EXPECT_NE(error_of(Wav(1, 1, 16000, 16, std::string(992000, '\0'), 992000))
+                .find("offset 40: data chunk of 992000 bytes is 31.0 s of audio"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,61 +1,127 @@
 #pragma once
-// Spoken destinations: a WAV file (16 kHz, mono, 16-bit PCM) recognised with libpocketsphinx and
-// Debian's en-us model against a JSGF grammar made from the marker names and aliases:
+// Spoken destinations, recognised with libpocketsphinx and Debian's en-us model against grammars
+// built from the bundle's own marker names and aliases.
 //
-//   public <command> = [please] (go | take me | navigate | drive) to [the] <dest>;
-//   <dest> = fox robot | coffee table | ...;
+// One JSGF grammar per marker: the ways people ask for a place around that marker's terms,
 //
-// A grammar always returns its closest sentence, even for a word it does not hold, so the
-// hypothesis is checked against a garbage model: the same audio decoded by the free phone loop
-// (a JSGF loop over the model's phones). An utterance the grammar explains much worse per frame
-// than the phone loop does holds words outside the grammar and is refused, as is silence.
+//   public <command> = [<lead>] [the] <dest> [please];
+//   <lead> = [please | ok | okay] [could you | can you | would you | i want to | i need to | ...]
+//            [please] (go [over] to | take me [over] to | drive me [over] to | navigate to | ...);
+//   <dest> = robot dog | dog | dog robot;         (the name, the aliases, a two-word term reversed)
+//
+// plus a garbage grammar: a free loop over the model's phones for the whole utterance, decoded
+// with a low language weight so that its path follows the audio. Each grammar decodes the whole
+// utterance; the path scores rank the markers (the n-best list). Two measures decide:
+//   gap    = (phone loop's acoustic score - the best marker's acoustic score) over the frames
+//            from the first destination word to the last word after it ("please", "thank you"),
+//            per frame: how much better free phones explain the place than the marker's words
+//            do. Large for a place not on the map; the lead ("could you take me to") is left
+//            out, a misheard lead says nothing about the place.
+//   margin = (best path score - second marker's path score) / destination frames: how clearly
+//            the best marker beats the runner-up. Small for names that sound alike.
+// The thresholds on both are chosen on the development set by tests/voice/choose_thresholds
+// (tests/voice/README.md) and are the defaults below.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/manifest.h"
 #include "stages/route/destination.h"
+#include "stages/route/wav.h"
 
 namespace strata::route {
 
-struct Pcm16 {
-  int sample_rate_hz = 0;
-  std::vector<int16_t> samples;
-};
-
-// Reads a RIFF/WAVE file and accepts only PCM (format 1), 1 channel, 16 kHz, 16 bits. Any other
-// layout is an Error naming the file, the byte offset and what was found and expected.
-Pcm16 ReadWav16kMono(const std::filesystem::path& path);
-
 struct VoiceOptions {
   std::filesystem::path model_dir = "/usr/share/pocketsphinx/model/en-us";  // en-us, cmudict
-  // Refuse when the grammar's score per frame falls this far below the garbage grammar's
-  // (pocketsphinx log units per 10 ms frame). Chosen on espeak-ng commands (voices en-us, en-gb,
-  // en-us+f3): with it route_test.cc routes 17 of 18 spoken marker names right and refuses 11 of
-  // 12 commands naming words that are not on the map.
-  double max_score_gap_per_frame = 1.0;
+  // Accept only when gap <= max_gap_per_frame and margin >= min_margin_per_frame (pocketsphinx
+  // log units per 10 ms frame). Chosen on the development set by voice_choose_thresholds
+  // (tests/voice/README.md; bench/results.voice.txt has its run).
+  double max_gap_per_frame = 8.51;
+  double min_margin_per_frame = 9.20;
+  // Language weight of the phone loop: low, so that its path follows the audio (the markers'
+  // grammars keep the model's 6.5).
+  double garbage_language_weight = 0.2;
   double min_speech_rms = 100.0;  // below this RMS amplitude the file is silence
+  double max_seconds = 30.0;      // longer recordings are refused from the WAV header
 };
 
+// One marker's reading of the utterance.
+struct VoiceCandidate {
+  size_t place = 0;            // index into the places given to the Recognizer
+  bool decoded = false;        // the grammar reached its end state (else no score)
+  std::string text;            // the grammar's hypothesis, e.g. "take me to the robot dog"
+  std::string term;            // the destination words heard, e.g. "robot dog"
+  double score = 0.0;          // pocketsphinx path score (log units)
+  double acoustic = 0.0;       // its acoustic part
+  double gap_per_frame = 0;    // (garbage score - score) / destination frames of the best
+  int destination_frames = 0;  // frames of the destination words in this hypothesis
+};
+
+// What the recogniser heard; `nbest` holds every marker, best first.
 struct Recognition {
-  std::string text;             // the grammar's hypothesis, e.g. "go to the fox robot"
-  std::string destination;      // the <dest> part of it
-  double grammar_score = 0.0;   // pocketsphinx path score of the grammar search
-  double phone_loop_score = 0;  // path score of the free phone loop
-  int frames = 0;               // 10 ms frames decoded
-  double score_gap_per_frame() const { return (phone_loop_score - grammar_score) / frames; }
+  std::vector<VoiceCandidate> nbest;
+  double garbage_score = 0.0;     // the phone loop's path score
+  double garbage_acoustic = 0.0;  // and its acoustic part
+  bool garbage_decoded = false;
+  int frames = 0;              // 10 ms frames decoded
+  int destination_frames = 0;  // of the best candidate (the normaliser of gap and margin)
+  double rms = 0.0;            // RMS amplitude of the samples
+  double gap() const { return nbest.empty() ? 1e9 : nbest[0].gap_per_frame; }
+  // (best - second) / destination frames; large when there is no second candidate.
+  double margin() const;
 };
 
-// The JSGF grammar for these places (only names whose words are all in the dictionary).
-// `skipped` receives the names and aliases left out.
-std::string BuildGrammar(const std::vector<NamedPlace>& places,
-                         const std::filesystem::path& dictionary,
-                         std::vector<std::string>* skipped = nullptr);
+// Why an utterance is refused, or kAccepted.
+enum class Verdict { kAccepted, kNoSpeech, kNotUnderstood, kNotOnMap, kAmbiguous };
+Verdict Judge(const Recognition& r, const VoiceOptions& options);
+const char* VerdictName(Verdict v);
 
-// Recognises the command in `audio`. Throws Error (naming `source`) on silence, on an
-// utterance the grammar does not explain (an unknown word), and when no grammar can be built.
-Recognition RecognizeCommand(const Pcm16& audio, const std::vector<NamedPlace>& places,
-                             const VoiceOptions& options, const std::filesystem::path& source,
-                             bool check_garbage = true);
+// A decoder loaded once with the grammars of a set of places (the markers, or the answers of
+// --confirm). Not thread-safe: one per thread.
+class Recognizer {
+ public:
+  enum class Grammar {
+    kCommand,  // "take me to the <place>", the place alone, ...
+    kAnswer,   // "<place> [please | thanks]" (the yes / no of --confirm)
+  };
+  Recognizer(const std::vector<NamedPlace>& places, const VoiceOptions& options,
+             Grammar grammar = Grammar::kCommand);
+  ~Recognizer();
+  Recognizer(const Recognizer&) = delete;
+  Recognizer& operator=(const Recognizer&) = delete;
+
+  // Decodes `audio` with every marker's grammar and the garbage grammar. Deterministic: the same
+  // audio gives the same scores whatever was decoded before and on whichever thread.
+  Recognition Recognize(const Pcm16& audio);
+  // Names and aliases left out because a word is not in the pronunciation dictionary, or because
+  // two markers share the term.
+  const std::vector<std::string>& skipped() const { return skipped_; }
+  // The grammar of place `i` (the garbage grammar for i == places.size()), for the README/tests.
+  const std::string& grammar(size_t i) const { return grammars_.at(i); }
+  // The pronunciation dictionary of the grammars' words (cmudict lines).
+  const std::string& dictionary() const { return dictionary_; }
+
+ private:
+  struct Decoder;
+  std::unique_ptr<Decoder> decoder_;
+  std::vector<std::string> grammars_;
+  std::vector<std::string> skipped_;
+  std::string dictionary_;
+  std::vector<bool> speakable_;  // per place: has a term in its grammar
+  VoiceOptions options_;
+};
+
+// The accepted candidate of `r`, or an Error naming `source` and the best guesses (what was
+// heard, why it was refused, the candidate names for an ambiguous one).
+const VoiceCandidate& AcceptedCandidate(const Recognition& r, const std::vector<NamedPlace>& places,
+                                        const VoiceOptions& options,
+                                        const std::filesystem::path& source);
+
+// The n-best list and the measures, for path.json.
+Json RecognitionJson(const Recognition& r, const std::vector<NamedPlace>& places,
+                     const VoiceOptions& options);
 
 }  // namespace strata::route
