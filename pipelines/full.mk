@@ -1,23 +1,30 @@
 # The full pipeline (laser + RGB-D + odometry, as on the paper's wheelchair): the laser graph
-# SLAM gives the trajectory and the grid; the RGB-D keyframes, placed on that trajectory, give
-# the point cloud and the semantic markers.
+# SLAM gives the trajectory and the grid, closed by the loops of both sensors; the RGB-D
+# keyframes, placed on that trajectory, give the point cloud and the semantic markers.
 #
-#   log -> match -> loopclose [-> merge] -> optimize -> rasterize (laser.mk: SE(2) graph, grid,
-#     trajectory)
-#   log -> extract (RGB-D keyframes, node clouds)
-#   loopclose + extract + log -> merge (stages/merge): visual pair constraints moved to the base
-#     frame, projected to SE(2) with their covariance and attached to the laser keyframes nearest
-#     in stamp, in the graph optimize reads (VISUAL_EDGES=0: the laser graph alone)
+#   log -> match -> loopclose (laser loops: scan-to-submap branch and bound)
+#   log -> extract (RGB-D keyframes, node clouds) -> vloopclose (visual loops: strata-loopclose
+#     --sensor visual without a front end: bag of words, Bayes filter, RANSAC; runs beside the
+#     laser stages)
+#   loopclose + extract + vloopclose + log -> merge (stages/merge): visual pair constraints and
+#     visual loops moved to the base frame, projected to SE(2) with their covariance and attached
+#     to the laser keyframes nearest in stamp; every loop of either sensor checked by the other
+#     (contradicted: rejected), the rest scored by one robust solve; loops.json (v2) lists both
+#     sensors' candidates, which sensor found each, the other's verdict and the outcome
+#   merge -> optimize (--robust dcs: a false loop of either sensor is set aside) -> rasterize
 #   rasterize/trajectory.tum + extract -> cloudfuse: every keyframe at the optimised base pose
 #     interpolated at its stamp (SE(2) lifted to SE(3), z up) x base_from_camera of the log, so
 #     cloud.pcd / octomap.bt / octomap.ot are in the grid's map frame
 #   -> label (semantic.mk) along the same trajectory, on the same grid
-# Options: those of laser.mk and semantic.mk, EXTRACT_OPTS, MERGE_OPTS, CLOUDFUSE_OPTS,
-# VISUAL_EDGES (1 default, 0 off). Ward log, seed 1: trajectory ATE 0.083 m without the visual
-# edges, 0.024 m with them.
+# Options: those of laser.mk and semantic.mk, EXTRACT_OPTS, VISUAL_LOOPCLOSE_OPTS, MERGE_OPTS,
+# CLOUDFUSE_OPTS, VISUAL_EDGES (1 default, 0: the laser graph alone, no merge), VISUAL_LOOPS (1
+# default, 0: no visual loop closure). Measured: stages/merge/README.md.
 VISUAL_EDGES ?= 1
+VISUAL_LOOPS ?= 1
 ifeq ($(VISUAL_EDGES),1)
 OPTIMIZE_INPUT := $(W)/merge
+# One robust back end over the loops of both sensors.
+LASER_OPTIMIZE_OPTS ?= --robust dcs
 endif
 include pipelines/laser.mk
 
@@ -25,9 +32,20 @@ OPTS_extract := $(EXTRACT_OPTS)
 OPTS_merge := $(MERGE_OPTS)
 OPTS_cloudfuse := $(CLOUDFUSE_OPTS)
 
+ifeq ($(VISUAL_LOOPS),1)
+OPTS_vloopclose := $(VISUAL_LOOPCLOSE_OPTS)
+MERGE_LOOPS := $(W)/vloopclose
+$(W)/vloopclose/manifest.json: $(W)/extract/manifest.json $(BIN)/strata-loopclose \
+                               $(W)/vloopclose.opts
+	$(BIN)/strata-loopclose $(W)/extract $(W)/extract --sensor visual $(OPTS_vloopclose) \
+	  --out $(W)/vloopclose
+endif
+
 $(W)/merge/manifest.json: $(W)/loopclose/manifest.json $(W)/extract/manifest.json \
+                          $(if $(MERGE_LOOPS),$(MERGE_LOOPS)/manifest.json) \
                           $(LOG)/manifest.json $(BIN)/strata-merge $(W)/merge.opts
-	$(BIN)/strata-merge $(W)/loopclose $(W)/extract $(LOG) $(OPTS_merge) --out $(W)/merge
+	$(BIN)/strata-merge $(W)/loopclose $(W)/extract $(LOG) \
+	  $(if $(MERGE_LOOPS),--visual-loops $(MERGE_LOOPS)) $(OPTS_merge) --out $(W)/merge
 
 $(W)/extract/manifest.json: $(LOG)/manifest.json $(BIN)/strata-extract $(W)/extract.opts
 	$(BIN)/strata-extract $(LOG) $(OPTS_extract) --out $(W)/extract
@@ -37,6 +55,10 @@ $(W)/cloudfuse/manifest.json: $(W)/rasterize/manifest.json $(W)/extract/manifest
 	$(BIN)/strata-cloudfuse $(W)/rasterize/trajectory.tum $(W)/extract $(OPTS_cloudfuse) \
 	  --out $(W)/cloudfuse
 
+# After loopclose: the bundle's loops.json is merge's (both sensors' loops).
+ifeq ($(VISUAL_EDGES),1)
+BUNDLE_STAGES += $(W)/merge
+endif
 BUNDLE_STAGES += $(W)/cloudfuse
 
 LABEL_TRAJECTORY := $(W)/rasterize

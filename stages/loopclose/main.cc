@@ -1,4 +1,6 @@
 // strata-loopclose GRAPH LOG --out DIR: loop closures (branch-and-bound scan-to-submap).
+#include <filesystem>
+
 #include "common/cli.h"
 #include "stages/loopclose/loopclose.h"
 #include "stages/loopclose/visual/visual_loopclose.h"
@@ -11,7 +13,10 @@ int main(int argc, char** argv) {
   strata::loopclose::Options options;
   strata::loopclose::LaserOptions& l = options.laser;
   CLI::App& app = tool.app();
-  app.add_option("graph", options.graph, "Front-end graph folder (strata-match)")->required();
+  app.add_option("graph", options.graph,
+                 "Front-end graph folder (strata-match); with --sensor visual, the extract folder "
+                 "itself: no front end, the loops alone (the full pipeline's, for strata-merge)")
+      ->required();
   app.add_option("log", options.log, "Log folder the graph was built from")->required();
   tool.AddOutOption(&options.out);
   app.add_option("--sensor", options.sensor, "laser|visual|auto (auto: what the log holds)");
@@ -84,7 +89,8 @@ int main(int argc, char** argv) {
   return tool.Run(argc, argv, [&] {
     if (l.threads == 0) l.threads = strata::cli::DefaultThreads();
     if (options.sensor == "visual") {  // RGB-D: LOG is the strata-extract folder
-      v.graph = options.graph;
+      std::error_code ec;
+      if (!std::filesystem::equivalent(options.graph, options.log, ec)) v.graph = options.graph;
       v.features = options.log;
       v.out = options.out;
       v.threads = l.threads;

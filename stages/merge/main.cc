@@ -25,9 +25,27 @@ int main(int argc, char** argv) {
                  "A keyframe farther than this from every laser node is not merged");
   app.add_option("--visual-information-scale", o.information_scale,
                  "Extra factor on the merged edges' information");
+  app.add_option("--visual-loops", o.visual_loops,
+                 "Visual loops: a strata-loopclose --sensor visual folder made without a front end "
+                 "(EXTRACT EXTRACT), moved onto the laser keyframes");
+  auto& l = o.loops;
+  app.add_option("--loop-check", l.enabled,
+                 "Check each loop by the other sensor, solve robustly, write loops.json")
+      ->capture_default_str();
+  app.add_option("--loop-agree-m", l.agree_m, "The other sensor's fit within this: agreement, m")
+      ->capture_default_str();
+  app.add_option("--loop-agree-rad", l.agree_rad, "... and within this, rad")->capture_default_str();
+  app.add_option("--loop-hit-ratio", l.agree_hit_ratio,
+                 "Laser check: share of scan points on surfaces a fit needs")
+      ->capture_default_str();
+  app.add_option("--loop-view-overlap", l.min_view_overlap,
+                 "Camera check: share of points the other view should see for a failed match to "
+                 "contradict")
+      ->capture_default_str();
   return tool.Run(argc, argv, [&] {
     const auto r = strata::merge::Run(o);
     std::cerr << "strata-merge: " << r.pairs.size() << " visual pairs, " << r.visual_edges
-              << " edges merged into " << r.graph.nodes.size() << " laser nodes\n";
+              << " edges merged into " << r.graph.nodes.size() << " laser nodes, "
+              << r.loops.size() << " loops fused\n";
   });
 }

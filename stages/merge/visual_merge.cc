@@ -118,7 +118,7 @@ Result Run(const Options& options) {
       if (std::abs(c->first - stamp) <= gap) {
         gap = std::abs(c->first - stamp);
         best = c->second;
-        *node_stamp = c->first;
+        if (node_stamp != nullptr) *node_stamp = c->first;
       }
     }
     return best;
@@ -128,6 +128,48 @@ Result Run(const Options& options) {
     const Pose2 delta = Between(match::OdometryAt(odometry, s), match::OdometryAt(odometry, t));
     *cov = match::OdometryInformation(delta, odometry_model).inverse();
     return delta;
+  };
+
+  // base_i_from_base_j (information over the g2o error of camera_from_camera, the fit's frame)
+  // between keyframes at stamps s_i and s_j as an edge between the laser nodes nearest to them:
+  // false, with the reason, when it cannot be attached.
+  auto attach = [&](double s_i, double s_j, const Eigen::Isometry3d& base_i_from_base_j,
+                    const Matrix6d& information, const Eigen::Isometry3d& fit_frame,
+                    int64_t* from_node, int64_t* to_node, posegraph::Edge* e,
+                    std::string* reason) {
+    double stamp_a = 0, stamp_b = 0;
+    *from_node = nearest(s_i, &stamp_a);
+    *to_node = nearest(s_j, &stamp_b);
+    if (*from_node < 0 || *to_node < 0) {
+      *reason = "no laser node within " + Format("%.3f s", options.max_stamp_gap_s);
+      return false;
+    }
+    if (*from_node == *to_node) {
+      *reason = "both keyframes nearest to laser node " + std::to_string(*from_node);
+      return false;
+    }
+    const Pose2 v = Planar(base_i_from_base_j);
+    Eigen::Matrix3d cov_v;
+    try {
+      cov_v = PlanarCovariance(information, fit_frame);
+    } catch (const Error& error) {
+      *reason = error.what();
+      return false;
+    }
+    Eigen::Matrix3d cov_a, cov_c;
+    const Pose2 a = bridge(stamp_a, s_i, &cov_a);
+    const Pose2 c = bridge(s_j, stamp_b, &cov_c);
+    const Eigen::Matrix3d cov = ComposeCovariance(a, cov_a, v, cov_v, c, cov_c);
+    e->from = *from_node;
+    e->to = *to_node;
+    e->measurement2 = a * v * c;
+    e->information2 = options.information_scale * cov.inverse();
+    e->information2 = 0.5 * (e->information2 + e->information2.transpose()).eval();
+    if (!posegraph::InformationIsPositiveDefinite(e->information2)) {
+      *reason = "merged information not positive definite";
+      return false;
+    }
+    return true;
   };
 
   const bool use_icp = options.visual.icp;
@@ -159,41 +201,17 @@ Result Run(const Options& options) {
       PairRecord rec;
       rec.from_keyframe = kfs[i].node_id;
       rec.to_keyframe = kfs[j].node_id;
-      double stamp_a = 0, stamp_b = 0;
-      rec.from_node = nearest(kfs[i].stamp, &stamp_a);
-      rec.to_node = nearest(kfs[j].stamp, &stamp_b);
       if (!p.accepted) {
+        rec.from_node = nearest(kfs[i].stamp, nullptr);
+        rec.to_node = nearest(kfs[j].stamp, nullptr);
         rec.reason = "visual pair " + p.reason;
-      } else if (rec.from_node < 0 || rec.to_node < 0) {
-        rec.reason = "no laser node within " + Format("%.3f s", options.max_stamp_gap_s);
-      } else if (rec.from_node == rec.to_node) {
-        rec.reason = "both keyframes nearest to laser node " + std::to_string(rec.from_node);
       } else {
         const Eigen::Isometry3d base_i_from_base_j =
             base_from_camera * p.from_from_to * base_from_camera.inverse();
-        const Pose2 v = Planar(base_i_from_base_j);
-        Eigen::Matrix3d cov_v;
-        try {
-          cov_v = PlanarCovariance(p.information, base_from_camera);
-        } catch (const Error& e) {
-          rec.reason = e.what();
-          result.pairs.push_back(rec);
-          continue;
-        }
-        Eigen::Matrix3d cov_a, cov_c;
-        const Pose2 a = bridge(stamp_a, kfs[i].stamp, &cov_a);
-        const Pose2 c = bridge(kfs[j].stamp, stamp_b, &cov_c);
-        const Eigen::Matrix3d cov = ComposeCovariance(a, cov_a, v, cov_v, c, cov_c);
         posegraph::Edge e;
-        e.from = rec.from_node;
-        e.to = rec.to_node;
-        e.kind = posegraph::EdgeKind::kVisual;
-        e.measurement2 = a * v * c;
-        e.information2 = options.information_scale * cov.inverse();
-        e.information2 = 0.5 * (e.information2 + e.information2.transpose()).eval();
-        if (!posegraph::InformationIsPositiveDefinite(e.information2)) {
-          rec.reason = "merged information not positive definite";
-        } else {
+        if (attach(kfs[i].stamp, kfs[j].stamp, base_i_from_base_j, p.information, base_from_camera,
+                   &rec.from_node, &rec.to_node, &e, &rec.reason)) {
+          e.kind = posegraph::EdgeKind::kVisual;
           g.edges.push_back(e);
           rec.merged = true;
           rec.reason = "merged: " + p.reason;
@@ -205,6 +223,19 @@ Result Run(const Options& options) {
     progress.Update(j + 1);
   }
   progress.Finish();
+  if (options.loops.enabled) {
+    LoopContext context;
+    context.reader = &reader;
+    context.file = &file;
+    context.base_from_camera = base_from_camera;
+    context.laser_edges = laser_edges;
+    context.odometry = [&](double s, double t) {
+      Eigen::Matrix3d unused;
+      return bridge(s, t, &unused);
+    };
+    context.attach = attach;
+    FuseLoops(options, context, &result);
+  }
   posegraph::Validate(g, options.out / posegraph::kGraphFileName);
 
   EnsureWritableDirectory(options.out);
@@ -219,12 +250,18 @@ Result Run(const Options& options) {
   }
   WriteJsonFile(options.out / "merge.json",
                 Json{{"format", kReportFormat}, {"version", kReportVersion}, {"pairs", pairs}});
+  if (options.loops.enabled) {
+    WriteJsonFile(options.out / "loops.json", LoopAuditJson(options, result));
+  }
   Manifest m;
   m.tool = "strata-merge";
   m.tool_version = strata::kVersion;
   m.AddInput(options.out, laser_manifest, "laser_graph");
   m.AddInput(options.out, features_manifest, "features");
   m.AddInput(options.out, reader.manifest_path(), "log");
+  if (!options.visual_loops.empty()) {
+    m.AddInput(options.out, ManifestDir(options.visual_loops) / "manifest.json", "visual_loops");
+  }
   const auto& v = options.visual;
   m.options = {{"window", v.window},
                {"max_distance", v.descriptor.max_distance},
@@ -243,12 +280,40 @@ Result Run(const Options& options) {
                {"seed", v.seed},
                {"max_stamp_gap_s", options.max_stamp_gap_s},
                {"visual_information_scale", options.information_scale}};
+  const LoopCheckOptions& l = options.loops;
+  m.options["loops"] = {{"check", l.enabled},
+                        {"laser_map_nodes", l.laser_map_nodes},
+                        {"laser_exclude_nodes", l.laser_exclude_nodes},
+                        {"max_free_share", l.max_free_share},
+                        {"laser_max_range_m", l.laser_max_range_m},
+                        {"laser_resolution_m", l.laser_resolution_m},
+                        {"laser_sigma_m", l.laser_sigma_m},
+                        {"laser_max_gap_m", l.laser_max_gap_m},
+                        {"laser_voxel_m", l.laser_voxel_m},
+                        {"agree_hit_ratio", l.agree_hit_ratio},
+                        {"agree_m", l.agree_m},
+                        {"agree_rad", l.agree_rad},
+                        {"min_view_overlap", l.min_view_overlap},
+                        {"max_view_yaw_rad", l.max_view_yaw_rad},
+                        {"outlier_chi2", l.outlier_chi2}};
   m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   m.frames = {{"nodes", "map_from_base"}, {"edges", "from_from_to (base frames)"}};
   m.extra = {{"laser_edges", laser_edges},
              {"visual_pairs", result.pairs.size()},
              {"visual_edges", result.visual_edges}};
   m.files.push_back({"report", "merge.json", Sha256OfFile(options.out / "merge.json")});
+  if (options.loops.enabled) {
+    auto count = [&](const std::string& outcome) {
+      return std::count_if(result.loops.begin(), result.loops.end(),
+                           [&](const LoopRecord& r) { return r.outcome == outcome; });
+    };
+    m.extra["loops"] = {{"loops", result.loops.size()},
+                        {"accepted", count("kept")},
+                        {"down_weighted", count("down-weighted")},
+                        {"rejected", count("rejected")},
+                        {"skipped", count("skipped")}};
+    m.AddFile(options.out, "loop_audit", "loops.json");
+  }
   posegraph::WriteGraphFolder(options.out, g, m);
   return result;
 }

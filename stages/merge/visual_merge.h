@@ -22,15 +22,20 @@
 //    laser nodes and why it was merged or not).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/manifest.h"
 #include "core/geometry/pose2.h"
+#include "formats/features/features.h"
+#include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
 #include "stages/match/visual/visual_match.h"
+#include "stages/merge/loop_fusion.h"
 
 namespace strata::merge {
 
@@ -38,13 +43,19 @@ inline constexpr const char* kReportFormat = "strata.visual_merge";
 inline constexpr int kReportVersion = 1;
 
 struct Options {
-  std::filesystem::path laser_graph;  // laser pose graph folder (SE(2), nodes with stamps)
+  std::filesystem::path laser_graph;  // laser pose graph folder (SE(2), nodes with stamps, loops)
   std::filesystem::path features;     // extract folder (RGB-D keyframes)
   std::filesystem::path log;          // the log (wheel odometry, to bridge stamp offsets)
   std::filesystem::path out;          // folder to write; its manifest is written last
   match::visual::Options visual;      // pair matching (window, RANSAC, ICP, information)
   double max_stamp_gap_s = 0.5;       // keyframe farther than this from every laser node: unused
   double information_scale = 1.0;     // extra factor on the merged edges' information
+  // Visual loops: a strata-loopclose --sensor visual folder run without a front end (its graph's
+  // loop edges between keyframes, base frame); empty: none. They are moved onto the laser
+  // keyframes like the pairs; with the laser graph's loops they are checked by the other sensor
+  // and scored by one robust solve (loop_fusion.h), and audited in loops.json.
+  std::filesystem::path visual_loops;
+  LoopCheckOptions loops;
   bool progress = true;               // progress lines on stderr
 };
 
@@ -67,11 +78,54 @@ struct PairRecord {
   std::string reason;
 };
 
+// One loop closure of either sensor in the fused graph.
+struct LoopRecord {
+  std::string sensor;                          // "laser" or "visual"
+  int64_t from = 0, to = 0;                    // as its own stage found it (nodes or keyframes)
+  int64_t from_node = -1, to_node = -1;        // laser nodes (-1: not attached)
+  Pose2 measurement;                           // from_node_from_to_node
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  CrossCheck other;                            // the other sensor's check
+  bool in_graph = false;                       // added to the fused graph
+  double chi2 = -1;                            // at the robust solution (-1: not in the graph)
+  std::string outcome;                         // kept, down-weighted, rejected, skipped
+  std::string reason;
+};
+
 struct Result {
   posegraph::Graph graph;  // the laser graph plus the visual edges
   std::vector<PairRecord> pairs;
   int visual_edges = 0;
+  std::vector<LoopRecord> loops;  // the laser graph's loops, then the visual loops
 };
+
+// What the loop fusion needs from Run: the inputs read and how keyframe stamps are attached to
+// the laser nodes (the pairs' rules).
+struct LoopContext {
+  const log::LogReader* reader = nullptr;
+  const features::FeatureFile* file = nullptr;
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
+  size_t laser_edges = 0;  // the laser graph's edges come first in the graph
+  std::function<Pose2(double s, double t)> odometry;  // s_from_t by wheel odometry
+  // base_i_from_base_j with its information (g2o error of the transform in fit_frame's
+  // conjugation) as an edge between the laser nodes nearest to stamps s_i, s_j; false with the
+  // reason when it cannot be attached.
+  std::function<bool(double s_i, double s_j, const Eigen::Isometry3d& base_i_from_base_j,
+                     const posegraph::Matrix6d& information, const Eigen::Isometry3d& fit_frame,
+                     int64_t* from_node, int64_t* to_node, posegraph::Edge* edge,
+                     std::string* reason)>
+      attach;
+};
+
+// The loops of both sensors into result->graph (loop_fusion.h): the laser graph's loops checked
+// by the camera, the visual loops of options.visual_loops attached and checked by the laser, the
+// contradicted ones left out, the rest scored by one robust solve; result->loops lists them.
+void FuseLoops(const Options& options, const LoopContext& context, Result* result);
+
+// loops.json (strata.loop_audit v2): the candidates of both loop closers' audits (their
+// loops.json, when the folders have one) with the sensor of each and, for the loops, the fusion's
+// checks and outcome; loops found in no audit (added to a graph by other means) are listed too.
+Json LoopAuditJson(const Options& options, const Result& result);
 
 Result Run(const Options& options);
 

@@ -11,6 +11,9 @@ int main(int argc, char** argv) {
   app.add_option("world", options.world, "World description (strata.world v1 JSON)")
       ->required()
       ->check(CLI::ExistingFile);
+  app.add_option("--route", options.route,
+                 "Drive this route (strata.sim_route v1 JSON) instead of the world's own")
+      ->check(CLI::ExistingFile);
   app.add_option("--seed", options.seed, "Noise seed (textures and motion do not depend on it)");
   app.add_option("--max-duration", options.max_duration_s,
                  "Cut the route after this many seconds (0 = the world's max_duration_s)");

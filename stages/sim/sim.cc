@@ -104,6 +104,7 @@ void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajec
   m.tool = kTool;
   m.tool_version = kVersion;
   m.AddInput(dir, options.world, "world");
+  if (!options.route.empty()) m.AddInput(dir, options.route, "route");
   m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   m.frames = {{"map", "world frame of the world file: x east, y north, z up"}};
 
@@ -144,7 +145,15 @@ void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajec
                                            {"objects", ObjectsJson(world)},
                                            {"rooms", rooms}});
   m.AddFile(dir, "objects", "objects.json");
-  WriteFileAtomic(dir / "world.json", ReadFileText(options.world));
+  // The world file as used: with another route, the world's own replaced by it.
+  if (options.route.empty()) {
+    WriteFileAtomic(dir / "world.json", ReadFileText(options.world));
+  } else {
+    Json used = ReadJsonFile(options.world);
+    World reread = world;
+    used["route"] = LoadRoute(options.route, &reread);
+    WriteJsonFile(dir / "world.json", used);
+  }
   m.AddFile(dir, "world", "world.json");
   m.extra = {{"grid",
               {{"resolution_m", options.grid_resolution_m},
@@ -209,6 +218,7 @@ void ExportObjects(const World& world, const fs::path& world_file, const fs::pat
 
 void Run(const Options& options, const std::string& progress_tool) {
   World world = LoadWorld(options.world);
+  if (!options.route.empty()) LoadRoute(options.route, &world);
   if (options.camera_rate_hz < 0 || options.camera_rate_hz > 30) {
     throw UsageError("--camera-rate must be in (0, 30] Hz (0 = the world's rate)");
   }
@@ -319,6 +329,7 @@ void Run(const Options& options, const std::string& progress_tool) {
 
   writer.SetGroundTruthFile(options.out / "truth" / "trajectory.tum");
   writer.AddInput(options.world, "world");
+  if (!options.route.empty()) writer.AddInput(options.route, "route");
   Json opts = {{"seed", options.seed},
                {"max_duration_s", options.max_duration_s},
                {"camera_rate_hz", world.camera.rate_hz},

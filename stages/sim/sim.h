@@ -22,6 +22,7 @@ namespace strata::sim {
 
 struct Options {
   std::filesystem::path world;      // world description (strata.world v1)
+  std::filesystem::path route;      // another route through it (strata.sim_route v1; empty: own)
   std::filesystem::path out;        // folder to write (the log, or the object database)
   uint64_t seed = 1;                // noise seed; textures and motion do not depend on it
   int threads = 0;                  // worker threads for rendering (0 = all cores)

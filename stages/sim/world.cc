@@ -200,6 +200,25 @@ void ParseLaser(Fields f, LaserSpec& l) {
   f.Done();
 }
 
+// The route object {start, waypoints} at `where` of `file` into w->start and w->route.
+void ParseRoute(const Json& json, const fs::path& file, const std::string& where, World* w) {
+  Fields route(json, file, where);
+  w->start = ParsePose2(Fields(route.Required("start"), file, where + "/start"));
+  const Json& wps = route.Array("waypoints", true);
+  if (wps.empty()) route.Fail("waypoints", "expected at least one waypoint");
+  w->route.clear();
+  for (size_t i = 0; i < wps.size(); ++i) {
+    Fields f(wps[i], file, where + "/waypoints/" + std::to_string(i));
+    Waypoint p;
+    p.position = {f.RequiredNumber("x", -1e4, 1e4), f.RequiredNumber("y", -1e4, 1e4)};
+    p.turn_rad = f.Number("turn_deg", 0, -3600, 3600) * kDeg;
+    p.stop = f.Bool("stop", false) || p.turn_rad != 0.0 || i + 1 == wps.size();
+    f.Done();
+    w->route.push_back(p);
+  }
+  route.Done();
+}
+
 }  // namespace
 
 Eigen::Isometry3d CameraMount(double x, double y, double z, double yaw_rad, double pitch_rad,
@@ -340,22 +359,7 @@ World ParseWorld(const Json& json, const fs::path& file) {
     w.objects.push_back(std::move(o));
   });
 
-  {
-    Fields route(root.Required("route"), file, "/route");
-    w.start = ParsePose2(Fields(route.Required("start"), file, "/route/start"));
-    const Json& wps = route.Array("waypoints", true);
-    if (wps.empty()) route.Fail("waypoints", "expected at least one waypoint");
-    for (size_t i = 0; i < wps.size(); ++i) {
-      Fields f(wps[i], file, "/route/waypoints/" + std::to_string(i));
-      Waypoint p;
-      p.position = {f.RequiredNumber("x", -1e4, 1e4), f.RequiredNumber("y", -1e4, 1e4)};
-      p.turn_rad = f.Number("turn_deg", 0, -3600, 3600) * kDeg;
-      p.stop = f.Bool("stop", false) || p.turn_rad != 0.0 || i + 1 == wps.size();
-      f.Done();
-      w.route.push_back(p);
-    }
-    route.Done();
-  }
+  ParseRoute(root.Required("route"), file, "/route", &w);
 
   if (const Json* m = root.Get("motion")) {
     Fields f(*m, file, "/motion");
@@ -447,5 +451,28 @@ World ParseWorld(const Json& json, const fs::path& file) {
 }
 
 World LoadWorld(const fs::path& path) { return ParseWorld(ReadJsonFile(path), path); }
+
+Json LoadRoute(const fs::path& path, World* world) {
+  const Json json = ReadJsonFile(path);
+  Fields root(json, path, "");
+  const std::string format = root.RequiredString("format");
+  if (format != kRouteFormat) {
+    root.Fail("format", "expected \"" + std::string(kRouteFormat) + "\", got \"" + format + "\"");
+  }
+  const Json& version = root.Required("version");
+  if (!version.is_number_integer() || version.get<int64_t>() != kRouteVersion) {
+    root.Fail("version", "version " + version.dump() +
+                             " of strata.sim_route is not supported (this build reads 1)");
+  }
+  const std::string for_world = root.RequiredString("world");
+  if (for_world != world->name) {
+    root.Fail("world",
+              "the route is for world \"" + for_world + "\", not \"" + world->name + "\"");
+  }
+  root.Get("description");  // free text, ignored
+  ParseRoute(root.Required("route"), path, "/route", world);
+  root.Done();
+  return json.at("route");
+}
 
 }  // namespace strata::sim

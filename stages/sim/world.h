@@ -19,6 +19,10 @@ namespace strata::sim {
 
 inline constexpr const char* kWorldFormat = "strata.world";
 inline constexpr int kWorldVersion = 1;
+// A route file (strata-sim --route): another drive through a world, {"format":
+// "strata.sim_route", "version": 1, "world": <the world's name>, "route": {start, waypoints}}.
+inline constexpr const char* kRouteFormat = "strata.sim_route";
+inline constexpr int kRouteVersion = 1;
 
 // A procedural texture (stages/sim/texture.h draws it); colours are RGB 0..255.
 struct TextureSpec {
@@ -163,6 +167,9 @@ struct World {
 // Parses and checks a world; `file` names it in errors.
 World ParseWorld(const nlohmann::ordered_json& json, const std::filesystem::path& file);
 World LoadWorld(const std::filesystem::path& path);
+// Reads a route file for `world` (its "world" must be world->name) and replaces the world's start
+// and route with it; returns the file's route object (for the truth's copy of the world).
+nlohmann::ordered_json LoadRoute(const std::filesystem::path& path, World* world);
 
 // base_from_camera (optical frame: z forward, x right, y down) of a camera mounted at (x, y, z)
 // in the base frame looking along base x rotated by yaw (left positive), pitch (down positive)

@@ -238,7 +238,7 @@ std::vector<double> PredictLoopPrior(const std::vector<double>& previous, int n,
   return prior;
 }
 
-posegraph::Graph ChainGraph(const features::FeatureFile& file) {
+posegraph::Graph KeyframeNodes(const features::FeatureFile& file) {
   posegraph::Graph g;
   g.dimension = posegraph::Dimension::kSE3;
   for (const auto& k : file.keyframes) {
@@ -246,13 +246,18 @@ posegraph::Graph ChainGraph(const features::FeatureFile& file) {
     n.id = k.node_id;
     n.stamp = k.stamp;
     g.nodes.push_back(n);
-    if (g.nodes.size() > 1) {
-      posegraph::Edge e;
-      e.from = g.nodes[g.nodes.size() - 2].id;
-      e.to = n.id;
-      e.kind = posegraph::EdgeKind::kVisual;
-      g.edges.push_back(e);
-    }
+  }
+  return g;
+}
+
+posegraph::Graph ChainGraph(const features::FeatureFile& file) {
+  posegraph::Graph g = KeyframeNodes(file);
+  for (size_t k = 1; k < g.nodes.size(); ++k) {
+    posegraph::Edge e;
+    e.from = g.nodes[k - 1].id;
+    e.to = g.nodes[k].id;
+    e.kind = posegraph::EdgeKind::kVisual;
+    g.edges.push_back(e);
   }
   return g;
 }
@@ -404,7 +409,7 @@ Result Run(const Options& o) {
   const features::FeatureFile file = features::ReadExtractFolder(o.features, &in);
   const Eigen::Isometry3d base_from_camera =
       features::BaseFromCamera(in, o.features / "manifest.json");
-  posegraph::Graph graph = posegraph::ReadGraphFolder(o.graph);
+  posegraph::Graph graph = o.graph.empty() ? KeyframeNodes(file) : posegraph::ReadGraphFolder(o.graph);
   if (graph.is_se2()) {
     throw ErrorInFile(o.graph,
                       "the visual loop closer needs an SE(3) graph (strata-match --sensor visual)");
@@ -437,9 +442,10 @@ Result Run(const Options& o) {
   Manifest m;
   m.tool = "strata-loopclose";
   m.tool_version = kVersion;
-  m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
+  if (!o.graph.empty()) m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
   m.AddInput(o.out, o.features / "manifest.json", "features");
   m.options = {{"sensor", "visual"},
+               {"front_end", !o.graph.empty()},
                {"radius_bits", o.vocabulary.radius_bits},
                {"word_ratio", o.vocabulary.ratio},
                {"word_tree_min_words", o.vocabulary.tree_min_words},

@@ -47,7 +47,10 @@
 namespace strata::loopclose::visual {
 
 struct Options {
-  std::filesystem::path graph;     // front-end graph folder (strata-match)
+  // Front-end graph folder (strata-match). Empty: no front end (the full pipeline, whose graph
+  // is the laser's): the output graph holds the keyframes (stamps, identity poses) and the
+  // loops alone, for strata-merge to move onto the laser keyframes.
+  std::filesystem::path graph;
   std::filesystem::path features;  // extract folder (formats/features) of the same keyframes
   std::filesystem::path out;       // folder to write; its manifest is written last
   // Word radius and ratio; the nearest words by the exact scan up to 2^16 words (where the two
@@ -123,6 +126,10 @@ posegraph::Graph ChainGraph(const features::FeatureFile& file);
 // Detection and verification on features already read (the graph gets the loop edges).
 Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
                    const Eigen::Isometry3d& base_from_camera, const Options& options);
+
+// The keyframes as nodes (stamps, identity poses), no edges: DetectLoops' graph without a front
+// end.
+posegraph::Graph KeyframeNodes(const features::FeatureFile& file);
 
 // Reads the graph and extract folders, runs DetectLoops, writes loops.json then the graph.
 Result Run(const Options& options);
