@@ -499,7 +499,9 @@ TEST(E2E, WardBundleAccurate) {
   const Json loops = strata::ReadJsonFile(a / "work/loopclose/manifest.json").at("loops");
   fig["loops_accepted"] = loops.at("accepted");
   fig["loops_candidates"] = loops.at("candidates");
-  EXPECT_EQ(strata::ReadJsonFile(a / "loops.json").at("accepted"), loops.at("accepted"));
+  // The bundle's loops.json is merge's: the loops of both sensors (stages/merge/README.md).
+  EXPECT_EQ(strata::ReadJsonFile(a / "loops.json").at("accepted"),
+            strata::ReadJsonFile(a / "work/merge/manifest.json").at("loops").at("accepted"));
 
   const auto truth_markers = strata::markers::ReadMarkers(truth / "markers.json");
   const auto est_markers = strata::markers::ReadMarkers(a / "markers.json");
