@@ -24,8 +24,9 @@ std::string Fixed(double v, int digits = 3) {
 
 // The keyframe nearest in stamp, or -1 beyond max_gap_s.
 long NearestKeyframe(const std::vector<features::Keyframe>& kfs, double stamp, double max_gap_s) {
-  const auto it = std::lower_bound(kfs.begin(), kfs.end(), stamp,
-                                   [](const features::Keyframe& k, double s) { return k.stamp < s; });
+  const auto it =
+      std::lower_bound(kfs.begin(), kfs.end(), stamp,
+                       [](const features::Keyframe& k, double s) { return k.stamp < s; });
   long best = -1;
   double gap = max_gap_s;
   for (auto c : {it, it == kfs.begin() ? it : it - 1}) {
@@ -44,16 +45,16 @@ long NearestKeyframe(const std::vector<features::Keyframe>& kfs, double stamp, d
 void ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_of,
                 const LoopCheckOptions& options, std::vector<LoopRecord>* loops) {
   posegraph::Graph solved = graph;
-  pgo::SolveOptions solve;
-  solve.robust = pgo::Robust::kDcs;
+  posegraph_solver::SolveOptions solve;
+  solve.robust = posegraph_solver::Robust::kDcs;
   solve.outlier_chi2 = options.outlier_chi2;
   Progress silent = Progress::Silent();
-  pgo::Solve(solved, solve, silent);
+  posegraph_solver::Solve(solved, solve, silent);
   std::vector<double> switchable;
   for (const posegraph::Edge& e : solved.edges) {
     if (!e.switchable) continue;
-    switchable.push_back(pgo::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
-                                       solved.nodes[solved.IndexOf(e.to)]));
+    switchable.push_back(posegraph_solver::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
+                                                    solved.nodes[solved.IndexOf(e.to)]));
   }
   double gate = options.outlier_chi2;
   if (!switchable.empty()) {
@@ -65,8 +66,8 @@ void ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_o
     LoopRecord& r = (*loops)[k];
     if (!r.in_graph) continue;
     const posegraph::Edge& e = solved.edges[edge_of[k]];
-    r.chi2 = pgo::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
-                           solved.nodes[solved.IndexOf(e.to)]);
+    r.chi2 = posegraph_solver::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
+                                        solved.nodes[solved.IndexOf(e.to)]);
     if (r.chi2 <= gate) {
       r.outcome = "kept";
       r.reason = "kept: chi2 " + Fixed(r.chi2) + " at the robust solution of the fused graph";
@@ -155,8 +156,8 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
     if (i < 0 || j < 0 || i == j) {
       r.other.detail = "camera: no keyframe within " + Fixed(options.max_stamp_gap_s) + " s";
     } else {
-      const Pose2 laser_ij =
-          context.odometry(kfs[i].stamp, s_a) * e.measurement2 * context.odometry(s_b, kfs[j].stamp);
+      const Pose2 laser_ij = context.odometry(kfs[i].stamp, s_a) * e.measurement2 *
+                             context.odometry(s_b, kfs[j].stamp);
       r.other = CameraCheck(kfs[i], kfs[j], context.file->intrinsics, context.base_from_camera,
                             laser_ij, options.visual, options.loops);
     }
@@ -244,8 +245,8 @@ Json LoopAuditJson(const Options& options, const Result& result) {
     for (Json c : audit["candidates"]) {
       c["sensor"] = sensor;
       if (c.value("accepted", false) && c.contains(from_key) && c.contains("query")) {
-        const auto it = records.find(
-            {sensor, c[from_key].get<int64_t>(), c["query"].get<int64_t>()});
+        const auto it =
+            records.find({sensor, c[from_key].get<int64_t>(), c["query"].get<int64_t>()});
         if (it != records.end() && !listed[it->second]) {
           listed[it->second] = true;
           const LoopRecord& r = result.loops[it->second];
@@ -266,12 +267,9 @@ Json LoopAuditJson(const Options& options, const Result& result) {
   for (size_t k = 0; k < result.loops.size(); ++k) {
     if (listed[k]) continue;
     const LoopRecord& r = result.loops[k];
-    Json c = {{"sensor", r.sensor},
-              {"source", "graph (in no loop closer's audit)"},
-              {"from", r.from},
-              {"to", r.to},
-              {"fusion", FusionJson(r)},
-              {"accepted", r.outcome == "kept"},
+    Json c = {{"sensor", r.sensor},      {"source", "graph (in no loop closer's audit)"},
+              {"from", r.from},          {"to", r.to},
+              {"fusion", FusionJson(r)}, {"accepted", r.outcome == "kept"},
               {"reason", r.reason}};
     candidates.push_back(std::move(c));
   }
@@ -286,16 +284,13 @@ Json LoopAuditJson(const Options& options, const Result& result) {
   for (auto [summary, sensor] : {std::pair{&laser_summary, "laser"}, {&visual_summary, "visual"}}) {
     (*summary)["loops"] = count(sensor, "kept") + count(sensor, "down-weighted") +
                           count(sensor, "rejected") + count(sensor, "skipped");
-    for (const char* o : {"kept", "down-weighted", "rejected", "skipped"}) (*summary)[o] = count(sensor, o);
+    for (const char* o : {"kept", "down-weighted", "rejected", "skipped"})
+      (*summary)[o] = count(sensor, o);
   }
-  return Json{{"format", "strata.loop_audit"},
-              {"version", 2},
-              {"sensor", "laser+visual"},
-              {"candidates_total", candidates.size()},
-              {"accepted", kept[0] + kept[1]},
-              {"laser", laser_summary},
-              {"visual", visual_summary},
-              {"candidates", std::move(candidates)}};
+  return Json{{"format", "strata.loop_audit"}, {"version", 2},
+              {"sensor", "laser+visual"},      {"candidates_total", candidates.size()},
+              {"accepted", kept[0] + kept[1]}, {"laser", laser_summary},
+              {"visual", visual_summary},      {"candidates", std::move(candidates)}};
 }
 
 }  // namespace strata::merge

@@ -75,8 +75,8 @@ CrossCheck LaserEvidence::Check(int64_t a, int64_t b, const Pose2& a_from_b) con
   CrossCheck c;
   const auto ia = std::lower_bound(ids_.begin(), ids_.end(), a) - ids_.begin();
   const auto ib = std::lower_bound(ids_.begin(), ids_.end(), b) - ids_.begin();
-  if (ia >= static_cast<long>(ids_.size()) || ids_[ia] != a || ib >= static_cast<long>(ids_.size()) ||
-      ids_[ib] != b) {
+  if (ia >= static_cast<long>(ids_.size()) || ids_[ia] != a ||
+      ib >= static_cast<long>(ids_.size()) || ids_[ib] != b) {
     c.detail = "no laser node";
     return c;
   }
@@ -110,7 +110,8 @@ CrossCheck LaserEvidence::Check(int64_t a, int64_t b, const Pose2& a_from_b) con
       const Eigen::Vector2d dir = (p - origin).normalized();
       for (double d = 0; d < length; d += step) {
         const Eigen::Vector2d c = field.ToCell(origin + d * dir);
-        const int x = static_cast<int>(std::lround(c.x())), y = static_cast<int>(std::lround(c.y()));
+        const int x = static_cast<int>(std::lround(c.x())),
+                  y = static_cast<int>(std::lround(c.y()));
         if (x >= 0 && y >= 0 && x < field.width() && y < field.height()) {
           free[static_cast<size_t>(y) * field.width() + x] = 1;
         }
@@ -174,8 +175,7 @@ CrossCheck CameraCheck(const features::Keyframe& i, const features::Keyframe& j,
     return c;
   }
   // No match: would the camera have seen j's scene from i at the laser's pose?
-  const Eigen::Isometry3d i_from_j =
-      base_from_camera.inverse() * Lift(laser) * base_from_camera;
+  const Eigen::Isometry3d i_from_j = base_from_camera.inverse() * Lift(laser) * base_from_camera;
   int valid = 0, seen = 0;
   for (size_t k = 0; k < j.points.size(); ++k) {
     if (!j.valid[k]) continue;
@@ -190,9 +190,10 @@ CrossCheck CameraCheck(const features::Keyframe& i, const features::Keyframe& j,
   const bool should_see = c.view_overlap >= options.min_view_overlap &&
                           std::abs(NormalizeAngle(laser.yaw)) <= options.max_view_yaw_rad;
   c.verdict = should_see ? Verdict::kContradicts : Verdict::kNoEvidence;
-  c.detail = Figures("camera: no match (%.0f inliers); %.2f of the newer keyframe's points in the "
-                     "older one's view at the loop's pose, views %.2f rad apart",
-                     p.inliers, c.view_overlap, std::abs(NormalizeAngle(laser.yaw)));
+  c.detail = Figures(
+      "camera: no match (%.0f inliers); %.2f of the newer keyframe's points in the "
+      "older one's view at the loop's pose, views %.2f rad apart",
+      p.inliers, c.view_overlap, std::abs(NormalizeAngle(laser.yaw)));
   return c;
 }
 

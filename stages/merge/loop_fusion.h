@@ -51,10 +51,10 @@ struct LoopCheckOptions {
   double agree_hit_ratio = 0.5;  // share of points on surfaces for a laser fit
   double agree_m = 0.25;         // the other sensor's fit within this of the loop: agreement
   double agree_rad = 0.1;
-  double max_free_share = 0.2;      // laser: more of b's points in free space: contradiction
-  double min_view_overlap = 0.5;   // camera: share of j's points i should see
-  double max_view_yaw_rad = 0.5;   // camera: views turned farther apart may not match
-  double outlier_chi2 = 16.27;     // robust solve: χ² above which a loop is set aside (SE(2))
+  double max_free_share = 0.2;    // laser: more of b's points in free space: contradiction
+  double min_view_overlap = 0.5;  // camera: share of j's points i should see
+  double max_view_yaw_rad = 0.5;  // camera: views turned farther apart may not match
+  double outlier_chi2 = 16.27;    // robust solve: χ² above which a loop is set aside (SE(2))
 };
 
 enum class Verdict { kAgrees, kContradicts, kNoEvidence };
@@ -63,13 +63,13 @@ const char* VerdictName(Verdict verdict);  // "agrees", "contradicts", "no evide
 // What the other sensor said about a loop.
 struct CrossCheck {
   Verdict verdict = Verdict::kNoEvidence;
-  std::string detail;          // the figures, in words
-  double hit_ratio = 0.0;      // laser: at the refined fit
-  double correction_m = 0.0;   // the other sensor's fit against the loop
+  std::string detail;         // the figures, in words
+  double hit_ratio = 0.0;     // laser: at the refined fit
+  double correction_m = 0.0;  // the other sensor's fit against the loop
   double correction_rad = 0.0;
-  int inliers = 0;             // camera: RANSAC inliers
-  double view_overlap = 0.0;   // camera: share of j's points inside i's view at the loop's pose
-  double free_share = 0.0;     // laser: share of b's points in the older scans' free space
+  int inliers = 0;            // camera: RANSAC inliers
+  double view_overlap = 0.0;  // camera: share of j's points inside i's view at the loop's pose
+  double free_share = 0.0;    // laser: share of b's points in the older scans' free space
 };
 
 // The laser's view of the place: scans at their front-end poses (graph nodes = scan indices).
@@ -83,8 +83,8 @@ class LaserEvidence {
  private:
   const LoopCheckOptions& options_;
   Pose2 base_from_laser_;
-  std::vector<int64_t> ids_;                  // node ids in scan order
-  std::vector<Pose2> poses_;                  // their front-end poses
+  std::vector<int64_t> ids_;                   // node ids in scan order
+  std::vector<Pose2> poses_;                   // their front-end poses
   std::vector<scan_matching::Points> points_;  // their scans' points (base frame)
 };
 

@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--loop-agree-m", l.agree_m, "The other sensor's fit within this: agreement, m")
       ->capture_default_str();
-  app.add_option("--loop-agree-rad", l.agree_rad, "... and within this, rad")->capture_default_str();
+  app.add_option("--loop-agree-rad", l.agree_rad, "... and within this, rad")
+      ->capture_default_str();
   app.add_option("--loop-hit-ratio", l.agree_hit_ratio,
                  "Laser check: share of scan points on surfaces a fit needs")
       ->capture_default_str();
@@ -45,7 +46,7 @@ int main(int argc, char** argv) {
   return tool.Run(argc, argv, [&] {
     const auto r = strata::merge::Run(o);
     std::cerr << "strata-merge: " << r.pairs.size() << " visual pairs, " << r.visual_edges
-              << " edges merged into " << r.graph.nodes.size() << " laser nodes, "
-              << r.loops.size() << " loops fused\n";
+              << " edges merged into " << r.graph.nodes.size() << " laser nodes, " << r.loops.size()
+              << " loops fused\n";
   });
 }

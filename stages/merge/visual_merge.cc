@@ -135,8 +135,7 @@ Result Run(const Options& options) {
   // false, with the reason, when it cannot be attached.
   auto attach = [&](double s_i, double s_j, const Eigen::Isometry3d& base_i_from_base_j,
                     const Matrix6d& information, const Eigen::Isometry3d& fit_frame,
-                    int64_t* from_node, int64_t* to_node, posegraph::Edge* e,
-                    std::string* reason) {
+                    int64_t* from_node, int64_t* to_node, posegraph::Edge* e, std::string* reason) {
     double stamp_a = 0, stamp_b = 0;
     *from_node = nearest(s_i, &stamp_a);
     *to_node = nearest(s_j, &stamp_b);

@@ -56,7 +56,7 @@ struct Options {
   // and scored by one robust solve (loop_fusion.h), and audited in loops.json.
   std::filesystem::path visual_loops;
   LoopCheckOptions loops;
-  bool progress = true;               // progress lines on stderr
+  bool progress = true;  // progress lines on stderr
 };
 
 // Covariance (x, y, yaw) of the planar part of base_i_from_base_j, from the information of the
@@ -80,15 +80,15 @@ struct PairRecord {
 
 // One loop closure of either sensor in the fused graph.
 struct LoopRecord {
-  std::string sensor;                          // "laser" or "visual"
-  int64_t from = 0, to = 0;                    // as its own stage found it (nodes or keyframes)
-  int64_t from_node = -1, to_node = -1;        // laser nodes (-1: not attached)
-  Pose2 measurement;                           // from_node_from_to_node
+  std::string sensor;                    // "laser" or "visual"
+  int64_t from = 0, to = 0;              // as its own stage found it (nodes or keyframes)
+  int64_t from_node = -1, to_node = -1;  // laser nodes (-1: not attached)
+  Pose2 measurement;                     // from_node_from_to_node
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-  CrossCheck other;                            // the other sensor's check
-  bool in_graph = false;                       // added to the fused graph
-  double chi2 = -1;                            // at the robust solution (-1: not in the graph)
-  std::string outcome;                         // kept, down-weighted, rejected, skipped
+  CrossCheck other;       // the other sensor's check
+  bool in_graph = false;  // added to the fused graph
+  double chi2 = -1;       // at the robust solution (-1: not in the graph)
+  std::string outcome;    // kept, down-weighted, rejected, skipped
   std::string reason;
 };
 

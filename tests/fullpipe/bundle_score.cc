@@ -89,7 +89,8 @@ BundleScore ScoreBundle(const fs::path& bundle, const fs::path& truth, double ma
     route::Options ref_options = shortest;
     const Pose2& a = in_truth.front();
     const Pose2& b = in_truth.back();
-    ref_options.from = std::to_string(a.x) + "," + std::to_string(a.y) + "," + std::to_string(a.yaw);
+    ref_options.from =
+        std::to_string(a.x) + "," + std::to_string(a.y) + "," + std::to_string(a.yaw);
     ref_options.to = std::to_string(b.x) + "," + std::to_string(b.y);
     const auto ref = route::PlanRoute(truth_map, truth_costmap, ref_options);
     const double excess = path.length_m / ref.length_m - 1.0;

@@ -16,10 +16,10 @@ struct BundleScore {
   int markers_within = 0;    // within marker_limit_m of the true centroid
   int markers_spurious = 0;  // named after no object of the world
   double marker_error_worst_m = 0;
-  int routed = 0;                    // markers a path was found to
-  double worst_length_excess = 0;    // path length / shortest safe path on the true grid - 1
-  double min_clearance_m = 1e9;      // least clearance of any path on the true obstacle grid
-  Json detail;                       // per marker
+  int routed = 0;                  // markers a path was found to
+  double worst_length_excess = 0;  // path length / shortest safe path on the true grid - 1
+  double min_clearance_m = 1e9;    // least clearance of any path on the true obstacle grid
+  Json detail;                     // per marker
 };
 
 // `bundle` a map bundle, `truth` the log's truth/ folder (trajectory.tum, markers.json,
