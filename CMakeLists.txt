@@ -27,6 +27,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 include(cmake/Strata.cmake)
+include(cmake/Layers.cmake)
 
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)
@@ -50,10 +51,11 @@ enable_testing()
 include(GoogleTest)
 
 # Each folder below discovers its own modules (one sub-folder each), so adding a stage or a
-# format never edits a shared list.
+# format never edits a shared list. The layers, lowest first (cmake/Layers.cmake checks them).
 add_subdirectory(common)
-add_subdirectory(core)
+add_subdirectory(types)
 add_subdirectory(formats)
+add_subdirectory(core)
 add_subdirectory(stages)
 add_subdirectory(tests)
 if(STRATA_BUILD_BENCH)
@@ -76,6 +78,7 @@ function(strata_collect_targets dir out)
   set(${out} ${targets} PARENT_SCOPE)
 endfunction()
 strata_collect_targets(${PROJECT_SOURCE_DIR} strata_all_targets)
+strata_check_link_layers("${strata_all_targets}")
 add_custom_target(strata_asan_targets)
 add_dependencies(strata_asan_targets strata_fuzzers)
 foreach(target IN LISTS strata_all_targets)

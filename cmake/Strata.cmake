@@ -35,8 +35,10 @@ function(strata_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} strata_testing GTest::gtest GTest::gtest_main)
-  # Read back by the sanitizer build targets (top-level CMakeLists.txt).
+  # Read back by the sanitizer build targets (top-level CMakeLists.txt) and the layering check
+  # (cmake/Layers.cmake: a test may link any layer).
   set_property(TARGET ${name} PROPERTY STRATA_TEST_LABELS "${ARG_LABELS}")
+  set_property(TARGET ${name} PROPERTY STRATA_TEST ON)
   # CMake 3.25's gtest_discover_tests flattens list-valued PROPERTIES (no escaping survives its
   # cmake_parse_arguments), so a second label or a second ENVIRONMENT entry shifted every later
   # property. Only single-valued properties go through it; the labels are set by a script of our

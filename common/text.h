@@ -102,6 +102,13 @@ inline double FiniteNumber(const std::filesystem::path& file, int64_t line, std:
   return v;
 }
 
+// The shortest text that reads back as exactly the same double ("0.25", "1e-05").
+inline std::string ShortestDouble(double v) {
+  char buffer[64];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, end);
+}
+
 // A stamp in seconds as the shortest fixed-point text that reads back as exactly the same
 // double, with at least 6 decimals ("1305031449.799600", "976052857.337000").
 inline std::string FormatStamp(double stamp) {

@@ -1,31 +1,37 @@
 #include <gtest/gtest.h>
 
-#include "core/geometry/pose2.h"
+#include <cmath>
+#include <numbers>
 
-namespace strata {
+#include "core/geometry/odometry.h"
+
+namespace strata::geometry {
 namespace {
 
-TEST(Pose2, ComposeInverseBetween) {
-  const Pose2 a{1.0, 2.0, 0.5};
-  const Pose2 b{-0.3, 0.7, -2.9};
-  const Pose2 identity = a * a.Inverse();
-  EXPECT_NEAR(identity.x, 0.0, 1e-12);
-  EXPECT_NEAR(identity.y, 0.0, 1e-12);
-  EXPECT_NEAR(identity.yaw, 0.0, 1e-12);
-  const Pose2 back = a * Between(a, b);
-  EXPECT_NEAR(back.x, b.x, 1e-12);
-  EXPECT_NEAR(back.y, b.y, 1e-12);
-  EXPECT_NEAR(back.yaw, b.yaw, 1e-12);
-  const Eigen::Vector2d p = Pose2{0, 0, std::numbers::pi / 2} * Eigen::Vector2d(1, 0);
-  EXPECT_NEAR(p.x(), 0.0, 1e-12);
-  EXPECT_NEAR(p.y(), 1.0, 1e-12);
+TEST(Odometry, InterpolatesOnTheCircleAndClampsAtTheEnds) {
+  const std::vector<log::OdometrySample> odom = {{1.0, {0, 0, 3.0}}, {2.0, {1, 2, -3.0}}};
+  const Pose2 mid = OdometryAt(odom, 1.5);
+  EXPECT_DOUBLE_EQ(mid.x, 0.5);
+  EXPECT_DOUBLE_EQ(mid.y, 1.0);
+  EXPECT_NEAR(std::abs(mid.yaw), std::numbers::pi, 1e-12);  // across the wrap, not through 0
+  EXPECT_DOUBLE_EQ(OdometryAt(odom, 0.0).x, 0.0);
+  EXPECT_DOUBLE_EQ(OdometryAt(odom, 5.0).x, 1.0);
+  EXPECT_DOUBLE_EQ(OdometryAt({}, 1.0).x, 0.0);
 }
 
-TEST(NormalizeAngle, WrapsIntoHalfOpenRange) {
-  EXPECT_NEAR(NormalizeAngle(3 * std::numbers::pi), -std::numbers::pi, 1e-12);
-  EXPECT_NEAR(NormalizeAngle(-0.25), -0.25, 1e-15);
-  EXPECT_NEAR(NormalizeAngle(7.0), 7.0 - 2 * std::numbers::pi, 1e-12);
+TEST(Odometry, InformationGrowsInverselyWithTheMotionAboveTheFloors) {
+  const OdometryNoise noise;
+  // 2 m and 0.5 rad: sigma_t = 0.05 * 2 = 0.1 m, sigma_r = 0.05 * 0.5 + 0.01 * 2 = 0.045 rad.
+  const Eigen::Matrix3d info = OdometryInformation({2.0, 0.0, 0.5}, noise);
+  EXPECT_NEAR(info(0, 0), 1.0 / (0.1 * 0.1), 1e-9);
+  EXPECT_NEAR(info(1, 1), 1.0 / (0.1 * 0.1), 1e-9);
+  EXPECT_NEAR(info(2, 2), 1.0 / (0.045 * 0.045), 1e-9);
+  EXPECT_EQ(info(0, 1), 0.0);
+  // Standing still: the floors (5 mm, 2 mrad).
+  const Eigen::Matrix3d still = OdometryInformation({}, noise);
+  EXPECT_NEAR(still(0, 0), 1.0 / (0.005 * 0.005), 1e-6);
+  EXPECT_NEAR(still(2, 2), 1.0 / (0.002 * 0.002), 1e-6);
 }
 
 }  // namespace
-}  // namespace strata
+}  // namespace strata::geometry

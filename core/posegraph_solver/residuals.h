@@ -12,8 +12,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "core/geometry/pose2.h"
 #include "core/posegraph_solver/costs.h"
+#include "types/pose2.h"
 
 namespace strata::posegraph_solver {
 

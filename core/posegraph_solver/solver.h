@@ -9,6 +9,7 @@
 #include "common/progress.h"
 #include "core/posegraph_solver/sesync.h"
 #include "formats/posegraph/posegraph.h"
+#include "types/pose2.h"
 
 namespace strata::posegraph_solver {
 

@@ -4,10 +4,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/geometry/pose2.h"
 #include "core/scan_matching/correlative_search.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching {
 

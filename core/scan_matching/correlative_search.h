@@ -1,9 +1,9 @@
 #pragma once
 // The brute-force correlative search over a small window (local matching, odometry-seeded).
-#include "core/geometry/pose2.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
 #include "core/scan_matching/worker_pool.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching {
 

@@ -5,9 +5,9 @@
 
 #include <Eigen/Core>
 
-#include "core/geometry/pose2.h"
 #include "core/scan_matching/points.h"
 #include "core/scan_matching/worker_pool.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching {
 

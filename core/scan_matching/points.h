@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "core/geometry/pose2.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching {
 

@@ -4,10 +4,10 @@
 // fit constrains one translation direction poorly.
 #include <Eigen/Core>
 
-#include "core/geometry/pose2.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
 #include "core/scan_matching/worker_pool.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching {
 

@@ -9,8 +9,8 @@
 
 #include <Eigen/Core>
 
-#include "core/geometry/pose2.h"
 #include "formats/log/log.h"
+#include "types/pose2.h"
 
 namespace strata::scan_matching::testworld {
 

@@ -1,6 +1,6 @@
 #include "core/visual/icp.h"
 
-#include "core/geometry/skew.h"
+#include "types/skew.h"
 
 #include <algorithm>
 #include <cmath>

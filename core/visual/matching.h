@@ -1,15 +1,13 @@
 #pragma once
 // Binary descriptors (ORB, 256 bits) and their brute-force Hamming matching.
-#include <array>
 #include <bit>
 #include <cstdint>
 #include <cstring>
 #include <vector>
 
-namespace strata::visual {
+#include "types/descriptor.h"
 
-inline constexpr int kDescriptorBytes = 32;
-using Descriptor = std::array<uint8_t, kDescriptorBytes>;
+namespace strata::visual {
 
 inline int Hamming(const Descriptor& a, const Descriptor& b) {
   int d = 0;

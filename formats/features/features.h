@@ -23,7 +23,7 @@
 
 #include "common/manifest.h"
 
-#include "core/visual/matching.h"
+#include "types/descriptor.h"
 
 namespace strata::features {
 

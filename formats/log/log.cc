@@ -642,4 +642,22 @@ void LogWriter::Finish() {
   finished_ = true;
 }
 
+std::string ResolveSensor(const std::string& requested, const LogInfo& info,
+                          const std::filesystem::path& manifest) {
+  if (requested == "laser") {
+    if (!info.laser) throw ErrorInFile(manifest, "--sensor laser: the log has no laser scans");
+    return requested;
+  }
+  if (requested == "visual") {
+    if (!info.camera) throw ErrorInFile(manifest, "--sensor visual: the log has no RGB-D frames");
+    return requested;
+  }
+  if (requested != "auto") {
+    throw UsageError("--sensor must be laser, visual or auto, not '" + requested + "'");
+  }
+  if (info.laser) return "laser";
+  if (info.camera) return "visual";
+  throw ErrorInFile(manifest, "the log has neither laser scans nor RGB-D frames");
+}
+
 }  // namespace strata::log

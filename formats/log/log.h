@@ -23,8 +23,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "core/geometry/pose2.h"
 #include "formats/trajectory/tum.h"
+#include "types/pose2.h"
 
 namespace strata::log {
 
@@ -79,6 +79,11 @@ struct RgbdFrame {
   std::string color_path;  // relative to the log folder
   std::string depth_path;  // relative to the log folder; 16-bit PNG in depth_scale units
 };
+
+// The sensor a run uses: `requested` if laser|visual, else what the log holds (laser first).
+// Throws UsageError for unknown names, Error naming `manifest` if the log lacks the sensor.
+std::string ResolveSensor(const std::string& requested, const LogInfo& info,
+                          const std::filesystem::path& manifest);
 
 // A log opened for reading: the manifest is parsed and checked at open; streams are read on
 // request, each checked in full (stamps increasing, beam counts, finite values, paths inside

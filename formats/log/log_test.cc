@@ -191,6 +191,28 @@ TEST_F(LogTest, OutputIsDeterministic) {
   EXPECT_EQ(manifest["options"]["seed"], 7);
 }
 
+TEST(ResolveSensor, AutoPrefersLaserThenCameraAndNamesWhatIsMissing) {
+  LogInfo both;
+  both.laser = LaserCalibration{};
+  both.camera = CameraCalibration{};
+  LogInfo laser_only;
+  laser_only.laser = LaserCalibration{};
+  LogInfo camera_only;
+  camera_only.camera = CameraCalibration{};
+  const fs::path m = "log/manifest.json";
+  EXPECT_EQ(ResolveSensor("auto", both, m), "laser");
+  EXPECT_EQ(ResolveSensor("auto", camera_only, m), "visual");
+  EXPECT_EQ(ResolveSensor("visual", both, m), "visual");
+  EXPECT_EQ(ResolveSensor("laser", laser_only, m), "laser");
+  EXPECT_EQ(testing::ErrorMessage([&] { ResolveSensor("visual", laser_only, m); }),
+            "log/manifest.json: --sensor visual: the log has no RGB-D frames");
+  EXPECT_EQ(testing::ErrorMessage([&] { ResolveSensor("laser", camera_only, m); }),
+            "log/manifest.json: --sensor laser: the log has no laser scans");
+  EXPECT_EQ(testing::ErrorMessage([&] { ResolveSensor("auto", LogInfo{}, m); }),
+            "log/manifest.json: the log has neither laser scans nor RGB-D frames");
+  EXPECT_THROW(ResolveSensor("sonar", both, m), UsageError);
+}
+
 TEST(LogWriter, WithoutFinishLeavesNoManifest) {
   const fs::path dir = testing::ScratchDir() / "log";
   {

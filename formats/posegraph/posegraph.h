@@ -37,7 +37,7 @@
 #include <Eigen/Geometry>
 
 #include "common/manifest.h"
-#include "core/geometry/pose2.h"
+#include "types/pose2.h"
 
 namespace strata::posegraph {
 

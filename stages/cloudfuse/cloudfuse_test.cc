@@ -12,8 +12,8 @@
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
-#include "stages/extract/rgbd_testing.h"
 #include "stages/match/visual/visual_match.h"
+#include "tests/support/rgbd_testing.h"
 #include "tests/support/testing.h"
 
 namespace strata::cloudfuse {

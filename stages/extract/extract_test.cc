@@ -11,7 +11,7 @@
 #include "common/manifest.h"
 #include "formats/features/features.h"
 #include "formats/trajectory/tum.h"
-#include "stages/extract/rgbd_testing.h"
+#include "tests/support/rgbd_testing.h"
 #include "tests/support/testing.h"
 
 namespace strata::extract {

@@ -27,11 +27,11 @@
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "common/text.h"
-#include "core/geometry/pose2.h"
 #include "formats/log/log.h"
 #include "formats/trajectory/tum.h"
 #include "stages/import/import.h"
 #include "stages/import/import_util.h"
+#include "types/pose2.h"
 
 namespace strata::import {
 namespace fs = std::filesystem;

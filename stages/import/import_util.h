@@ -5,7 +5,7 @@
 
 #include <Eigen/Geometry>
 
-#include "core/geometry/pose2.h"
+#include "types/pose2.h"
 
 namespace strata::import {
 

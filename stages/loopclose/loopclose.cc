@@ -10,12 +10,12 @@
 #include "common/progress.h"
 #include "common/version.h"
 #include "core/posegraph_solver/solver.h"
+#include "formats/keyframes/keyframes.h"
 #include "stages/loopclose/acceptance.h"
 #include "stages/loopclose/candidates.h"
 #include "stages/loopclose/matching.h"
 #include "stages/loopclose/revisits.h"
 #include "stages/loopclose/submaps.h"
-#include "stages/match/match.h"
 
 namespace strata::loopclose {
 namespace fs = std::filesystem;
@@ -161,7 +161,7 @@ Json LaserOptionsJson(const LaserOptions& o) {
 LaserResult Run(const Options& options, const std::string& tool) {
   const log::LogReader reader(options.log);
   const std::string sensor =
-      match::ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
+      log::ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
   if (sensor != "laser") {
     throw UsageError("this build of strata-loopclose has no visual loop closure (--sensor " +
                      sensor + ")");
@@ -195,10 +195,10 @@ LaserResult Run(const Options& options, const std::string& tool) {
   manifest.AddInput(options.out, reader.manifest_path(), "log");
   manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionsJson(options.laser)}};
   manifest.AddFile(options.out, "loop_audit", "loops.json");
-  // The keyframe table travels with the graph.
-  const fs::path keyframes = ManifestDir(options.graph) / "keyframes.txt";
-  if (fs::exists(keyframes)) {
-    WriteFileAtomic(options.out / "keyframes.txt", ReadFileText(keyframes));
+  // The keyframe table travels with the graph (read, so a bad one stops here).
+  const fs::path keyframes_in = ManifestDir(options.graph) / "keyframes.txt";
+  if (fs::exists(keyframes_in)) {
+    keyframes::Write(options.out / "keyframes.txt", keyframes::Read(keyframes_in));
     manifest.AddFile(options.out, "keyframes", "keyframes.txt");
   }
   manifest.extra["loops"] = {{"candidates", result.candidates.size()},

@@ -22,9 +22,9 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose2.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
+#include "types/pose2.h"
 
 namespace strata::loopclose {
 

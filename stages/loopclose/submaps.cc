@@ -5,7 +5,7 @@
 #include <string>
 
 #include "common/error.h"
-#include "stages/match/match.h"
+#include "core/scan_matching/log_geometry.h"
 
 namespace strata::loopclose {
 namespace sm = scan_matching;
@@ -28,7 +28,7 @@ Keyframes KeyframesOf(const posegraph::Graph& graph, const log::LaserCalibration
                   " does not have the stamp of its scan: the graph was not built from this log");
     }
   }
-  const sm::ScanGeometry geometry = match::ScanGeometryOf(laser);
+  const sm::ScanGeometry geometry = sm::ScanGeometryOf(laser);
 
   std::vector<sm::Points> points(n);
   std::vector<double> s(n, 0.0);  // trajectory length from the first node

@@ -35,9 +35,9 @@ int main(int argc, char** argv) {
                  "Hessian eigenvalue ratio below which a match is degenerate");
   app.add_option("--information-scale", l.information_scale,
                  "Fit curvature to information factor (accounts for correlated beams)");
-  app.add_option("--odom-trans-per-m", l.odom_trans_per_m, "Odometry sigma per metre");
-  app.add_option("--odom-rot-per-rad", l.odom_rot_per_rad, "Odometry yaw sigma per radian");
-  app.add_option("--odom-rot-per-m", l.odom_rot_per_m, "Odometry yaw sigma per metre, rad/m");
+  app.add_option("--odom-trans-per-m", l.odometry.trans_per_m, "Odometry sigma per metre");
+  app.add_option("--odom-rot-per-rad", l.odometry.rot_per_rad, "Odometry yaw sigma per radian");
+  app.add_option("--odom-rot-per-m", l.odometry.rot_per_m, "Odometry yaw sigma per metre, rad/m");
   strata::match::visual::Options v;
   app.add_flag("--icp,!--no-icp", v.icp, "visual: refine pairs by GICP on the node clouds");
   app.add_option("--icp-voxel", v.icp_options.voxel_m, "visual: GICP's voxel subsampling, m");

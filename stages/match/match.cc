@@ -1,7 +1,6 @@
 #include "stages/match/match.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <deque>
 #include <memory>
@@ -14,51 +13,12 @@
 #include "common/progress.h"
 #include "common/text.h"
 #include "common/version.h"
+#include "core/scan_matching/log_geometry.h"
 #include "core/scan_matching/scan_matching.h"
 
 namespace strata::match {
 namespace fs = std::filesystem;
 namespace sm = scan_matching;
-
-Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp) {
-  if (odometry.empty()) return {};
-  if (stamp <= odometry.front().stamp) return odometry.front().odom_from_base;
-  if (stamp >= odometry.back().stamp) return odometry.back().odom_from_base;
-  const auto it =
-      std::lower_bound(odometry.begin(), odometry.end(), stamp,
-                       [](const log::OdometrySample& s, double t) { return s.stamp < t; });
-  const log::OdometrySample& b = *it;
-  if (b.stamp == stamp) return b.odom_from_base;
-  const log::OdometrySample& a = *(it - 1);
-  const double f = (stamp - a.stamp) / (b.stamp - a.stamp);
-  const Pose2& pa = a.odom_from_base;
-  const Pose2& pb = b.odom_from_base;
-  return {pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y),
-          NormalizeAngle(pa.yaw + f * NormalizeAngle(pb.yaw - pa.yaw))};
-}
-
-scan_matching::ScanGeometry ScanGeometryOf(const log::LaserCalibration& c) {
-  sm::ScanGeometry g;
-  g.base_from_laser = c.base_from_laser;
-  g.angle_min_rad = c.angle_min_rad;
-  g.angle_increment_rad = c.angle_increment_rad;
-  g.range_min_m = c.range_min_m;
-  g.range_max_m = c.range_max_m;
-  return g;
-}
-
-Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& o) {
-  const double d = std::hypot(delta.x, delta.y);
-  const double st = std::max(o.odom_min_trans_m, o.odom_trans_per_m * d);
-  const double sr =
-      std::max(o.odom_min_rot_rad, o.odom_rot_per_rad * std::abs(delta.yaw) + o.odom_rot_per_m * d);
-  Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
-  info(0, 0) = info(1, 1) = 1.0 / (st * st);
-  info(2, 2) = 1.0 / (sr * sr);
-  return info;
-}
-
-namespace {}  // namespace
 
 LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::vector<log::LaserScan>& scans,
@@ -67,14 +27,14 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::function<void(size_t)>& on_progress) {
   LaserResult result;
   result.graph.dimension = posegraph::Dimension::kSE2;
-  const sm::ScanGeometry geometry = ScanGeometryOf(calibration);
+  const sm::ScanGeometry geometry = sm::ScanGeometryOf(calibration);
   const size_t n = scans.size();
   result.scan_poses.resize(n);
   result.stats.scans = static_cast<int>(n);
   if (n == 0) return result;
 
   std::vector<Pose2> odom(n);
-  for (size_t i = 0; i < n; ++i) odom[i] = OdometryAt(odometry, scans[i].stamp);
+  for (size_t i = 0; i < n; ++i) odom[i] = strata::geometry::OdometryAt(odometry, scans[i].stamp);
   const bool have_odometry = !odometry.empty();
   const double window_linear = have_odometry ? o.window_linear_m : o.no_odometry_window_linear_m;
   const double window_angular =
@@ -184,7 +144,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
     odom_edge.to = to;
     odom_edge.kind = posegraph::EdgeKind::kOdometry;
     odom_edge.measurement2 = odom_delta;
-    odom_edge.information2 = OdometryInformation(odom_delta, o);
+    odom_edge.information2 = strata::geometry::OdometryInformation(odom_delta, o.odometry);
     add_keyframe(i, beam_points);
     result.graph.edges.push_back(odom_edge);
     if (last_info_valid && accepted) {
@@ -205,31 +165,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
   return result;
 }
 
-std::string ResolveSensor(const std::string& requested, const log::LogInfo& info,
-                          const fs::path& manifest) {
-  if (requested == "laser") {
-    if (!info.laser) throw ErrorInFile(manifest, "--sensor laser: the log has no laser scans");
-    return requested;
-  }
-  if (requested == "visual") {
-    if (!info.camera) throw ErrorInFile(manifest, "--sensor visual: the log has no RGB-D frames");
-    return requested;
-  }
-  if (requested != "auto") {
-    throw UsageError("--sensor must be laser, visual or auto, not '" + requested + "'");
-  }
-  if (info.laser) return "laser";
-  if (info.camera) return "visual";
-  throw ErrorInFile(manifest, "the log has neither laser scans nor RGB-D frames");
-}
-
 namespace {
-
-std::string ShortestDouble(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, r.ptr);
-}
 
 Json LaserOptionsJson(const LaserOptions& o) {
   return Json{{"keyframe_distance_m", o.keyframe_distance_m},
@@ -251,11 +187,11 @@ Json LaserOptionsJson(const LaserOptions& o) {
               {"min_points", o.min_points},
               {"degenerate_ratio", o.degenerate_ratio},
               {"information_scale", o.information_scale},
-              {"odom_trans_per_m", o.odom_trans_per_m},
-              {"odom_rot_per_rad", o.odom_rot_per_rad},
-              {"odom_rot_per_m", o.odom_rot_per_m},
-              {"odom_min_trans_m", o.odom_min_trans_m},
-              {"odom_min_rot_rad", o.odom_min_rot_rad}};
+              {"odom_trans_per_m", o.odometry.trans_per_m},
+              {"odom_rot_per_rad", o.odometry.rot_per_rad},
+              {"odom_rot_per_m", o.odometry.rot_per_m},
+              {"odom_min_trans_m", o.odometry.min_trans_m},
+              {"odom_min_rot_rad", o.odometry.min_rot_rad}};
 }
 
 void RunLaser(const Options& options, const log::LogReader& reader, const std::string& tool) {
@@ -270,10 +206,11 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
   progress.Finish();
   if (result.stats.matched == 0 && scans.size() > 1) {
     throw Error(reader.dir().string() + ": no scan could be matched (min_score " +
-                ShortestDouble(options.laser.min_score) + "); is the laser calibration right?");
+                text::ShortestDouble(options.laser.min_score) +
+                "); is the laser calibration right?");
   }
   EnsureWritableDirectory(options.out);
-  WriteKeyframes(options.out / "keyframes.txt", result.keyframes);
+  keyframes::Write(options.out / "keyframes.txt", result.keyframes);
   Manifest manifest;
   manifest.tool = tool;
   manifest.tool_version = kVersion;
@@ -302,50 +239,10 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
 
 void Run(const Options& options, const std::string& tool) {
   const log::LogReader reader(options.log);
-  const std::string sensor = ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
+  const std::string sensor =
+      log::ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
   if (sensor == "laser") return RunLaser(options, reader, tool);
   throw UsageError("this build of strata-match has no visual front end (--sensor " + sensor + ")");
-}
-
-void WriteKeyframes(const fs::path& path, const std::vector<Keyframe>& keyframes) {
-  std::string out = std::string("# ") + kKeyframesFormat + " " + std::to_string(kKeyframesVersion) +
-                    "\n# node_id scan_index stamp\n";
-  for (const Keyframe& k : keyframes) {
-    out += std::to_string(k.node_id) + " " + std::to_string(k.scan_index) + " " +
-           ShortestDouble(k.stamp) + "\n";
-  }
-  WriteFileAtomic(path, out);
-}
-
-std::vector<Keyframe> ReadKeyframes(const fs::path& path) {
-  const std::string content = ReadFileText(path, uint64_t{1} << 30);
-  text::Lines lines(content);
-  std::string_view line;
-  std::vector<Keyframe> keyframes;
-  bool header = false;
-  while (lines.Next(&line)) {
-    if (lines.number() == 1) {
-      const std::string expected =
-          std::string("# ") + kKeyframesFormat + " " + std::to_string(kKeyframesVersion);
-      if (line != expected) {
-        throw ErrorAtLine(path, 1, "expected '" + expected + "', found " + text::Quote(line));
-      }
-      header = true;
-      continue;
-    }
-    if (text::IsBlank(line) || line.front() == '#') continue;
-    const auto f = text::Fields(line);
-    Keyframe k;
-    if (f.size() != 3 || !text::ParseInt64(f[0], &k.node_id) ||
-        !text::ParseInt64(f[1], &k.scan_index) || !text::ParseDouble(f[2], &k.stamp) ||
-        !std::isfinite(k.stamp) || k.scan_index < 0) {
-      throw ErrorAtLine(path, lines.number(),
-                        "expected 'node_id scan_index stamp', found " + text::Quote(line));
-    }
-    keyframes.push_back(k);
-  }
-  if (!header) throw ErrorInFile(path, "empty file (expected a strata.keyframes header)");
-  return keyframes;
 }
 
 }  // namespace strata::match

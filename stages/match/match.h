@@ -9,22 +9,21 @@
 // the pose along the weak axis comes from odometry and the edge carries no information there.
 //
 // Output folder: manifest.json (strata.posegraph v1, via formats/posegraph), graph.pgr,
-// keyframes.txt ("# strata.keyframes 1", then "node_id scan_index stamp" per keyframe).
+// keyframes.txt (formats/keyframes).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
-#include "core/geometry/pose2.h"
+#include "core/geometry/odometry.h"
 #include "core/scan_matching/scan_matching.h"
+#include "formats/keyframes/keyframes.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
+#include "types/pose2.h"
 
 namespace strata::match {
-
-inline constexpr const char* kKeyframesFormat = "strata.keyframes";
-inline constexpr int kKeyframesVersion = 1;
 
 struct LaserOptions {
   double keyframe_distance_m = 0.25;   // a new keyframe after this much travel...
@@ -46,12 +45,7 @@ struct LaserOptions {
   int min_points = 20;                 // scans with fewer points are not matched
   double degenerate_ratio = 0.05;      // Hessian eigenvalue ratio (x, y) below: degenerate
   double information_scale = 0.05;     // fit curvature -> information (beam correlation)
-  // Wheel odometry noise model of the odometry edges (sigma grows with the motion).
-  double odom_trans_per_m = 0.05;   // translation sigma per metre travelled
-  double odom_rot_per_rad = 0.05;   // rotation sigma per radian turned
-  double odom_rot_per_m = 0.01;     // rotation sigma per metre travelled, rad/m
-  double odom_min_trans_m = 0.005;  // translation sigma floor, metres
-  double odom_min_rot_rad = 0.002;  // rotation sigma floor, radians
+  geometry::OdometryNoise odometry;    // noise model of the odometry edges
   // A log without odometry: each scan is seeded by the previous scan's motion (constant
   // velocity) and searched over these wider half-widths instead of the window above.
   double no_odometry_window_linear_m = 0.3;
@@ -79,21 +73,12 @@ struct LaserStats {
   double mean_score = 0.0;  // over accepted matches
 };
 
-struct Keyframe {
-  int64_t node_id = 0;
-  int64_t scan_index = 0;
-  double stamp = 0.0;
-};
-
 struct LaserResult {
   posegraph::Graph graph;
-  std::vector<Keyframe> keyframes;
+  std::vector<keyframes::Keyframe> keyframes;
   std::vector<Pose2> scan_poses;  // front-end pose of every scan (map_from_base)
   LaserStats stats;
 };
-
-// Wheel odometry at `stamp`, linearly interpolated (yaw on the circle); clamped at the ends.
-Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp);
 
 // The laser front end on scans in memory (no files).
 LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
@@ -102,22 +87,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const LaserOptions& options,
                              const std::function<void(size_t)>& on_progress = {});
 
-// The scan-matching view of a laser calibration (mount, beam angles, valid ranges).
-scan_matching::ScanGeometry ScanGeometryOf(const log::LaserCalibration& calibration);
-
-// Information of the odometry increment `delta` under the noise model of `options`.
-Eigen::Matrix3d OdometryInformation(const Pose2& delta, const LaserOptions& options);
-
-// The sensor a run uses: `requested` if laser|visual, else what the log holds (laser first).
-// Throws UsageError for unknown names, Error if the log lacks the sensor.
-std::string ResolveSensor(const std::string& requested, const log::LogInfo& info,
-                          const std::filesystem::path& manifest);
-
 // Reads the log, runs the front end of the resolved sensor, writes the output folder.
 void Run(const Options& options, const std::string& tool);
-
-// keyframes.txt
-void WriteKeyframes(const std::filesystem::path& path, const std::vector<Keyframe>& keyframes);
-std::vector<Keyframe> ReadKeyframes(const std::filesystem::path& path);
 
 }  // namespace strata::match

@@ -5,6 +5,7 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "core/scan_matching/test_world.h"
+#include "formats/keyframes/keyframes.h"
 #include "tests/support/testing.h"
 
 namespace strata::match {
@@ -98,16 +99,6 @@ TEST(MatchLaser, CorridorFallsBackToOdometryAlongTheAxis) {
   }
 }
 
-TEST(MatchLaser, OdometryInterpolation) {
-  const std::vector<log::OdometrySample> odom = {{1.0, {0, 0, 3.0}}, {2.0, {1, 2, -3.0}}};
-  const Pose2 mid = OdometryAt(odom, 1.5);
-  EXPECT_DOUBLE_EQ(mid.x, 0.5);
-  EXPECT_DOUBLE_EQ(mid.y, 1.0);
-  EXPECT_NEAR(std::abs(mid.yaw), std::numbers::pi, 1e-12);  // across the wrap, not through 0
-  EXPECT_DOUBLE_EQ(OdometryAt(odom, 0.0).x, 0.0);
-  EXPECT_DOUBLE_EQ(OdometryAt(odom, 5.0).x, 1.0);
-}
-
 TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
   const auto dir = testing::ScratchDir();
   std::vector<Pose2> truth = tw::LoopTrajectory(0.5, 0.1);
@@ -139,13 +130,13 @@ TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
   }
   options.laser.threads = 1;
   const posegraph::Graph g = posegraph::ReadGraphFolder(dir / "a");
-  const std::vector<Keyframe> k = ReadKeyframes(dir / "a/keyframes.txt");
+  const std::vector<keyframes::Keyframe> k = keyframes::Read(dir / "a/keyframes.txt");
   ASSERT_EQ(g.nodes.size(), k.size());
   EXPECT_EQ(k.front().scan_index, 0);
   EXPECT_EQ(k.back().scan_index, 119);
   EXPECT_EQ(k.back().stamp, s.scans[119].stamp);
 
-  // Bad input: a missing log, a bad sensor name, a corrupt keyframes file.
+  // Bad input: a missing log, a bad sensor name.
   options.log = dir / "missing";
   options.out = dir / "d";
   EXPECT_THROW(match::Run(options, "strata-match"), Error);
@@ -153,14 +144,6 @@ TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
   options.log = dir / "log";
   options.sensor = "sonar";
   EXPECT_THROW(match::Run(options, "strata-match"), UsageError);
-  WriteFileAtomic(dir / "k.txt", std::string("# strata.keyframes 1\n1 2 x\n"));
-  try {
-    ReadKeyframes(dir / "k.txt");
-    ADD_FAILURE();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("k.txt:2: expected 'node_id scan_index stamp'"),
-              std::string::npos);
-  }
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 #include <numbers>
 
 #include "common/error.h"
-#include "stages/match/match.h"
+#include "core/scan_matching/log_geometry.h"
 
 namespace strata::merge {
 namespace sm = scan_matching;
@@ -59,7 +59,7 @@ LaserEvidence::LaserEvidence(const posegraph::Graph& laser_graph,
   std::vector<const posegraph::Node*> nodes;
   for (const posegraph::Node& n : laser_graph.nodes) nodes.push_back(&n);
   std::sort(nodes.begin(), nodes.end(), [](auto* a, auto* b) { return a->id < b->id; });
-  const sm::ScanGeometry geometry = match::ScanGeometryOf(calibration);
+  const sm::ScanGeometry geometry = sm::ScanGeometryOf(calibration);
   base_from_laser_ = geometry.base_from_laser;
   for (const posegraph::Node* n : nodes) {
     if (n->id < 0 || n->id >= static_cast<int64_t>(scans.size())) {
@@ -157,12 +157,12 @@ CrossCheck LaserEvidence::Check(int64_t a, int64_t b, const Pose2& a_from_b) con
 CrossCheck CameraCheck(const features::Keyframe& i, const features::Keyframe& j,
                        const features::Intrinsics& intrinsics,
                        const Eigen::Isometry3d& base_from_camera, const Pose2& laser,
-                       const match::visual::Options& visual, const LoopCheckOptions& options) {
+                       const strata::visual::PairOptions& visual, const LoopCheckOptions& options) {
   CrossCheck c;
-  match::visual::Options loose = visual;  // a loop is no step between keyframes: no jump limits
+  strata::visual::PairOptions loose = visual;  // a loop is no step between keyframes: no jump limits
   loose.max_translation_m = 1e9;
   loose.max_rotation_rad = 2 * std::numbers::pi;
-  const match::visual::PairResult p = match::visual::MatchPair(i, j, loose);
+  const strata::visual::PairResult p = strata::visual::MatchPair(i, j, loose);
   c.inliers = p.inliers;
   if (p.accepted) {
     const Eigen::Isometry3d base = base_from_camera * p.from_from_to * base_from_camera.inverse();

@@ -30,12 +30,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "core/geometry/pose2.h"
+#include "types/pose2.h"
 #include "core/scan_matching/scan_matching.h"
 #include "formats/features/features.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
-#include "stages/match/visual/visual_match.h"
+#include "core/visual/pair.h"
 
 namespace strata::merge {
 
@@ -92,6 +92,6 @@ class LaserEvidence {
 CrossCheck CameraCheck(const features::Keyframe& i, const features::Keyframe& j,
                        const features::Intrinsics& intrinsics,
                        const Eigen::Isometry3d& base_from_camera, const Pose2& laser,
-                       const match::visual::Options& visual, const LoopCheckOptions& options);
+                       const strata::visual::PairOptions& visual, const LoopCheckOptions& options);
 
 }  // namespace strata::merge

@@ -1,7 +1,5 @@
 #include "stages/merge/visual_merge.h"
 
-#include "core/geometry/skew.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,9 +10,10 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/geometry/odometry.h"
 #include "formats/features/features.h"
 #include "formats/log/log.h"
-#include "stages/match/match.h"
+#include "types/skew.h"
 
 namespace strata::merge {
 namespace fs = std::filesystem;
@@ -101,7 +100,7 @@ Result Run(const Options& options) {
     throw ErrorInFile(reader.manifest_path(), "the log has no wheel odometry to bridge stamps");
   }
   const std::vector<log::OdometrySample> odometry = reader.ReadOdometry();
-  const match::LaserOptions odometry_model;  // the laser front end's odometry noise model
+  const geometry::OdometryNoise odometry_model;  // the laser front end's (its defaults)
   Manifest fm;
   const features::FeatureFile file = features::ReadExtractFolder(options.features, &fm);
   const fs::path features_manifest = options.features / "manifest.json";
@@ -125,8 +124,9 @@ Result Run(const Options& options) {
   };
   // Odometry motion from stamp s to stamp t, with its covariance.
   auto bridge = [&](double s, double t, Eigen::Matrix3d* cov) {
-    const Pose2 delta = Between(match::OdometryAt(odometry, s), match::OdometryAt(odometry, t));
-    *cov = match::OdometryInformation(delta, odometry_model).inverse();
+    const Pose2 delta =
+        Between(geometry::OdometryAt(odometry, s), geometry::OdometryAt(odometry, t));
+    *cov = geometry::OdometryInformation(delta, odometry_model).inverse();
     return delta;
   };
 
@@ -193,9 +193,10 @@ Result Run(const Options& options) {
     const size_t first =
         j >= static_cast<size_t>(options.visual.window) ? j - options.visual.window : 0;
     for (size_t i = first; i < j; ++i) {
-      match::visual::PairResult p = match::visual::MatchPair(kfs[i], kfs[j], options.visual);
+      strata::visual::PairResult p = strata::visual::MatchPair(kfs[i], kfs[j], options.visual);
       if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.visual.icp_max_gap) {
-        match::visual::RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options.visual, &p);
+        strata::visual::RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options.visual,
+                                   &p);
       }
       PairRecord rec;
       rec.from_keyframe = kfs[i].node_id;

@@ -4,7 +4,7 @@
 // same graph"). The one place where the RGB-D front end's edges meet the laser graph.
 //
 // 1. Every RGB-D keyframe of EXTRACT_DIR is matched against the `window` keyframes before it by
-//    the visual front end's pair matcher (stages/match/visual: ORB, RANSAC, optional ICP), which
+//    the pair matcher of core/visual (ORB, RANSAC, optional ICP) that the visual front end uses, which
 //    gives camera_i_from_camera_j with an information Ω_c over the g2o error of that camera-frame
 //    transform.
 // 2. Base frame: T_b = B · T_c · B⁻¹ (B = base_from_camera of the extract manifest). A right
@@ -15,7 +15,7 @@
 // 4. Laser nodes: each keyframe goes to the laser keyframe nearest in stamp; the small motion
 //    between the two stamps is bridged by wheel odometry (interpolated): a_from_b =
 //    odo(a→i) · T_ij · odo(j→b), its covariance propagated with the SE(2) adjoints and the
-//    odometry noise model of the laser front end (stages/match). Pairs whose keyframes fall on
+//    odometry noise model of the laser front end (core/geometry/odometry.h). Pairs whose keyframes fall on
 //    the same laser node, or farther than max_stamp_gap_s from any, are left out and counted.
 // 5. The laser graph with these edges (kind "visual") added after its own: a strata.posegraph
 //    folder for strata-optimize, plus merge.json ("strata.visual_merge" v1: every pair, its
@@ -30,11 +30,11 @@
 #include <Eigen/Geometry>
 
 #include "common/manifest.h"
-#include "core/geometry/pose2.h"
+#include "core/visual/pair.h"
 #include "formats/features/features.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
-#include "stages/match/visual/visual_match.h"
+#include "types/pose2.h"
 #include "stages/merge/loop_fusion.h"
 
 namespace strata::merge {
@@ -47,7 +47,7 @@ struct Options {
   std::filesystem::path features;     // extract folder (RGB-D keyframes)
   std::filesystem::path log;          // the log (wheel odometry, to bridge stamp offsets)
   std::filesystem::path out;          // folder to write; its manifest is written last
-  match::visual::Options visual;      // pair matching (window, RANSAC, ICP, information)
+  strata::visual::PairOptions visual;  // pair matching (window, RANSAC, ICP, information)
   double max_stamp_gap_s = 0.5;       // keyframe farther than this from every laser node: unused
   double information_scale = 1.0;     // extra factor on the merged edges' information
   // Visual loops: a strata-loopclose --sensor visual folder run without a front end (its graph's

@@ -8,10 +8,10 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/geometry/odometry.h"
 #include "core/planning/costmap.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
-#include "stages/match/match.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -204,8 +204,8 @@ std::vector<Pose2> ScanPoses(const std::vector<int64_t>& ids, const std::vector<
     if (kf_scan == static_cast<int64_t>(i)) {
       out[i] = poses[kf];
     } else if (!odometry.empty()) {
-      out[i] = poses[kf] * Between(match::OdometryAt(odometry, scans[kf_scan].stamp),
-                                   match::OdometryAt(odometry, scans[i].stamp));
+      out[i] = poses[kf] * Between(geometry::OdometryAt(odometry, scans[kf_scan].stamp),
+                                   geometry::OdometryAt(odometry, scans[i].stamp));
     } else if (next < order.size() && next > 0) {
       // No odometry: interpolate between the neighbouring keyframes.
       const size_t nk = order[next];

@@ -18,9 +18,9 @@
 #include <limits>
 #include <vector>
 
-#include "core/geometry/pose2.h"
 #include "formats/grid/grid.h"
 #include "formats/log/log.h"
+#include "types/pose2.h"
 
 namespace strata::rasterize {
 

@@ -28,11 +28,11 @@
 
 #include "common/manifest.h"
 #include "common/progress.h"
-#include "core/geometry/pose2.h"
 #include "core/planning/costmap.h"
 #include "core/planning/planner.h"
 #include "stages/route/destination.h"
 #include "stages/route/voice.h"
+#include "types/pose2.h"
 
 namespace strata::route {
 

@@ -11,9 +11,9 @@
 #include <Eigen/Core>
 
 #include "common/file_io.h"
-#include "core/geometry/pose2.h"
 #include "formats/cloud/cloud.h"
 #include "formats/grid/grid.h"
+#include "types/pose2.h"
 
 namespace strata::route::test {
 

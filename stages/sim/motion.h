@@ -5,8 +5,8 @@
 // at sensor stamps are interpolated from the samples.
 #include <vector>
 
-#include "core/geometry/pose2.h"
 #include "stages/sim/world.h"
+#include "types/pose2.h"
 
 namespace strata::sim {
 

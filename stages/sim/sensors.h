@@ -7,9 +7,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "core/geometry/pose2.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/world.h"
+#include "types/pose2.h"
 
 namespace strata::sim {
 

@@ -13,7 +13,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
-#include "core/geometry/pose2.h"
+#include "types/pose2.h"
 
 namespace strata::sim {
 

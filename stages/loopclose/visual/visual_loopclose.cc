@@ -1,6 +1,6 @@
 #include "stages/loopclose/visual/visual_loopclose.h"
 
-#include "core/geometry/skew.h"
+#include "types/skew.h"
 
 #include <algorithm>
 #include <cmath>

@@ -8,7 +8,7 @@
 #include "common/file_io.h"
 #include "common/manifest.h"
 #include "stages/extract/extract.h"
-#include "stages/extract/rgbd_testing.h"
+#include "tests/support/rgbd_testing.h"
 #include "tests/support/testing.h"
 
 namespace strata::loopclose::visual {

@@ -12,7 +12,7 @@
 #include "core/visual/test_poses.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
-#include "stages/extract/rgbd_testing.h"
+#include "tests/support/rgbd_testing.h"
 #include "tests/support/testing.h"
 
 namespace strata::match::visual {

@@ -1,4 +1,4 @@
-#include "stages/extract/rgbd_testing.h"
+#include "tests/support/rgbd_testing.h"
 
 #include <fstream>
 #include <set>

@@ -1,0 +1,3 @@
+#pragma once
+// Layering fixture: core over formats (allowed).
+#include "formats/x/x.h"
