@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -285,6 +286,98 @@ TEST(ParallelFor, RethrowsTheFirstErrorAfterEveryThreadStopped) {
                            }),
                std::runtime_error);
   EXPECT_LT(started.load(), 100);  // the others stop taking jobs
+}
+
+TEST(ParallelFor, PerWorkerStateIsIndexedByWorker) {
+  for (int threads : {1, 2, 4}) {
+    const size_t n = 200;
+    const int workers = ParallelWorkers(n, threads);
+    EXPECT_EQ(workers, threads);
+    std::vector<std::vector<size_t>> seen(workers);  // each worker's own list, no locking
+    ParallelFor(n, threads, [&](int worker, size_t i) {
+      ASSERT_GE(worker, 0);
+      ASSERT_LT(worker, workers);
+      seen[worker].push_back(i);
+    });
+    std::vector<int> count(n, 0);
+    for (const auto& s : seen) {
+      for (size_t k = 1; k < s.size(); ++k) EXPECT_LT(s[k - 1], s[k]);  // handed out in order
+      for (size_t i : s) ++count[i];
+    }
+    for (int c : count) EXPECT_EQ(c, 1);
+  }
+  EXPECT_EQ(ParallelWorkers(0, 4), 1);
+  EXPECT_EQ(ParallelWorkers(3, 8), 3);
+  EXPECT_EQ(ParallelWorkers(10, 0), 1);
+}
+
+TEST(ParallelForOrdered, EmitsInIndexOrderWithinTheWindow) {
+  for (int threads : {1, 2, 3}) {
+    const size_t n = 64, window = 4;
+    std::atomic<size_t> emitted{0};
+    std::atomic<size_t> max_ahead{0};
+    std::vector<size_t> order;
+    ParallelForOrdered<std::string>(
+        n, threads, window,
+        [&](int, size_t i) {
+          const size_t ahead = i - emitted.load();
+          size_t m = max_ahead.load();
+          while (ahead > m && !max_ahead.compare_exchange_weak(m, ahead)) {
+          }
+          // Later items finish first sometimes: the emission order must not follow.
+          if (i % 3 == 0) std::this_thread::sleep_for(std::chrono::microseconds(300));
+          return std::to_string(i * i);
+        },
+        [&](size_t i, std::string&& value) {
+          EXPECT_EQ(value, std::to_string(i * i));
+          order.push_back(i);
+          emitted.store(i + 1);
+        });
+    ASSERT_EQ(order.size(), n);
+    for (size_t i = 0; i < n; ++i) EXPECT_EQ(order[i], i);
+    EXPECT_LT(max_ahead.load(), window) << threads << " threads";
+  }
+}
+
+TEST(ParallelForOrdered, AnErrorStopsTheLoopAndIsRethrown) {
+  std::atomic<int> made{0};
+  size_t emitted = 0;
+  EXPECT_THROW(ParallelForOrdered<int>(
+                   1000, 2, 4,
+                   [&](int, size_t i) {
+                     ++made;
+                     if (i == 10) throw Error("item 10");
+                     return static_cast<int>(i);
+                   },
+                   [&](size_t, int&&) { ++emitted; }),
+               Error);
+  EXPECT_LE(emitted, 10u);  // nothing after the failed item
+  EXPECT_LT(made.load(), 1000);
+}
+
+TEST(WorkerPool, ChunksAreContiguousAndErrorsRethrown) {
+  WorkerPool pool(3);
+  EXPECT_EQ(pool.threads(), 3);
+  for (int n : {1, 2, 3, 10}) {
+    std::vector<int> chunk_of(n, -1);
+    pool.For(n, [&](int chunk, int begin, int end) {
+      for (int i = begin; i < end; ++i) chunk_of[i] = chunk;
+    });
+    for (int i = 0; i < n; ++i) {
+      EXPECT_GE(chunk_of[i], 0);
+      if (i > 0) EXPECT_GE(chunk_of[i], chunk_of[i - 1]);  // contiguous, in chunk order
+    }
+    EXPECT_EQ(chunk_of[n - 1], std::min(n, 3) - 1);
+  }
+  EXPECT_THROW(pool.For(9,
+                        [](int chunk, int, int) {
+                          if (chunk == 2) throw Error("chunk 2");
+                        }),
+               Error);
+  // The pool still works after an error.
+  std::atomic<int> sum{0};
+  pool.ForEach(100, [&](int, size_t i) { sum += static_cast<int>(i); });
+  EXPECT_EQ(sum.load(), 4950);
 }
 
 }  // namespace

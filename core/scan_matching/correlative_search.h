@@ -1,8 +1,8 @@
 #pragma once
 // The brute-force correlative search over a small window (local matching, odometry-seeded).
+#include "common/parallel.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
-#include "core/scan_matching/worker_pool.h"
 #include "types/pose2.h"
 
 namespace strata::scan_matching {

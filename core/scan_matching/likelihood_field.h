@@ -5,8 +5,8 @@
 
 #include <Eigen/Core>
 
+#include "common/parallel.h"
 #include "core/scan_matching/points.h"
-#include "core/scan_matching/worker_pool.h"
 #include "types/pose2.h"
 
 namespace strata::scan_matching {

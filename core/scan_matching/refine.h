@@ -4,9 +4,9 @@
 // fit constrains one translation direction poorly.
 #include <Eigen/Core>
 
+#include "common/parallel.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
-#include "core/scan_matching/worker_pool.h"
 #include "types/pose2.h"
 
 namespace strata::scan_matching {

@@ -9,12 +9,15 @@
 //  - a Ceres refinement on the bicubic-interpolated field, whose Gauss-Newton Hessian gives the
 //    information matrix of the match and, through its eigenvalues, detects degenerate scans
 //    (corridors) where the fit constrains one translation direction poorly.
-// This header gathers the parts, one file each: points.h, worker_pool.h, likelihood_field.h,
+// This header gathers the parts, one file each: points.h, likelihood_field.h,
 // correlative_search.h (brute force), branch_and_bound.h, refine.h (the Ceres fit, its
-// information and the degeneracy check).
+// information and the degeneracy check). Their data-parallel loops run on a WorkerPool
+// (common/parallel.h): each loop is cut into one contiguous chunk per thread and every chunk
+// writes only its own outputs, combined afterwards in chunk order, so the results do not depend
+// on the thread count.
+#include "common/parallel.h"
 #include "core/scan_matching/branch_and_bound.h"
 #include "core/scan_matching/correlative_search.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
 #include "core/scan_matching/refine.h"
-#include "core/scan_matching/worker_pool.h"

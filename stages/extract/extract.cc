@@ -2,11 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
-#include <map>
-#include <mutex>
-#include <thread>
 #include <tuple>
 #include <unordered_map>
 
@@ -17,6 +13,7 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/version.h"
 #include "core/visual/plane.h"
@@ -301,8 +298,7 @@ Summary Run(const Options& input_options) {
       std::max(1, std::min<int>(options.threads > 0 ? options.threads : cli::DefaultThreads(),
                                 static_cast<int>(selected.size())));
   if (threads > 1) cv::setNumThreads(1);  // parallel over frames instead
-  // Streaming: keyframes are written to features.feat in node order as they are done. Workers
-  // finish out of order; a worker starts keyframe n only when n < written + window, so at most
+  // Streaming: keyframes are written to features.feat in node order as they are done; at most
   // `window` finished keyframes wait for their predecessors: memory O(threads), not O(frames).
   const size_t window = 2 * static_cast<size_t>(threads);
   std::vector<std::string> cloud_paths(selected.size());
@@ -310,25 +306,12 @@ Summary Run(const Options& input_options) {
   features::WriteFeaturesStreamed(
       options.out / features::kFileName, intrinsics, selected.size(),
       [&](features::FeatureWriter& writer) {
-        size_t next = 0, written = 0;
-        std::map<size_t, features::Keyframe> finished;  // done, waiting for their predecessors
-        std::mutex mutex;
-        std::condition_variable changed;
-        std::exception_ptr failure;
         Progress progress = options.progress
                                 ? Progress("strata-extract", "keyframes", selected.size())
                                 : Progress::Silent();
-        auto worker = [&] {
-          for (;;) {
-            size_t n;
-            {
-              std::unique_lock<std::mutex> lock(mutex);
-              if (failure || next >= selected.size()) return;
-              n = next++;
-              changed.wait(lock, [&] { return failure || n < written + window; });
-              if (failure) return;
-            }
-            try {
+        ParallelForOrdered<features::Keyframe>(
+            selected.size(), threads, window,
+            [&](int, size_t n) {
               const log::RgbdFrame& frame = frames[selected[n]];
               FrameResult r;
               {
@@ -343,30 +326,14 @@ Summary Run(const Options& input_options) {
               r.cloud.stamp = frame.stamp;
               cloud_paths[n] = features::NodeCloudPath(static_cast<int64_t>(n));
               features::WriteNodeCloud(options.out / cloud_paths[n], r.cloud);
-              std::lock_guard<std::mutex> lock(mutex);
-              finished.emplace(n, std::move(r.keyframe));
-              for (auto it = finished.begin(); it != finished.end() && it->first == written;
-                   it = finished.erase(it)) {
-                const features::Keyframe& k = it->second;
-                writer.Add(k);
-                total += k.keypoints.size();
-                for (uint8_t v : k.valid) valid += v;
-                progress.Update(++written);
-              }
-              changed.notify_all();
-            } catch (...) {
-              std::lock_guard<std::mutex> lock(mutex);
-              if (!failure) failure = std::current_exception();
-              changed.notify_all();
-              return;
-            }
-          }
-        };
-        std::vector<std::thread> pool;
-        for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-        worker();
-        for (auto& t : pool) t.join();
-        if (failure) std::rethrow_exception(failure);
+              return std::move(r.keyframe);
+            },
+            [&](size_t n, features::Keyframe&& k) {
+              writer.Add(k);
+              total += k.keypoints.size();
+              for (uint8_t v : k.valid) valid += v;
+              progress.Update(n + 1);
+            });
         progress.Finish();
       });
 

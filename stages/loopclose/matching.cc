@@ -1,14 +1,11 @@
 #include "stages/loopclose/matching.h"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
 #include <list>
 #include <map>
 #include <memory>
-#include <mutex>
-#include <thread>
 
+#include "common/parallel.h"
 #include "core/scan_matching/scan_matching.h"
 #include "stages/loopclose/candidates.h"
 
@@ -99,31 +96,13 @@ void MatchCandidates(const Keyframes& keyframes, const std::vector<Submap>& subm
   for (size_t i = 0; i < total; ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return candidates[a].submap < candidates[b].submap; });
-  std::atomic<size_t> next_chunk{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    StackCache cache;
-    try {
-      for (;;) {
-        const size_t first = next_chunk.fetch_add(1) * kChunk;
-        if (first >= total) break;
-        for (size_t i = first; i < std::min(total, first + kChunk); ++i) {
-          match_candidate(cache, order[i]);
-        }
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
+  const size_t chunks = (total + kChunk - 1) / kChunk;
+  std::vector<StackCache> caches(ParallelWorkers(chunks, o.threads));  // one per worker
+  ParallelFor(chunks, o.threads, [&](int worker, size_t chunk) {
+    for (size_t i = chunk * kChunk; i < std::min(total, (chunk + 1) * kChunk); ++i) {
+      match_candidate(caches[worker], order[i]);
     }
-  };
-  const int threads =
-      std::max(1, std::min<int>(o.threads, static_cast<int>((total + kChunk - 1) / kChunk)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  });
 }
 
 }  // namespace strata::loopclose

@@ -40,7 +40,7 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
   const double window_angular =
       have_odometry ? o.window_angular_rad : o.no_odometry_window_angular_rad;
 
-  sm::WorkerPool pool(o.threads > 0 ? o.threads : cli::DefaultThreads());
+  WorkerPool pool(o.threads > 0 ? o.threads : cli::DefaultThreads());
   std::deque<sm::Points> submap;  // keyframe scans in the map frame, beam order
   std::unique_ptr<sm::LikelihoodField> field;
   int since_rebuild = 0;
