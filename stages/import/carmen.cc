@@ -414,10 +414,7 @@ Json NoiseJson(const OdometryNoise& n) {
           {"yaw_bias_per_m", n.yaw_bias_per_m}};
 }
 
-}  // namespace
-
-void ImportCarmen(const Options& options, const std::string& tool) {
-  const CarmenOptions& o = options.carmen;
+void CheckCarmenOptions(const CarmenOptions& o) {
   CheckChoice(o.corrected, {"auto", "yes", "no"}, "--corrected");
   CheckChoice(o.odometry, {"auto", "odom", "laser-pose", "increments", "synthetic"}, "--odometry");
   CheckChoice(o.unordered_stamps, {"error", "drop"}, "--unordered-stamps");
@@ -429,32 +426,29 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   }
   if (!std::isfinite(o.time_offset_s)) throw UsageError("--time-offset must be finite");
   if (o.max_range_m < 0) throw UsageError("--max-range must be >= 0");
-  const fs::path& file = options.input;
+}
 
-  const std::string content = ReadMaybeGzip(file);
-  Parsed parsed = Parse(file, content, o.laser);
-  std::vector<Scan>& scans = parsed.scans;
-  if (scans.empty()) throw ErrorInFile(file, "no laser scans");
-  const std::string laser = PickLaser(o.laser, parsed.counts, file);
+// Corrected logs (GMapping output): NEFF lines, and each scan re-anchors the odometry.
+struct Correction {
+  size_t resets = 0;  // scans followed by an ODOM line with exactly their pose
+  bool looks_corrected = false;
+  bool corrected = false;  // after --corrected
+};
 
-  // Corrected logs (GMapping output): NEFF lines, and each scan re-anchors the odometry.
-  size_t resets = 0;
-  for (const Scan& s : scans) resets += s.reset_after.has_value();
-  const bool looks_corrected = parsed.neff > 0 || resets * 10 >= scans.size() * 9;
-  const bool corrected = o.corrected == "yes" || (o.corrected == "auto" && looks_corrected);
+Correction DetectCorrection(const Parsed& parsed, const std::string& request) {
+  Correction c;
+  for (const Scan& s : parsed.scans) c.resets += s.reset_after.has_value();
+  c.looks_corrected = parsed.neff > 0 || c.resets * 10 >= parsed.scans.size() * 9;
+  c.corrected = request == "yes" || (request == "auto" && c.looks_corrected);
+  return c;
+}
 
-  // Stamps.
+// The odometry mode, `auto` resolved; modes that cannot apply to this log are refused.
+std::string OdometryMode(const CarmenOptions& o, const Parsed& parsed, const Correction& c,
+                         const std::string& laser, const fs::path& file) {
+  const std::vector<Scan>& scans = parsed.scans;
+  const bool corrected = c.corrected;
   const bool restamp = o.restamp_period_s > 0;
-  std::vector<double> stamps(scans.size());
-  std::vector<int64_t> lines(scans.size());
-  for (size_t i = 0; i < scans.size(); ++i) {
-    stamps[i] = restamp ? static_cast<double>(i) * o.restamp_period_s : scans[i].stamp;
-    lines[i] = scans[i].line;
-  }
-  const std::vector<size_t> keep =
-      OrderedSubset(stamps, lines, o.unordered_stamps, file, laser.c_str());
-
-  // Odometry.
   bool have_odom_pose = false;
   for (const Odom& od : parsed.odometry) {
     have_odom_pose |= od.pose.x != 0 || od.pose.y != 0 || od.pose.yaw != 0;
@@ -462,7 +456,7 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   std::string mode = o.odometry;
   if (mode == "auto") {
     if (corrected) {
-      mode = resets == scans.size() ? "increments" : "synthetic";
+      mode = c.resets == scans.size() ? "increments" : "synthetic";
     } else {
       mode = have_odom_pose ? "odom" : "laser-pose";
     }
@@ -484,28 +478,39 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   if (mode == "laser-pose" && laser.rfind("RAWLASER", 0) == 0) {
     throw ErrorInFile(file, "RAWLASER messages carry no pose and the log has no ODOM lines");
   }
-  if (mode == "increments" && resets != scans.size()) {
+  if (mode == "increments" && c.resets != scans.size()) {
     throw ErrorInFile(file,
                       "--odometry increments needs every scan followed by its re-anchoring "
                       "ODOM line; " +
-                          std::to_string(resets) + " of " + std::to_string(scans.size()) + " are");
+                          std::to_string(c.resets) + " of " + std::to_string(scans.size()) +
+                          " are");
   }
+  return mode;
+}
 
-  // Odometry samples for every scan (modes tied to scans), chained over all parsed scans so a
-  // dropped scan does not break the chain.
-  std::vector<Pose2> scan_odometry(scans.size());
-  std::string odometry_source;
+// Odometry samples for every scan (modes tied to scans), chained over all parsed scans so a
+// dropped scan does not break the chain; empty poses for the odom mode (its own stream).
+struct ScanOdometry {
+  std::vector<Pose2> poses;
+  std::string source;  // the log's odometry_source
+};
+
+ScanOdometry OdometryOfScans(const std::string& mode, const std::vector<Scan>& scans,
+                             const CarmenOptions& o, const std::string& laser) {
+  ScanOdometry out;
+  std::vector<Pose2>& scan_odometry = out.poses;
+  scan_odometry.resize(scans.size());
   if (mode == "laser-pose") {
     for (size_t i = 0; i < scans.size(); ++i) scan_odometry[i] = scans[i].odom_pose;
-    odometry_source = laser == "FLASER" ? "FLASER odometry pose fields (odom_x odom_y odom_theta)"
-                                        : "ROBOTLASER1 robot pose fields";
+    out.source = laser == "FLASER" ? "FLASER odometry pose fields (odom_x odom_y odom_theta)"
+                                   : "ROBOTLASER1 robot pose fields";
   } else if (mode == "increments") {
     for (size_t i = 1; i < scans.size(); ++i) {
       const Pose2 anchor = *scans[i - 1].reset_after;
       const Pose2 reading = scans[i].odom_before.value_or(anchor);
       scan_odometry[i] = scan_odometry[i - 1] * Between(anchor, reading);
     }
-    odometry_source =
+    out.source =
         "wheel odometry increments of the corrected log: each scan's preceding ODOM pose relative "
         "to the previous scan's re-anchoring ODOM line, chained from the origin";
   } else if (mode == "synthetic") {
@@ -514,28 +519,29 @@ void ImportCarmen(const Options& options, const std::string& tool) {
       const Pose2 truth = Between(scans[i - 1].pose, scans[i].pose);
       scan_odometry[i] = scan_odometry[i - 1] * NoisyIncrement(truth, o.noise, gauss);
     }
-    odometry_source =
+    out.source =
         "synthetic: true increments of the corrected poses corrupted with seeded noise "
         "(options.odometry_noise, options.seed)";
   } else {
-    odometry_source = "ODOM messages (x y theta)";
+    out.source = "ODOM messages (x y theta)";
   }
+  return out;
+}
 
-  // ODOM stream for the odom mode: its own stamps, ordered by the same policy.
-  std::vector<size_t> odom_keep;
-  if (mode == "odom") {
-    std::vector<double> odom_stamps;
-    std::vector<int64_t> odom_lines;
-    for (const Odom& od : parsed.odometry) {
-      odom_stamps.push_back(od.stamp);
-      odom_lines.push_back(od.line);
-    }
-    odom_keep = OrderedSubset(odom_stamps, odom_lines, o.unordered_stamps, file, "ODOM");
-  }
+// The range at and beyond which a reading is no return, and why.
+struct NoReturn {
+  double max_range = 0;
+  std::string source;
+  int64_t readings = 0;  // readings set to +infinity
+};
 
-  // No return.
-  double max_range = parsed.geometry.max_range;
-  std::string max_range_source = laser + " maximum_range field";
+// Chooses the no-return range and sets those readings of every scan to +infinity.
+NoReturn MarkNoReturn(const CarmenOptions& o, const std::string& laser, Parsed* parsed) {
+  NoReturn out;
+  double& max_range = out.max_range;
+  std::string& max_range_source = out.source;
+  max_range = parsed->geometry.max_range;
+  max_range_source = laser + " maximum_range field";
   if (o.max_range_m > 0) {
     max_range = o.max_range_m;
     max_range_source = "--max-range";
@@ -544,7 +550,7 @@ void ImportCarmen(const Options& options, const std::string& tool) {
     // repeated across the log (81.91 for mit-csail, 81.83 intel, 50 aces).
     double largest = 0;
     int64_t repeats = 0;
-    for (const Scan& s : scans) {
+    for (const Scan& s : parsed->scans) {
       if (s.largest_reading > largest) {
         largest = s.largest_reading;
         repeats = 0;
@@ -560,18 +566,25 @@ void ImportCarmen(const Options& options, const std::string& tool) {
       max_range_source = "no repeated maximum reading: none is taken as no return";
     }
   }
-  int64_t no_return = 0;
   const float no_return_from = static_cast<float>(max_range);
-  for (Scan& s : scans) {
+  for (Scan& s : parsed->scans) {
     for (float& r : s.ranges) {
       if (r >= no_return_from) {
         r = std::numeric_limits<float>::infinity();
-        ++no_return;
+        ++out.readings;
       }
     }
   }
+  return out;
+}
 
-  // Everything is checked: write the log.
+// The log's description: name, time base, laser calibration (mount from ROBOTLASER1 poses or
+// the FLASER offset parameter).
+log::LogInfo CarmenLogInfo(const fs::path& file, const CarmenOptions& o, const Parsed& parsed,
+                           const std::string& laser, double max_range,
+                           const std::string& odometry_source, bool corrected) {
+  const std::vector<Scan>& scans = parsed.scans;
+  const bool restamp = o.restamp_period_s > 0;
   log::LogInfo info;
   info.name = file.filename().string();
   for (const char* ext : {".gz", ".clf", ".log"}) {
@@ -606,8 +619,53 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   info.laser = calibration;
   info.has_odometry = true;
   info.has_ground_truth = corrected;
+  return info;
+}
 
-  log::LogWriter writer(options.out, info);
+}  // namespace
+
+void ImportCarmen(const Options& options, const std::string& tool) {
+  const CarmenOptions& o = options.carmen;
+  CheckCarmenOptions(o);
+  const fs::path& file = options.input;
+
+  const std::string content = ReadMaybeGzip(file);
+  Parsed parsed = Parse(file, content, o.laser);
+  std::vector<Scan>& scans = parsed.scans;
+  if (scans.empty()) throw ErrorInFile(file, "no laser scans");
+  const std::string laser = PickLaser(o.laser, parsed.counts, file);
+  const Correction correction = DetectCorrection(parsed, o.corrected);
+  const bool corrected = correction.corrected;
+
+  // Stamps.
+  const bool restamp = o.restamp_period_s > 0;
+  std::vector<double> stamps(scans.size());
+  std::vector<int64_t> lines(scans.size());
+  for (size_t i = 0; i < scans.size(); ++i) {
+    stamps[i] = restamp ? static_cast<double>(i) * o.restamp_period_s : scans[i].stamp;
+    lines[i] = scans[i].line;
+  }
+  const std::vector<size_t> keep =
+      OrderedSubset(stamps, lines, o.unordered_stamps, file, laser.c_str());
+
+  const std::string mode = OdometryMode(o, parsed, correction, laser, file);
+  const ScanOdometry scan_odometry = OdometryOfScans(mode, scans, o, laser);
+  // ODOM stream for the odom mode: its own stamps, ordered by the same policy.
+  std::vector<size_t> odom_keep;
+  if (mode == "odom") {
+    std::vector<double> odom_stamps;
+    std::vector<int64_t> odom_lines;
+    for (const Odom& od : parsed.odometry) {
+      odom_stamps.push_back(od.stamp);
+      odom_lines.push_back(od.line);
+    }
+    odom_keep = OrderedSubset(odom_stamps, odom_lines, o.unordered_stamps, file, "ODOM");
+  }
+  const NoReturn no_return = MarkNoReturn(o, laser, &parsed);
+
+  // Everything is checked: write the log.
+  log::LogWriter writer(options.out, CarmenLogInfo(file, o, parsed, laser, no_return.max_range,
+                                                   scan_odometry.source, corrected));
   for (size_t i : keep) {
     writer.AddScan({stamps[i] + o.time_offset_s, scans[i].ranges});
   }
@@ -616,12 +674,15 @@ void ImportCarmen(const Options& options, const std::string& tool) {
       writer.AddOdometry({parsed.odometry[i].stamp + o.time_offset_s, parsed.odometry[i].pose});
     }
   } else {
-    for (size_t i : keep) writer.AddOdometry({stamps[i] + o.time_offset_s, scan_odometry[i]});
+    for (size_t i : keep) {
+      writer.AddOdometry({stamps[i] + o.time_offset_s, scan_odometry.poses[i]});
+    }
   }
   if (corrected) {
     trajectory::Trajectory truth;
-    for (size_t i : keep)
+    for (size_t i : keep) {
       truth.push_back({stamps[i] + o.time_offset_s, Pose3FromPose2(scans[i].pose)});
+    }
     const fs::path gt = options.out / "groundtruth.tum";
     trajectory::WriteTum(gt, truth);
     writer.SetGroundTruthFile(gt);
@@ -635,7 +696,7 @@ void ImportCarmen(const Options& options, const std::string& tool) {
                     {"time_offset_s", o.time_offset_s},
                     {"restamp_period_s", o.restamp_period_s},
                     {"unordered_stamps", o.unordered_stamps},
-                    {"max_range_m", max_range}};
+                    {"max_range_m", no_return.max_range}};
   if (mode == "synthetic") {
     effective["seed"] = o.seed;
     effective["odometry_noise"] = NoiseJson(o.noise);
@@ -658,11 +719,11 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   writer.SetReport({{"messages", messages},
                     {"scans", keep.size()},
                     {"dropped_scan_lines", dropped},
-                    {"no_return_readings", no_return},
-                    {"max_range_source", max_range_source},
+                    {"no_return_readings", no_return.readings},
+                    {"max_range_source", no_return.source},
                     {"odometry_samples", mode == "odom" ? odom_keep.size() : keep.size()},
-                    {"corrected_detected", looks_corrected},
-                    {"reanchoring_odom_lines", resets}});
+                    {"corrected_detected", correction.looks_corrected},
+                    {"reanchoring_odom_lines", correction.resets}});
   writer.Finish();
 }
 
