@@ -61,7 +61,6 @@ class Scene {
  private:
   bool IntersectPrism(const Prism& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                       double t_best, Hit* hit) const;
-  void AddPrism(Prism p);
 
   std::vector<Prism> prisms_;
   std::vector<Texture> textures_;
