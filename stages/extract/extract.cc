@@ -255,6 +255,36 @@ FrameResult ExtractFrame(const cv::Mat& color_bgr, const cv::Mat& depth,
   return result;
 }
 
+const cli::OptionTable<Options>& OptionTable() {
+  static const cli::OptionTable<Options> table = {
+      {"every_n", "--every-n", &Options::every_n, "Without odometry: keep every N-th frame"},
+      {"by_motion", "--by-motion", &Options::by_motion,
+       "With odometry: keyframes by motion (else every N-th)"},
+      {"keyframe_translation_m", "--keyframe-translation-m", &Options::keyframe_translation_m,
+       "Odometry motion that makes a new keyframe, metres"},
+      {"keyframe_rotation_rad", "--keyframe-rotation-rad", &Options::keyframe_rotation_rad,
+       "Odometry turn that makes a new keyframe, radians"},
+      {"orb_features", "--orb-features", &Options::orb_features, "ORB keypoints per keyframe"},
+      {"orb_levels", "--orb-levels", &Options::orb_levels, "ORB pyramid levels"},
+      {"orb_scale", "--orb-scale", &Options::orb_scale, "ORB pyramid scale factor"},
+      {"orb_fast_threshold", "--orb-fast-threshold", &Options::orb_fast_threshold,
+       "FAST corner threshold"},
+      {"depth_min_m", "--depth-min-m", &Options::depth_min_m, "Depths below are invalid, metres"},
+      {"depth_max_m", "--depth-max-m", &Options::depth_max_m,
+       "Depths beyond are invalid, metres (the log's limit if lower)"},
+      {"cloud_voxel_m", "--cloud-voxel-m", &Options::cloud_voxel_m,
+       "Voxel edge of the per-node cloud, metres"},
+      {"cloud_stride", "--cloud-stride", &Options::cloud_stride,
+       "Pixel stride of the per-node cloud"},
+      {"floor", "--floor", &Options::floor,
+       "RGB-D-only logs: z-up map frame on the floor plane of keyframe 0", cli::kOnOff},
+      {"floor_max_tilt_rad", "--floor-max-tilt-rad", &Options::floor_max_tilt_rad,
+       "Floor normal at most this far from the camera's up, radians"},
+      {"floor_threshold_m", "--floor-threshold-m", &Options::floor_threshold_m,
+       "RANSAC inlier distance to the floor plane, metres"}};
+  return table;
+}
+
 Summary Run(const Options& input_options) {
   Options options = input_options;
   CheckOptions(options);
@@ -356,21 +386,7 @@ Summary Run(const Options& input_options) {
   m.tool = "strata-extract";
   m.tool_version = kVersion;
   m.AddInput(options.out, reader.manifest_path(), "log");
-  m.options = {{"every_n", options.every_n},
-               {"by_motion", options.by_motion},
-               {"keyframe_translation_m", options.keyframe_translation_m},
-               {"keyframe_rotation_rad", options.keyframe_rotation_rad},
-               {"orb_features", options.orb_features},
-               {"orb_levels", options.orb_levels},
-               {"orb_scale", options.orb_scale},
-               {"orb_fast_threshold", options.orb_fast_threshold},
-               {"depth_min_m", options.depth_min_m},
-               {"depth_max_m", options.depth_max_m},
-               {"cloud_voxel_m", options.cloud_voxel_m},
-               {"cloud_stride", options.cloud_stride},
-               {"floor", options.floor},
-               {"floor_max_tilt_rad", options.floor_max_tilt_rad},
-               {"floor_threshold_m", options.floor_threshold_m}};
+  m.options = OptionTable().ToJson(options);
   m.units = {{"length", "m"}, {"time", "s"}, {"pixel", "px (centres at integers)"}};
   m.frames = Json::object({{"camera", "optical: z forward, x right, y down"}});
   m.AddFile(options.out, "features", features::kFileName);

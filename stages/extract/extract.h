@@ -11,6 +11,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "common/options.h"
 #include "formats/features/features.h"
 
 namespace strata::extract {
@@ -70,6 +71,9 @@ struct Summary {
 // Runs the stage: reads the log, writes features.feat, clouds/*.ncl, then manifest.json.
 // features.feat is streamed in node order as keyframes finish (features::FeatureWriter), so
 // memory is O(threads) keyframes, not O(keyframes).
+// Every option with its flag, help and manifest key (main.cc's flags, the manifest's options).
+const cli::OptionTable<Options>& OptionTable();
+
 Summary Run(const Options& options);
 
 }  // namespace strata::extract

@@ -13,16 +13,6 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("log", o.log, "Log folder the graph was built from")->required();
   tool.AddOutOption(&o.out);
-  app.add_option("--resolution", o.resolution_m, "Cell size, m");
-  app.add_option("--max-range", o.max_range_m, "Returns beyond are no return, m");
-  app.add_option("--no-return-free", o.no_return_free_m,
-                 "Free space marked along beams without return, m (0: none)");
-  app.add_option("--log-odds-hit", o.log_odds_hit, "Log-odds added at a return");
-  app.add_option("--log-odds-miss", o.log_odds_miss, "Log-odds added along a beam (negative)");
-  app.add_option("--log-odds-clamp", o.log_odds_clamp, "Log-odds limit");
-  app.add_option("--margin", o.margin_m, "Unknown border around the map, m");
-  app.add_option("--robot-radius", o.robot_radius_m, "Wheelchair footprint radius, m");
-  app.add_option("--inflation-radius", o.inflation_radius_m, "Costmap inflation radius, m");
-  app.add_option("--cost-scaling", o.cost_scaling_factor, "Inflation cost decay, 1/m");
+  strata::rasterize::OptionTable().AddFlags(app, &o);
   return tool.Run(argc, argv, [&] { strata::rasterize::Run(o, tool.name()); });
 }

@@ -252,6 +252,26 @@ void CheckOptions(const Options& o) {
 
 }  // namespace
 
+const cli::OptionTable<Options>& OptionTable() {
+  static const cli::OptionTable<Options> table = {
+      {"resolution_m", "--resolution", &Options::resolution_m, "Cell size, m"},
+      {"max_range_m", "--max-range", &Options::max_range_m, "Returns beyond are no return, m"},
+      {"no_return_free_m", "--no-return-free", &Options::no_return_free_m,
+       "Free space marked along beams without return, m (0: none)"},
+      {"log_odds_hit", "--log-odds-hit", &Options::log_odds_hit, "Log-odds added at a return"},
+      {"log_odds_miss", "--log-odds-miss", &Options::log_odds_miss,
+       "Log-odds added along a beam (negative)"},
+      {"log_odds_clamp", "--log-odds-clamp", &Options::log_odds_clamp, "Log-odds limit"},
+      {"margin_m", "--margin", &Options::margin_m, "Unknown border around the map, m"},
+      {"robot_radius_m", "--robot-radius", &Options::robot_radius_m,
+       "Wheelchair footprint radius, m"},
+      {"inflation_radius_m", "--inflation-radius", &Options::inflation_radius_m,
+       "Costmap inflation radius, m"},
+      {"cost_scaling_factor", "--cost-scaling", &Options::cost_scaling_factor,
+       "Inflation cost decay, 1/m"}};
+  return table;
+}
+
 Stats Run(const Options& options, const std::string& tool) {
   CheckOptions(options);
   const log::LogReader reader(options.log);
@@ -370,16 +390,7 @@ Stats Run(const Options& options, const std::string& tool) {
   manifest.tool_version = ::strata::kVersion;
   manifest.AddInput(options.out, graph_input, from_tum ? "trajectory" : "graph");
   manifest.AddInput(options.out, reader.manifest_path(), "log");
-  manifest.options = {{"resolution_m", options.resolution_m},
-                      {"max_range_m", options.max_range_m},
-                      {"no_return_free_m", options.no_return_free_m},
-                      {"log_odds_hit", options.log_odds_hit},
-                      {"log_odds_miss", options.log_odds_miss},
-                      {"log_odds_clamp", options.log_odds_clamp},
-                      {"margin_m", options.margin_m},
-                      {"robot_radius_m", options.robot_radius_m},
-                      {"inflation_radius_m", options.inflation_radius_m},
-                      {"cost_scaling_factor", options.cost_scaling_factor}};
+  manifest.options = OptionTable().ToJson(options);
   manifest.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   manifest.frames = {{"grid", "map"}, {"trajectory", "map_from_base"}};
   manifest.AddFile(options.out, "grid_yaml", "grid.yaml");

@@ -18,6 +18,7 @@
 #include <limits>
 #include <vector>
 
+#include "common/options.h"
 #include "formats/grid/grid.h"
 #include "formats/log/log.h"
 #include "types/pose2.h"
@@ -103,6 +104,9 @@ struct Stats {
 };
 
 // Reads the graph and the log, rasterises, writes the output folder.
+// Every option with its flag, help and manifest key (main.cc's flags, the manifest's options).
+const cli::OptionTable<Options>& OptionTable();
+
 Stats Run(const Options& options, const std::string& tool);
 
 }  // namespace strata::rasterize
