@@ -160,6 +160,29 @@ Json Provenance(const StageOutput& stage, const fs::path& out) {
   return p;
 }
 
+// The bundle's metrics: first the figures its layers hold, then what the stages measured and
+// recorded in their manifests' "metrics" objects (each key as the stage wrote it: optimize adds
+// its certificate verdict there, loopclose its loop recall against the log's truth).
+Json Metrics(const LayersView& view, const std::map<std::string, fs::path>& sources,
+             const Json& stage_metrics) {
+  Json m = Json::object();
+  if (view.grid) {
+    m["grid"] = {{"width", view.grid->width},
+                 {"height", view.grid->height},
+                 {"resolution_m", view.grid->resolution_m}};
+  }
+  if (sources.count("trajectory.tum")) m["trajectory_poses"] = view.trajectory.size();
+  if (sources.count("cloud.pcd")) m["cloud_points"] = view.points.size();
+  if (sources.count("markers.json")) m["markers"] = view.markers.markers.size();
+  if (const auto it = sources.find("loops.json"); it != sources.end()) {
+    const Json audit = ReadJsonFile(it->second);
+    m["loops"] = {{"candidates", JsonInteger(audit, "candidates_total", it->second)},
+                  {"accepted", JsonInteger(audit, "accepted", it->second)}};
+  }
+  for (const auto& [key, value] : stage_metrics.items()) m[key] = value;
+  return m;
+}
+
 }  // namespace
 
 void Run(const Options& options) {
@@ -176,7 +199,7 @@ void Run(const Options& options) {
 
   // Which stage provides each bundle file: the last one listing it.
   std::map<std::string, fs::path> sources;
-  Json metrics = Json::object();
+  Json stage_metrics = Json::object();
   for (const StageOutput& stage : stages) {
     if (stage.manifest.contains("files")) {
       for (const Json& f : stage.manifest["files"]) {
@@ -186,7 +209,9 @@ void Run(const Options& options) {
       }
     }
     if (stage.manifest.contains("metrics") && stage.manifest["metrics"].is_object()) {
-      for (const auto& [key, value] : stage.manifest["metrics"].items()) metrics[key] = value;
+      for (const auto& [key, value] : stage.manifest["metrics"].items()) {
+        stage_metrics[key] = value;
+      }
     }
   }
   if (sources.empty()) throw Error("the stage folders hold no bundle layer");
@@ -209,6 +234,7 @@ void Run(const Options& options) {
   // staging folder inside the bundle and moved into place only when every one succeeded, so a
   // failure leaves no new file behind; the manifest comes last.
   const LayersView view = LoadLayersView(sources);
+  const Json metrics = Metrics(view, sources, stage_metrics);
   const fs::path staging = options.out / ".staging";
   fs::remove_all(staging, ec);
   EnsureWritableDirectory(staging);
@@ -269,9 +295,11 @@ void Run(const Options& options) {
     manifest.extra["metrics"] = metrics;
 
     // resources.json and report.html are the only files outside the byte-identical promise.
+    // Every stage that ran, upstream ones included (the log's, extract, merge), in
+    // provenance order.
     Json resources = Json::array();
-    for (const StageOutput& stage : stages) {
-      const fs::path r = stage.dir / "resources.json";
+    for (const ProvenanceStage& p : provenance_order) {
+      const fs::path r = (p.gathered ? p.stage->dir : p.upstream.dir) / "resources.json";
       if (fs::exists(r)) resources.push_back(ReadJsonFile(r));
     }
     WriteJsonFile(

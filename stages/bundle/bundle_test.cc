@@ -80,6 +80,40 @@ TEST(Bundle, GathersLayersWithHashesAndIsByteIdentical) {
   EXPECT_TRUE(fs::exists(root / "a/resources.json"));
 }
 
+// The manifest's metrics hold what the layers say (grid size, poses, markers, loops from the
+// loop audit) and what the stages recorded; the report prints them rounded.
+TEST(Bundle, MetricsFromTheLayersAndTheStages) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "work/stage");
+  WriteJsonFile(stage / "loops.json", Json{{"format", "strata.loop_audit"},
+                                           {"version", 1},
+                                           {"candidates_total", 1823},
+                                           {"accepted", 25},
+                                           {"candidates", Json::array()}});
+  Manifest manifest = ReadManifest(stage, "strata.test_stage", {1});
+  manifest.AddFile(stage, "loop_audit", "loops.json");
+  manifest.extra["metrics"] = {{"stage_figure", 0.038550999999999995}};
+  WriteManifest(stage, manifest);
+  Options options;
+  options.stages = {stage};
+  options.out = root / "out";
+  bundle::Run(options);
+  const Json metrics = ReadJsonFile(root / "out/manifest.json")["metrics"];
+  EXPECT_EQ(metrics["grid"]["width"], 40);
+  EXPECT_EQ(metrics["grid"]["height"], 30);
+  EXPECT_EQ(metrics["grid"]["resolution_m"], 0.1);
+  EXPECT_EQ(metrics["trajectory_poses"], 10);
+  EXPECT_EQ(metrics["markers"], 1);
+  EXPECT_EQ(metrics["loops"]["candidates"], 1823);
+  EXPECT_EQ(metrics["loops"]["accepted"], 25);
+  EXPECT_EQ(metrics["stage_figure"], 0.038550999999999995);  // as the stage wrote it
+  EXPECT_FALSE(metrics.contains("cloud_points"));            // no cloud layer
+  const std::string report = ReadFileText(root / "out/report.html");
+  EXPECT_NE(report.find("25 accepted of 1823 candidates"), std::string::npos);
+  EXPECT_NE(report.find("<td>stage_figure</td><td>0.03855</td>"), std::string::npos);
+  EXPECT_EQ(report.find("0.038550999999999995"), std::string::npos);
+}
+
 // The viewer page compiled into strata-bundle lands beside map.glb, byte for byte, listed in the
 // manifest; it loads its own script and no page from anywhere else.
 TEST(Bundle, ShipsTheViewerPageBesideMapGlb) {

@@ -1,5 +1,7 @@
 // report.html: what a person looks at instead of reading JSON — the preview, the metrics and
 // the timings. It holds wall times, so it is outside the byte-identical promise.
+#include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "common/file_io.h"
@@ -32,7 +34,31 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
-std::string Cell(const Json& v) { return Escape(v.is_string() ? v.get<std::string>() : v.dump()); }
+// Numbers as people read them: integers as they are, others to 4 significant digits (0.03855,
+// 12.35), not the shortest round-trip text (0.038550999999999995).
+std::string Number(double v, const char* format = "%.4g") {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return buffer;
+}
+
+std::string Cell(const Json& v) {
+  if (v.is_number_float()) return Number(v.get<double>());
+  if (v.is_string()) return Escape(v.get<std::string>());
+  if (v.is_object()) {
+    std::string out;
+    for (const auto& [key, value] : v.items()) {
+      out += (out.empty() ? "" : ", ") + Escape(key) + " " + Cell(value);
+    }
+    return out;
+  }
+  return Escape(v.dump());
+}
+
+// A resources.json figure printed with `format` ("?" when the stage did not record it).
+std::string Resource(const Json& r, const char* key, const char* format) {
+  return r.contains(key) && r[key].is_number() ? Number(r[key].get<double>(), format) : "?";
+}
 
 }  // namespace
 
@@ -55,10 +81,16 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
   html << "<h2>Contents</h2>\n<table><tr><th>layer</th><th>count</th></tr>\n";
   if (view.grid) {
     html << "<tr><td>grid</td><td>" << view.grid->width << " x " << view.grid->height
-         << " cells at " << view.grid->resolution_m << " m</td></tr>\n";
+         << " cells at " << Number(view.grid->resolution_m) << " m</td></tr>\n";
   }
   html << "<tr><td>trajectory</td><td>" << view.trajectory.size() << " poses</td></tr>\n";
-  html << "<tr><td>loop closures</td><td>" << view.loop_closures.size() << "</td></tr>\n";
+  if (metrics.contains("loops")) {
+    html << "<tr><td>loop closures (loops.json)</td><td>" << Cell(metrics["loops"]["accepted"])
+         << " accepted of " << Cell(metrics["loops"]["candidates"]) << " candidates</td></tr>\n";
+  }
+  html << "<tr><td>graph edges between non-consecutive keyframes (drawn in yellow: loop "
+          "closures, and visual edges merged into the laser graph)</td><td>"
+       << view.loop_closures.size() << "</td></tr>\n";
   html << "<tr><td>cloud</td><td>" << view.points.size() << " points</td></tr>\n";
   html << "<tr><td>markers</td><td>";
   for (const markers::Marker& m : view.markers.markers) html << Escape(m.name) << " ";
@@ -70,12 +102,14 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
     }
     html << "</table>\n";
   }
-  html << "<h2>Timings</h2>\n<table><tr><th>tool</th><th>wall (s)</th><th>CPU (s)</th>"
+  html << "<h2>Timings</h2>\n<p>Every stage that ran for this bundle, in pipeline order "
+          "(strata-bundle itself is still running as this page is written).</p>\n"
+          "<table><tr><th>tool</th><th>wall (s)</th><th>CPU (s)</th>"
           "<th>peak memory (MiB)</th></tr>\n";
   for (const Json& r : resources) {
     html << "<tr><td>" << Cell(r.value("tool", Json("?"))) << "</td><td>"
-         << Cell(r.value("wall_s", Json(0))) << "</td><td>" << Cell(r.value("cpu_s", Json(0)))
-         << "</td><td>" << Cell(r.value("peak_rss_mib", Json(0))) << "</td></tr>\n";
+         << Resource(r, "wall_s", "%.2f") << "</td><td>" << Resource(r, "cpu_s", "%.2f")
+         << "</td><td>" << Resource(r, "peak_rss_mib", "%.0f") << "</td></tr>\n";
   }
   html << "</table>\n</body></html>\n";
   WriteFileAtomic(dir / "report.html", html.str());
