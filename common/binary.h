@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace strata {
@@ -137,6 +138,37 @@ struct BinaryFile {
   std::vector<uint8_t> bytes;
   std::filesystem::path name;  // for error messages
   ByteReader Payload() const;
+};
+
+// The payload of a decoded file read as records: the preamble every record reader shares.
+// `reader_minor` is the newest minor version this build writes: a file of that minor or older
+// must hold nothing this build does not know (strict); a newer minor may append fields to a
+// record, which are skipped.
+class RecordReader {
+ public:
+  RecordReader(const BinaryFile& file, uint16_t reader_minor)
+      : in_(file.Payload()),
+        payload_(file.bytes.data() + file.header.header_size),
+        base_(file.header.header_size),
+        strict_(file.header.minor <= reader_minor) {}
+  ByteReader& in() { return in_; }
+  bool strict() const { return strict_; }
+  // ReadRecord on the payload.
+  template <typename F>
+  void Record(const char* what, F&& body) {
+    ReadRecord(in_, payload_, base_, strict_, what, std::forward<F>(body));
+  }
+  // ReadRecord on a record being read (nested records).
+  template <typename F>
+  void Record(ByteReader& outer, const char* what, F&& body) {
+    ReadRecord(outer, payload_, base_, strict_, what, std::forward<F>(body));
+  }
+
+ private:
+  ByteReader in_;
+  const uint8_t* payload_;
+  uint64_t base_;
+  bool strict_;
 };
 
 // Reads `path` and checks it is a `kind` file of major version `major`; throws Error otherwise

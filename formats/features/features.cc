@@ -164,21 +164,17 @@ void WriteFeatures(const std::filesystem::path& path, const FeatureFile& file) {
 
 FeatureFile DecodeFeatures(std::vector<uint8_t> bytes, const std::filesystem::path& name) {
   const BinaryFile bin = DecodeBinaryFile(std::move(bytes), name, kKind, kMajor);
-  ByteReader r = bin.Payload();
-  const uint8_t* payload = bin.bytes.data() + bin.header.header_size;
-  const uint64_t base = bin.header.header_size;
-  const bool strict = bin.header.minor <= kMinor;
+  RecordReader records(bin, kMinor);
   FeatureFile file;
-  ReadRecord(r, payload, base, strict, "camera record",
-             [&](ByteReader& c) { file.intrinsics = DecodeCamera(c); });
-  const uint64_t count = r.Count("keyframe count", 8);
+  records.Record("camera record", [&](ByteReader& c) { file.intrinsics = DecodeCamera(c); });
+  const uint64_t count = records.in().Count("keyframe count", 8);
   file.keyframes.reserve(count);
   for (uint64_t i = 0; i < count; ++i) {
     const int64_t* previous = file.keyframes.empty() ? nullptr : &file.keyframes.back().node_id;
-    ReadRecord(r, payload, base, strict, "keyframe record",
-               [&](ByteReader& in) { file.keyframes.push_back(DecodeKeyframe(in, previous)); });
+    records.Record("keyframe record",
+                   [&](ByteReader& in) { file.keyframes.push_back(DecodeKeyframe(in, previous)); });
   }
-  CheckEnd(r, strict);
+  CheckEnd(records.in(), records.strict());
   return file;
 }
 
@@ -414,12 +410,10 @@ void WriteNodeCloud(const std::filesystem::path& path, const NodeCloud& cloud) {
 
 NodeCloud DecodeNodeCloud(std::vector<uint8_t> bytes, const std::filesystem::path& name) {
   const BinaryFile bin = DecodeBinaryFile(std::move(bytes), name, kCloudKind, kMajor);
-  ByteReader r = bin.Payload();
-  const uint8_t* payload = bin.bytes.data() + bin.header.header_size;
-  const uint64_t base = bin.header.header_size;
-  const bool strict = bin.header.minor <= kMinor;
+  RecordReader records(bin, kMinor);
+  ByteReader& r = records.in();
   NodeCloud cloud;
-  ReadRecord(r, payload, base, strict, "cloud header record", [&](ByteReader& h) {
+  records.Record("cloud header record", [&](ByteReader& h) {
     const uint64_t at = h.offset();
     cloud.node_id = h.I64("node id");
     Check(cloud.node_id >= 0, name, at, "node id is negative");
@@ -437,7 +431,7 @@ NodeCloud DecodeNodeCloud(std::vector<uint8_t> bytes, const std::filesystem::pat
     cloud.points[i] = {x, y, z};
     r.Bytes(cloud.colors[i].data(), 3, "colour");
   }
-  CheckEnd(r, strict);
+  CheckEnd(r, records.strict());
   return cloud;
 }
 

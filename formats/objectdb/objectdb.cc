@@ -101,13 +101,10 @@ void WriteDatabase(const std::filesystem::path& path, const Database& database) 
 
 Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path& name) {
   const BinaryFile file = DecodeBinaryFile(std::move(bytes), name, kKind, kMajor);
-  ByteReader r = file.Payload();
-  const uint8_t* payload = file.bytes.data() + file.header.header_size;
-  const uint64_t base = file.header.header_size;
-  // Newer minor versions may append fields: skip them; ours must have none.
-  const bool strict = file.header.minor <= kMinor;
+  RecordReader records(file, kMinor);
+  ByteReader& r = records.in();
   Database db;
-  ReadRecord(r, payload, base, strict, "feature settings", [&](ByteReader& s) {
+  records.Record("feature settings", [&](ByteReader& s) {
     uint64_t at = s.offset();
     db.settings.detector = s.String("detector name", kMaxNameLength);
     Check(db.settings.detector == "ORB", name, at,
@@ -141,7 +138,7 @@ Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path&
   std::set<std::string> names;
   for (uint64_t i = 0; i < object_count; ++i) {
     Object object;
-    ReadRecord(r, payload, base, strict, "object record", [&](ByteReader& o) {
+    records.Record("object record", [&](ByteReader& o) {
       uint64_t at = o.offset();
       object.name = o.String("object name", kMaxNameLength);
       CheckName(object.name, "object name", o, at);
@@ -167,7 +164,7 @@ Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path&
       const uint64_t view_count = o.Count("view count", 8);
       for (uint64_t v = 0; v < view_count; ++v) {
         View view;
-        ReadRecord(o, payload, base, strict, "view record", [&](ByteReader& in) {
+        records.Record(o, "view record", [&](ByteReader& in) {
           at = in.offset();
           view.source = in.String("view source", kMaxNameLength);
           CheckName(view.source, "view source", in, at);
@@ -216,7 +213,7 @@ Database DecodeDatabase(std::vector<uint8_t> bytes, const std::filesystem::path&
     });
     db.objects.push_back(std::move(object));
   }
-  if (strict && r.remaining() != 0) {
+  if (records.strict() && r.remaining() != 0) {
     throw ErrorAtOffset(name, r.offset(),
                         std::to_string(r.remaining()) + " bytes after the last of " +
                             std::to_string(object_count) + " objects (count at offset " +
