@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "common/cpu_time.h"
+#include "core/geometry/line_cells.h"
 #include "stages/import/import.h"
 #include "stages/loopclose/loopclose.h"
 #include "stages/match/match.h"
@@ -119,7 +120,8 @@ void BM_Rasterize(benchmark::State& state) {
       static_cast<double>(g_data->rays) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
-// The baseline: one plain Bresenham loop per beam incrementing a counter per cell.
+// The baseline: the plain Bresenham walk per beam (core/geometry/line_cells.h) incrementing a
+// counter per cell.
 void BM_PlainBresenham(benchmark::State& state) {
   const grid::GridGeometry& g = g_data->geometry;
   const std::clock_t start = std::clock();
@@ -127,26 +129,15 @@ void BM_PlainBresenham(benchmark::State& state) {
     std::vector<int32_t> counts(static_cast<size_t>(g.width) * g.height, 0);
     for (const auto& beams : g_data->beams) {
       for (const auto& b : beams) {
-        int x = static_cast<int>(std::floor((b.origin.x() - g.origin_m.x()) / g.resolution_m));
-        int y = static_cast<int>(std::floor((b.origin.y() - g.origin_m.y()) / g.resolution_m));
+        const int x =
+            static_cast<int>(std::floor((b.origin.x() - g.origin_m.x()) / g.resolution_m));
+        const int y =
+            static_cast<int>(std::floor((b.origin.y() - g.origin_m.y()) / g.resolution_m));
         const int ex = static_cast<int>(std::floor((b.end.x() - g.origin_m.x()) / g.resolution_m));
         const int ey = static_cast<int>(std::floor((b.end.y() - g.origin_m.y()) / g.resolution_m));
-        const int dx = std::abs(ex - x), dy = -std::abs(ey - y);
-        const int sx = x < ex ? 1 : -1, sy = y < ey ? 1 : -1;
-        int err = dx + dy;
-        while (true) {
-          ++counts[static_cast<size_t>(y) * g.width + x];
-          if (x == ex && y == ey) break;
-          const int e2 = 2 * err;
-          if (e2 >= dy) {
-            err += dy;
-            x += sx;
-          }
-          if (e2 <= dx) {
-            err += dx;
-            y += sy;
-          }
-        }
+        geometry::ForEachLineCell(x, y, ex, ey, [&](int cx, int cy) {
+          ++counts[static_cast<size_t>(cy) * g.width + cx];
+        });
       }
     }
     benchmark::DoNotOptimize(counts);

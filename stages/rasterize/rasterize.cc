@@ -8,6 +8,7 @@
 #include "common/manifest.h"
 #include "common/progress.h"
 #include "common/version.h"
+#include "core/geometry/line_cells.h"
 #include "core/geometry/odometry.h"
 #include "core/planning/costmap.h"
 #include "formats/posegraph/posegraph.h"
@@ -113,27 +114,12 @@ int64_t LogOddsGrid::AddScan(const std::vector<Beam>& beams) {
   for (const Beam& b : beams) {
     const Eigen::Vector2i s = cell_of(b.origin);
     const Eigen::Vector2i e = cell_of(b.end);
-    // Bresenham from s to e; the end cell is excluded for hits (already updated).
-    int x = s.x(), y = s.y();
-    const int dx = std::abs(e.x() - x), dy = -std::abs(e.y() - y);
-    const int sx = x < e.x() ? 1 : -1, sy = y < e.y() ? 1 : -1;
-    int err = dx + dy;
-    while (true) {
-      const bool at_end = x == e.x() && y == e.y();
-      if (at_end && b.hit) break;
+    // The end cell is excluded for hits (already updated).
+    geometry::ForEachLineCell(s.x(), s.y(), e.x(), e.y(), [&](int x, int y) {
+      if (b.hit && x == e.x() && y == e.y()) return;
       update(x, y, miss);
       ++visited;
-      if (at_end) break;
-      const int e2 = 2 * err;
-      if (e2 >= dy) {
-        err += dy;
-        x += sx;
-      }
-      if (e2 <= dx) {
-        err += dx;
-        y += sy;
-      }
-    }
+    });
   }
   return visited;
 }
