@@ -12,14 +12,7 @@ namespace strata::grid {
 namespace {
 namespace fs = std::filesystem;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::ErrorMessage;
 
 OccupancyGrid SmallGrid() {
   OccupancyGrid g;
@@ -99,26 +92,29 @@ TEST(GridPgm, WhyFreeThreshIsNot025) {
 }
 
 TEST(GridPgm, RefusesBadFiles) {
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodePgm("P2\n1 1\n255\n0", "a.pgm");
             }).find("a.pgm: offset 0: expected the PGM magic"),
             std::string::npos);
   // A 10^6 x 10^6 header is refused before any allocation.
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodePgm("P5\n1000000 1000000\n255\n\x01", "big.pgm");
             }).find("outside 1..65536"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodePgm("P5\n4 4\n255\n0123456789", "t.pgm");
             }).find("truncated pixels: expected 16 bytes"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] { DecodePgm("P5\n1 1\n65535\n00", "m.pgm"); }).find("expected maxval 255"),
+  EXPECT_NE(
+      ErrorMessage([] { DecodePgm("P5\n1 1\n65535\n00", "m.pgm"); }).find("expected maxval 255"),
+      std::string::npos);
+  EXPECT_NE(ErrorMessage([] {
+              DecodePgm("P5\n# c\nx 1\n255\n0", "w.pgm");
+            }).find("offset 7: expected width"),
             std::string::npos);
   EXPECT_NE(
-      ErrorOf([] { DecodePgm("P5\n# c\nx 1\n255\n0", "w.pgm"); }).find("offset 7: expected width"),
+      ErrorMessage([] { DecodePgm("P5\n1 1\n255\n01", "x.pgm"); }).find("unexpected bytes after"),
       std::string::npos);
-  EXPECT_NE(ErrorOf([] { DecodePgm("P5\n1 1\n255\n01", "x.pgm"); }).find("unexpected bytes after"),
-            std::string::npos);
 }
 
 TEST(GridYaml, ImagePathMustStayInsideTheMapFolder) {
@@ -131,7 +127,7 @@ TEST(GridYaml, ImagePathMustStayInsideTheMapFolder) {
   auto with_image = [&](const std::string& image) {
     WriteFileAtomic(
         yaml, "# strata.grid 1\nimage: " + image + "\nresolution: 0.05\norigin: [0, 0, 0.0]\n");
-    return ErrorOf([&] { ReadMap(yaml); });
+    return ErrorMessage([&] { ReadMap(yaml); });
   };
   EXPECT_EQ(with_image((dir / "outside.pgm").string()),
             yaml.string() + ":2: image path '" + (dir / "outside.pgm").string() +
@@ -144,15 +140,15 @@ TEST(GridYaml, ImagePathMustStayInsideTheMapFolder) {
 }
 
 TEST(GridYaml, RefusesBadYaml) {
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodeMapYaml("image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n", "m.yaml");
             }).find("m.yaml:3: expected exactly three origin values"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodeMapYaml("image: a.pgm\nresolution: fast\norigin: [0, 0, 0]\n", "m.yaml");
             }).find("m.yaml:2: expected a number for 'resolution'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(ErrorMessage([] {
               DecodeMapYaml("image: a.pgm\norigin: [0, 0, 0]\n", "m.yaml");
             }).find("missing key 'resolution'"),
             std::string::npos);
@@ -213,12 +209,12 @@ TEST(GridCostmap, RefusesVersion1AndPixelsACostmapNeverHolds) {
   WriteCostmap({{0.1, {0, 0}, 2, 1}, {kCostLethal, kCostFree}}, dir, "costmap");
   std::string yaml = ReadFileText(dir / "costmap.yaml");
   WriteFileAtomic(dir / "v1.yaml", "# strata.costmap 1" + yaml.substr(yaml.find('\n')));
-  const std::string v1 = ErrorOf([&] { ReadCostmap(dir / "v1.yaml"); });
+  const std::string v1 = ErrorMessage([&] { ReadCostmap(dir / "v1.yaml"); });
   EXPECT_NE(v1.find("v1.yaml:1: strata.costmap version 1 is not read by this build (it reads 2"),
             std::string::npos)
       << v1;
   WriteFileAtomic(dir / "grid.yaml", "# strata.grid 1" + yaml.substr(yaml.find('\n')));
-  EXPECT_NE(ErrorOf([&] { ReadCostmap(dir / "grid.yaml"); })
+  EXPECT_NE(ErrorMessage([&] { ReadCostmap(dir / "grid.yaml"); })
                 .find("grid.yaml:1: expected the format line '# strata.costmap 2', found "
                       "'strata.grid'"),
             std::string::npos);
@@ -227,7 +223,7 @@ TEST(GridCostmap, RefusesVersion1AndPixelsACostmapNeverHolds) {
   const size_t at = pgm.size() - 2;
   pgm[at] = char(254);
   WriteFileAtomic(dir / "costmap.pgm", pgm);
-  const std::string bad = ErrorOf([&] { ReadCostmap(dir / "costmap.yaml"); });
+  const std::string bad = ErrorMessage([&] { ReadCostmap(dir / "costmap.yaml"); });
   EXPECT_NE(bad.find("costmap.pgm: offset " + std::to_string(at) + ": costmap pixel 254"),
             std::string::npos)
       << bad;
@@ -245,12 +241,12 @@ TEST(GridExr, RoundTripWithAttributesAndIsDeterministic) {
   EXPECT_EQ(back.geometry, layer.geometry);
   EXPECT_EQ(back.channel, "probability");
   WriteFileAtomic(dir / "bad.exr", std::string("v/1\x01 not exr"));
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(ErrorMessage([&] {
               ReadLayerExr(dir / "bad.exr");
             }).find("offset 4: OpenEXR file version 32 is not supported"),
             std::string::npos);
   WriteFileAtomic(dir / "bad.exr", std::string("P5\n1 1\n255\n\0"));
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(ErrorMessage([&] {
               ReadLayerExr(dir / "bad.exr");
             }).find("offset 0: not a readable OpenEXR layer: expected the magic"),
             std::string::npos);
@@ -277,7 +273,7 @@ class GridExrHeader : public ::testing::Test {
   }
   std::string ReadError(const std::string& bytes) const {
     WriteFileAtomic(dir_ / "bad.exr", bytes);
-    return ErrorOf([&] { ReadLayerExr(dir_ / "bad.exr"); });
+    return ErrorMessage([&] { ReadLayerExr(dir_ / "bad.exr"); });
   }
   fs::path dir_;
   std::string bytes_;

@@ -29,14 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kPi = std::numbers::pi;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::ErrorMessage;
 
 // A closed rectangular room [x0, x1] x [y0, y1] (inner faces), walls 0.2 m thick, with an
 // optional table and a short route; cameras are small so that tests stay fast.
@@ -88,26 +81,28 @@ TEST(World, ExampleWardHasTheFiveObjectsAndAFullTurn) {
 TEST(World, RefusesUnknownKeysWrongVersionsAndBadValuesNamingTheField) {
   Json j = BoxWorld(-2, -2, 2, 2);
   j["walls"][0]["thicknes_m"] = 0.1;
-  EXPECT_EQ(ErrorOf([&] { Parse(j); }), "test.json: /walls/0/thicknes_m: unknown key");
+  EXPECT_EQ(ErrorMessage([&] { Parse(j); }), "test.json: /walls/0/thicknes_m: unknown key");
   j = BoxWorld(-2, -2, 2, 2);
   j["version"] = 2;
-  EXPECT_NE(ErrorOf([&] { Parse(j); }).find("/version: version 2 of strata.world is not supported"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorMessage([&] { Parse(j); }).find("/version: version 2 of strata.world is not supported"),
+      std::string::npos);
   j = BoxWorld(-2, -2, 2, 2);
   j["sensors"]["camera"]["depth_scale"] = 50000;
-  EXPECT_NE(ErrorOf([&] { Parse(j); }).find("/sensors/camera/depth_scale: expected a number in"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorMessage([&] { Parse(j); }).find("/sensors/camera/depth_scale: expected a number in"),
+      std::string::npos);
   j = BoxWorld(-2, -2, 2, 2);
   j["walls"][0]["texture"] = "nope";
-  EXPECT_EQ(ErrorOf([&] { Parse(j); }),
+  EXPECT_EQ(ErrorMessage([&] { Parse(j); }),
             "test.json: /walls/0/texture: no texture named \"nope\" in /textures");
   j = BoxWorld(-2, -2, 2, 2);
   j.erase("route");
-  EXPECT_EQ(ErrorOf([&] { Parse(j); }), "test.json: /route: required field missing");
+  EXPECT_EQ(ErrorMessage([&] { Parse(j); }), "test.json: /route: required field missing");
   // Broken JSON: the byte offset.
   const fs::path bad = testing::ScratchDir() / "bad.json";
   WriteFileAtomic(bad, std::string("{\"format\": \"strata.world\",\n \"version\": 1,,}"));
-  EXPECT_NE(ErrorOf([&] { LoadWorld(bad); }).find("bad.json: offset"), std::string::npos);
+  EXPECT_NE(ErrorMessage([&] { LoadWorld(bad); }).find("bad.json: offset"), std::string::npos);
 }
 
 // ---- Laser -------------------------------------------------------------------------------------
