@@ -8,7 +8,7 @@
 #include "common/error.h"
 #include "core/visual/icp.h"
 #include "core/visual/rigid.h"
-#include "core/visual/test_poses.h"
+#include "tests/support/test_poses.h"
 
 namespace strata::visual {
 namespace {

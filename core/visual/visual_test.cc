@@ -8,9 +8,9 @@
 #include "core/visual/matching.h"
 #include "core/visual/plane.h"
 #include "core/visual/rigid.h"
-#include "core/visual/test_poses.h"
 #include "core/visual/vocabulary.h"
 #include "core/visual/word_scan.h"
+#include "tests/support/test_poses.h"
 
 namespace strata::visual {
 namespace {

@@ -8,10 +8,10 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
-#include "core/scan_matching/test_world.h"
 #include "stages/loopclose/revisits.h"
 #include "stages/loopclose/submaps.h"
 #include "stages/match/match.h"
+#include "tests/support/test_world.h"
 #include "tests/support/testing.h"
 
 namespace strata::loopclose {

@@ -4,8 +4,8 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
-#include "core/scan_matching/test_world.h"
 #include "formats/keyframes/keyframes.h"
+#include "tests/support/test_world.h"
 #include "tests/support/testing.h"
 
 namespace strata::match {

@@ -4,10 +4,10 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
-#include "core/scan_matching/test_world.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
 #include "stages/eval/eval.h"
+#include "tests/support/test_world.h"
 #include "tests/support/testing.h"
 
 namespace strata::rasterize {

@@ -14,7 +14,7 @@
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/route/route.h"
-#include "stages/route/route_test_support.h"
+#include "tests/support/route_test_support.h"
 #include "tests/support/testing.h"
 
 namespace strata::route {

@@ -13,7 +13,7 @@
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
-#include "stages/route/route_test_support.h"
+#include "tests/support/route_test_support.h"
 #include "tests/support/testing.h"
 
 namespace strata::route {

@@ -9,10 +9,10 @@
 #include "common/manifest.h"
 #include "core/posegraph_solver/costs.h"
 #include "core/visual/rigid.h"
-#include "core/visual/test_poses.h"
 #include "formats/trajectory/tum.h"
 #include "stages/extract/extract.h"
 #include "tests/support/rgbd_testing.h"
+#include "tests/support/test_poses.h"
 #include "tests/support/testing.h"
 
 namespace strata::match::visual {
