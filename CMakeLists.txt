@@ -87,6 +87,13 @@ foreach(target IN LISTS strata_all_targets)
     add_dependencies(strata_asan_targets ${target})
   endif()
 endforeach()
+# What `make map` builds: every strata-* tool and nothing else (no test, no benchmark).
+add_custom_target(strata_tools)
+foreach(target IN LISTS strata_all_targets)
+  if(target MATCHES "^strata-")
+    add_dependencies(strata_tools ${target})
+  endif()
+endforeach()
 add_custom_target(strata_tsan_targets)
 add_dependencies(strata_tsan_targets strata-sim strata-extract strata-label strata-loopclose
   strata-match strata-optimize determinism_test)

@@ -12,10 +12,10 @@ BIN := $(abspath $(BUILD))/bin
 STRATA_DATA ?= $(abspath ../shared/data)
 export STRATA_DATA
 
-.PHONY: help deps configure build test test-sanitize test-asan test-tsan bench fuzz format clean
+.PHONY: help deps deps-map configure configure-map tools build test test-sanitize test-asan test-tsan bench fuzz format clean
 
 help:
-	@echo "make map  [DATA=log dir] [OUT=dir] [PIPELINE=laser|rgbd|full]  compile a map bundle"
+	@echo "make map  [DATA=log dir] [OUT=dir] [PIPELINE=laser|rgbd|full]  build the tools, compile a map bundle"
 	@echo "make fleet FLEET=fleet.tsv OUT=dir [ENGINE=local|slurm]  compile many logs (formats/fleet)"
 	@echo "make fleet-status FLEET=… OUT=…  every row's state, exit code, error, time, memory"
 	@echo "make test                       install deps, build, run every test (CTest)"
@@ -25,15 +25,27 @@ help:
 	@echo "make test-tsan                  the --threads stages under TSan (1 vs 2 threads)"
 	@echo "make fuzz                       longer fuzzing of every reader"
 	@echo "make deps                       install the Debian packages (root or sudo)"
+	@echo "make deps-map                   only those make map needs"
 
 deps:
 	@tools/install-deps.sh
+
+# What `make map` needs: the build dependencies, not the tools the tests check exports with.
+deps-map:
+	@tools/install-deps.sh map
 
 $(BUILD)/build.ninja:
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
 
 configure: deps $(BUILD)/build.ninja
 
+configure-map: deps-map $(BUILD)/build.ninja
+
+# The strata-* executables only (target strata_tools): what `make map` runs.
+tools: configure-map
+	cmake --build $(BUILD) -j $(JOBS) --target strata_tools
+
+# Everything: the tools, the tests, the benchmarks.
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 

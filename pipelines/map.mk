@@ -15,8 +15,9 @@ RUN_MK = $(MAKE) --no-print-directory -f pipelines/run.mk BIN=$(BIN) OUT=$(OUT) 
 # `+`: these lines run make through $(RUN_MK), which GNU make does not see as $(MAKE), so without
 # it the inner make gets no jobserver and `make -j2 map` ran every stage one at a time.
 # MAP_BUILD= (empty) runs the pipeline with the tools already in BIN: a fleet's tasks
-# (pipelines/fleet.mk) run many `make map` at once over one build.
-MAP_BUILD ?= build
+# (pipelines/fleet.mk) run many `make map` at once over one build. By default only the strata-*
+# tools are built (`tools`); `make test` builds the rest.
+MAP_BUILD ?= tools
 .PHONY: map
 map: $(MAP_BUILD)
 	+@$(RUN_MK) log

@@ -1,27 +1,41 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Strata needs, only those missing, as root or through sudo.
+#   install-deps.sh        everything `make test` needs
+#   install-deps.sh map    what building the tools and running `make map` needs (no test tools)
 set -euo pipefail
+set_name=${1:-all}
 packages=(
   build-essential cmake ninja-build pkg-config git
   libpcl-dev libopencv-dev libceres-dev liboctomap-dev libeigen3-dev libtinygltf-dev
   libopenexr-dev nlohmann-json3-dev libcli11-dev libssl-dev
   # SE-Sync certificate of the pose graph: a sparse symmetric eigensolver (CHOLMOD comes with Ceres)
   libspectra-dev libsuitesparse-dev
+  # found by the configure step (the tests and benchmarks are only built by `make test`)
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
-  # voice destinations (strata-route) and the spoken test commands
-  libpocketsphinx-dev libsphinxbase-dev pocketsphinx pocketsphinx-en-us espeak-ng sox time
-  # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml; the
-  # command-line codecs are bag_bench's floor; python3-rosbag is the tests' reference reader
-  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev bzip2 lz4 zstd time
-  python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
-  # fleets on Slurm (make fleet ENGINE=slurm; the fleet test starts a one-node cluster of its own)
-  slurmctld slurmd slurm-client munge
-  # checking exports with the tools their users use
-  python3-open3d nodejs npm chromium
-  # ROS message tests (formats/rosmsg, tests/bag): genpy's serialiser and PIL for the RGB-D bags
-  python3-genpy python3-pil python3-numpy
+  # voice destinations (strata-route links PocketSphinx)
+  libpocketsphinx-dev libsphinxbase-dev
+  # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev
+  # the viewer page compiled into strata-bundle (esbuild, three)
+  nodejs npm
 )
+if [ "$set_name" != map ]; then
+  packages+=(
+    pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
+    # the voice model and the spoken test commands
+    pocketsphinx pocketsphinx-en-us espeak-ng sox
+    # GNU time: the e2e fixtures and the benchmarks record CPU time and peak memory with it
+    time
+    # the command-line codecs are bag_bench's floor; python3-rosbag is the tests' reference reader
+    bzip2 lz4 zstd python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
+    # fleets on Slurm (make fleet ENGINE=slurm; the fleet test starts a one-node cluster of its own)
+    slurmctld slurmd slurm-client munge
+    # checking exports with the tools their users use
+    python3-open3d chromium
+    # ROS message tests (formats/rosmsg, tests/bag): genpy's serialiser and PIL for the RGB-D bags
+    python3-genpy python3-pil python3-numpy
+  )
+fi
 missing=()
 for p in "${packages[@]}"; do
   # A nodejs build that ships its own npm (nodesource's) conflicts with Debian's npm package.

@@ -24,7 +24,7 @@ mkdir -p "$(dirname "$out")"
 cd "$src"
 # The caller's make (make test -> ctest) must not hand its jobserver to this one.
 if ! env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL /usr/bin/time -v -o "$out.time" \
-     make --no-print-directory -j"$jobs" -o build map BUILD="$build" OUT="$out" DATA="$data" \
+     make --no-print-directory -j"$jobs" -o tools map BUILD="$build" OUT="$out" DATA="$data" \
      >"$out.log" 2>&1; then
   tail -n 60 "$out.log"
   echo "make_map: make map DATA=$data failed (log: $out.log)"
