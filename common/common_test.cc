@@ -18,6 +18,7 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/options.h"
 #include "common/parallel.h"
 #include "tests/support/testing.h"
 
@@ -378,6 +379,44 @@ TEST(WorkerPool, ChunksAreContiguousAndErrorsRethrown) {
   std::atomic<int> sum{0};
   pool.ForEach(100, [&](int, size_t i) { sum += static_cast<int>(i); });
   EXPECT_EQ(sum.load(), 4950);
+}
+
+struct TableOptions {
+  int count = 3;
+  double size_m = 0.25;
+  bool floor = true;
+  bool by_motion = false;
+  std::string mode = "fast";
+  int threads = 0;
+};
+
+// One table gives the flags (names, defaults, --no- for on/off) and the manifest entry (keys in
+// table order, threads left out).
+TEST(OptionTable, FlagsAndManifestFromOneDescription) {
+  const cli::OptionTable<TableOptions> table = {
+      {"count", "--count", &TableOptions::count, "How many"},
+      {"size_m", "--size", &TableOptions::size_m, "Size, m"},
+      {"floor", "--floor", &TableOptions::floor, "Floor", cli::kOnOff},
+      {"by_motion", "--by-motion", &TableOptions::by_motion, "By motion"},
+      {"mode", "--mode", &TableOptions::mode, "Mode"},
+      {"", "--threads", &TableOptions::threads, "Threads", cli::kNotInManifest}};
+  TableOptions o;
+  EXPECT_EQ(table.ToJson(o).dump(),
+            R"({"count":3,"size_m":0.25,"floor":true,"by_motion":false,"mode":"fast"})");
+  CLI::App app;
+  table.AddFlags(app, &o);
+  const char* argv[] = {"tool",        "--count", "7",      "--size", "0.5",       "--no-floor",
+                        "--by-motion", "true",    "--mode", "slow",   "--threads", "2"};
+  app.parse(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
+  EXPECT_EQ(o.count, 7);
+  EXPECT_EQ(o.size_m, 0.5);
+  EXPECT_FALSE(o.floor);
+  EXPECT_TRUE(o.by_motion);
+  EXPECT_EQ(o.mode, "slow");
+  EXPECT_EQ(o.threads, 2);
+  EXPECT_EQ(table.ToJson(o).dump(),
+            R"({"count":7,"size_m":0.5,"floor":false,"by_motion":true,"mode":"slow"})");
+  EXPECT_NE(app.help().find("[0.25]"), std::string::npos) << app.help();  // the default
 }
 
 }  // namespace
