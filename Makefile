@@ -12,7 +12,7 @@ BIN := $(abspath $(BUILD))/bin
 STRATA_DATA ?= $(abspath ../shared/data)
 export STRATA_DATA
 
-.PHONY: help deps deps-map configure configure-map tools build test test-sanitize test-asan test-tsan bench fuzz format clean
+.PHONY: help deps deps-map configure configure-map tools build docs test test-sanitize test-asan test-tsan bench fuzz format clean
 
 help:
 	@echo "make map  [DATA=log dir] [OUT=dir] [PIPELINE=laser|rgbd|full]  build the tools, compile a map bundle"
@@ -26,6 +26,7 @@ help:
 	@echo "make fuzz                       longer fuzzing of every reader"
 	@echo "make deps                       install the Debian packages (root or sudo)"
 	@echo "make deps-map                   only those make map needs"
+	@echo "make docs [DOCS_OUT=dir]        the README's pictures (docs/*.png) from the example map"
 
 deps:
 	@tools/install-deps.sh
@@ -108,6 +109,16 @@ fuzz:
 	    || true; \
 	  if [ -n "$$(ls -A $(FUZZ_BUILD)/artifacts/$$t)" ]; then echo "fuzz_$$t: findings in $(FUZZ_BUILD)/artifacts/$$t"; status=1; fi; \
 	done; exit $$status
+
+# The README's pictures, made by the project's own tools from the bundled example: the bundle's
+# preview.png, and its own viewer (index.html) in headless Chromium (tests/e2e/view_bundle.mjs,
+# every layer on). DOCS_OUT may name a bundle already made (make map sees nothing to do).
+DOCS_OUT ?= out/docs
+docs: deps
+	$(MAKE) map OUT=$(DOCS_OUT)
+	cp $(DOCS_OUT)/preview.png docs/bundle-preview.png
+	node tests/e2e/view_bundle.mjs --root $(DOCS_OUT) --out $(DOCS_OUT)/shots
+	cp $(DOCS_OUT)/shots/all.png docs/viewer.png
 
 format:
 	git ls-files '*.h' '*.cc' | xargs clang-format -i

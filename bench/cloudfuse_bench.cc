@@ -29,7 +29,7 @@
 #include "formats/trajectory/tum.h"
 #include "stages/cloudfuse/cloudfuse.h"
 #include "stages/extract/extract.h"
-#include "stages/extract/rgbd_testing.h"
+#include "tests/support/rgbd_testing.h"
 #include "tests/support/testing.h"
 
 namespace {

@@ -416,7 +416,7 @@ TEST(OptionTable, FlagsAndManifestFromOneDescription) {
   EXPECT_EQ(o.threads, 2);
   EXPECT_EQ(table.ToJson(o).dump(),
             R"({"count":7,"size_m":0.5,"floor":false,"by_motion":true,"mode":"slow"})");
-  EXPECT_NE(app.help().find("[0.25]"), std::string::npos) << app.help();  // the default
+  EXPECT_NE(app.help().find("--size FLOAT=0.25"), std::string::npos) << app.help();  // default
 }
 
 }  // namespace

@@ -9,8 +9,8 @@
 
 #include <Eigen/Geometry>
 
-#include "core/geometry/pose2.h"
 #include "formats/trajectory/tum.h"
+#include "types/pose2.h"
 
 namespace strata::truth {
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The e2e suite's fixtures: `make map` as a user runs it (top Makefile, `-o build` so the tools of
+# The e2e suite's fixtures: `make map` as a user runs it (top Makefile, `-o tools` so the tools of
 # the calling build tree are used as they are), into one bundle folder that the tests then read.
 #   make_map.sh SOURCE_DIR BUILD_DIR OUT JOBS [DATA_RELATIVE]
 # DATA_RELATIVE is a path under STRATA_DATA (default SOURCE_DIR/../shared/data); without it the

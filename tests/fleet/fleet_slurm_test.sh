@@ -64,7 +64,7 @@ note "logs made"
 
 fleet_make() {  # fleet_make OUT ARGS... (make's exit code is returned)
   local out=$1; shift
-  make --no-print-directory -C "$src" -o build BIN="$bin" FLEET="$fleet" OUT="$out" "$@"
+  make --no-print-directory -C "$src" -o build -o tools BIN="$bin" FLEET="$fleet" OUT="$out" "$@"
 }
 same_bundle() {  # same_bundle A B
   diff -r -q -x resources.json -x report.html "$1" "$2" >/dev/null || {
@@ -100,7 +100,7 @@ PY
 map_alone() {  # map_alone BUILDING/NAME
   local b=${1%/*} n=${1#*/} opts=()
   [ "$n" = east-2 ] && opts=(PIPELINE=laser)
-  make --no-print-directory -C "$src" -o build BIN="$bin" map DATA="$logs/$n" \
+  make --no-print-directory -C "$src" -o build -o tools BIN="$bin" map DATA="$logs/$n" \
     OUT="$scratch/alone/$b/$n" "${opts[@]}" >"$scratch/alone-$n.log" 2>&1 ||
     fail "make map on $n alone (log: $scratch/alone-$n.log)"
 }
