@@ -159,7 +159,8 @@ CrossCheck CameraCheck(const features::Keyframe& i, const features::Keyframe& j,
                        const Eigen::Isometry3d& base_from_camera, const Pose2& laser,
                        const strata::visual::PairOptions& visual, const LoopCheckOptions& options) {
   CrossCheck c;
-  strata::visual::PairOptions loose = visual;  // a loop is no step between keyframes: no jump limits
+  strata::visual::PairOptions loose =
+      visual;  // a loop is no step between keyframes: no jump limits
   loose.max_translation_m = 1e9;
   loose.max_rotation_rad = 2 * std::numbers::pi;
   const strata::visual::PairResult p = strata::visual::MatchPair(i, j, loose);

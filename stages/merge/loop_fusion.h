@@ -30,12 +30,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "types/pose2.h"
 #include "core/scan_matching/scan_matching.h"
+#include "core/visual/pair.h"
 #include "formats/features/features.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
-#include "core/visual/pair.h"
+#include "types/pose2.h"
 
 namespace strata::merge {
 

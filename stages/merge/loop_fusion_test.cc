@@ -1,12 +1,12 @@
 // The laser's check of a loop (loop_fusion.h) on scans simulated in the corridor loop world of
-// core/scan_matching/test_world.h: a true loop (the second lap's scan against the first lap's
+// tests/support/test_world.h: a true loop (the second lap's scan against the first lap's
 // place) agrees, and the same loop shifted by 1.5 m across the corridor contradicts (its walls
 // fall in the free space the older scans saw).
 #include "stages/merge/loop_fusion.h"
 
 #include <gtest/gtest.h>
 
-#include "core/scan_matching/test_world.h"
+#include "tests/support/test_world.h"
 
 namespace strata::merge {
 namespace {

@@ -4,9 +4,9 @@
 // same graph"). The one place where the RGB-D front end's edges meet the laser graph.
 //
 // 1. Every RGB-D keyframe of EXTRACT_DIR is matched against the `window` keyframes before it by
-//    the pair matcher of core/visual (ORB, RANSAC, optional ICP) that the visual front end uses, which
-//    gives camera_i_from_camera_j with an information Ω_c over the g2o error of that camera-frame
-//    transform.
+//    the pair matcher of core/visual (ORB, RANSAC, optional ICP) that the visual front end uses,
+//    which gives camera_i_from_camera_j with an information Ω_c over the g2o error of that
+//    camera-frame transform.
 // 2. Base frame: T_b = B · T_c · B⁻¹ (B = base_from_camera of the extract manifest). A right
 //    perturbation ξ = (ρ, θ) moves as ξ_b = Ad_B ξ_c with Ad_B = [R, [t]×R; 0, R], and the g2o
 //    error is e = (ρ, θ/2), so Σ_b = Ad_B Σ_c Ad_Bᵀ with Σ_c = D Ω_c⁻¹ D, D = diag(1,1,1,2,2,2).
@@ -15,8 +15,9 @@
 // 4. Laser nodes: each keyframe goes to the laser keyframe nearest in stamp; the small motion
 //    between the two stamps is bridged by wheel odometry (interpolated): a_from_b =
 //    odo(a→i) · T_ij · odo(j→b), its covariance propagated with the SE(2) adjoints and the
-//    odometry noise model of the laser front end (core/geometry/odometry.h). Pairs whose keyframes fall on
-//    the same laser node, or farther than max_stamp_gap_s from any, are left out and counted.
+//    odometry noise model of the laser front end (core/geometry/odometry.h). Pairs whose keyframes
+//    fall on the same laser node, or farther than max_stamp_gap_s from any, are left out and
+//    counted.
 // 5. The laser graph with these edges (kind "visual") added after its own: a strata.posegraph
 //    folder for strata-optimize, plus merge.json ("strata.visual_merge" v1: every pair, its
 //    laser nodes and why it was merged or not).
@@ -34,8 +35,8 @@
 #include "formats/features/features.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
-#include "types/pose2.h"
 #include "stages/merge/loop_fusion.h"
+#include "types/pose2.h"
 
 namespace strata::merge {
 
@@ -43,13 +44,13 @@ inline constexpr const char* kReportFormat = "strata.visual_merge";
 inline constexpr int kReportVersion = 1;
 
 struct Options {
-  std::filesystem::path laser_graph;  // laser pose graph folder (SE(2), nodes with stamps, loops)
-  std::filesystem::path features;     // extract folder (RGB-D keyframes)
-  std::filesystem::path log;          // the log (wheel odometry, to bridge stamp offsets)
-  std::filesystem::path out;          // folder to write; its manifest is written last
+  std::filesystem::path laser_graph;   // laser pose graph folder (SE(2), nodes with stamps, loops)
+  std::filesystem::path features;      // extract folder (RGB-D keyframes)
+  std::filesystem::path log;           // the log (wheel odometry, to bridge stamp offsets)
+  std::filesystem::path out;           // folder to write; its manifest is written last
   strata::visual::PairOptions visual;  // pair matching (window, RANSAC, ICP, information)
-  double max_stamp_gap_s = 0.5;       // keyframe farther than this from every laser node: unused
-  double information_scale = 1.0;     // extra factor on the merged edges' information
+  double max_stamp_gap_s = 0.5;        // keyframe farther than this from every laser node: unused
+  double information_scale = 1.0;      // extra factor on the merged edges' information
   // Visual loops: a strata-loopclose --sensor visual folder run without a front end (its graph's
   // loop edges between keyframes, base frame); empty: none. They are moved onto the laser
   // keyframes like the pairs; with the laser graph's loops they are checked by the other sensor
