@@ -42,7 +42,9 @@ int main(int argc, char** argv) {
   app.add_flag("!--no-cloud", o.use_cloud, "Ignore the cloud's obstacle points");
   app.add_option("--unknown", o.unknown, "Unknown space: lethal, free or cost")
       ->check(CLI::IsMember({"lethal", "free", "cost"}));
-  app.add_option("--unknown-cost", o.costmap.unknown_cost,
+  // An int for CLI11: a uint8_t option is parsed and its default printed as a character.
+  int unknown_cost = o.costmap.unknown_cost;
+  app.add_option("--unknown-cost", unknown_cost,
                  "Cost of unknown cells with --unknown "
                  "cost (1..252)")
       ->check(CLI::Range(1, 252));
@@ -78,6 +80,7 @@ int main(int argc, char** argv) {
   app.add_option("--speech-model", o.speech.model_dir,
                  "PocketSphinx model folder (en-us/ and cmudict-en-us.dict)");
   return tool.Run(argc, argv, [&] {
+    o.costmap.unknown_cost = static_cast<uint8_t>(unknown_cost);
     strata::Progress progress = strata::Progress::Silent();
     strata::route::Run(o, progress);
   });
