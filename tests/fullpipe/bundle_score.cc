@@ -10,7 +10,7 @@
 #include "formats/trajectory/tum.h"
 #include "stages/eval/eval.h"
 #include "stages/route/route.h"
-#include "stages/route/route_test_support.h"
+#include "tests/support/route_test_support.h"
 
 namespace strata::fullpipe {
 namespace fs = std::filesystem;
