@@ -3,9 +3,9 @@
 # keyframes, placed on that trajectory, give the point cloud and the semantic markers.
 #
 #   log -> match -> loopclose (laser loops: scan-to-submap branch and bound)
-#   log -> extract (RGB-D keyframes, node clouds) -> vloopclose (visual loops: strata-loopclose
-#     --sensor visual without a front end: bag of words, Bayes filter, RANSAC; runs beside the
-#     laser stages)
+#   log -> extract (RGB-D keyframes, node clouds) [-> vloopclose, with VISUAL_LOOPS=1: visual
+#     loops by strata-loopclose --sensor visual without a front end: bag of words, Bayes filter,
+#     RANSAC; runs beside the laser stages]
 #   loopclose + extract + vloopclose + log -> merge (stages/merge): visual pair constraints and
 #     visual loops moved to the base frame, projected to SE(2) with their covariance and attached
 #     to the laser keyframes nearest in stamp; every loop of either sensor checked by the other
@@ -17,10 +17,12 @@
 #     cloud.pcd / octomap.bt / octomap.ot are in the grid's map frame
 #   -> label (semantic.mk) along the same trajectory, on the same grid
 # Options: those of laser.mk and semantic.mk, EXTRACT_OPTS, VISUAL_LOOPCLOSE_OPTS, MERGE_OPTS,
-# CLOUDFUSE_OPTS, VISUAL_EDGES (1 default, 0: the laser graph alone, no merge), VISUAL_LOOPS (1
-# default, 0: no visual loop closure). Measured: stages/merge/README.md.
+# CLOUDFUSE_OPTS, VISUAL_EDGES (1 default, 0: the laser graph alone, no merge), VISUAL_LOOPS (0
+# default, 1: the visual loops too). Off by default: on the 30-s simulated ward
+# (tests/fullpipe) the visual loops take the trajectory from 0.0171 m to 0.0208 m ATE, worse
+# than the laser graph alone (0.0204 m). Measured: stages/merge/README.md.
 VISUAL_EDGES ?= 1
-VISUAL_LOOPS ?= 1
+VISUAL_LOOPS ?= 0
 ifeq ($(VISUAL_EDGES),1)
 OPTIMIZE_INPUT := $(W)/merge
 # One robust back end over the loops of both sensors.
