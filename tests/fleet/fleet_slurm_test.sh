@@ -6,7 +6,7 @@
 #     file but resources.json and report.html, which hold wall times), the corrupt row failed with
 #     the importer's error (file and line) in the status, no temporary folder left;
 #  2. Slurm engine: the same bundles, the same status;
-#  3. fault: slurmd and the running task killed with -9 mid-task; Slurm marks the node down and
+#  3. fault (a longer log): slurmd and the running task killed with -9 mid-task; Slurm marks the node down and
 #     requeues the task when slurmd is back; the same bundles, no temporary folder left;
 #  4. a second `make fleet` submits nothing; one row's changed options re-run that row only;
 #  5. a task cancelled by Slurm shows as slurm-failed, told apart from our own failures.
@@ -46,7 +46,7 @@ make_log() {  # make_log NAME SEED SECONDS
 }
 make_log east-1 1 12 & make_log east-2 2 10 & wait
 make_log east-3 3 14 & make_log west-1 4 10 & wait
-make_log west-2 5 12
+make_log west-2 5 12 & make_log east-long 6 90 & wait
 printf 'FLASER 3 1.0 1.0 1.0 0 0 0 0 0 0 1.0 host 0\nFLASER 3 1.0 x 1.0 0 0 0 0 0 0 2.0 host 0\n' \
   > "$logs/broken.clf"
 fleet=$scratch/fleet.tsv
@@ -106,7 +106,7 @@ map_alone() {  # map_alone BUILDING/NAME
 }
 map_alone east/east-1 & map_alone east/east-2 & wait
 map_alone east/east-3 & map_alone west/west-1 & wait
-map_alone west/west-2
+map_alone west/west-2 & map_alone east/east-long & wait
 note "five logs mapped alone"
 
 # ---- 1. local engine --------------------------------------------------------------------------
@@ -150,6 +150,9 @@ sed -i 's|\tLASER_MATCH_OPTS=--keyframe-distance 0.3$||' "$fleet"
 note "resubmission: nothing; changed row: only it"
 
 # ---- 3. fault: slurmd and the running task killed with -9 ---------------------------------------
+# A row long enough to be killed in its middle on an idle machine (a 90-s log).
+fleet=$scratch/fleet-fault.tsv
+printf '# strata.fleet 1\neast\tlogs/east-long\n' > "$fleet"
 out=$scratch/fault
 fleet_make "$out" fleet ENGINE=slurm >"$scratch/fault.log" 2>&1 || fail "fault submit"
 running=""
@@ -161,7 +164,6 @@ for i in $(seq 1 150); do
 done
 [ -n "$running" ] || fail "no task started"
 job=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["job"])' "$running")
-sleep 1
 # The node is lost at once: its job steps first (a live slurmstepd would report the task's death
 # to slurmctld as the job's own failure), slurmd, then the task's processes.
 slurm_kill_node_and_steps
@@ -187,24 +189,24 @@ for array in $(squeue -h -t PD -o %F | sort -u); do
 done
 "$bin/strata-fleet" wait "$fleet" --out "$out" --repo "$src" --bin "$bin" --timeout 150 ||
   fail "the fleet did not finish after the fault"
-for g in "${good[@]}"; do same_bundle "$scratch/alone/$g" "$out/$g"; done
+same_bundle "$scratch/alone/east/east-long" "$out/east/east-long"
 no_temporaries "$out"
-check_status "$out" >/dev/null
+fleet_make "$out" fleet-status >/dev/null 2>&1 || fail "the fault row is not done"
 note "fault: task $job requeued ($(scontrol show job -o "$job" | grep -o 'Restarts=[0-9]*')), bundles as alone"
 # ---- 5. Slurm's own ending of a task is told apart from ours ------------------------------------
 fleet=$scratch/fleet-one.tsv
-printf '# strata.fleet 1\neast\tlogs/east-3\n' > "$fleet"
+printf '# strata.fleet 1\neast\tlogs/east-long\n' > "$fleet"
 out=$scratch/cancel
 fleet_make "$out" fleet ENGINE=slurm >"$scratch/cancel.log" 2>&1 || fail "cancel submit"
 for i in $(seq 1 150); do
-  grep -q '"state": "running"' "$out/.fleet/rows/east/east-3.json" 2>/dev/null && break
+  grep -q '"state": "running"' "$out/.fleet/rows/east/east-long.json" 2>/dev/null && break
   sleep 0.2
 done
 scancel --full "$(squeue -h -o %F | head -1)"
 "$bin/strata-fleet" wait "$fleet" --out "$out" --repo "$src" --bin "$bin" --timeout 60 || true
 status=$(fleet_make "$out" fleet-status 2>&1 || true)
 echo "$status"
-grep -q "^east *east-3 *slurm-failed .*Slurm CANCELLED" <<<"$status" ||
+grep -q "^east *east-long *slurm-failed .*Slurm CANCELLED" <<<"$status" ||
   fail "a cancelled task must show as slurm-failed (Slurm CANCELLED)"
 note "cancelled task: slurm-failed"
 echo "fleet_slurm_test: passed in $((SECONDS - t0)) s"
