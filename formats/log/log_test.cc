@@ -21,12 +21,6 @@ namespace fs = std::filesystem;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-#define EXPECT_CONTAINS(haystack, needle)                               \
-  do {                                                                  \
-    const std::string h_ = (haystack);                                  \
-    EXPECT_NE(h_.find(needle), std::string::npos) << "message: " << h_; \
-  } while (0)
-
 LogInfo SampleInfo() {
   LogInfo info;
   info.name = "sample";

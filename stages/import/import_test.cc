@@ -23,35 +23,23 @@ namespace strata::import {
 namespace {
 namespace fs = std::filesystem;
 using testing::RunCommand;
-
-#define EXPECT_CONTAINS(haystack, needle)                              \
-  do {                                                                 \
-    const std::string h_ = (haystack);                                 \
-    EXPECT_NE(h_.find(needle), std::string::npos) << "output: " << h_; \
-  } while (0)
-
-std::string Quoted(const fs::path& p) {
-  std::string quoted = "'";
-  quoted += p.string();
-  quoted += '\'';
-  return quoted;
-}
+using testing::ShellQuoted;
 
 testing::CommandResult Import(const std::string& args) {
-  return RunCommand(Quoted(testing::ToolPath("import")) + " " + args + " 2>&1");
+  return RunCommand(ShellQuoted(testing::ToolPath("import")) + " " + args + " 2>&1");
 }
 
 // Runs an import that must fail: exit 1, the message, and no manifest in the output folder.
 void ExpectFailure(const std::string& args, const fs::path& out, const std::string& message) {
   SCOPED_TRACE(message);
-  const testing::CommandResult r = Import(args + " --out " + Quoted(out));
+  const testing::CommandResult r = Import(args + " --out " + ShellQuoted(out));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_CONTAINS(r.output, message);
   EXPECT_FALSE(fs::exists(out / "manifest.json"));
 }
 
 log::LogReader ImportOk(const std::string& args, const fs::path& out) {
-  const testing::CommandResult r = Import(args + " --out " + Quoted(out));
+  const testing::CommandResult r = Import(args + " --out " + ShellQuoted(out));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return log::LogReader(out);
 }
@@ -64,7 +52,7 @@ double Wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 TEST(ImportCarmen, MitCsailRawLog) {
   STRATA_DATA_OR_SKIP(clf, "carmen/mit-csail/mit-csail.clf");
   const fs::path out = testing::ScratchDir() / "log";
-  const log::LogReader log = ImportOk("carmen " + Quoted(clf), out);
+  const log::LogReader log = ImportOk("carmen " + ShellQuoted(clf), out);
   ASSERT_TRUE(log.info().laser);
   const log::LaserCalibration& laser = *log.info().laser;
   EXPECT_EQ(laser.beam_count, 361);
@@ -106,11 +94,12 @@ TEST(ImportCarmen, IntelCorrectedLogStampsLandOnTheRelations) {
   STRATA_DATA_OR_SKIP(relations, "carmen/intel/intel.relations");
   const fs::path dir = testing::ScratchDir();
   // Four scans have stamps that go backwards (e.g. 940.654 then 940.54 at line 5647).
-  ExpectFailure("carmen " + Quoted(gz), dir / "strict",
+  ExpectFailure("carmen " + ShellQuoted(gz), dir / "strict",
                 "intel-corrected.log.gz:5647: FLASER stamp 940.540000 is not after the previous "
                 "one 940.654000 (line 5638)");
-  const log::LogReader log = ImportOk(
-      "carmen " + Quoted(gz) + " --unordered-stamps drop --time-offset 976052857.337", dir / "log");
+  const log::LogReader log =
+      ImportOk("carmen " + ShellQuoted(gz) + " --unordered-stamps drop --time-offset 976052857.337",
+               dir / "log");
   EXPECT_EQ(log.info().laser->beam_count, 180);
   EXPECT_DOUBLE_EQ(log.info().laser->angle_increment_rad, std::numbers::pi / 180);
   const auto scans = log.ReadScans();
@@ -156,7 +145,7 @@ TEST(ImportCarmen, IntelCorrectedLogStampsLandOnTheRelations) {
 TEST(ImportCarmen, AcesCorrectedLogOdometryIsRealNotTheTruth) {
   STRATA_DATA_OR_SKIP(gz, "carmen/corrected/aces-corrected.log.gz");
   const fs::path out = testing::ScratchDir() / "log";
-  const log::LogReader log = ImportOk("carmen " + Quoted(gz), out);
+  const log::LogReader log = ImportOk("carmen " + ShellQuoted(gz), out);
   const auto scans = log.ReadScans();
   const auto odometry = log.ReadOdometry();
   const trajectory::Trajectory truth = trajectory::ReadTum(*log.GroundTruthPath());
@@ -184,7 +173,7 @@ TEST(ImportCarmen, AcesCorrectedLogOdometryIsRealNotTheTruth) {
 TEST(ImportCarmen, SyntheticOdometryFollowsTheNoiseModelAndTheSeed) {
   STRATA_DATA_OR_SKIP(gz, "carmen/corrected/aces-corrected.log.gz");
   const fs::path dir = testing::ScratchDir();
-  const std::string args = "carmen " + Quoted(gz) +
+  const std::string args = "carmen " + ShellQuoted(gz) +
                            " --odometry synthetic --noise-trans 0.1 --noise-rot 0.05 "
                            "--noise-rot-per-m 0 --noise-scale-bias 0 --noise-yaw-bias 0";
   const log::LogReader a = ImportOk(args + " --seed 5", dir / "a");
@@ -227,9 +216,9 @@ TEST(ImportCarmen, CsailCorrectedLogNeedsRestamping) {
   STRATA_DATA_OR_SKIP(gz, "carmen/corrected/csail-corrected.log.gz");
   const fs::path dir = testing::ScratchDir();
   // Its stamps are printed as 1.13486e+09: all but 41 are equal.
-  ExpectFailure("carmen " + Quoted(gz), dir / "strict",
+  ExpectFailure("carmen " + ShellQuoted(gz), dir / "strict",
                 "csail-corrected.log.gz:190: FLASER stamp 1134860000.000000 is not after");
-  const log::LogReader log = ImportOk("carmen " + Quoted(gz) + " --restamp 0.2", dir / "log");
+  const log::LogReader log = ImportOk("carmen " + ShellQuoted(gz) + " --restamp 0.2", dir / "log");
   const auto scans = log.ReadScans();
   ASSERT_EQ(scans.size(), 406u);
   EXPECT_EQ(log.info().laser->beam_count, 361);
@@ -288,7 +277,7 @@ TEST(ImportCarmen, RobotLaserAndOdomMessagesAndGzip) {
   ASSERT_EQ(gzclose(f), Z_OK);
   for (const fs::path& input : {plain, gz}) {
     const fs::path out = dir / ("out-" + input.filename().string());
-    const log::LogReader log = ImportOk("carmen " + Quoted(input), out);
+    const log::LogReader log = ImportOk("carmen " + ShellQuoted(input), out);
     const log::LaserCalibration& laser = *log.info().laser;
     EXPECT_EQ(laser.beam_count, 5);
     EXPECT_DOUBLE_EQ(laser.angle_min_rad, -1.5);
@@ -324,7 +313,7 @@ TEST(ImportCarmen, RawLaserWithOdomLines) {
     text += "RAWLASER1 0 -1.0 2.0 0.5 20.0 0.01 0 5 1 2 3 20.0 4 2 100 200 " + t + " host 0\n";
   }
   WriteFileAtomic(dir / "raw.log", text);
-  const log::LogReader log = ImportOk("carmen " + Quoted(dir / "raw.log"), dir / "out");
+  const log::LogReader log = ImportOk("carmen " + ShellQuoted(dir / "raw.log"), dir / "out");
   EXPECT_EQ(log.info().laser->beam_count, 5);
   EXPECT_DOUBLE_EQ(log.info().laser->angle_min_rad, -1.0);
   EXPECT_DOUBLE_EQ(log.info().laser->angle_increment_rad, 0.5);
@@ -340,14 +329,14 @@ TEST(ImportCarmen, RawLaserWithOdomLines) {
   EXPECT_DOUBLE_EQ(odometry[2].odom_from_base.yaw, 0.1);
   // RAWLASER has no pose: without ODOM lines there is no odometry to import.
   WriteFileAtomic(dir / "noodom.log", "RAWLASER1 0 -1.0 2.0 0.5 20.0 0.01 0 2 1 2 0 7 host 0\n");
-  ExpectFailure("carmen " + Quoted(dir / "noodom.log"), dir / "o", "carry no pose");
+  ExpectFailure("carmen " + ShellQuoted(dir / "noodom.log"), dir / "o", "carry no pose");
 }
 
 TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
   const fs::path dir = testing::ScratchDir();
   auto write = [&](const std::string& name, const std::string& text) {
     WriteFileAtomic(dir / name, text);
-    return Quoted(dir / name);
+    return ShellQuoted(dir / name);
   };
   const std::string good = Flaser(4, 1.5, 0, 10.0) + Flaser(4, 2.5, 0.1, 10.2);
   {  // truncated line: the last fields are missing
@@ -398,8 +387,8 @@ TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
   for (const char* o : {"o1", "o2", "o3", "o4", "o5", "o6", "o7", "o8", "o9"}) {
     EXPECT_FALSE(fs::exists(dir / o)) << o;  // nothing written at all
   }
-  const testing::CommandResult usage = Import("carmen " + write("ok.clf", good) +
-                                              " --odometry synthetic --out " + Quoted(dir / "u"));
+  const testing::CommandResult usage = Import(
+      "carmen " + write("ok.clf", good) + " --odometry synthetic --out " + ShellQuoted(dir / "u"));
   EXPECT_EQ(usage.exit_code, 2) << usage.output;
   EXPECT_CONTAINS(usage.output, "needs a corrected log");
 }
@@ -410,7 +399,7 @@ TEST(ImportCarmen, BadInputFailsNamingFileAndLineAndWritesNothing) {
 TEST(ImportTum, CabinetKeyframesWithGroundTruth) {
   STRATA_DATA_OR_SKIP(dir, "tum_fr3_cabinet_kf");
   const fs::path out = testing::ScratchDir() / "log";
-  const log::LogReader log = ImportOk("tum " + Quoted(dir) + " --preset fr3", out);
+  const log::LogReader log = ImportOk("tum " + ShellQuoted(dir) + " --preset fr3", out);
   ASSERT_TRUE(log.info().camera);
   const log::CameraCalibration& camera = *log.info().camera;
   EXPECT_EQ(camera.width, 640);
@@ -437,7 +426,7 @@ TEST(ImportTum, CabinetKeyframesWithGroundTruth) {
     EXPECT_LT((truth[i].pose.matrix() - source[i].pose.matrix()).cwiseAbs().maxCoeff(), 1e-8);
   }
   // Without --preset the folder's intrinsics.txt gives the same calibration and log.
-  ImportOk("tum " + Quoted(dir), out.parent_path() / "again");
+  ImportOk("tum " + ShellQuoted(dir), out.parent_path() / "again");
   EXPECT_EQ(ReadFileText(out / "rgbd.txt"), ReadFileText(out.parent_path() / "again/rgbd.txt"));
   EXPECT_EQ(ReadFileText(out / "groundtruth.tum"),
             ReadFileText(out.parent_path() / "again/groundtruth.tum"));
@@ -447,8 +436,8 @@ TEST(ImportIcl, LivingroomAndOpen3dFramesAgreeOnTheirPoses) {
   STRATA_DATA_OR_SKIP(micro, "icl_livingroom1_micro");
   STRATA_DATA_OR_SKIP(o3d, "open3d_testdata_rgbd");
   const fs::path dir = testing::ScratchDir();
-  const log::LogReader a = ImportOk("icl " + Quoted(micro), dir / "micro");
-  const log::LogReader b = ImportOk("icl " + Quoted(o3d), dir / "o3d");
+  const log::LogReader a = ImportOk("icl " + ShellQuoted(micro), dir / "micro");
+  const log::LogReader b = ImportOk("icl " + ShellQuoted(o3d), dir / "o3d");
   EXPECT_EQ(a.ReadRgbdIndex().size(), 60u);
   EXPECT_EQ(b.ReadRgbdIndex().size(), 5u);
   EXPECT_DOUBLE_EQ(a.info().camera->depth_scale, 1000.0);
@@ -508,7 +497,7 @@ class TumFolder : public ::testing::Test {
 TEST_F(TumFolder, NearestStampAssociationAndInterpolatedTruth) {
   const fs::path out = dir_.parent_path() / "log";
   const log::LogReader log =
-      ImportOk("tum " + Quoted(dir_) + " --fx 5 --fy 5 --cx 3 --cy 2 --depth-scale 5000", out);
+      ImportOk("tum " + ShellQuoted(dir_) + " --fx 5 --fy 5 --cx 3 --cy 2 --depth-scale 5000", out);
   const auto frames = log.ReadRgbdIndex();
   ASSERT_EQ(frames.size(), 4u);  // the 50 ms pair is not associated
   EXPECT_EQ(frames[3].stamp, 103.0);
@@ -523,8 +512,9 @@ TEST_F(TumFolder, NearestStampAssociationAndInterpolatedTruth) {
   const Json manifest = ReadJsonFile(out / "manifest.json");
   EXPECT_EQ(manifest["report"]["groundtruth_interpolated"], 4);
   // A wider tolerance takes the late pair too.
-  const log::LogReader wide = ImportOk(
-      "tum " + Quoted(dir_) + " --preset fr1 --width 6 --height 4 --tolerance 0.06", out / "../w");
+  const log::LogReader wide =
+      ImportOk("tum " + ShellQuoted(dir_) + " --preset fr1 --width 6 --height 4 --tolerance 0.06",
+               out / "../w");
   EXPECT_EQ(wide.ReadRgbdIndex().size(), 5u);
 }
 
@@ -533,7 +523,7 @@ TEST_F(TumFolder, BadInputFailsNamingFileAndLine) {
   // Through the tool once (exit code 1), then in-process (the same Run the tool calls).
   const std::string original = ReadFileText(dir_ / "rgb.txt");
   WriteFileAtomic(dir_ / "rgb.txt", original + "105.01 rgb/missing.png\n");
-  ExpectFailure("tum " + Quoted(dir_) + " --preset fr3 --width 6 --height 4", out,
+  ExpectFailure("tum " + ShellQuoted(dir_) + " --preset fr3 --width 6 --height 4", out,
                 "rgb.txt:7: image 'rgb/missing.png' is missing");
   Options options;
   options.source = "tum";
@@ -623,11 +613,11 @@ TEST(ImportGraph, EveryBenchmarkGraphLoadsWithItsCounts) {
   // Through the tool: the same bytes; a broken file fails with its line and leaves no manifest.
   STRATA_DATA_OR_SKIP(intel, "posegraphs/sesync/intel.g2o");
   const testing::CommandResult cli =
-      Import("g2o " + Quoted(intel) + " --out " + Quoted(dir / "cli"));
+      Import("g2o " + ShellQuoted(intel) + " --out " + ShellQuoted(dir / "cli"));
   ASSERT_EQ(cli.exit_code, 0) << cli.output;
   EXPECT_EQ(ReadFileBytes(dir / "cli/graph.pgr"), ReadFileBytes(dir / "intel/graph.pgr"));
   WriteFileAtomic(dir / "bad.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0\n");
-  ExpectFailure("g2o " + Quoted(dir / "bad.g2o"), dir / "bad", "bad.g2o:3");
+  ExpectFailure("g2o " + ShellQuoted(dir / "bad.g2o"), dir / "bad", "bad.g2o:3");
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 

@@ -26,21 +26,15 @@ namespace strata {
 namespace {
 namespace fs = std::filesystem;
 using testing::RunCommand;
-
-#define EXPECT_CONTAINS(haystack, needle)                              \
-  do {                                                                 \
-    const std::string h_ = (haystack);                                 \
-    EXPECT_NE(h_.find(needle), std::string::npos) << "output: " << h_; \
-  } while (0)
-
-std::string Quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+using testing::ShellQuoted;
 
 testing::CommandResult Import(const std::string& args) {
-  return RunCommand(Quoted(testing::ToolPath("import")) + " bag " + args + " 2>&1");
+  return RunCommand(ShellQuoted(testing::ToolPath("import")) + " bag " + args + " 2>&1");
 }
 
 log::LogReader ImportOk(const fs::path& bag, const fs::path& out, const std::string& args = "") {
-  const testing::CommandResult r = Import(Quoted(bag) + " " + args + " --out " + Quoted(out));
+  const testing::CommandResult r =
+      Import(ShellQuoted(bag) + " " + args + " --out " + ShellQuoted(out));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return log::LogReader(out);
 }
@@ -75,8 +69,8 @@ TEST(BagImport, TurtleBot4Rosbag2ScansOdometryAndLaserMountFromTfStatic) {
   EXPECT_EQ(l.beam_count, 720);
   // The base_link -> rplidar_link chain of /tf_static, read by an independent decoder.
   const testing::CommandResult ref =
-      RunCommand("/usr/bin/python3 " + Quoted(Tools() / "tf_static_chain.py") + " " +
-                 Quoted(folder / "macfirst_floor_take_2_0.db3") + " base_link rplidar_link");
+      RunCommand("/usr/bin/python3 " + ShellQuoted(Tools() / "tf_static_chain.py") + " " +
+                 ShellQuoted(folder / "macfirst_floor_take_2_0.db3") + " base_link rplidar_link");
   ASSERT_EQ(ref.exit_code, 0) << ref.output;
   const std::vector<double> t = Rows(ref.output).at(0);
   ASSERT_EQ(t.size(), 7u);
@@ -96,7 +90,7 @@ TEST(BagImport, TurtleBot4Rosbag2ScansOdometryAndLaserMountFromTfStatic) {
 
 TEST(BagImport, ListPrintsTopicsAndTheChoice) {
   STRATA_DATA_OR_SKIP(folder, "rosbag/ros2/turtlebot4_macfirst_floor_take_2");
-  const testing::CommandResult r = Import(Quoted(folder) + " --list");
+  const testing::CommandResult r = Import(ShellQuoted(folder) + " --list");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_CONTAINS(r.output, "container:   rosbag2");
   EXPECT_CONTAINS(r.output, "messages:    2425");
@@ -126,7 +120,7 @@ TEST(BagImport, HuskyBz2OdometryEqualsPythonRosbag) {
       "for r in sorted(rows): print('%d %.17g %.17g %.17g' % r)\n";
   const fs::path py = out.parent_path() / "read.py";
   WriteFileAtomic(py, script);
-  const testing::CommandResult ref = RunCommand("/usr/bin/python3 " + Quoted(py));
+  const testing::CommandResult ref = RunCommand("/usr/bin/python3 " + ShellQuoted(py));
   ASSERT_EQ(ref.exit_code, 0) << ref.output;
   const auto rows = Rows(ref.output);
   ASSERT_EQ(rows.size(), 3952u);
@@ -308,8 +302,8 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
   // Against the folder's own import: the same pixels, stamps, intrinsics and ground truth.
   const fs::path ref_dir = scratch / "folder";
   const testing::CommandResult r =
-      RunCommand(Quoted(testing::ToolPath("import")) + " tum " + Quoted(folder) + " --out " +
-                 Quoted(ref_dir) + " 2>&1");
+      RunCommand(ShellQuoted(testing::ToolPath("import")) + " tum " + ShellQuoted(folder) +
+                 " --out " + ShellQuoted(ref_dir) + " 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const log::LogReader ref(ref_dir);
   const log::LogReader bag(scratch / "zstd.mcap");
@@ -342,8 +336,9 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
 const fs::path& BadBags() {
   static const fs::path dir = [] {
     const fs::path d = testing::ProcessScratchDir("bad-bags");
-    const testing::CommandResult r = RunCommand(
-        "/usr/bin/python3 " + Quoted(Tools() / "write_bad_bags.py") + " " + Quoted(d) + " 2>&1");
+    const testing::CommandResult r =
+        RunCommand("/usr/bin/python3 " + ShellQuoted(Tools() / "write_bad_bags.py") + " " +
+                   ShellQuoted(d) + " 2>&1");
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return d;
   }();
@@ -356,7 +351,7 @@ void ExpectFailure(const std::string& bag, const std::string& args, int code,
   SCOPED_TRACE(bag + " " + message);
   const fs::path out = testing::ScratchDir() / ("out-" + bag);
   const testing::CommandResult r =
-      Import(Quoted(BadBags() / bag) + " " + args + " --out " + Quoted(out));
+      Import(ShellQuoted(BadBags() / bag) + " " + args + " --out " + ShellQuoted(out));
   EXPECT_EQ(r.exit_code, code) << r.output;
   EXPECT_CONTAINS(r.output, message);
   EXPECT_FALSE(fs::exists(out));

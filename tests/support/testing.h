@@ -35,6 +35,8 @@ struct CommandResult {
 };
 // Runs a shell command line and captures its exit code and output.
 CommandResult RunCommand(const std::string& command);
+// A path as one single-quoted shell word, for RunCommand's command lines.
+inline std::string ShellQuoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
 // The message of the strata::Error that `f` throws, or "" when it throws none.
 inline std::string ErrorMessage(const std::function<void()>& f) {
@@ -47,6 +49,13 @@ inline std::string ErrorMessage(const std::function<void()>& f) {
 }
 
 }  // namespace strata::testing
+
+// Expects `haystack` (a string) to contain `needle`, printing the whole haystack when it does not.
+#define EXPECT_CONTAINS(haystack, needle)                          \
+  do {                                                             \
+    const std::string h_ = (haystack);                             \
+    EXPECT_NE(h_.find(needle), std::string::npos) << "in: " << h_; \
+  } while (0)
 
 // Declares `var` as the path of `relative` under the data root, or skips the test with a message
 // (fails instead when STRATA_REQUIRE_DATA=1, as in CI).
