@@ -5,16 +5,14 @@
 OPTS_extract := $(EXTRACT_OPTS)
 OPTS_vmatch := $(VISUAL_MATCH_OPTS)
 OPTS_vloopclose := $(VISUAL_LOOPCLOSE_OPTS)
-# Visual loops are verified by RANSAC alone, and a few of them join look-alike places (the
-# simulated ward, match --no-icp: 12 of 178 accepted loops join keyframes over 3 m apart; ATE
-# 5.35 m without a robust loss, 0.073 m with DCS, edges' information in the base frame by the
-# adjoint; 0.056 m when the camera-frame information was kept): the optimiser down-weights loops
-# that disagree with the rest.
+# Visual loops are verified by RANSAC alone, and a few of them join look-alike places: the
+# optimiser down-weights loops that disagree with the rest (DCS; the simulated ward's figures
+# with and without it: bench/results.rgbd.txt).
 VISUAL_OPTIMIZE_OPTS ?= --robust dcs
 OPTS_voptimize := $(VISUAL_OPTIMIZE_OPTS)
 # The map's z comes from keyframe 0's floor and the fused floor tilts with the trajectory's pitch
-# and roll drift (the cabinet: 1.1 deg, 11 cm over 6 m, beyond the 5 cm ground band: 39 % of its
-# points ground by a floor height, 67 % by a floor plane): the floor is a fitted plane.
+# and roll drift, beyond the ground band over a room (the cabinet: bench/results.rgbd.txt): the
+# floor is a fitted plane.
 CLOUDFUSE_OPTS ?= --floor-plane true
 OPTS_cloudfuse := $(CLOUDFUSE_OPTS)
 

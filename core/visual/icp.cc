@@ -46,9 +46,10 @@ constexpr double kGicpEpsilon = 1e-3;  // PCL's gicp_epsilon_
 // Written here because no installed library does this on our data: OpenCV's rgbd odometries
 // (FastICPOdometry, RgbdICPOdometry) and Open3D's RGB-D odometry associate projectively but need
 // dense depth images, which the voxel-subsampled node clouds are not (re-rendered at 640x480 a
-// cloud covers about one pixel in 25 at 2 m), and minimise point-to-plane residuals (rejected on
-// the cabinet, 9.4 cm ATE); fast_gicp and small_gicp (not packaged for Debian) associate by k-d
-// tree or voxel map. The cost and solver below are small_gicp's GICP factor and Gauss-Newton.
+// cloud covers about one pixel in 25 at 2 m), and minimise point-to-plane residuals (less
+// accurate on the cabinet than GICP's plane-to-plane: bench/results.rgbd.txt); fast_gicp and
+// small_gicp (not packaged for Debian) associate by k-d tree or voxel map. The cost and solver
+// below are small_gicp's GICP factor and Gauss-Newton.
 class ProjectiveIndex {
  public:
   ProjectiveIndex() = default;
@@ -324,7 +325,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
     if (n < 50) return result;  // lost the overlap
     // Converged when an iteration lowers the mean cost by less than min_cost_decrease: beyond
     // that, re-association only slides the clouds along their weakly constrained directions
-    // (cabinet: ~3 mm per iteration along the floor and the cabinet's face, at a constant cost).
+    // (the cabinet: along the floor and the cabinet's face, at a constant cost).
     // The transform of the lowest cost is kept.
     const double mean_cost = cost / n;
     if (mean_cost < best_cost) {

@@ -32,8 +32,8 @@ struct IcpOptions {
   double epsilon_rotation = 2e-3;
   // ... or lowers the mean GICP cost by less than this share; the transform of the lowest cost is
   // kept. Past that point re-association only slides the clouds along their weakly constrained
-  // directions at a constant cost (cabinet: ~3 mm a step along the floor and the cabinet's face,
-  // 5.9 cm ATE when run to max_iterations); 0.3 %, 1 % and 3 % gave 1.55, 1.40 and 1.36 cm.
+  // directions at a constant cost (on the cabinet, along the floor and the cabinet's face; the
+  // ATE for this value and its neighbours: bench/results.rgbd.txt).
   double min_cost_decrease = 0.01;
   double sigma_floor_m = 0.005;  // information: residual sigma never below this
   double min_overlap = 0.3;      // share of source points with a correspondence

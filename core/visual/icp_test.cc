@@ -85,7 +85,7 @@ TEST(RefineIcp, GaussNewtonConvergesInFewIterations) {
   const IcpResult r = RefineIcp(s.a, s.b, s.guess, s.options);
   ASSERT_TRUE(r.success);
   // Re-associating every iteration, Gauss-Newton on the 6x6 normal equations converges from a
-  // 1 cm / 1 degree guess in a handful of steps (PCL's BFGS GICP took 10-30 on the cabinet).
+  // 1 cm / 1 degree guess in a handful of steps.
   EXPECT_GE(r.iterations, 2);
   EXPECT_LE(r.iterations, 8) << r.iterations;
 }

@@ -5,10 +5,10 @@
 // ratio test needs the second nearest word up to 44 bits, i.e. a radius of 17 % of the code.
 // The exact sub-linear structure for Hamming radius search is multi-index hashing (Norouzi,
 // Punjani, Fleet, CVPR 2012: 16 substrings of 16 bits, pigeonhole, buckets probed with up to 2
-// flipped bits); it was written and measured first on the simulated ward's real ORB words
-// (218 keyframes, 436k descriptors, 219k words): ~1800 bucket probes per descriptor, each a
-// cache miss, and 8.4 % of the vocabulary read as bucket candidates (ORB's bits are biased and
-// correlated, so the buckets are far from uniform): 118 CPU s against 70 s for the plain scan.
+// flipped bits); on the simulated ward's real ORB words it is slower than the plain scan: ORB's
+// bits are biased and correlated, so the buckets are far from uniform, and each descriptor pays
+// about two thousand cache-missing bucket probes and reads several percent of the vocabulary as
+// bucket candidates (bench/results.vocab.txt).
 // The packaged alternatives are approximate (FLANN's LSH index in libflann and OpenCV, which
 // RTAB-Map uses for binary words; DBoW2/3's offline k-means tree finds a near word, not the
 // nearest) or this same scan (OpenCV's BFMatcher, FAISS's IndexBinaryFlat; FAISS's

@@ -119,7 +119,7 @@ TEST(ExtractRun, CabinetLogIsDeterministicAcrossThreads) {
 
 // An RGB-D-only log gets a z-up map frame on the floor of keyframe 0. Checked against the
 // motion-capture frame of the cabinet ground truth (z up): the detected floor normal, moved by
-// the true pose of camera 0, is within 10 degrees of the truth's z (measured 8.8).
+// the true pose of camera 0, is within 10 degrees of the truth's z.
 TEST(ExtractRun, CabinetMapFrameIsZUpOnTheFloor) {
   STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
   const fs::path dir = testing::ScratchDir();

@@ -42,7 +42,7 @@ std::string Join(const std::vector<std::string>& words, const std::string& prefi
 }
 
 // The en-us model's phones: a loop over them is the garbage model. (Pocketsphinx's own allphone
-// search does the same but took 14 s of CPU for a 1.5 s command here; a JSGF loop takes 0.1 s.)
+// search does the same, over a hundred times slower than a JSGF loop on a short command.)
 const std::vector<std::string> kPhones = {
     "AA", "AE", "AH", "AO", "AW", "AY", "B",  "CH", "D", "DH", "EH", "ER", "EY",
     "F",  "G",  "HH", "IH", "IY", "JH", "K",  "L",  "M", "N",  "NG", "OW", "OY",

@@ -231,7 +231,7 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
   EXPECT_NEAR(tb, tc, 1e-9 * tc);
   const auto [rc, rb] = chi2(pose(0.002, -0.001, 0.0015, 0.002, 0.001, -0.003), eb.information3);
   EXPECT_NEAR(rb, rc, 1e-2 * rc);
-  // The camera-frame information on the base edge (what the edges carried before) is wrong (its
+  // The camera-frame information on the base edge, unconverted, is wrong (its
   // translation block is isotropic, N·I, so a pure translation error would not show it).
   const auto [wc, wb] = chi2(pose(0.002, -0.001, 0.0015, 0.002, 0.001, -0.003), ec.information3);
   std::printf(
@@ -273,7 +273,7 @@ TEST(VisualMatch, StreamedRunEqualsWholeFile) {
     EXPECT_EQ(streamed.pairs[i].reason, whole.pairs[i].reason) << i;
     accepted += whole.pairs[i].accepted;
   }
-  EXPECT_GE(accepted, 12u);  // not a vacuous comparison: measured 20 of 33 pairs accepted
+  EXPECT_GE(accepted, 12u);  // not a vacuous comparison: accepted pairs are compared too
   std::vector<int64_t> read;
   size_t next = 0;
   const KeyframeSource source = [&](features::Keyframe* k) {
