@@ -6,6 +6,9 @@
 //  - a brute-force correlative search over a small window (local matching, odometry-seeded);
 //  - a multi-resolution branch-and-bound correlative search (Hess et al. 2016, section V.C, as
 //    Cartographer's FastCorrelativeScanMatcher2D) for loop closures over large windows;
+//  - a global search of a submap over a whole map and every heading (global_search.h), and the
+//    verification of several such matches by agreement on one rigid transform (consensus.h), for
+//    strata-align;
 //  - a Ceres refinement on the bicubic-interpolated field, whose Gauss-Newton Hessian gives the
 //    information matrix of the match and, through its eigenvalues, detects degenerate scans
 //    (corridors) where the fit constrains one translation direction poorly.
@@ -17,7 +20,9 @@
 // on the thread count.
 #include "common/parallel.h"
 #include "core/scan_matching/branch_and_bound.h"
+#include "core/scan_matching/consensus.h"
 #include "core/scan_matching/correlative_search.h"
+#include "core/scan_matching/global_search.h"
 #include "core/scan_matching/likelihood_field.h"
 #include "core/scan_matching/points.h"
 #include "core/scan_matching/refine.h"

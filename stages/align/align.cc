@@ -1,0 +1,328 @@
+#include "stages/align/align.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
+#include "common/parallel.h"
+#include "common/progress.h"
+#include "core/scan_matching/consensus.h"
+#include "core/scan_matching/likelihood_field.h"
+#include "core/scan_matching/refine.h"
+#include "formats/posegraph/posegraph.h"
+#include "stages/align/audit.h"
+#include "stages/align/search.h"
+#include "stages/align/session.h"
+
+namespace strata::align {
+namespace fs = std::filesystem;
+namespace sm = scan_matching;
+
+namespace {
+
+void CheckOptions(const Options& o) {
+  if (o.sessions.empty()) throw UsageError("give at least one --session LOG GRAPH");
+  if (o.out.empty()) throw UsageError("--out is required");
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0)) throw UsageError(std::string("--") + name + " must be positive");
+  };
+  positive(o.submap_length_m, "submap-length");
+  positive(o.max_range_m, "max-range");
+  positive(o.resolution_m, "resolution");
+  positive(o.sigma_m, "sigma");
+  positive(o.search_voxel_m, "search-voxel");
+  positive(o.refine_voxel_m, "refine-voxel");
+  positive(o.consistency_m, "consistency-m");
+  positive(o.consistency_rad, "consistency-rad");
+  positive(o.information_scale, "information-scale");
+  if (o.submap_nodes < 2) throw UsageError("--submap-nodes must be at least 2");
+  if (o.branch_and_bound_depth < 1 || o.branch_and_bound_depth > 12) {
+    throw UsageError("--depth must lie in [1, 12]");
+  }
+  if (o.min_support < 1) throw UsageError("--min-support must be at least 1");
+  if (!(o.angular_step_rad >= 0)) throw UsageError("--angular-step must not be negative");
+  if (!(o.local_window_m >= 0) || !(o.local_window_rad >= 0)) {
+    throw UsageError("--local-window-m and --local-window-rad must not be negative");
+  }
+  if (!(o.min_score >= 0 && o.min_score <= 1) || !(o.min_hit_ratio >= 0 && o.min_hit_ratio <= 1)) {
+    throw UsageError("--min-score and --min-hit-ratio must lie in [0, 1]");
+  }
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(o.out, ec);
+  for (const SessionInput& s : o.sessions) {
+    for (const fs::path& p : {s.log, s.graph}) {
+      if (!ec && fs::weakly_canonical(ManifestDir(p), ec) == out) {
+        throw UsageError("--out " + o.out.string() + " is an input folder");
+      }
+    }
+  }
+}
+
+// The earlier sessions' keyframes in the map frame, for the inter-session edges' first ends.
+struct MapNode {
+  int64_t joint_id = 0;
+  Pose2 pose;
+};
+
+int64_t JointId(int session, int64_t local) { return session * kSessionIdStride + local; }
+
+sm::PlacementHypothesis HypothesisOf(const Session& s, const Candidate& c) {
+  sm::PlacementHypothesis h;
+  h.map_from_anchor = c.map_from_anchor;
+  h.session_from_anchor = s.poses[s.submaps[c.submap].anchor];
+  h.information = c.information;
+  h.score = c.score;
+  return h;
+}
+
+// Matches every submap of `s` on `map` (globally, or near `predicted[i]` when given), in
+// parallel; each result depends on its own inputs only.
+std::vector<Candidate> MatchAll(const sm::MultiResolutionField& map, const Session& s, int session,
+                                const std::vector<int>& submaps,
+                                const std::vector<Pose2>* predicted, const Options& o,
+                                Progress* progress, size_t* done) {
+  std::vector<Candidate> out(submaps.size());
+  const size_t base = *done;
+  ParallelFor(
+      submaps.size(), o.threads,
+      [&](size_t i) {
+        Candidate& c = out[i];
+        const Submap& m = s.submaps[submaps[i]];
+        c.session = session;
+        c.submap = submaps[i];
+        c.anchor = s.ids[m.anchor];
+        c.first = s.ids[m.first];
+        c.last = s.ids[m.last];
+        c.search = predicted == nullptr ? "global" : "local";
+        MatchSubmap(map, m, o, predicted == nullptr ? nullptr : &(*predicted)[i], &c);
+      },
+      [&](size_t finished) {
+        if (progress != nullptr) progress->Update(base + finished);
+      });
+  *done += submaps.size();
+  return out;
+}
+
+// Aligns session `index` on `map`: fills its result and its candidates' verdicts.
+void AlignSession(const sm::MultiResolutionField& map, const Session& s, int index,
+                  const Options& o, Progress* progress, size_t* done, SessionResult* r,
+                  std::vector<Candidate>* all) {
+  std::vector<int> every(s.submaps.size());
+  for (size_t i = 0; i < every.size(); ++i) every[i] = static_cast<int>(i);
+  std::vector<Candidate> global = MatchAll(map, s, index, every, nullptr, o, progress, done);
+  const sm::ConsensusOptions co{o.consistency_m, o.consistency_rad, o.min_support};
+  std::vector<sm::PlacementHypothesis> hypotheses;
+  std::vector<int> owner;  // hypothesis -> global candidate
+  for (size_t i = 0; i < global.size(); ++i) {
+    if (global[i].found && global[i].reason.empty()) {
+      hypotheses.push_back(HypothesisOf(s, global[i]));
+      owner.push_back(static_cast<int>(i));
+    }
+  }
+  for (size_t h = 0; h < hypotheses.size(); ++h) {
+    const Pose2 x = hypotheses[h].MapFromSession();
+    for (const auto& other : hypotheses) global[owner[h]].support += sm::Agrees(x, other, co);
+  }
+  const sm::Consensus consensus = sm::FindConsensus(hypotheses, co);
+  const int support = static_cast<int>(consensus.support.size());
+  const int rival = static_cast<int>(consensus.rival.size());
+  const std::string counts = std::to_string(hypotheses.size()) + " of " +
+                             std::to_string(s.submaps.size()) + " submaps matched";
+  r->support = support;
+  if (support < o.min_support) {
+    r->reason = "not aligned: the best transform is agreed by " + std::to_string(support) +
+                " submap(s), " + std::to_string(o.min_support) + " needed (" + counts + ")";
+  } else if (rival >= o.min_support && 2 * rival > support) {
+    r->reason = "not aligned: ambiguous, a second transform is agreed by " + std::to_string(rival) +
+                " other submaps against " + std::to_string(support) + " (" + counts + ")";
+  } else {
+    r->aligned = true;
+  }
+  std::vector<bool> in_support(global.size(), false);
+  for (int h : consensus.support) in_support[owner[h]] = true;
+  for (size_t h = 0; h < hypotheses.size(); ++h) {
+    Candidate& c = global[owner[h]];
+    if (!r->aligned) {
+      c.reason = "rejected: the session is " + r->reason;
+    } else if (in_support[owner[h]]) {
+      c.accepted = true;
+      c.reason =
+          "accepted: one of " + std::to_string(support) + " submaps agreeing on the transform";
+    } else {
+      const Pose2 placed = consensus.fit.map_from_session * hypotheses[h].session_from_anchor;
+      c.reason = "rejected: disagrees with the transform " + std::to_string(support) +
+                 " submaps agree on (its anchor " +
+                 Fixed((placed.translation() - c.map_from_anchor.translation()).norm(), 2) +
+                 " m, " + Fixed(std::abs(NormalizeAngle(placed.yaw - c.map_from_anchor.yaw)), 3) +
+                 " rad from where they put it)";
+    }
+  }
+  std::vector<Candidate> local;
+  if (r->aligned) {
+    // Every other submap searched near where the agreed transform puts it.
+    std::vector<int> rest;
+    std::vector<Pose2> predicted;
+    for (size_t i = 0; i < global.size(); ++i) {
+      if (in_support[i]) continue;
+      rest.push_back(static_cast<int>(i));
+      predicted.push_back(consensus.fit.map_from_session * s.poses[s.submaps[i].anchor]);
+    }
+    local = MatchAll(map, s, index, rest, &predicted, o, nullptr, done);
+    std::vector<int> chosen = consensus.support;
+    for (Candidate& c : local) {
+      if (!c.found || !c.reason.empty()) continue;
+      const sm::PlacementHypothesis h = HypothesisOf(s, c);
+      if (sm::Agrees(consensus.fit.map_from_session, h, co)) {
+        c.accepted = true;
+        c.reason = "accepted: found near the agreed place, and agrees with the transform";
+        chosen.push_back(static_cast<int>(hypotheses.size()));
+        hypotheses.push_back(h);
+      } else {
+        c.reason = "rejected: found near the agreed place but disagrees with the transform";
+      }
+    }
+    const sm::TransformFit fit =
+        sm::FitTransform(hypotheses, chosen, consensus.fit.map_from_session);
+    r->map_from_session = fit.map_from_session;
+    r->covariance = fit.covariance;
+    r->support = static_cast<int>(chosen.size());
+    r->reason = "aligned: " + std::to_string(support) +
+                " submaps agree on the transform in the global search, " +
+                std::to_string(chosen.size() - support) + " more near it (" + counts + ")";
+  }
+  if (progress != nullptr) progress->Update(*done);
+  all->insert(all->end(), global.begin(), global.end());
+  all->insert(all->end(), local.begin(), local.end());
+}
+
+// The likelihood field and stack of every aligned session's scans in the map frame.
+std::unique_ptr<sm::MultiResolutionField> MapOf(const std::vector<Session>& sessions,
+                                                const std::vector<SessionResult>& results,
+                                                const Options& o, WorkerPool* pool) {
+  std::vector<sm::Points> scans;
+  for (size_t a = 0; a < results.size(); ++a) {
+    if (!results[a].aligned) continue;
+    const Session& s = sessions[a];
+    for (size_t k = 0; k < s.ids.size(); ++k) {
+      scans.push_back(sm::Transform(results[a].map_from_session * s.poses[k], s.points[k]));
+    }
+  }
+  const sm::LikelihoodField field(scans, o.resolution_m, o.sigma_m, 1.0, o.max_gap_m, pool);
+  return std::make_unique<sm::MultiResolutionField>(field, o.branch_and_bound_depth);
+}
+
+posegraph::Edge InterSessionEdge(const std::vector<MapNode>& map_nodes, int session,
+                                 const Candidate& c) {
+  // From the earlier map's keyframe nearest to the anchor's place (first of equals).
+  size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < map_nodes.size(); ++k) {
+    const double d = (map_nodes[k].pose.translation() - c.map_from_anchor.translation()).norm();
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  posegraph::Edge e;
+  e.from = map_nodes[best].joint_id;
+  e.to = JointId(session, c.anchor);
+  e.kind = posegraph::EdgeKind::kLoop;
+  e.switchable = true;
+  e.measurement2 = Between(map_nodes[best].pose, c.map_from_anchor);
+  e.information2 = sm::InformationInFrame(c.information, c.map_from_anchor.yaw);
+  return e;
+}
+
+}  // namespace
+
+Result Run(const Options& o, const std::string& tool) {
+  CheckOptions(o);
+  std::vector<Session> sessions;
+  for (const SessionInput& input : o.sessions) {
+    sessions.push_back(ReadSession(input, o));
+    BuildSubmaps(o, &sessions.back());
+  }
+  Result result;
+  size_t total = 0;
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    SessionResult r;
+    r.index = static_cast<int>(i);
+    r.log = sessions[i].input.log;
+    r.graph = sessions[i].input.graph;
+    r.nodes = static_cast<int>(sessions[i].ids.size());
+    r.submaps = static_cast<int>(sessions[i].submaps.size());
+    if (i > 0) total += sessions[i].submaps.size();
+    result.sessions.push_back(r);
+  }
+  result.sessions[0].aligned = true;
+  result.sessions[0].reason = "the map frame";
+  posegraph::Graph joint;
+  std::vector<MapNode> map_nodes;
+  auto add_session = [&](int i) {
+    const Session& s = sessions[i];
+    const Pose2& x = result.sessions[i].map_from_session;
+    for (posegraph::Node n : s.graph.nodes) {
+      n.id = JointId(i, n.id);
+      n.pose2 = x * n.pose2;
+      joint.nodes.push_back(n);
+    }
+    for (posegraph::Edge e : s.graph.edges) {
+      e.from = JointId(i, e.from);
+      e.to = JointId(i, e.to);
+      joint.edges.push_back(e);
+    }
+    for (size_t k = 0; k < s.ids.size(); ++k) {
+      map_nodes.push_back({JointId(i, s.ids[k]), x * s.poses[k]});
+    }
+  };
+  add_session(0);
+  Progress progress(tool, "submaps", total);
+  size_t done = 0;
+  WorkerPool pool(o.threads);
+  for (size_t i = 1; i < sessions.size(); ++i) {
+    const std::unique_ptr<sm::MultiResolutionField> map =
+        MapOf(sessions, result.sessions, o, &pool);
+    SessionResult& r = result.sessions[i];
+    const size_t first_candidate = result.candidates.size();
+    AlignSession(*map, sessions[i], static_cast<int>(i), o, &progress, &done, &r,
+                 &result.candidates);
+    if (!r.aligned) continue;
+    std::vector<posegraph::Edge> edges;
+    for (size_t c = first_candidate; c < result.candidates.size(); ++c) {
+      if (result.candidates[c].accepted) {
+        edges.push_back(InterSessionEdge(map_nodes, static_cast<int>(i), result.candidates[c]));
+      }
+    }
+    r.inter_session_edges = static_cast<int>(edges.size());
+    add_session(static_cast<int>(i));
+    joint.edges.insert(joint.edges.end(), edges.begin(), edges.end());
+  }
+  progress.Finish();
+  posegraph::Validate(joint, o.out / posegraph::kGraphFileName);
+
+  EnsureWritableDirectory(o.out);
+  Manifest manifest;
+  manifest.tool = tool;
+  for (const Session& s : sessions) {
+    manifest.AddInput(o.out, s.log_manifest, "log");
+    manifest.AddInput(o.out, s.graph_manifest, "graph");
+  }
+  WriteJsonFile(o.out / kAuditFileName, AuditJson(o, result, sessions, manifest.inputs));
+  manifest.options = OptionsJson(o);
+  manifest.AddFile(o.out, kAuditRole, kAuditFileName);
+  Json aligned = Json::array();
+  for (const SessionResult& r : result.sessions) aligned.push_back(r.aligned);
+  manifest.extra["sessions"] = {{"count", result.sessions.size()}, {"aligned", aligned}};
+  manifest.extra["node_ids"] = "session * 2^32 + local id (the scan index in the session's log)";
+  manifest.frames = {{"nodes", "map_from_node (map = session 0's frame)"},
+                     {"edges", "from_from_to"}};
+  posegraph::WriteGraphFolder(o.out, joint, manifest);
+  return result;
+}
+
+}  // namespace strata::align

@@ -1,0 +1,4 @@
+# Alignment of sessions (issue 17): simulated and real sessions through strata-align.
+strata_test(align_ward_test SOURCES align_ward_test.cc
+  DEPS strata_align strata_eval strata_format_posegraph strata_format_trajectory strata_common
+  LABELS e2e TIMEOUT 600)
