@@ -150,6 +150,15 @@ Manifest ReadManifest(const fs::path& dir_or_file, const std::string& expected_f
   return ManifestFromJson(ReadJsonFile(file), file, expected_format, supported_versions);
 }
 
+std::string ManifestFormatOf(const fs::path& dir) {
+  std::error_code ec;
+  const fs::path file = dir / "manifest.json";
+  if (!fs::is_regular_file(file, ec)) return "";
+  const Json json = ReadJsonFile(file);
+  const auto it = json.is_object() ? json.find("format") : json.end();
+  return it != json.end() && it->is_string() ? it->get<std::string>() : "";
+}
+
 Json ParseJson(const std::string& text, const fs::path& name) {
   try {
     return Json::parse(text);

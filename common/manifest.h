@@ -73,6 +73,9 @@ void SetBeforeManifestWrite(std::function<void(const std::filesystem::path& dir)
 // Reads DIR/manifest.json (or a manifest file path) and checks format and version.
 Manifest ReadManifest(const std::filesystem::path& dir_or_file, const std::string& expected_format,
                       const std::vector<int>& supported_versions);
+// The `format` a folder's manifest.json names, or "" when the folder has no manifest or the
+// manifest names none (for tools that accept several kinds of folder).
+std::string ManifestFormatOf(const std::filesystem::path& dir);
 // The folder a manifest path or folder path denotes.
 std::filesystem::path ManifestDir(const std::filesystem::path& dir_or_file);
 

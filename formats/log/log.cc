@@ -539,6 +539,11 @@ trajectory::Trajectory LogReader::ReadGroundTruth() const {
   return truth;
 }
 
+void LogWriter::SetGroundTruth(const trajectory::Trajectory& truth) {
+  WriteFileAtomic(dir_ / kGroundTruthFile, trajectory::FormatTum(truth));
+  has_ground_truth_file_ = true;
+}
+
 void LogWriter::SetGroundTruthFile(const fs::path& tum_file) {
   const std::string content = ReadFileText(tum_file, uint64_t{1} << 30);
   trajectory::ParseTum(content, tum_file);  // refuse a malformed trajectory now

@@ -126,8 +126,10 @@ class LogWriter {
   void AddRgbdFrame(double stamp, const cv::Mat& color_bgr, const cv::Mat& depth_u16);
   // Adds a frame whose image files the caller already placed inside the folder.
   void AddRgbdFrameFiles(const RgbdFrame& frame);
-  // Copies a TUM ground-truth trajectory file into the folder as groundtruth.tum (after reading
-  // it: a malformed file is an Error naming its line).
+  // Writes the ground-truth trajectory into the folder as groundtruth.tum.
+  void SetGroundTruth(const trajectory::Trajectory& truth);
+  // Copies a TUM ground-truth trajectory file (a dataset's own) into the folder as
+  // groundtruth.tum, after reading it: a malformed file is an Error naming its line.
   void SetGroundTruthFile(const std::filesystem::path& tum_file);
   // The producer and options to record in the manifest.
   void SetProvenance(const std::string& tool, const nlohmann::ordered_json& options);

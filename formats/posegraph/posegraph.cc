@@ -13,20 +13,6 @@
 namespace strata::posegraph {
 namespace fs = std::filesystem;
 
-const char* EdgeKindName(EdgeKind kind) {
-  switch (kind) {
-    case EdgeKind::kOdometry:
-      return "odometry";
-    case EdgeKind::kScan:
-      return "scan";
-    case EdgeKind::kVisual:
-      return "visual";
-    case EdgeKind::kLoop:
-      return "loop";
-  }
-  return "unknown";
-}
-
 int64_t Graph::IndexOf(int64_t id) const {
   for (size_t i = 0; i < nodes.size(); ++i) {
     if (nodes[i].id == id) return static_cast<int64_t>(i);

@@ -61,8 +61,6 @@ enum class EdgeKind : uint8_t {
   kVisual = 2,    // RGB-D / visual odometry between keyframes
   kLoop = 3,      // loop closure (may be false: robust back ends act on these)
 };
-// "odometry", "scan", "visual", "loop".
-const char* EdgeKindName(EdgeKind kind);
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 

@@ -812,12 +812,7 @@ class BagImport {
       }
       for (const log::OdometrySample& s : odometry) writer.AddOdometry(s);
       if (!pairs.empty()) WriteImages(staging, pairs, writer);
-      if (!truth.empty()) {
-        const fs::path gt = staging / "groundtruth.source.tum";
-        trajectory::WriteTum(gt, truth);
-        writer.SetGroundTruthFile(gt);
-        fs::remove(gt);
-      }
+      if (!truth.empty()) writer.SetGroundTruth(truth);
       // The inputs: the bag file, or a rosbag2 folder's metadata.yaml and split files.
       const std::string role = bag::ContainerName(reader_->container());
       if (fs::is_directory(o_.input)) writer.AddInput(o_.input / "metadata.yaml", role);

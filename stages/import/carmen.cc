@@ -683,9 +683,7 @@ void ImportCarmen(const Options& options, const std::string& tool) {
     for (size_t i : keep) {
       truth.push_back({stamps[i] + o.time_offset_s, Pose3FromPose2(scans[i].pose)});
     }
-    const fs::path gt = options.out / "groundtruth.tum";
-    trajectory::WriteTum(gt, truth);
-    writer.SetGroundTruthFile(gt);
+    writer.SetGroundTruth(truth);
   }
   writer.AddInput(file, "carmen");
 

@@ -425,11 +425,7 @@ void WriteRgbdLog(const Options& options, const std::string& tool, const std::st
     }
     writer.AddRgbdFrameFiles(frame);
   }
-  if (!truth.empty()) {
-    const fs::path gt = options.out / "groundtruth.tum";
-    trajectory::WriteTum(gt, truth);
-    writer.SetGroundTruthFile(gt);
-  }
+  if (!truth.empty()) writer.SetGroundTruth(truth);
   for (const fs::path& input : inputs) writer.AddInput(input, input.filename().string());
   effective["intrinsics_source"] = in.source;
   writer.SetProvenance(tool, effective);

@@ -1,9 +1,10 @@
 // strata-label: the object database and semantic markers (stages/label/label.h).
-#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <vector>
 
 #include "common/cli.h"
+#include "common/error.h"
 #include "stages/label/label.h"
 
 namespace {
@@ -17,39 +18,36 @@ void AddReferenceOptions(CLI::App& app, strata::label::ReferenceFeatureOptions* 
   app.add_option("--fast-threshold", f->fast_threshold, "ORB FAST threshold of the reference");
 }
 
-int BuildDb(int argc, char** argv) {
-  strata::cli::Tool tool("strata-label build-db",
-                         "Turns an object folder (a sub-folder per object with reference images "
-                         "and optional object.json) into the ORB feature file objects.odb.");
-  strata::label::BuildDbOptions o;
-  tool.app().add_option("folder", o.folder, "Object database folder")->required();
-  tool.AddOutOption(&o.out);
-  AddReferenceOptions(tool.app(), &o.features);
-  return tool.Run(argc, argv, [&] {
-    const strata::objectdb::Database db = strata::label::RunBuildDb(o);
-    size_t keypoints = 0;
-    for (const auto& object : db.objects) {
-      for (const auto& view : object.views) keypoints += view.keypoints.size();
-    }
-    std::cerr << "strata-label build-db: " << db.objects.size() << " objects, " << keypoints
-              << " keypoints\n";
-  });
-}
+}  // namespace
 
-int Detect(int argc, char** argv) {
+// `strata-label LOG TRAJECTORY --db DB --out DIR` finds the objects; the subcommand
+// `strata-label build-db FOLDER --out DIR` builds DB.
+int main(int argc, char** argv) {
   strata::cli::Tool tool("strata-label",
                          "Semantic markers: finds the database's objects in the RGB-D keyframes "
                          "of a log and fuses them into markers.json (map frame). "
                          "`strata-label build-db --help` builds the database.");
-  strata::label::Options o;
   auto& app = tool.app();
+  app.require_subcommand(0, 1);
+  strata::label::Options o;
+  strata::label::BuildDbOptions b;
+  std::filesystem::path out;
+  tool.AddOutOption(&out);
+
+  CLI::App* build_db = app.add_subcommand(
+      "build-db",
+      "Turns an object folder (a sub-folder per object with reference images and optional "
+      "object.json) into the ORB feature file objects.odb.");
+  build_db->fallthrough();
+  build_db->add_option("folder", b.folder, "Object database folder")->required();
+  AddReferenceOptions(*build_db, &b.features);
+
+  // Not marked required: CLI11 would then demand them of `build-db` too; checked below.
   auto& d = o.detector;
-  app.add_option("log", o.log, "Input log folder (strata.log) with RGB-D frames")->required();
-  app.add_option("trajectory", o.trajectory, "Optimised map_from_base trajectory (TUM)")
-      ->required();
-  app.add_option("--db", o.db, "Built object database (strata-label build-db)")->required();
+  app.add_option("log", o.log, "Input log folder (strata.log) with RGB-D frames");
+  app.add_option("trajectory", o.trajectory, "Optimised map_from_base trajectory (TUM)");
+  app.add_option("--db", o.db, "Built object database (strata-label build-db); required");
   app.add_option("--grid", o.grid, "Occupancy grid YAML: adds each marker's grid pixel");
-  tool.AddOutOption(&o.out);
   tool.AddThreadsOption(&o.threads);
   app.add_option("--every-n", o.every_n, "Search every N-th RGB-D frame");
   app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
@@ -70,20 +68,26 @@ int Detect(int argc, char** argv) {
   app.add_option("--max-size-ratio", o.max_size_ratio,
                  "Measured face size vs object.json size, factor (0 = no check)");
   return tool.Run(argc, argv, [&] {
+    if (build_db->parsed()) {
+      b.out = out;
+      const strata::objectdb::Database db = strata::label::RunBuildDb(b);
+      size_t keypoints = 0;
+      for (const auto& object : db.objects) {
+        for (const auto& view : object.views) keypoints += view.keypoints.size();
+      }
+      std::cerr << "strata-label build-db: " << db.objects.size() << " objects, " << keypoints
+                << " keypoints\n";
+      return;
+    }
+    if (o.log.empty() || o.trajectory.empty() || o.db.empty()) {
+      throw strata::UsageError(
+          "strata-label LOG TRAJECTORY --db DB --out DIR needs LOG, TRAJECTORY and --db "
+          "(or `strata-label build-db FOLDER --out DIR`)");
+    }
+    o.out = out;
     const strata::label::Summary s = strata::label::Run(o);
     std::cerr << "strata-label: " << s.frames << " keyframes searched (" << s.skipped
               << " without a pose), " << s.detections << " detections, " << s.markers
               << " markers\n";
   });
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc >= 2 && std::strcmp(argv[1], "build-db") == 0) {
-    std::vector<char*> args(argv, argv + argc);
-    args.erase(args.begin() + 1);
-    return BuildDb(argc - 1, args.data());
-  }
-  return Detect(argc, argv);
 }

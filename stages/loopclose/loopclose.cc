@@ -163,8 +163,10 @@ LaserResult Run(const Options& options, const std::string& tool) {
   const std::string sensor =
       log::ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
   if (sensor != "laser") {
-    throw UsageError("this build of strata-loopclose has no visual loop closure (--sensor " +
-                     sensor + ")");
+    throw UsageError(options.log.string() +
+                     ": the log holds RGB-D frames and no laser scans; visual loop closure reads "
+                     "the keyframes strata-extract writes: strata-loopclose GRAPH KEYFRAMES "
+                     "--sensor visual");
   }
   const std::string& dg = options.laser.degenerate;
   if (dg != "weak-axis" && dg != "reject" && dg != "accept") {

@@ -85,7 +85,7 @@ struct Options {
   std::filesystem::path graph;  // front-end graph folder (strata-match)
   std::filesystem::path log;    // the log it was built from
   std::filesystem::path out;    // folder to write; its manifest is written last
-  std::string sensor = "auto";  // laser|visual|auto (auto: laser when the log has scans)
+  std::string sensor = "auto";  // laser|visual|auto (main.cc: visual on an extract folder)
   LaserOptions laser;
 };
 

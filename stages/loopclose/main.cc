@@ -2,6 +2,8 @@
 #include <filesystem>
 
 #include "common/cli.h"
+#include "common/manifest.h"
+#include "formats/features/features.h"
 #include "stages/loopclose/loopclose.h"
 #include "stages/loopclose/visual/visual_loopclose.h"
 
@@ -19,7 +21,10 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("log", options.log, "Log folder the graph was built from")->required();
   tool.AddOutOption(&options.out);
-  app.add_option("--sensor", options.sensor, "laser|visual|auto (auto: what the log holds)");
+  app.add_option(
+      "--sensor", options.sensor,
+      "laser|visual|auto (auto: visual when LOG is a strata-extract folder, else what the "
+      "log holds)");
   app.add_option("--submap-nodes", l.submap_nodes, "Keyframes per submap, at most")
       ->capture_default_str();
   app.add_option("--submap-length", l.submap_length_m,
@@ -88,7 +93,10 @@ int main(int argc, char** argv) {
   tool.AddThreadsOption(&l.threads);
   return tool.Run(argc, argv, [&] {
     if (l.threads == 0) l.threads = strata::cli::DefaultThreads();
-    if (options.sensor == "visual") {  // RGB-D: LOG is the strata-extract folder
+    const bool keyframes =
+        strata::ManifestFormatOf(options.log) == strata::features::kManifestFormat;
+    if (options.sensor == "visual" || (options.sensor == "auto" && keyframes)) {
+      // RGB-D: LOG is the strata-extract folder
       std::error_code ec;
       if (!std::filesystem::equivalent(options.graph, options.log, ec)) v.graph = options.graph;
       v.features = options.log;

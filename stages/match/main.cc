@@ -1,5 +1,7 @@
 // strata-match LOG_DIR --out DIR: the front end (keyframes, scan matching, pose graph).
 #include "common/cli.h"
+#include "common/manifest.h"
+#include "formats/features/features.h"
 #include "stages/match/match.h"
 #include "stages/match/visual/visual_match.h"
 
@@ -12,8 +14,10 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
   app.add_option("log", options.log, "Log folder (strata.log)")->required();
   tool.AddOutOption(&options.out);
-  app.add_option("--sensor", options.sensor,
-                 "laser|visual|auto: the front end to run (auto: laser when the log has scans)");
+  app.add_option(
+      "--sensor", options.sensor,
+      "laser|visual|auto: the front end to run (auto: visual when LOG is a strata-extract "
+      "folder, else laser when the log has scans)");
   app.add_option("--keyframe-distance", l.keyframe_distance_m, "New keyframe after this travel, m");
   app.add_option("--keyframe-rotation", l.keyframe_rotation_rad,
                  "New keyframe after this rotation, rad");
@@ -53,7 +57,10 @@ int main(int argc, char** argv) {
                  "Worker threads (0 = all cores): visual pairs in parallel; laser: the search, "
                  "fit and field of each match. Outputs are identical for any value");
   return tool.Run(argc, argv, [&] {
-    if (options.sensor == "visual") {  // RGB-D front end: LOG is a strata-extract folder
+    const bool keyframes =
+        strata::ManifestFormatOf(options.log) == strata::features::kManifestFormat;
+    if (options.sensor == "visual" || (options.sensor == "auto" && keyframes)) {
+      // RGB-D front end: LOG is a strata-extract folder
       v.features = options.log;
       v.out = options.out;
       strata::match::visual::Run(v);

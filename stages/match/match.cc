@@ -242,7 +242,11 @@ void Run(const Options& options, const std::string& tool) {
   const std::string sensor =
       log::ResolveSensor(options.sensor, reader.info(), reader.manifest_path());
   if (sensor == "laser") return RunLaser(options, reader, tool);
-  throw UsageError("this build of strata-match has no visual front end (--sensor " + sensor + ")");
+  throw UsageError(
+      options.log.string() +
+      ": the log holds RGB-D frames and no laser scans; the visual front end reads the "
+      "keyframes strata-extract writes: strata-extract LOG --out KEYFRAMES, then "
+      "strata-match KEYFRAMES --sensor visual");
 }
 
 }  // namespace strata::match

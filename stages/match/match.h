@@ -59,7 +59,7 @@ struct LaserOptions {
 struct Options {
   std::filesystem::path log;    // log folder (formats/log)
   std::filesystem::path out;    // folder to write; its manifest is written last
-  std::string sensor = "auto";  // laser|visual|auto (auto: laser when the log has scans)
+  std::string sensor = "auto";  // laser|visual|auto (main.cc: visual on an extract folder)
   LaserOptions laser;
 };
 

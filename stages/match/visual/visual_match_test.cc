@@ -241,6 +241,26 @@ TEST(VisualMatch, BaseFrameEdgesKeepTheChi2OfTheCameraFrame) {
   EXPECT_GT(std::abs(wb - wc), 0.3 * wc);
 }
 
+// `--sensor auto` (the default) picks the visual front end when LOG is a strata-extract folder;
+// on the RGB-D log itself it names the extract step rather than failing on a missing sensor.
+TEST(VisualMatch, AutoPicksVisualOnKeyframesAndNamesExtractOnTheLog) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr3_cabinet_kf");
+  const fs::path dir = testing::ScratchDir();
+  ExtractTum(data, "", 4, dir, 500);
+  const std::string match = testing::ShellQuoted(testing::ToolPath("match"));
+  const auto on_keyframes =
+      testing::RunCommand(match + " " + testing::ShellQuoted(dir / "extract") + " --no-icp --out " +
+                          testing::ShellQuoted(dir / "g"));
+  ASSERT_EQ(on_keyframes.exit_code, 0) << on_keyframes.output;
+  EXPECT_EQ(ReadManifest(dir / "g", "strata.posegraph", {1}).extra.at("nodes"), 4);
+  const auto on_log = testing::RunCommand(match + " " + testing::ShellQuoted(dir / "log") +
+                                          " --out " + testing::ShellQuoted(dir / "g2"));
+  EXPECT_NE(on_log.exit_code, 0);
+  EXPECT_CONTAINS(on_log.output, "the log holds RGB-D frames and no laser scans");
+  EXPECT_CONTAINS(on_log.output, "strata-extract LOG --out KEYFRAMES");
+  EXPECT_FALSE(fs::exists(dir / "g2" / "manifest.json"));
+}
+
 // strata-match reads the extract folder as a stream (features::FeatureStream): the graph and
 // pairs are those of MatchKeyframes on the whole file, over more keyframes than one block of
 // pairs (8 at one thread) so the window slides; every keyframe is read once, in order.
