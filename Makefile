@@ -113,9 +113,15 @@ fuzz:
 # The README's pictures, made by the project's own tools from the bundled example: the bundle's
 # preview.png, and its own viewer (index.html) in headless Chromium (tests/e2e/view_bundle.mjs,
 # every layer on). DOCS_OUT may name a bundle already made (make map sees nothing to do).
+# Needs what make map needs and Chromium. The configure step runs again because the viewer page
+# is only compiled into strata-bundle when viewer/node_modules existed at configure time (a build
+# folder configured before `make deps` has none).
 DOCS_OUT ?= out/docs
-docs: deps
+docs:
+	@tools/install-deps.sh docs
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
 	$(MAKE) map OUT=$(DOCS_OUT)
+	mkdir -p docs
 	cp $(DOCS_OUT)/preview.png docs/bundle-preview.png
 	node tests/e2e/view_bundle.mjs --root $(DOCS_OUT) --out $(DOCS_OUT)/shots
 	cp $(DOCS_OUT)/shots/all.png docs/viewer.png

@@ -2,6 +2,7 @@
 # Installs the Debian 12 packages Strata needs, only those missing, as root or through sudo.
 #   install-deps.sh        everything `make test` needs
 #   install-deps.sh map    what building the tools and running `make map` needs (no test tools)
+#   install-deps.sh docs   that and Chromium (`make docs` photographs the bundle's viewer)
 set -euo pipefail
 set_name=${1:-all}
 packages=(
@@ -19,7 +20,9 @@ packages=(
   # the viewer page compiled into strata-bundle (esbuild, three)
   nodejs npm
 )
-if [ "$set_name" != map ]; then
+if [ "$set_name" = docs ]; then
+  packages+=(chromium)
+elif [ "$set_name" != map ]; then
   packages+=(
     pcl-tools octomap-tools clang-14 libclang-rt-14-dev clang-format
     # the voice model and the spoken test commands
