@@ -14,6 +14,10 @@ int main(int argc, char** argv) {
   app.add_option("--route", options.route,
                  "Drive this route (strata.sim_route v1 JSON) instead of the world's own")
       ->check(CLI::ExistingFile);
+  app.add_option("--moves", options.moves,
+                 "Move furniture and objects (strata.sim_moves v1 JSON): the world rearranged, "
+                 "as a later session sees it")
+      ->check(CLI::ExistingFile);
   app.add_option("--seed", options.seed, "Noise seed (textures and motion do not depend on it)");
   app.add_option("--max-duration", options.max_duration_s,
                  "Cut the route after this many seconds (0 = the world's max_duration_s)");

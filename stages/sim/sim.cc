@@ -94,9 +94,9 @@ Json ObjectsJson(const World& world) {
   return objects;
 }
 
-void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajectory,
-                const std::vector<double>& odometry_stamps, const Options& options,
-                const fs::path& dir) {
+void WriteTruth(const World& world, const std::vector<Move>& moves, const Scene& scene,
+                const Trajectory& trajectory, const std::vector<double>& odometry_stamps,
+                const Options& options, const fs::path& dir) {
   EnsureWritableDirectory(dir);
   Manifest m;
   m.format = "strata.sim_truth";
@@ -105,6 +105,7 @@ void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajec
   m.tool_version = kVersion;
   m.AddInput(dir, options.world, "world");
   if (!options.route.empty()) m.AddInput(dir, options.route, "route");
+  if (!options.moves.empty()) m.AddInput(dir, options.moves, "moves");
   m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   m.frames = {{"map", "world frame of the world file: x east, y north, z up"}};
 
@@ -145,13 +146,17 @@ void WriteTruth(const World& world, const Scene& scene, const Trajectory& trajec
                                            {"objects", ObjectsJson(world)},
                                            {"rooms", rooms}});
   m.AddFile(dir, "objects", "objects.json");
-  // The world file as used: with another route, the world's own replaced by it.
-  if (options.route.empty()) {
+  // The world file as used: with another route, the world's own replaced by it; moved
+  // furniture and objects where they stood.
+  if (options.route.empty() && moves.empty()) {
     WriteFileAtomic(dir / "world.json", ReadFileText(options.world));
   } else {
     Json used = ReadJsonFile(options.world);
-    World reread = world;
-    used["route"] = LoadRoute(options.route, &reread);
+    if (!options.route.empty()) {
+      World reread = world;
+      used["route"] = LoadRoute(options.route, &reread);
+    }
+    ApplyMoves(moves, &used);
     WriteJsonFile(dir / "world.json", used);
   }
   m.AddFile(dir, "world", "world.json");
@@ -219,6 +224,9 @@ void ExportObjects(const World& world, const fs::path& world_file, const fs::pat
 void Run(const Options& options, const std::string& progress_tool) {
   World world = LoadWorld(options.world);
   if (!options.route.empty()) LoadRoute(options.route, &world);
+  // Moved before the scene is built, so every sensor and the truth see them where they are now.
+  const std::vector<Move> moves =
+      options.moves.empty() ? std::vector<Move>{} : LoadMoves(options.moves, &world);
   if (options.camera_rate_hz < 0 || options.camera_rate_hz > 30) {
     throw UsageError("--camera-rate must be in (0, 30] Hz (0 = the world's rate)");
   }
@@ -272,7 +280,7 @@ void Run(const Options& options, const std::string& progress_tool) {
   if (!world.objects.empty()) info.object_database = "objects";
 
   // Truth and the object database first: the log's manifest comes last.
-  WriteTruth(world, scene, trajectory, odo_stamps, options, options.out / "truth");
+  WriteTruth(world, moves, scene, trajectory, odo_stamps, options, options.out / "truth");
   if (!world.objects.empty()) ExportObjects(world, options.world, options.out / "objects");
 
   log::LogWriter writer(options.out, info);
@@ -330,6 +338,7 @@ void Run(const Options& options, const std::string& progress_tool) {
   writer.SetGroundTruthFile(options.out / "truth" / "trajectory.tum");
   writer.AddInput(options.world, "world");
   if (!options.route.empty()) writer.AddInput(options.route, "route");
+  if (!options.moves.empty()) writer.AddInput(options.moves, "moves");
   Json opts = {{"seed", options.seed},
                {"max_duration_s", options.max_duration_s},
                {"camera_rate_hz", world.camera.rate_hz},

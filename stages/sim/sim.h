@@ -21,15 +21,16 @@
 namespace strata::sim {
 
 struct Options {
-  std::filesystem::path world;      // world description (strata.world v1)
-  std::filesystem::path route;      // another route through it (strata.sim_route v1; empty: own)
-  std::filesystem::path out;        // folder to write (the log, or the object database)
-  uint64_t seed = 1;                // noise seed; textures and motion do not depend on it
-  int threads = 0;                  // worker threads for rendering (0 = all cores)
-  double max_duration_s = 0;        // cut the route here (0 = the world's max_duration_s)
-  double camera_rate_hz = 0;        // RGB-D keyframe rate (0 = the world's, default 5 Hz)
-  bool no_rgbd = false;             // laser and odometry only
-  bool export_objects = false;      // write the object database to `out` instead of a log
+  std::filesystem::path world;  // world description (strata.world v1)
+  std::filesystem::path route;  // another route through it (strata.sim_route v1; empty: own)
+  std::filesystem::path moves;  // furniture and objects moved (strata.sim_moves v1; empty: none)
+  std::filesystem::path out;    // folder to write (the log, or the object database)
+  uint64_t seed = 1;            // noise seed; textures and motion do not depend on it
+  int threads = 0;              // worker threads for rendering (0 = all cores)
+  double max_duration_s = 0;    // cut the route here (0 = the world's max_duration_s)
+  double camera_rate_hz = 0;    // RGB-D keyframe rate (0 = the world's, default 5 Hz)
+  bool no_rgbd = false;         // laser and odometry only
+  bool export_objects = false;  // write the object database to `out` instead of a log
   double grid_resolution_m = 0.05;  // resolution of the true occupancy grids
 };
 

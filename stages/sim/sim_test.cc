@@ -568,6 +568,132 @@ TEST(SimRun, WardTableTopsAreInvisibleToTheLaserButObstacles) {
   EXPECT_EQ(plane.at(x, y), 0);
 }
 
+// A crate ahead of the start and a dog to its left; the moves file puts the crate at (1.5, 1.5)
+// and the dog at (1.0, -2.0). The camera looks level from 0.4 m, so its centre ray meets the
+// crate's face (or the far wall).
+struct MovedWorld {
+  fs::path world, moves;
+};
+MovedWorld MoveWorld(const fs::path& dir) {
+  Json j = BoxWorld(-2, -3, 3.5, 3);
+  j["sensors"]["camera"]["mount"] = {{"x", 0.0}, {"z", 0.4}, {"pitch_deg", 0}};
+  j["furniture"] = Json::array({{{"name", "crate"},
+                                 {"center", Json::array({2.5, 0.0})},
+                                 {"size_m", Json::array({0.4, 0.4, 0.6})},
+                                 {"texture", "wall"}}});
+  j["objects"] = Json::array({{{"name", "Robot dog"},
+                               {"center", Json::array({0.0, 2.0})},
+                               {"size_m", Json::array({0.5, 0.5, 0.5})}}});
+  MovedWorld w{dir / "world.json", dir / "moves.json"};
+  WriteJsonFile(w.world, j);
+  WriteJsonFile(
+      w.moves,
+      Json{{"format", "strata.sim_moves"},
+           {"version", 1},
+           {"world", "box"},
+           {"moves",
+            Json::array(
+                {{{"furniture", "crate"}, {"center", Json::array({1.5, 1.5})}, {"yaw_deg", 45}},
+                 {{"object", "Robot dog"}, {"center", Json::array({1.0, -2.0})}}})}});
+  return w;
+}
+
+TEST(SimRun, MovedFurnitureAndObjectsAreMovedInEverySensorAndInTheTruth) {
+  const fs::path dir = testing::ScratchDir();
+  const MovedWorld w = MoveWorld(dir);
+  Options o;
+  o.world = w.world;
+  o.max_duration_s = 0.5;
+  o.out = dir / "before";
+  sim::Run(o);
+  o.moves = w.moves;
+  o.out = dir / "after";
+  sim::Run(o);
+  const log::LogReader before(dir / "before"), after(dir / "after");
+  const log::LaserScan scan_before = before.ReadScans().at(0), scan_after = after.ReadScans().at(0);
+  const log::LaserCalibration& laser = *before.info().laser;
+  auto range_at = [&](const log::LaserScan& scan, double angle_rad) {
+    const int i = static_cast<int>(
+        std::lround((angle_rad - laser.angle_min_rad) / laser.angle_increment_rad));
+    return scan.ranges.at(static_cast<size_t>(i));
+  };
+  // Laser (0.25 m ahead of the base): ahead, the crate's face at 2.3 m, then the far wall at 3.5.
+  EXPECT_NEAR(range_at(scan_before, 0), 2.3 - 0.25, 0.05);
+  EXPECT_NEAR(range_at(scan_after, 0), 3.5 - 0.25, 0.1);  // sigma 1 % of the range
+  // Towards (1.5, 1.5): the crate's face turned 45 degrees, 5 degrees off the beam (its centre
+  // 1.95 m away, the face 0.2 m from it).
+  const double to_crate = std::atan2(1.5, 1.5 - 0.25);
+  EXPECT_NEAR(range_at(scan_after, to_crate), std::hypot(1.25, 1.5) - 0.2, 0.06);
+  EXPECT_GT(range_at(scan_before, to_crate), 3.0);
+  // RGB-D: the centre pixel's depth, the crate's face then the far wall.
+  const cv::Mat depth_before = before.LoadDepth(before.ReadRgbdIndex().at(0));
+  const cv::Mat depth_after = after.LoadDepth(after.ReadRgbdIndex().at(0));
+  EXPECT_NEAR(depth_before.at<uint16_t>(60, 80) / 1000.0, 2.3, 0.03);
+  EXPECT_NEAR(depth_after.at<uint16_t>(60, 80) / 1000.0, 3.5, 0.06);
+  // The truth: the grid, the markers and the world file as simulated.
+  const grid::OccupancyGrid grid_before = grid::ReadMap(dir / "before/truth/grid.yaml");
+  const grid::OccupancyGrid grid_after = grid::ReadMap(dir / "after/truth/grid.yaml");
+  int x, y;
+  ASSERT_TRUE(CellOf(grid_before, {2.5, 0.0}, &x, &y));
+  EXPECT_EQ(grid_before.at(x, y), 100);
+  EXPECT_EQ(grid_after.at(x, y), 0);
+  ASSERT_TRUE(CellOf(grid_before, {1.5, 1.5}, &x, &y));
+  EXPECT_EQ(grid_before.at(x, y), 0);
+  EXPECT_EQ(grid_after.at(x, y), 100);
+  const markers::MarkerSet markers = markers::ReadMarkers(dir / "after/truth/markers.json");
+  EXPECT_NEAR((markers.markers.at(0).position - Eigen::Vector3d(1.0, -2.0, 0.25)).norm(), 0, 1e-12);
+  const Json used = ReadJsonFile(dir / "after/truth/world.json");
+  EXPECT_EQ(used["furniture"][0]["center"], Json::array({1.5, 1.5}));
+  EXPECT_DOUBLE_EQ(used["furniture"][0]["yaw_deg"].get<double>(), 45.0);
+  EXPECT_EQ(used["objects"][0]["center"], Json::array({1.0, -2.0}));
+  // The world file as written reads back as the moved world; both manifests list the moves.
+  EXPECT_NEAR(ParseWorld(used, "world.json").furniture[0].yaw_rad, kPi / 4, 1e-12);
+  for (const fs::path& m : {dir / "after/manifest.json", dir / "after/truth/manifest.json"}) {
+    EXPECT_CONTAINS(ReadJsonFile(m)["inputs"].dump(), "moves.json");
+  }
+  // Moving changes no noise stream: the odometry is the same bytes.
+  EXPECT_EQ(ReadFileBytes(dir / "before/odometry.txt"), ReadFileBytes(dir / "after/odometry.txt"));
+}
+
+TEST(SimRun, BadMovesFileFailsNamingTheFieldAndWritesNoLog) {
+  const fs::path dir = testing::ScratchDir();
+  const MovedWorld w = MoveWorld(dir);
+  World world = LoadWorld(w.world);
+  auto error = [&](const std::function<void(Json&)>& edit) {
+    Json j = ReadJsonFile(w.moves);
+    edit(j);
+    WriteJsonFile(dir / "bad.json", j);
+    World copy = world;
+    return ErrorMessage([&] { LoadMoves(dir / "bad.json", &copy); });
+  };
+  const std::string bad = (dir / "bad.json").string();
+  EXPECT_EQ(error([](Json& j) { j["moves"][0]["furniture"] = "box"; }),
+            bad + ": /moves/0/furniture: no furniture named \"box\" in the world");
+  EXPECT_EQ(error([](Json& j) { j["world"] = "ward"; }),
+            bad + ": /world: the moves are for world \"ward\", not \"box\"");
+  EXPECT_EQ(error([](Json& j) { j["moves"][1]["furniture"] = "crate"; }),
+            bad +
+                ": /moves/1: expected exactly one of \"furniture\" and \"object\" (the item's "
+                "name)");
+  EXPECT_EQ(error([](Json& j) { j["moves"][1] = j["moves"][0]; }),
+            bad + ": /moves/1/furniture: \"crate\" is moved twice");
+  EXPECT_EQ(error([](Json& j) { j["moves"][0]["centre"] = j["moves"][0]["center"]; }),
+            bad + ": /moves/0/centre: unknown key");
+  EXPECT_EQ(
+      error([](Json& j) { j["version"] = 2; }),
+      bad + ": /version: version 2 of strata.sim_moves is not supported (this build reads 1)");
+  EXPECT_EQ(error([](Json& j) { j["moves"] = Json::array(); }),
+            bad + ": /moves: expected at least one move");
+  // Through the tool: exit 1, the message, no log manifest.
+  error([](Json& j) { j["moves"][0]["centre"] = j["moves"][0]["center"]; });
+  const auto r =
+      testing::RunCommand(testing::ToolPath("sim").string() + " " + w.world.string() + " --moves " +
+                          bad + " --max-duration 0.5 --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, "/moves/0/centre: unknown key");
+  EXPECT_FALSE(fs::exists(dir / "out/manifest.json"));
+}
+
 TEST(SimRun, BadWorldFailsWithFileAndFieldAndWritesNoManifest) {
   const fs::path dir = testing::ScratchDir();
   Json j = BoxWorld(-2, -2, 2, 2);

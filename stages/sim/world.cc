@@ -466,13 +466,82 @@ Json LoadRoute(const fs::path& path, World* world) {
   }
   const std::string for_world = root.RequiredString("world");
   if (for_world != world->name) {
-    root.Fail("world",
-              "the route is for world \"" + for_world + "\", not \"" + world->name + "\"");
+    root.Fail("world", "the route is for world \"" + for_world + "\", not \"" + world->name + "\"");
   }
   root.Get("description");  // free text, ignored
   ParseRoute(root.Required("route"), path, "/route", world);
   root.Done();
   return json.at("route");
+}
+
+std::vector<Move> LoadMoves(const fs::path& path, World* world) {
+  const Json json = ReadJsonFile(path);
+  Fields root(json, path, "");
+  const std::string format = root.RequiredString("format");
+  if (format != kMovesFormat) {
+    root.Fail("format", "expected \"" + std::string(kMovesFormat) + "\", got \"" + format + "\"");
+  }
+  const Json& version = root.Required("version");
+  if (!version.is_number_integer() || version.get<int64_t>() != kMovesVersion) {
+    root.Fail("version", "version " + version.dump() +
+                             " of strata.sim_moves is not supported (this build reads 1)");
+  }
+  const std::string for_world = root.RequiredString("world");
+  if (for_world != world->name) {
+    root.Fail("world",
+              "the moves are for world \"" + for_world + "\", not \"" + world->name + "\"");
+  }
+  root.Get("description");  // free text, ignored
+  const Json& list = root.Array("moves", true);
+  if (list.empty()) root.Fail("moves", "expected at least one move");
+  std::vector<Move> moves;
+  std::set<std::pair<bool, size_t>> moved;
+  for (size_t i = 0; i < list.size(); ++i) {
+    Fields f(list[i], path, "/moves/" + std::to_string(i));
+    const bool has_furniture = f.Get("furniture") != nullptr;
+    const bool has_object = f.Get("object") != nullptr;
+    if (has_furniture == has_object) {
+      f.Fail("", "expected exactly one of \"furniture\" and \"object\" (the item's name)");
+    }
+    Move m;
+    m.furniture = has_furniture;
+    const std::string key = has_furniture ? "furniture" : "object";
+    const std::string name = f.RequiredString(key);
+    std::vector<size_t> matches;
+    const size_t count = has_furniture ? world->furniture.size() : world->objects.size();
+    for (size_t k = 0; k < count; ++k) {
+      const std::string& n = has_furniture ? world->furniture[k].name : world->objects[k].name;
+      if (n == name) matches.push_back(k);
+    }
+    if (matches.size() != 1) {
+      f.Fail(key, matches.empty()
+                      ? "no " + key + " named \"" + name + "\" in the world"
+                      : std::to_string(matches.size()) + " pieces of furniture are named \"" +
+                            name + "\"; a moved one needs a name of its own");
+    }
+    m.index = matches[0];
+    if (!moved.insert({m.furniture, m.index}).second) {
+      f.Fail(key, "\"" + name + "\" is moved twice");
+    }
+    m.center = f.Point("center");
+    double& yaw =
+        has_furniture ? world->furniture[m.index].yaw_rad : world->objects[m.index].yaw_rad;
+    m.yaw_rad = f.Number("yaw_deg", yaw / kDeg, -360, 360) * kDeg;
+    f.Done();
+    (has_furniture ? world->furniture[m.index].center : world->objects[m.index].center) = m.center;
+    yaw = m.yaw_rad;
+    moves.push_back(m);
+  }
+  root.Done();
+  return moves;
+}
+
+void ApplyMoves(const std::vector<Move>& moves, Json* world_json) {
+  for (const Move& m : moves) {
+    Json& item = (*world_json)[m.furniture ? "furniture" : "objects"][m.index];
+    item["center"] = Json::array({m.center.x(), m.center.y()});
+    item["yaw_deg"] = m.yaw_rad / kDeg;
+  }
 }
 
 }  // namespace strata::sim

@@ -23,6 +23,12 @@ inline constexpr int kWorldVersion = 1;
 // "strata.sim_route", "version": 1, "world": <the world's name>, "route": {start, waypoints}}.
 inline constexpr const char* kRouteFormat = "strata.sim_route";
 inline constexpr int kRouteVersion = 1;
+// A moves file (strata-sim --moves): the same world with some furniture and objects elsewhere, as
+// a second session sees it after the room was rearranged. {"format": "strata.sim_moves",
+// "version": 1, "world": <the world's name>, "moves": [{"furniture" or "object": name, "center":
+// [x, y], "yaw_deg": d}]}.
+inline constexpr const char* kMovesFormat = "strata.sim_moves";
+inline constexpr int kMovesVersion = 1;
 
 // A procedural texture (stages/sim/texture.h draws it); colours are RGB 0..255.
 struct TextureSpec {
@@ -170,6 +176,21 @@ World LoadWorld(const std::filesystem::path& path);
 // Reads a route file for `world` (its "world" must be world->name) and replaces the world's start
 // and route with it; returns the file's route object (for the truth's copy of the world).
 nlohmann::ordered_json LoadRoute(const std::filesystem::path& path, World* world);
+
+// One entry of a moves file, as applied: which item of World::furniture or World::objects (its
+// index, the same as in the world file's array) and where it stands now.
+struct Move {
+  bool furniture = true;  // else an object
+  size_t index = 0;       // into World::furniture or World::objects (and the file's array)
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double yaw_rad = 0.0;
+};
+// Reads a moves file for `world` (its "world" must be world->name), moves each named item (a
+// name must match exactly one piece of furniture or object, and each item moves at most once)
+// and returns the moves.
+std::vector<Move> LoadMoves(const std::filesystem::path& path, World* world);
+// The moves written into a world file's JSON (the truth's copy of the world as simulated).
+void ApplyMoves(const std::vector<Move>& moves, nlohmann::ordered_json* world_json);
 
 // base_from_camera (optical frame: z forward, x right, y down) of a camera mounted at (x, y, z)
 // in the base frame looking along base x rotated by yaw (left positive), pitch (down positive)
