@@ -424,6 +424,64 @@ void AddPolyline(GlbBuilder& b, const std::vector<Eigen::Vector3d>& points, int 
   b.node(root)["children"].push_back(node);
 }
 
+// The change regions: a group node with one child per region, its cells as flat quads
+// (TRIANGLES, two per rectangle) in the colour of its kind.
+void AddChanges(GlbBuilder& b, const std::vector<SceneChange>& changes, const GlbOptions& options,
+                const std::filesystem::path& name, int root) {
+  if (!std::isfinite(options.changes_z_m)) {
+    throw ErrorInFile(name, "changes height must be a finite number");
+  }
+  for (size_t i = 0; i < changes.size(); ++i) {
+    const SceneChange& c = changes[i];
+    bool finite = std::isfinite(c.area_m2);
+    for (const auto& [lo, hi] : c.rectangles) finite = finite && lo.allFinite() && hi.allFinite();
+    if (!finite || c.rectangles.empty()) {
+      throw ErrorInFile(
+          name, "change region " + std::to_string(i) + " needs at least one rectangle, all finite");
+    }
+  }
+  const int appeared = b.AddMaterial("changes_appeared", LinearColour(kAppearedColour));
+  const int disappeared = b.AddMaterial("changes_disappeared", LinearColour(kDisappearedColour));
+  int appeared_count = 0;
+  for (const SceneChange& c : changes) appeared_count += c.appeared;
+  Json group_extras = Json::object();
+  group_extras["layer"] = kChangesNode;
+  group_extras["regions"] = changes.size();
+  group_extras["appeared"] = appeared_count;
+  group_extras["disappeared"] = static_cast<int>(changes.size()) - appeared_count;
+  group_extras["z_m"] = options.changes_z_m;
+  auto colour = [](Rgb8 c) { return Json::array({c.r, c.g, c.b}); };
+  group_extras["colours_srgb"] =
+      Json{{"appeared", colour(kAppearedColour)}, {"disappeared", colour(kDisappearedColour)}};
+  const int group = b.AddNode(
+      Json{{"name", kChangesNode}, {"children", Json::array()}, {"extras", group_extras}});
+  const double z = options.changes_z_m;
+  for (const SceneChange& c : changes) {
+    std::vector<float> positions;
+    positions.reserve(18 * c.rectangles.size());
+    for (const auto& [lo, hi] : c.rectangles) {
+      // Counter-clockwise seen from above, as the grid's quad.
+      for (const Eigen::Vector2d& p :
+           {lo, Eigen::Vector2d(hi.x(), lo.y()), hi, lo, hi, Eigen::Vector2d(lo.x(), hi.y())}) {
+        AppendGltf(positions, Eigen::Vector3d(p.x(), p.y(), z));
+      }
+    }
+    const std::string node_name = "change_" + std::to_string(c.id);
+    const int position = b.AddFloatAccessor(positions, 3, true, (node_name + "_positions").c_str());
+    const int mesh = b.AddMesh(node_name.c_str(), Json{{"POSITION", position}}, kModeTriangles,
+                               c.appeared ? appeared : disappeared);
+    Json extras = Json::object();
+    extras["id"] = c.id;
+    extras["kind"] = c.appeared ? "appeared" : "disappeared";
+    extras["from_session"] = c.from_session;
+    extras["to_session"] = c.to_session;
+    extras["area_m2"] = c.area_m2;
+    const int node = b.AddNode(Json{{"name", node_name}, {"mesh", mesh}, {"extras", extras}});
+    b.node(group)["children"].push_back(node);
+  }
+  b.node(root)["children"].push_back(group);
+}
+
 }  // namespace
 
 std::vector<size_t> DecimatePoints(const std::vector<ScenePoint>& points, size_t max_points,
@@ -519,6 +577,7 @@ std::vector<uint8_t> EncodeGlb(const Scene& scene, const GlbOptions& options,
   if (scene.path.size() >= 2) {
     AddPolyline(b, scene.path, kModeLineStrip, kPathNode, kPathColour, root);
   }
+  if (!scene.changes.empty()) AddChanges(b, scene.changes, options, name, root);
   if (b.node(root)["children"].empty()) b.node(root).erase("children");
 
   Json asset = Json::object();

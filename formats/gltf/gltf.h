@@ -36,6 +36,7 @@ inline constexpr const char* kMarkersNode = "markers";
 inline constexpr const char* kTrajectoryNode = "trajectory";
 inline constexpr const char* kLoopClosuresNode = "loop_closures";
 inline constexpr const char* kPathNode = "path";
+inline constexpr const char* kChangesNode = "changes";  // children "change_<id>", one per region
 
 // Display colours (sRGB, 0-255) of the layers drawn in a single colour. Materials are unlit
 // (KHR_materials_unlit), so a viewer that outputs sRGB shows exactly these values.
@@ -49,6 +50,8 @@ inline constexpr Rgb8 kMarkerColour{255, 0, 200};        // magenta
 inline constexpr Rgb8 kGroundColour{51, 204, 51};        // label 0, in cloud_labels
 inline constexpr Rgb8 kObstacleColour{229, 57, 53};      // label 1, in cloud_labels
 inline constexpr Rgb8 kOtherLabelColour{160, 160, 160};  // any other label value
+inline constexpr Rgb8 kAppearedColour{255, 140, 0};      // orange: a change region, occupied later
+inline constexpr Rgb8 kDisappearedColour{150, 90, 255};  // violet: a change region, free later
 
 // An image of the floor: the occupancy grid as the viewer shows it.
 struct SceneGrid {
@@ -72,6 +75,18 @@ struct SceneMarker {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // map frame
 };
 
+// A region of cells that changed between two sessions (formats/changes), drawn flat on the floor.
+struct SceneChange {
+  int id = 0;            // the region's id; the node is named "change_<id>"
+  bool appeared = true;  // occupied in the later session (else: free in it)
+  int from_session = 0;  // the earlier observation
+  int to_session = 1;    // the later one
+  double area_m2 = 0;    // as the region states it
+  // The region's cells as rectangles (lower-left, upper-right corner, map frame), e.g. one per
+  // run of cells.
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> rectangles;
+};
+
 struct Scene {
   SceneGrid grid;
   std::vector<ScenePoint> points;
@@ -79,6 +94,7 @@ struct Scene {
   std::vector<Eigen::Vector3d> trajectory;  // poses' positions in time order (LINE_STRIP)
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;  // segment ends (LINES)
   std::vector<Eigen::Vector3d> path;  // optional planned path (LINE_STRIP); may be empty
+  std::vector<SceneChange> changes;   // optional change regions between sessions
   // Merged into asset.extras after "format", "version", "frame" and "units" (provenance, e.g.
   // the producing tool and its inputs). Must not set those four keys.
   nlohmann::ordered_json asset_extras = nlohmann::ordered_json::object();
@@ -93,6 +109,8 @@ struct GlbOptions {
   // Height of the grid quad in the map frame (slightly below the floor so that ground points
   // at z = 0 are not hidden by it).
   double grid_z_m = -0.01;
+  // Height of the change regions in the map frame (above the grid and the floor's points).
+  double changes_z_m = 0.02;
   // Generator string in asset.generator.
   std::string generator = "strata";
 };

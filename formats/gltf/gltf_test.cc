@@ -176,6 +176,54 @@ TEST(Gltf, GridQuadCornersUvsAndTextureRowsMatchTheGrid) {
   EXPECT_TRUE(material.extensions.count("KHR_materials_unlit"));
 }
 
+TEST(Gltf, ChangeRegionsAreFlatQuadsNamedByIdInTheirKindsColour) {
+  Scene scene;
+  SceneChange gone{7, false, 0, 2, 0.75, {}};
+  gone.rectangles = {{{1.0, 2.0}, {1.5, 3.0}}, {{1.0, 3.0}, {2.0, 3.5}}};
+  SceneChange appeared{8, true, 1, 2, 0.25, {{{-1.0, 0.0}, {-0.5, 0.5}}}};
+  scene.changes = {gone, appeared};
+  GlbOptions options;
+  const tinygltf::Model model = Load(EncodeGlb(scene, options));
+  const tinygltf::Node& group = NodeNamed(model, kChangesNode);
+  ASSERT_EQ(group.children.size(), 2u);
+  EXPECT_EQ(model.nodes[group.children[0]].name, "change_7");
+  EXPECT_EQ(model.nodes[group.children[1]].name, "change_8");
+  EXPECT_EQ(group.extras.Get("regions").GetNumberAsInt(), 2);
+  EXPECT_EQ(group.extras.Get("appeared").GetNumberAsInt(), 1);
+  const tinygltf::Node& node = NodeNamed(model, "change_7");
+  EXPECT_EQ(node.extras.Get("kind").Get<std::string>(), "disappeared");
+  EXPECT_EQ(node.extras.Get("from_session").GetNumberAsInt(), 0);
+  EXPECT_EQ(node.extras.Get("to_session").GetNumberAsInt(), 2);
+  EXPECT_EQ(node.extras.Get("area_m2").GetNumberAsDouble(), 0.75);
+  // Two triangles per rectangle at map z 0.02: map (1, 2) -> glTF (1, 0.02, -2); facing up.
+  const auto& prim = model.meshes[node.mesh].primitives[0];
+  EXPECT_EQ(prim.mode, TINYGLTF_MODE_TRIANGLES);
+  const auto positions = Floats(model, prim.attributes.at("POSITION"));
+  ASSERT_EQ(positions.size(), 12u);
+  EXPECT_EQ(positions[0], (std::vector<float>{1.0f, 0.02f, -2.0f}));
+  EXPECT_EQ(positions[2], (std::vector<float>{1.5f, 0.02f, -3.0f}));
+  EXPECT_EQ(positions[8], (std::vector<float>{2.0f, 0.02f, -3.5f}));
+  for (size_t t = 0; t < positions.size(); t += 3) {
+    const Eigen::Vector3f a(positions[t].data()), b(positions[t + 1].data()),
+        c(positions[t + 2].data());
+    EXPECT_GT((b - a).cross(c - a).y(), 0.0f) << "triangle " << t / 3;
+  }
+  // The two kinds' materials: unlit, in the sRGB colours of gltf.h (stored linear).
+  const tinygltf::Material& violet = model.materials[prim.material];
+  EXPECT_EQ(violet.name, "changes_disappeared");
+  EXPECT_NEAR(violet.pbrMetallicRoughness.baseColorFactor[0],
+              std::pow((150 / 255.0 + 0.055) / 1.055, 2.4), 1e-6);
+  const auto& orange =
+      model.materials[model.meshes[NodeNamed(model, "change_8").mesh].primitives[0].material];
+  EXPECT_EQ(orange.name, "changes_appeared");
+  EXPECT_FLOAT_EQ(static_cast<float>(orange.pbrMetallicRoughness.baseColorFactor[0]), 1.0f);
+  EXPECT_TRUE(orange.extensions.count("KHR_materials_unlit"));
+  // No region without a rectangle.
+  scene.changes[1].rectangles.clear();
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { EncodeGlb(scene, options, "m.glb"); }),
+                  "m.glb: change region 1 needs at least one rectangle, all finite");
+}
+
 TEST(Gltf, RgbaGridIsStoredAsRgbaPng) {
   Scene scene;
   scene.grid.width = 2;

@@ -114,6 +114,10 @@ TEST(GltfValidator, SyntheticScenesHaveNoErrorsAndNoWarnings) {
   full.trajectory = {{0, 0, 0}, {0.5, 0.1, 0}, {1, 0, 0}};
   full.loop_closures = {{{0, 0, 0}, {1, 0, 0}}};
   full.path = {{1, 0, 0}, {0, 0, 0}};
+  SceneChange appeared{1, true, 0, 1, 0.0125, {}}, gone{2, false, 0, 1, 0.125, {}};
+  appeared.rectangles = {{{0.0, 0.0}, {0.25, 0.05}}};
+  gone.rectangles = {{{0.5, 0.5}, {1.0, 0.6}}, {{0.5, 0.6}, {0.75, 0.65}}};
+  full.changes = {appeared, gone};
   WriteGlb(dir / "full.glb", full, options);
 
   // RGBA grid and one marker; a single-pose trajectory (not drawn).
