@@ -29,6 +29,9 @@ const std::vector<LayerSpec>& Layers() {
       {"trajectory.tum", "trajectory", "TUM trajectory", "optimised trajectory, log stamps"},
       {"graph.g2o", "graph", "g2o", "optimised pose graph"},
       {"loops.json", "loop_audit", "strata.loop_audit JSON", "every loop-closure candidate"},
+      {"changes.json", "changes", "strata.changes JSON",
+       "regions that changed between sessions: kind, sessions, area, cells"},
+      {"changes.pgm", "changes_image", "PGM (P5)", "each cell's change between sessions"},
   };
   return kLayers;
 }

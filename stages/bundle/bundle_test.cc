@@ -4,8 +4,11 @@
 
 #include <algorithm>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "common/error.h"
 #include "common/file_io.h"
+#include "formats/changes/changes.h"
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
@@ -201,6 +204,90 @@ TEST(Bundle, ProvenanceFollowsInputsToEveryUpstreamStage) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("extract/manifest.json"), std::string::npos) << e.what();
   }
+  EXPECT_FALSE(fs::exists(root / "out2/manifest.json"));
+}
+
+// A strata-changes folder on MakeStage's lattice (0.1 m from (-1, -2), 40 x 30): an appeared
+// region of 2 x 4 cells and a disappeared one of 3 cells.
+fs::path MakeChangesStage(const fs::path& dir, const std::string& text = "") {
+  fs::create_directories(dir);
+  changes::ChangeSet set;
+  set.geometry = {0.1, {-1.0, -2.0}, 40, 30};
+  set.sessions.resize(2);
+  for (changes::Session& s : set.sessions) s.geometry = set.geometry;
+  changes::Region appeared, gone;
+  appeared.runs = {{10, 5, 9}, {11, 5, 9}};
+  gone.kind = changes::Kind::kDisappeared;
+  gone.runs = {{20, 30, 33}};
+  for (changes::Region* r : {&appeared, &gone}) changes::Derive(set.geometry, r);
+  set.regions = {appeared, gone};
+  set.counts = {1100, 40, 11, 11};
+  if (text.empty()) {
+    changes::WriteChangesJson(dir / "changes.json", set);
+  } else {
+    WriteFileAtomic(dir / "changes.json", text);
+  }
+  WriteFileAtomic(dir / "changes.pgm",
+                  grid::EncodePgm(changes::ChangesImage(set, std::vector<uint8_t>(1200, 1))));
+  Manifest manifest;
+  manifest.format = changes::kFormat;
+  manifest.tool = "test";
+  manifest.AddFile(dir, "changes", "changes.json");
+  manifest.AddFile(dir, "changes_image", "changes.pgm");
+  WriteManifest(dir, manifest);
+  return dir;
+}
+
+// The change layer: both files in the bundle, a node per region in map.glb, its cells on the
+// preview in the scene's colours, a section in the report.
+TEST(Bundle, TheChangeLayerGoesIntoTheSceneThePreviewAndTheReport) {
+  const fs::path root = testing::ScratchDir();
+  Options options;
+  options.stages = {MakeStage(root / "work/stage"), MakeChangesStage(root / "work/changes")};
+  options.out = root / "out";
+  bundle::Run(options);
+  const Json manifest = ReadJsonFile(root / "out/manifest.json");
+  std::vector<std::string> files;
+  for (const Json& layer : manifest["layers"]) files.push_back(layer["file"]);
+  EXPECT_EQ(files,
+            (std::vector<std::string>{"grid.pgm", "grid.yaml", "markers.json", "trajectory.tum",
+                                      "changes.json", "changes.pgm", "map.glb", "preview.png"}));
+  EXPECT_EQ(ReadFileText(root / "out/changes.json"),
+            ReadFileText(root / "work/changes/changes.json"));
+  // map.glb's JSON chunk: the group node and one child per region, in order.
+  const std::string glb = ReadFileText(root / "out/map.glb");
+  const uint32_t json_length = static_cast<uint8_t>(glb[12]) | static_cast<uint8_t>(glb[13]) << 8 |
+                               static_cast<uint8_t>(glb[14]) << 16;
+  const Json gltf = Json::parse(glb.substr(20, json_length));
+  std::vector<std::string> changes_children;
+  for (const Json& node : gltf["nodes"]) {
+    if (node["name"] != "changes") continue;
+    EXPECT_EQ(node["extras"]["regions"], 2);
+    for (const Json& child : node["children"]) {
+      changes_children.push_back(gltf["nodes"][child.get<int>()]["name"]);
+    }
+  }
+  EXPECT_EQ(changes_children, (std::vector<std::string>{"change_1", "change_2"}));
+  // The preview (8 pixels a cell): cell (6, 10) orange, cell (31, 20) violet, (20, 15) not.
+  const cv::Mat preview = cv::imread((root / "out/preview.png").string(), cv::IMREAD_COLOR);
+  auto at = [&](int x, int y) { return preview.at<cv::Vec3b>((30 - y) * 8 - 4, x * 8 + 4); };
+  EXPECT_EQ(at(6, 10), cv::Vec3b(0, 140, 255));
+  EXPECT_EQ(at(31, 20), cv::Vec3b(255, 90, 150));
+  EXPECT_EQ(at(20, 15), cv::Vec3b(254, 254, 254));
+  const std::string report = ReadFileText(root / "out/report.html");
+  EXPECT_CONTAINS(report, "<h2>Changes between sessions</h2>");
+  EXPECT_CONTAINS(report, "2 regions, 1 appeared");
+  EXPECT_CONTAINS(report,
+                  "<tr><td>1</td><td>appeared</td><td>0 &rarr; 1</td><td>0.080</td>"
+                  "<td>8</td><td>(-0.30, -0.90)</td><td>(-0.50, -1.00) &ndash; (-0.10, "
+                  "-0.80)</td></tr>");
+  // A changes.json its reader refuses is an error naming it; no bundle is written.
+  std::string bad = ReadFileText(root / "work/changes/changes.json");
+  bad.replace(bad.find("\"cells\": 8,"), 11, "\"cells\": 9,");
+  options.stages[1] = MakeChangesStage(root / "work/bad", bad);
+  options.out = root / "out2";
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { bundle::Run(options); }),
+                  "bad/changes.json: /regions/0/cells: states 9, the runs hold 8");
   EXPECT_FALSE(fs::exists(root / "out2/manifest.json"));
 }
 

@@ -37,6 +37,24 @@ gltf::Scene SceneOf(const LayersView& view, const Json& metrics) {
   for (const trajectory::StampedPose& p : view.trajectory)
     scene.trajectory.push_back(p.pose.translation());
   scene.loop_closures = view.loop_closures;
+  if (view.changes) {
+    const grid::GridGeometry& g = view.changes->geometry;
+    for (size_t i = 0; i < view.changes->regions.size(); ++i) {
+      const changes::Region& r = view.changes->regions[i];
+      gltf::SceneChange c;
+      c.id = static_cast<int>(i) + 1;
+      c.appeared = r.kind == changes::Kind::kAppeared;
+      c.from_session = r.from_session;
+      c.to_session = r.to_session;
+      c.area_m2 = r.area_m2;
+      for (const changes::CellRun& run : r.runs) {
+        c.rectangles.emplace_back(
+            g.origin_m + g.resolution_m * Eigen::Vector2d(run.x_begin, run.y),
+            g.origin_m + g.resolution_m * Eigen::Vector2d(run.x_end, run.y + 1));
+      }
+      scene.changes.push_back(std::move(c));
+    }
+  }
   scene.asset_extras["producer"] = std::string("strata-bundle ") + strata::kVersion;
   if (!metrics.empty()) scene.asset_extras["metrics"] = metrics;
   return scene;
@@ -92,6 +110,22 @@ cv::Mat GridPanel(const LayersView& view, const Canvas& c) {
   }
   cv::resize(panel, panel, cv::Size(c.width * c.scale, c.height * c.scale), 0, 0,
              cv::INTER_NEAREST);
+  // The change regions' cells in the scene's colours (orange appeared, violet disappeared).
+  if (view.changes) {
+    const grid::GridGeometry& g = view.changes->geometry;
+    for (const changes::Region& r : view.changes->regions) {
+      const gltf::Rgb8 colour =
+          r.kind == changes::Kind::kAppeared ? gltf::kAppearedColour : gltf::kDisappearedColour;
+      for (const changes::CellRun& run : r.runs) {
+        const cv::Point a =
+            c.ToPixel(g.origin_m + g.resolution_m * Eigen::Vector2d(run.x_begin, run.y + 1));
+        const cv::Point b =
+            c.ToPixel(g.origin_m + g.resolution_m * Eigen::Vector2d(run.x_end, run.y));
+        cv::rectangle(panel, a, b - cv::Point(1, 1), cv::Scalar(colour.b, colour.g, colour.r),
+                      cv::FILLED);
+      }
+    }
+  }
   for (const auto& [a, b] : view.loop_closures) {
     cv::line(panel, c.ToPixel(a.head<2>()), c.ToPixel(b.head<2>()), cv::Scalar(0, 212, 255), 1,
              cv::LINE_AA);

@@ -26,6 +26,7 @@ LayersView LoadLayersView(const std::map<std::string, fs::path>& files) {
   if (const fs::path* p = find("grid.yaml")) view.grid = grid::ReadMap(*p);
   if (const fs::path* p = find("markers.json")) view.markers = markers::ReadMarkers(*p);
   if (const fs::path* p = find("trajectory.tum")) view.trajectory = trajectory::ReadTum(*p);
+  if (const fs::path* p = find("changes.json")) view.changes = changes::ReadChangesJson(*p);
   if (const fs::path* p = find("cloud.pcd")) {
     const cloud::Cloud c = cloud::ReadPcd(*p);
     view.points.reserve(c.points.size());

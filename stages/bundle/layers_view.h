@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "common/manifest.h"
+#include "formats/changes/changes.h"
 #include "formats/grid/grid.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
@@ -31,10 +32,12 @@ struct LayersView {
   trajectory::Trajectory trajectory;
   // Accepted loop closures as segments between the optimised node positions.
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;
+  // What changed between sessions (strata-changes), when the bundle has the layer.
+  std::optional<changes::ChangeSet> changes;
 };
 
 // Reads the layers among `files` (bundle file name -> where it is now): grid.yaml (with its
-// grid.pgm beside it), cloud.pcd, markers.json, trajectory.tum, graph.g2o.
+// grid.pgm beside it), cloud.pcd, markers.json, trajectory.tum, graph.g2o, changes.json.
 LayersView LoadLayersView(const std::map<std::string, std::filesystem::path>& files);
 
 // A file the bundle derives from its layers.

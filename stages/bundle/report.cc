@@ -60,6 +60,40 @@ std::string Resource(const Json& r, const char* key, const char* format) {
   return r.contains(key) && r[key].is_number() ? Number(r[key].get<double>(), format) : "?";
 }
 
+// The change layer: what changed between the sessions, region by region.
+void ChangesSection(const changes::ChangeSet& set, std::ostringstream& html) {
+  int appeared = 0;
+  for (const changes::Region& r : set.regions) appeared += r.kind == changes::Kind::kAppeared;
+  html << "<h2>Changes between sessions</h2>\n<p>" << set.sessions.size()
+       << " sessions compared on their common grid: " << set.regions.size() << " regions, "
+       << appeared << " appeared (free in the earlier session, occupied in the later: drawn "
+       << "orange) and " << set.regions.size() - appeared
+       << " disappeared (occupied, then free: violet), on the preview and in the 3D scene (layer "
+          "\"Changes between sessions\"). Cells known in at least two sessions: "
+       << set.counts.compared << "; flipped between two sessions: " << set.counts.flipped
+       << "; of those away from the other session's obstacles: " << set.counts.beyond_tolerance
+       << "; in regions above the minimum area: " << set.counts.in_regions
+       << ". Unknown cells are never taken for free. Thresholds: " << Cell(set.thresholds)
+       << ".</p>\n";
+  if (set.regions.empty()) {
+    html << "<p>No change above the thresholds.</p>\n";
+    return;
+  }
+  html << "<table><tr><th>region</th><th>kind</th><th>sessions</th><th>area (m&sup2;)</th>"
+          "<th>cells</th><th>centroid (m)</th><th>box (m)</th></tr>\n";
+  for (size_t i = 0; i < set.regions.size(); ++i) {
+    const changes::Region& r = set.regions[i];
+    html << "<tr><td>" << i + 1 << "</td><td>" << changes::KindName(r.kind) << "</td><td>"
+         << r.from_session << " &rarr; " << r.to_session << "</td><td>" << Number(r.area_m2, "%.3f")
+         << "</td><td>" << r.cells << "</td><td>(" << Number(r.centroid_m.x(), "%.2f") << ", "
+         << Number(r.centroid_m.y(), "%.2f") << ")</td><td>(" << Number(r.bbox_min_m.x(), "%.2f")
+         << ", " << Number(r.bbox_min_m.y(), "%.2f") << ") &ndash; ("
+         << Number(r.bbox_max_m.x(), "%.2f") << ", " << Number(r.bbox_max_m.y(), "%.2f")
+         << ")</td></tr>\n";
+  }
+  html << "</table>\n";
+}
+
 }  // namespace
 
 void WriteReport(const LayersView& view, const Options& options, const Json& metrics,
@@ -95,6 +129,7 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
   html << "<tr><td>markers</td><td>";
   for (const markers::Marker& m : view.markers.markers) html << Escape(m.name) << " ";
   html << "</td></tr>\n</table>\n";
+  if (view.changes) ChangesSection(*view.changes, html);
   if (!metrics.empty()) {
     html << "<h2>Metrics</h2>\n<table><tr><th>metric</th><th>value</th></tr>\n";
     for (const auto& [key, value] : metrics.items()) {

@@ -78,10 +78,14 @@ cv::Mat View(const cv::Mat& shot) {
 
 class ViewerTest : public ::testing::Test {
  protected:
-  // Writes map.glb beside a copy of the built page (as the bundle ships it) and captures.
-  nlohmann::json Capture(const fs::path& cabinet, int expected_exit = 0) {
+  // Writes map.glb beside a copy of the built page (as the bundle ships it) and captures with
+  // `script` (tests/viewer/); `scene`, when given, replaces the cabinet's.
+  nlohmann::json Capture(const fs::path& cabinet, int expected_exit = 0,
+                         const Scene* scene_given = nullptr, const char* script = "capture.mjs") {
     dir_ = ::strata::testing::ScratchDir();
-    if (!cabinet.empty()) {
+    if (scene_given != nullptr) {
+      WriteGlb(dir_ / "map.glb", *scene_given, GlbOptions{});
+    } else if (!cabinet.empty()) {
       const Scene scene = testing::CabinetScene(cabinet);
       GlbOptions options;
       options.max_scene_points = 100000;
@@ -103,7 +107,7 @@ class ViewerTest : public ::testing::Test {
     for (const char* f : kViewerFiles) fs::copy_file(fs::path(STRATA_VIEWER_OUT) / f, dir_ / f);
     fs::create_directories(dir_ / "shots");
     const std::string command =
-        "node '" + (::strata::testing::SourceDir() / "tests/viewer/capture.mjs").string() +
+        "node '" + (::strata::testing::SourceDir() / "tests/viewer" / script).string() +
         "' --root '" + dir_.string() + "' --out '" + (dir_ / "shots").string() + "' --chromium " +
         kChromium;
     const auto result = ::strata::testing::RunCommand(command);
@@ -227,6 +231,39 @@ TEST_F(ViewerTest, LayersAreDrawnTogglesChangeThePictureAndLabelsSitOnMarkers) {
   EXPECT_EQ(Differing(all, all_again, &where), 0)
       << "at x " << where.x + kPanelRight << ".." << where.x + kPanelRight + where.width << ", y "
       << where.y << ".." << where.y + where.height;
+}
+
+// A 6 x 4 m free grid with two change regions (1.5 x 0.3 m appeared, 0.3 x 1 m disappeared): the
+// layer has its checkbox, shows in its two colours, and its checkbox hides and shows it.
+TEST_F(ViewerTest, ChangeLayerShowsInItsColoursAndItsToggleHidesIt) {
+  VIEWER_TOOLS_OR_SKIP();
+  Scene scene;
+  scene.grid.width = 120;
+  scene.grid.height = 80;
+  scene.grid.resolution_m = 0.05;
+  scene.grid.rgba_or_gray.assign(120 * 80, 254);
+  SceneChange appeared{1, true, 0, 1, 0.45, {{{1.0, 1.0}, {2.5, 1.3}}}};
+  SceneChange gone{2, false, 0, 1, 0.3, {{{4.0, 2.0}, {4.3, 3.0}}}};
+  scene.changes = {appeared, gone};
+  const nlohmann::json report = Capture({}, 0, &scene, "capture_changes.mjs");
+  ASSERT_FALSE(report.contains("failure")) << report.dump(1);
+  EXPECT_TRUE(report["blocked"].empty()) << report["blocked"].dump();
+  EXPECT_TRUE(report["page_errors"].empty()) << report["page_errors"].dump();
+  EXPECT_EQ(report["layers"], nlohmann::json::array({"grid", "changes"}));
+  EXPECT_EQ(report["toggles"], report["toggles_after"]);
+  const cv::Mat all = View(Shot("all")), hidden = View(Shot("no_changes"));
+  const cv::Mat again = View(Shot("changes_again"));
+  const int orange = Count(all, kAppearedColour), violet = Count(all, kDisappearedColour);
+  std::cout << "change pixels: appeared " << orange << ", disappeared " << violet
+            << "; hidden: " << Count(hidden, kAppearedColour) << ", "
+            << Count(hidden, kDisappearedColour) << "\n";
+  // Both drawn; the appeared region covers 1.5 times the disappeared one's area.
+  EXPECT_GT(violet, 300);
+  EXPECT_GT(orange, violet);
+  EXPECT_EQ(Count(hidden, kAppearedColour), 0);
+  EXPECT_EQ(Count(hidden, kDisappearedColour), 0);
+  EXPECT_GT(Count(hidden, {254, 254, 254}, 3), Count(all, {254, 254, 254}, 3) + orange / 2);
+  EXPECT_EQ(Differing(all, again), 0);
 }
 
 TEST_F(ViewerTest, AFileThatIsNotAStrataSceneIsReportedOnThePage) {

@@ -16,6 +16,7 @@ const LAYERS = [
   { node: 'trajectory', title: 'Trajectory', swatch: '#1565ff', visible: true },
   { node: 'loop_closures', title: 'Loop closures', swatch: '#ffd400', visible: true },
   { node: 'path', title: 'Path', swatch: '#00e5ff', visible: true },
+  { node: 'changes', title: 'Changes between sessions', swatch: '#ff8c00', visible: true },
 ];
 const POINT_SIZE_PX = 2;
 
@@ -120,6 +121,13 @@ function onLoad(gltf) {
   }
   root.traverse((o) => {
     if (o.isPoints) o.material.size = POINT_SIZE_PX;
+  });
+  // Change regions lie flat on the floor: drawn over the cloud's floor points, under markers.
+  layerObjects.get('changes')?.traverse((o) => {
+    if (o.isMesh) {
+      o.material.depthTest = false;
+      o.renderOrder = 5;
+    }
   });
   const markers = layerObjects.get('markers');
   if (markers) {
