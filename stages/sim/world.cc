@@ -452,23 +452,35 @@ World ParseWorld(const Json& json, const fs::path& file) {
 
 World LoadWorld(const fs::path& path) { return ParseWorld(ReadJsonFile(path), path); }
 
+namespace {
+
+// The head every file made for one world shares: its format and version, the world it is for
+// ("the route is for world ..."), and a free-text description.
+void CheckWorldFileHead(Fields& root, const char* format_name, int version_read,
+                        const std::string& what, const World& world) {
+  const std::string format = root.RequiredString("format");
+  if (format != format_name) {
+    root.Fail("format", "expected \"" + std::string(format_name) + "\", got \"" + format + "\"");
+  }
+  const Json& version = root.Required("version");
+  if (!version.is_number_integer() || version.get<int64_t>() != version_read) {
+    root.Fail("version", "version " + version.dump() + " of " + format_name +
+                             " is not supported (this build reads " + std::to_string(version_read) +
+                             ")");
+  }
+  const std::string for_world = root.RequiredString("world");
+  if (for_world != world.name) {
+    root.Fail("world", what + " for world \"" + for_world + "\", not \"" + world.name + "\"");
+  }
+  root.Get("description");  // free text, ignored
+}
+
+}  // namespace
+
 Json LoadRoute(const fs::path& path, World* world) {
   const Json json = ReadJsonFile(path);
   Fields root(json, path, "");
-  const std::string format = root.RequiredString("format");
-  if (format != kRouteFormat) {
-    root.Fail("format", "expected \"" + std::string(kRouteFormat) + "\", got \"" + format + "\"");
-  }
-  const Json& version = root.Required("version");
-  if (!version.is_number_integer() || version.get<int64_t>() != kRouteVersion) {
-    root.Fail("version", "version " + version.dump() +
-                             " of strata.sim_route is not supported (this build reads 1)");
-  }
-  const std::string for_world = root.RequiredString("world");
-  if (for_world != world->name) {
-    root.Fail("world", "the route is for world \"" + for_world + "\", not \"" + world->name + "\"");
-  }
-  root.Get("description");  // free text, ignored
+  CheckWorldFileHead(root, kRouteFormat, kRouteVersion, "the route is", *world);
   ParseRoute(root.Required("route"), path, "/route", world);
   root.Done();
   return json.at("route");
@@ -477,21 +489,7 @@ Json LoadRoute(const fs::path& path, World* world) {
 std::vector<Move> LoadMoves(const fs::path& path, World* world) {
   const Json json = ReadJsonFile(path);
   Fields root(json, path, "");
-  const std::string format = root.RequiredString("format");
-  if (format != kMovesFormat) {
-    root.Fail("format", "expected \"" + std::string(kMovesFormat) + "\", got \"" + format + "\"");
-  }
-  const Json& version = root.Required("version");
-  if (!version.is_number_integer() || version.get<int64_t>() != kMovesVersion) {
-    root.Fail("version", "version " + version.dump() +
-                             " of strata.sim_moves is not supported (this build reads 1)");
-  }
-  const std::string for_world = root.RequiredString("world");
-  if (for_world != world->name) {
-    root.Fail("world",
-              "the moves are for world \"" + for_world + "\", not \"" + world->name + "\"");
-  }
-  root.Get("description");  // free text, ignored
+  CheckWorldFileHead(root, kMovesFormat, kMovesVersion, "the moves are", *world);
   const Json& list = root.Array("moves", true);
   if (list.empty()) root.Fail("moves", "expected at least one move");
   std::vector<Move> moves;
