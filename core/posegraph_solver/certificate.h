@@ -46,6 +46,12 @@ struct Certificate {
 };
 
 // The certificate of X (dn×r, a first-order critical point) with tolerance `eta` (> 0).
-Certificate Certify(const SeSyncProblem& problem, const Eigen::MatrixXd& x, double eta);
+// `lanczos_start`, when of size dn, starts the Lanczos iteration (a previous certificate's
+// eigenvector at a nearby point); otherwise Spectra's fixed pseudo-random vector. `factor`, when
+// given, is a factorisation of K (Preconditioner::Lend) whose analysis and memory the certificate
+// factorises into; otherwise it copies the problem's analysis.
+Certificate Certify(const SeSyncProblem& problem, const Eigen::MatrixXd& x, double eta,
+                    const Eigen::VectorXd& lanczos_start = Eigen::VectorXd(),
+                    SparseCholesky* factor = nullptr);
 
 }  // namespace strata::posegraph_solver

@@ -17,15 +17,25 @@ double Inner(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 }  // namespace
 
 Preconditioner::Preconditioner(const SeSyncProblem& problem)
-    : problem_(problem), cholesky_(problem.supernodal()) {
-  // SE-Sync's regularised Cholesky: Q + λI with condition number at most 1e6.
-  const double lambda = std::max(problem.SpectralBound() * 1e-6, 1e-12);
-  const Eigen::SparseMatrix<double> k = problem.Augmented(Eigen::MatrixXd(), -lambda);
-  cholesky_.Analyze(k);
-  if (!cholesky_.Factorize(k)) throw Error("SE-Sync preconditioner: factorisation failed");
+    : problem_(problem),
+      // SE-Sync's regularised Cholesky: Q + λI with condition number at most 1e6.
+      k_(problem.Augmented(Eigen::MatrixXd(), -std::max(problem.SpectralBound() * 1e-6, 1e-12))),
+      cholesky_(SparseCholesky::CopyAnalysis(problem.AugmentedAnalysis())) {
+  Factorize();
+}
+
+void Preconditioner::Factorize() const {
+  if (!cholesky_.Factorize(k_)) throw Error("SE-Sync preconditioner: factorisation failed");
+  factorized_ = true;
+}
+
+SparseCholesky& Preconditioner::Lend() {
+  factorized_ = false;
+  return cholesky_;
 }
 
 Eigen::MatrixXd Preconditioner::Apply(const Eigen::MatrixXd& z) const {
+  if (!factorized_) Factorize();
   const Eigen::Index m = static_cast<Eigen::Index>(problem_.n() - 1);
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m + z.rows(), z.cols());
   b.bottomRows(z.rows()) = z;
@@ -54,8 +64,9 @@ RtrResult MinimizeRtr(const SeSyncProblem& problem, const Preconditioner& precon
   const int d = problem.d();
   RtrResult result;
   Eigen::MatrixXd x = start;
-  Eigen::MatrixXd qx = problem.QProduct(x);
-  double f = problem.Objective(x, qx);
+  SeSyncProblem::Evaluation at = problem.Evaluate(x);
+  Eigen::MatrixXd qx = std::move(at.qx);
+  double f = at.f;
   Eigen::MatrixXd lambda = LagrangeBlocks(x, qx, d);
   Eigen::MatrixXd grad = 2.0 * (qx - BlockDiagonalProduct(lambda, x, d));
   auto hessian = [&](const Eigen::MatrixXd& xi) {
@@ -121,20 +132,22 @@ RtrResult MinimizeRtr(const SeSyncProblem& problem, const Preconditioner& precon
       break;
     }
     const Eigen::MatrixXd candidate = OrthonormalizeBlocks(x + eta, d);
-    const Eigen::MatrixXd q_candidate = problem.QProduct(candidate);
-    const double f_candidate = problem.Objective(candidate, q_candidate);
+    SeSyncProblem::Evaluation at_candidate = problem.Evaluate(candidate);
+    const double f_candidate = at_candidate.f;
     // Regularised ratio (as Manopt's): near the optimum both decreases are at rounding level.
     const double reg = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(f));
     const double rho = (f - f_candidate + reg) / (model_decrease + reg);
     if (rho < 0.25) {
-      radius *= 0.25;
+      // A quarter of the step that failed, when that is inside the region: shrinking the region
+      // alone would give the same interior CG step again until the region reached it.
+      radius = 0.25 * (boundary ? radius : std::min(radius, std::sqrt(e_pe)));
     } else if (rho > 0.75 && boundary) {
       radius = std::min(2.0 * radius, max_radius);
     }
     if (rho > 0.1 && model_decrease > 0.0) {
       const double decrease = f - f_candidate;
       x = candidate;
-      qx = q_candidate;
+      qx = std::move(at_candidate.qx);
       f = f_candidate;
       lambda = LagrangeBlocks(x, qx, d);
       grad = 2.0 * (qx - BlockDiagonalProduct(lambda, x, d));

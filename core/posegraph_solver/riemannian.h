@@ -23,10 +23,19 @@ class Preconditioner {
  public:
   explicit Preconditioner(const SeSyncProblem& problem);
   Eigen::MatrixXd Apply(const Eigen::MatrixXd& z) const;  // (Q + λI)⁻¹ z
+  // The factorisation itself, lent to another factorisation of K (the certificate's, which then
+  // starts from its symbolic analysis, its factor's memory and CHOLMOD's workspace instead of
+  // allocating them again: on this machine a first touch of fresh memory costs more than the
+  // arithmetic, torus3D's certificate 0.21 -> 0.12 s). The next Apply factorises Q + λI again,
+  // which only an escape's solve after a failed certificate asks for.
+  SparseCholesky& Lend();
 
  private:
+  void Factorize() const;
   const SeSyncProblem& problem_;
-  SparseCholesky cholesky_;
+  Eigen::SparseMatrix<double> k_;  // K(−λI)
+  mutable SparseCholesky cholesky_;
+  mutable bool factorized_ = false;  // cholesky_ holds K(−λI)
 };
 
 struct RtrOptions {

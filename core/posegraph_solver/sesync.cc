@@ -75,7 +75,7 @@ SeSyncReport SolveSeSync(Graph& graph, const std::vector<std::pair<size_t, size_
   const auto start_time = std::chrono::steady_clock::now();
   SeSyncReport report;
   const SeSyncProblem problem(graph, ends, edge_mask);
-  const Preconditioner preconditioner(problem);
+  Preconditioner preconditioner(problem);
   const int d = problem.d();
   const Eigen::MatrixXd x0 = problem.RotationsOf(graph);
   report.initial_objective = problem.Objective(x0);
@@ -99,35 +99,41 @@ SeSyncReport SolveSeSync(Graph& graph, const std::vector<std::pair<size_t, size_
     }
     return r;
   };
-  auto certify = [&](const Eigen::MatrixXd& x) {
-    Certificate c = Certify(problem, x, options.eta);
+  auto certify = [&](const Eigen::MatrixXd& x, const Eigen::VectorXd& lanczos_start) {
+    Certificate c = Certify(problem, x, options.eta, lanczos_start, &preconditioner.Lend());
     report.certificate_seconds += c.seconds;
     report.certificate_cpu_seconds += c.cpu_seconds;
     return c;
   };
-
+  // 1. Precision, at every point certified: a λ_min the gradient can explain tightens the
+  // gradient tolerance a thousandfold and resumes the solve (at most twice per point), the
+  // Lanczos iteration starting from the last eigenvector.
   double rel = options.relative_gradient_tolerance;
+  auto refine = [&](RtrResult& r, Certificate& c) {
+    for (int k = 0; k < 2 && !c.certified && std::abs(c.lambda_min) <= 10.0 * r.gradient_norm;
+         ++k) {
+      rel *= 1e-3;
+      ++report.tightenings;
+      r = solve(r.x, rel);
+      c = certify(r.x, c.eigenvector);
+    }
+  };
+
   RtrResult best = solve(x0, rel);
   if (options.certify) {
     report.certificate_computed = true;
-    Certificate cert = certify(best.x);
+    Certificate cert = certify(best.x, Eigen::VectorXd());
     report.first = cert;
-    // 1. Precision: a λ_min the gradient can explain.
-    while (!cert.certified && report.tightenings < 2 &&
-           std::abs(cert.lambda_min) <= 10.0 * best.gradient_norm) {
-      rel *= 1e-3;
-      ++report.tightenings;
-      best = solve(best.x, rel);
-      cert = certify(best.x);
-    }
+    refine(best, cert);
     // 2. Chordal restart.
     const bool chordal = options.escape == Escape::kChordal || options.escape == Escape::kAuto;
     if (!cert.certified && chordal && !options.start_is_chordal) {
       report.escape = "chordal restart";
       Graph restart = graph;
       ChordalInitialize(restart, ends, edge_mask);
-      const RtrResult r = solve(problem.RotationsOf(restart), rel);
-      const Certificate c = certify(r.x);
+      RtrResult r = solve(problem.RotationsOf(restart), rel);
+      Certificate c = certify(r.x, Eigen::VectorXd());
+      refine(r, c);
       if (c.certified || r.objective < best.objective) {
         best = r;
         cert = c;
@@ -137,11 +143,11 @@ SeSyncReport SolveSeSync(Graph& graph, const std::vector<std::pair<size_t, size_
     const bool staircase = options.escape == Escape::kStaircase || options.escape == Escape::kAuto;
     if (!cert.certified && staircase) {
       report.escape = report.escape == "none" ? "staircase" : report.escape + ", staircase";
-      Eigen::MatrixXd xr = best.x;
+      RtrResult rr = best;
       Certificate cr = cert;
-      double fr = best.objective;
       bool certified_high = false;
       for (int step = 1; step <= kMaxStaircaseSteps; ++step) {
+        const Eigen::MatrixXd& xr = rr.x;
         if (cr.eigenvector.size() != xr.rows() || !(cr.lambda_min < 0.0)) break;
         const Eigen::Index r = xr.cols() + 1;
         Eigen::MatrixXd lifted = Eigen::MatrixXd::Zero(xr.rows(), r);
@@ -154,29 +160,46 @@ SeSyncReport SolveSeSync(Graph& graph, const std::vector<std::pair<size_t, size_
         Eigen::MatrixXd candidate;
         for (int k = 0; k < 60 && !descended; ++k, alpha *= 0.5) {
           candidate = OrthonormalizeBlocks(lifted + alpha * direction, d);
-          descended = problem.Objective(candidate) < fr;
+          descended = problem.Objective(candidate) < rr.objective;
         }
         if (!descended) break;
-        const RtrResult rr = solve(candidate, rel);
+        rr = solve(candidate, rel);
         report.staircase_rank = static_cast<int>(r);
-        xr = rr.x;
-        fr = rr.objective;
-        cr = certify(xr);
+        cr = certify(rr.x, Eigen::VectorXd());
+        refine(rr, cr);
         if (cr.certified) {
           certified_high = true;
           break;
         }
       }
       if (certified_high) {
-        const RtrResult rp = solve(RoundToRotations(xr, d), rel);
-        const Certificate cp = certify(rp.x);
+        // The relaxation's optimum, certified at rank r: its dual bound holds for every
+        // rank-d point too (the rank-d feasible set lies inside the rank-r one).
+        report.relaxation_certified = true;
+        report.relaxation_rank = static_cast<int>(rr.x.cols());
+        report.relaxation_objective = rr.objective;
+        report.relaxation_lower_bound = cr.lower_bound;
+        report.relaxation_x = rr.x;
+        RtrResult rp = solve(RoundToRotations(rr.x, d), rel);
+        Certificate cp = certify(rp.x, Eigen::VectorXd());
+        refine(rp, cp);
         if (cp.certified || rp.objective < best.objective) {
           best = rp;
           cert = cp;
         }
       }
     }
-    report.limit_reached = !cert.certified && report.escape != "none";
+    if (!cert.certified && report.relaxation_certified &&
+        report.relaxation_lower_bound > cert.lower_bound) {
+      // Not exact (the relaxation's optimum lies below every rank-d point found): the best
+      // bound on the poses' suboptimality is the relaxation's.
+      cert.lower_bound = report.relaxation_lower_bound;
+      cert.duality_gap = cert.objective - cert.lower_bound;
+      cert.relative_suboptimality_bound =
+          cert.lower_bound > 0.0 ? cert.duality_gap / cert.lower_bound : INFINITY;
+    }
+    report.limit_reached =
+        !cert.certified && report.escape != "none" && !report.relaxation_certified;
     report.certificate = cert;
   }
   problem.WritePoses(best.x, graph);

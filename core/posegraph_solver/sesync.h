@@ -5,7 +5,8 @@
 //
 //  1. precision: when |λ_min| is within 10‖grad F‖ the certificate cannot tell an imprecise
 //     stationary point from a saddle, so the gradient tolerance is tightened a thousandfold and
-//     the solve resumed (at most twice);
+//     the solve resumed (at most twice per point; at every point certified, the staircase's
+//     too);
 //  2. chordal restart (escape chordal or auto, when the start was not the chordal estimate):
 //     solve again from the chordal relaxation (chordal.h) and certify that;
 //  3. the Riemannian staircase (escape staircase or auto): lift X to rank r + 1 with a zero
@@ -15,7 +16,10 @@
 //     certified rank-r point is rounded to SO(d)ⁿ (the top d right singular vectors of Y, the
 //     sign that puts most determinants at +1, each block projected to SO(d)), polished at rank d
 //     and certified again: the certificate reported is always the rank-d one of the poses
-//     written.
+//     written. When that rounded point is not certified, SE-Sync's relaxation is not exact on
+//     the graph (its optimum has rank above d and lies below F of the poses): no certificate of
+//     global optimality exists, and the relaxation's dual value bounds the poses'
+//     suboptimality (SeSyncReport::relaxation_*).
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,6 +51,15 @@ struct SeSyncReport {
   std::string escape = "none";  // what ended uncertified points: none, chordal restart, staircase
   int staircase_rank = 0;       // highest rank the staircase solved at (0: not used)
   bool limit_reached = false;   // the escape ended at its limit without a certificate
+  // The staircase certified a point of the relaxation at rank relaxation_rank > d. When the
+  // rank-d point rounded from it is not certified, the relaxation is not exact on this graph:
+  // no rank-d certificate exists, and the certificate's lower bound (and with it the duality gap
+  // and the relative suboptimality bound) is the relaxation's, which bounds every rank-d point.
+  bool relaxation_certified = false;
+  int relaxation_rank = 0;
+  double relaxation_objective = 0.0;    // F at the certified rank-r point
+  double relaxation_lower_bound = 0.0;  // its dual bound: a lower bound on the global optimum
+  Eigen::MatrixXd relaxation_x;         // the certified rank-r point (dn×r)
   double initial_objective = 0.0;
   double objective = 0.0;  // F of the poses written
   double gradient_norm = 0.0;

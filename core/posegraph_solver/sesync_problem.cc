@@ -1,5 +1,6 @@
 #include "core/posegraph_solver/sesync_problem.h"
 
+#include <cholmod.h>
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
 
@@ -12,59 +13,104 @@ namespace strata::posegraph_solver {
 
 using posegraph::Graph;
 
+// CHOLMOD directly rather than through Eigen's CholmodDecomposition, which keeps its factor
+// private: a copy of a symbolic factor (cholmod_copy_factor) is how one analysis serves several
+// factorisations.
 struct SparseCholesky::Impl {
-  Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower> cholmod;
+  cholmod_common common;
+  cholmod_factor* factor = nullptr;
+  // cholmod_solve2's solution and workspace, reused from one solve to the next.
+  mutable cholmod_dense* x = nullptr;
+  mutable cholmod_dense* y = nullptr;
+  mutable cholmod_dense* e = nullptr;
+
+  Impl() {
+    cholmod_start(&common);
+    // LLᵀ either way: a simplicial factor is computed as LLᵀ (final_ll; CHOLMOD's simplicial
+    // default is LDLᵀ), a supernodal one always is.
+    common.final_asis = 0;
+    common.final_ll = 1;
+    common.supernodal = CHOLMOD_AUTO;
+    common.supernodal_switch = kSupernodalSwitch;
+    // A failed factorisation is an answer here (not positive definite), not a warning to print;
+    // and the supernodal one stops at the first non-positive pivot instead of finishing.
+    common.print = 0;
+    common.error_handler = nullptr;
+    common.quick_return_if_not_posdef = 1;
+  }
+  ~Impl() {
+    cholmod_free_dense(&x, &common);
+    cholmod_free_dense(&y, &common);
+    cholmod_free_dense(&e, &common);
+    cholmod_free_factor(&factor, &common);
+    cholmod_finish(&common);
+  }
 };
-
-SparseCholesky::SparseCholesky(bool supernodal) : impl_(std::make_unique<Impl>()) {
-  impl_->cholmod.setMode(supernodal ? Eigen::CholmodSupernodalLLt : Eigen::CholmodSimplicialLLt);
-  // A failed factorisation is an answer here (not positive definite), not a warning to print.
-  impl_->cholmod.cholmod().print = 0;
-  impl_->cholmod.cholmod().error_handler = nullptr;
-}
-SparseCholesky::~SparseCholesky() = default;
-
-void SparseCholesky::Analyze(const Eigen::SparseMatrix<double>& m) {
-  impl_->cholmod.analyzePattern(m);
-}
-
-bool SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& m) {
-  impl_->cholmod.factorize(m);
-  return impl_->cholmod.info() == Eigen::Success;
-}
-
-Eigen::MatrixXd SparseCholesky::Solve(const Eigen::MatrixXd& b) const {
-  return impl_->cholmod.solve(b);
-}
 
 namespace {
 
-struct EdgeData {
-  size_t i = 0, j = 0;
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();  // top-left d×d used
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();      // head d used
-  double kappa = 0.0, tau = 0.0;
-};
+cholmod_sparse LowerView(const Eigen::SparseMatrix<double>& m) {
+  cholmod_sparse a = Eigen::viewAsCholmod(
+      Eigen::Ref<Eigen::SparseMatrix<double>>(const_cast<Eigen::SparseMatrix<double>&>(m)));
+  a.stype = -1;  // symmetric, lower triangle stored
+  return a;
+}
 
 }  // namespace
 
+SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {}
+SparseCholesky::~SparseCholesky() = default;
+SparseCholesky::SparseCholesky(SparseCholesky&& other) noexcept = default;
+
+SparseCholesky SparseCholesky::CopyAnalysis(const SparseCholesky& analysed) {
+  SparseCholesky copy;
+  if (analysed.impl_->factor == nullptr) throw Error("sparse Cholesky: no analysis to copy");
+  cholmod_factor* f = cholmod_copy_factor(analysed.impl_->factor, &copy.impl_->common);
+  if (f == nullptr) throw Error("sparse Cholesky: out of memory copying the analysis");
+  copy.impl_->factor = f;
+  return copy;
+}
+
+void SparseCholesky::Analyze(const Eigen::SparseMatrix<double>& m) {
+  cholmod_free_factor(&impl_->factor, &impl_->common);
+  cholmod_sparse a = LowerView(m);
+  impl_->factor = cholmod_analyze(&a, &impl_->common);
+  if (impl_->factor == nullptr) throw Error("sparse Cholesky: symbolic analysis failed");
+}
+
+bool SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& m) {
+  cholmod_sparse a = LowerView(m);
+  cholmod_factorize(&a, impl_->factor, &impl_->common);
+  // On success CHOLMOD's `minor` is n; otherwise the column where a pivot was not positive.
+  return impl_->common.status >= CHOLMOD_OK && impl_->factor->minor == impl_->factor->n;
+}
+
+Eigen::MatrixXd SparseCholesky::Solve(const Eigen::MatrixXd& b) const {
+  Eigen::MatrixXd in = b;
+  cholmod_dense bd = Eigen::viewAsCholmod(in);
+  if (!cholmod_solve2(CHOLMOD_A, impl_->factor, &bd, nullptr, &impl_->x, nullptr, &impl_->y,
+                      &impl_->e, &impl_->common)) {
+    throw Error("sparse Cholesky: solve failed");
+  }
+  return Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(impl_->x->x), b.rows(),
+                                           b.cols());
+}
+
 SeSyncProblem::SeSyncProblem(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
                              const std::vector<bool>& edge_mask)
-    : d_(graph.is_se2() ? 2 : 3),
-      n_(graph.nodes.size()),
-      l_(std::make_unique<SparseCholesky>(false)) {
+    : d_(graph.is_se2() ? 2 : 3), n_(graph.nodes.size()), l_(std::make_unique<SparseCholesky>()) {
   if (n_ < 2) throw Error("SE-Sync problem: the graph needs at least two nodes");
   const int d = d_;
   const Eigen::Index dn = static_cast<Eigen::Index>(d * n_);
   const Eigen::Index m = static_cast<Eigen::Index>(n_ - 1);
-  std::vector<EdgeData> data;
+  std::vector<EdgeTerm>& data = terms_;
   data.reserve(graph.edges.size());
   for (size_t k = 0; k < graph.edges.size(); ++k) {
     if (!edge_mask.empty() && !edge_mask[k]) continue;
     const posegraph::Edge& e = graph.edges[k];
-    EdgeData& ed = data.emplace_back();
-    ed.i = ends[k].first;
-    ed.j = ends[k].second;
+    EdgeTerm& ed = data.emplace_back();
+    ed.i = static_cast<Eigen::Index>(ends[k].first);
+    ed.j = static_cast<Eigen::Index>(ends[k].second);
     const IsotropicWeights w = SeSyncWeights(e, graph.dimension);
     ed.kappa = w.kappa;
     ed.tau = w.tau;
@@ -88,9 +134,9 @@ SeSyncProblem::SeSyncProblem(const Graph& graph, const std::vector<std::pair<siz
   ta.reserve(data.size() * 4 * d * d + n_ * d * d);
   tv.reserve(data.size() * 2 * d);
   tl.reserve(data.size() * 4);
-  for (const EdgeData& e : data) {
-    const Eigen::Index bi = d * static_cast<Eigen::Index>(e.i);
-    const Eigen::Index bj = d * static_cast<Eigen::Index>(e.j);
+  for (const EdgeTerm& e : data) {
+    const Eigen::Index bi = d * e.i;
+    const Eigen::Index bj = d * e.j;
     for (int r = 0; r < d; ++r) {
       for (int c = 0; c < d; ++c) {
         const double sigma = e.tau * e.t(r) * e.t(c);
@@ -101,11 +147,11 @@ SeSyncProblem::SeSyncProblem(const Graph& graph, const std::vector<std::pair<siz
       }
     }
     for (int c = 0; c < d; ++c) {
-      if (e.i != 0) tv.emplace_back(static_cast<Eigen::Index>(e.i) - 1, bi + c, e.tau * e.t(c));
-      if (e.j != 0) tv.emplace_back(static_cast<Eigen::Index>(e.j) - 1, bi + c, -e.tau * e.t(c));
+      if (e.i != 0) tv.emplace_back(e.i - 1, bi + c, e.tau * e.t(c));
+      if (e.j != 0) tv.emplace_back(e.j - 1, bi + c, -e.tau * e.t(c));
     }
-    const Eigen::Index li = static_cast<Eigen::Index>(e.i) - 1;
-    const Eigen::Index lj = static_cast<Eigen::Index>(e.j) - 1;
+    const Eigen::Index li = e.i - 1;
+    const Eigen::Index lj = e.j - 1;
     if (e.i != 0) tl.emplace_back(li, li, e.tau);
     if (e.j != 0) tl.emplace_back(lj, lj, e.tau);
     if (e.i != 0 && e.j != 0) {
@@ -160,8 +206,42 @@ Eigen::MatrixXd SeSyncProblem::QProduct(const Eigen::MatrixXd& x) const {
   return qx;
 }
 
-double SeSyncProblem::Objective(const Eigen::MatrixXd& x, const Eigen::MatrixXd& qx) const {
-  return (x.array() * qx.array()).sum() + constant_;
+SeSyncProblem::Evaluation SeSyncProblem::Evaluate(const Eigen::MatrixXd& x) const {
+  const int d = d_;
+  const Eigen::Index r = x.cols();
+  const Eigen::MatrixXd t = Translations(x);
+  Evaluation out;
+  out.qx = Eigen::MatrixXd::Zero(x.rows(), r);
+  double f = 0.0;
+  double er[3];
+  for (const EdgeTerm& e : terms_) {
+    const Eigen::Index bi = d * e.i, bj = d * e.j;
+    for (Eigen::Index c = 0; c < r; ++c) {
+      const double* xi = &x(bi, c);
+      const double* xj = &x(bj, c);
+      // Rotation residual E = X_j − R̃ᵀ X_i (column c), translation residual
+      // t_j − t_i − X_iᵀ t̃ (entry c).
+      double et = t(e.j, c) - t(e.i, c);
+      for (int a = 0; a < d; ++a) {
+        double v = xj[a];
+        for (int b = 0; b < d; ++b) v -= e.r(b, a) * xi[b];
+        er[a] = v;
+        et -= e.t(a) * xi[a];
+      }
+      double* qi = &out.qx(bi, c);
+      double* qj = &out.qx(bj, c);
+      for (int a = 0; a < d; ++a) {
+        f += e.kappa * er[a] * er[a];
+        qj[a] += e.kappa * er[a];
+        double rer = 0.0;
+        for (int b = 0; b < d; ++b) rer += e.r(a, b) * er[b];
+        qi[a] -= e.kappa * rer + e.tau * e.t(a) * et;
+      }
+      f += e.tau * et * et;
+    }
+  }
+  out.f = f + constant_;
+  return out;
 }
 
 Eigen::MatrixXd SeSyncProblem::Translations(const Eigen::MatrixXd& x) const {
@@ -185,6 +265,14 @@ Eigen::SparseMatrix<double> SeSyncProblem::Augmented(const Eigen::MatrixXd& bloc
     }
   }
   return k;
+}
+
+const SparseCholesky& SeSyncProblem::AugmentedAnalysis() const {
+  if (!k_analysis_) {
+    k_analysis_ = std::make_unique<SparseCholesky>();
+    k_analysis_->Analyze(k_base_);
+  }
+  return *k_analysis_;
 }
 
 Eigen::MatrixXd SeSyncProblem::RotationsOf(const Graph& graph) const {

@@ -40,19 +40,36 @@
 
 namespace strata::posegraph_solver {
 
-// A sparse LLᵀ Cholesky factorisation (CHOLMOD through Eigen) of one symmetric matrix pattern,
-// factorised numerically as often as its values change. Always LLᵀ (never CHOLMOD's LDLᵀ,
-// which factorises indefinite matrices too): a failed factorisation proves the matrix is not
-// positive definite. Supernodal for the denser 3D systems, simplicial for 2D.
+// A sparse LLᵀ Cholesky factorisation (CHOLMOD) of one symmetric matrix pattern, factorised
+// numerically as often as its values change. Always LLᵀ (never CHOLMOD's LDLᵀ, which factorises
+// indefinite matrices too): a failed factorisation proves the matrix is not positive definite.
+// Simplicial or supernodal as the analysis finds the factor (below). The symbolic analysis
+// (fill-reducing ordering, elimination tree, supernodes) depends on the pattern alone, so
+// factorisations of matrices with one pattern (the augmented K(D) below, for every D) start from a
+// copy of one analysis instead of repeating it.
 class SparseCholesky {
  public:
-  explicit SparseCholesky(bool supernodal);
+  // Supernodal when the factor's flops per entry (fill-reducing ordering, CHOLMOD's own
+  // criterion) reach this, simplicial below. Measured on the augmented K here (2 cores, ATLAS
+  // BLAS; numeric factorisation CPU s simplicial vs supernodal): parking-garage (37 flops per
+  // entry) 0.004 vs 0.0125, city10000 (89) 0.039 vs 0.084, cubicle (160) 0.079 vs 0.098,
+  // sphere2500 (170) 0.038 vs 0.040, sphere_bignoise (197) 0.060 vs 0.052, torus3D (291) 0.132
+  // vs 0.093. CHOLMOD's default switch (40) would take the supernodal factorisation for the
+  // first five.
+  static constexpr double kSupernodalSwitch = 180.0;
+  SparseCholesky();
+  // A factorisation that starts from `analysed`'s symbolic analysis (its numeric values, if
+  // any, are not used).
+  static SparseCholesky CopyAnalysis(const SparseCholesky& analysed);
   ~SparseCholesky();
+  SparseCholesky(SparseCholesky&& other) noexcept;
   SparseCholesky(const SparseCholesky&) = delete;
   SparseCholesky& operator=(const SparseCholesky&) = delete;
-  // Symbolic analysis (fill-reducing ordering) of `m`'s pattern (lower triangle used).
+  SparseCholesky& operator=(SparseCholesky&&) = delete;
+  // Symbolic analysis of `m`'s pattern (lower triangle used; `m` compressed).
   void Analyze(const Eigen::SparseMatrix<double>& m);
-  // Numeric factorisation; false when `m` is not (numerically) positive definite.
+  // Numeric factorisation of `m` (the analysed pattern); false when `m` is not (numerically)
+  // positive definite.
   bool Factorize(const Eigen::SparseMatrix<double>& m);
   Eigen::MatrixXd Solve(const Eigen::MatrixXd& b) const;
 
@@ -70,23 +87,34 @@ class SeSyncProblem {
   int d() const { return d_; }
   size_t n() const { return n_; }
   size_t edges() const { return edges_; }
-  // Q X for X dn×r (r right-hand sides).
+  // Q Ξ for Ξ dn×r (r right-hand sides): A Ξ − Ṽᵀ (L⁻¹ (Ṽ Ξ)), the linear map (Hessian
+  // products, tests).
   Eigen::MatrixXd QProduct(const Eigen::MatrixXd& x) const;
-  // F of X (at rank d: of the rotations, translations at their optimum): tr(Xᵀ Q X) + the
-  // constant terms of self-loop edges.
-  double Objective(const Eigen::MatrixXd& x, const Eigen::MatrixXd& qx) const;
-  double Objective(const Eigen::MatrixXd& x) const { return Objective(x, QProduct(x)); }
+  // F(X) and Q X at an iterate X, from the edges' residuals at the optimal translations T(X):
+  //   F = Σ κ‖X_j − R̃ᵀ X_i‖² + τ‖t_j − t_i − X_iᵀ t̃‖² (+ the self-loops' constant),
+  //   Q X = ½ ∂F/∂X at T(X) (the translations are optimal, so their variation drops out).
+  // Equal to tr(Xᵀ Q X) and QProduct(X) in exact arithmetic, but without their cancellation:
+  // A X and Ṽᵀ L⁻¹ Ṽ X are each as large as the translation weights times the squared
+  // measured translations while their difference is the small residual (parking-garage: F
+  // 1.26 carries an error of 7e-10 through the quadratic form, below 1e-14 from the residuals,
+  // so a trust-region step's decrease of 1e-13 could not be measured).
+  struct Evaluation {
+    Eigen::MatrixXd qx;  // Q X (dn×r)
+    double f = 0.0;      // F(X)
+  };
+  Evaluation Evaluate(const Eigen::MatrixXd& x) const;
+  double Objective(const Eigen::MatrixXd& x) const { return Evaluate(x).f; }
   double constant() const { return constant_; }
   // The translations minimising F for X: n×r, row i = t_i, row 0 = 0.
   Eigen::MatrixXd Translations(const Eigen::MatrixXd& x) const;
   // K(D) for D = blocks[i] on the diagonal blocks (dn×d stacked, block i in rows [d i, d i + d))
   // plus `shift` I. Same pattern for every D (the diagonal blocks are stored full).
   Eigen::SparseMatrix<double> Augmented(const Eigen::MatrixXd& blocks, double shift) const;
+  // The symbolic analysis of K's pattern, done on the first call and shared by every
+  // factorisation of K (the preconditioner's, each certificate's): SparseCholesky::CopyAnalysis.
+  const SparseCholesky& AugmentedAnalysis() const;
   // Gershgorin bound on the largest eigenvalue of A = L(G̃^ρ) + Σ̃ (≥ λ_max(Q)).
   double SpectralBound() const { return spectral_bound_; }
-
-  // Supernodal factorisations for this problem's augmented matrices (3D), simplicial (2D).
-  bool supernodal() const { return d_ == 3; }
 
   // The start X (rank d) from the graph's node rotations.
   Eigen::MatrixXd RotationsOf(const posegraph::Graph& graph) const;
@@ -95,8 +123,16 @@ class SeSyncProblem {
   void WritePoses(const Eigen::MatrixXd& x, posegraph::Graph& graph) const;
 
  private:
+  // One edge's data (self-loops left out), for Evaluate.
+  struct EdgeTerm {
+    Eigen::Index i = 0, j = 0;
+    Eigen::Matrix3d r = Eigen::Matrix3d::Identity();  // R̃, top-left d×d used
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();      // t̃, head d used
+    double kappa = 0.0, tau = 0.0;
+  };
   int d_ = 2;
   size_t n_ = 0, edges_ = 0;
+  std::vector<EdgeTerm> terms_;
   double constant_ = 0.0;
   double spectral_bound_ = 0.0;
   Eigen::SparseMatrix<double> a_;       // dn×dn, L(G̃^ρ) + Σ̃
@@ -104,6 +140,9 @@ class SeSyncProblem {
   Eigen::SparseMatrix<double> vt_;      // its transpose
   Eigen::SparseMatrix<double> k_base_;  // K(0), diagonal blocks stored full
   std::unique_ptr<SparseCholesky> l_;   // (n−1)×(n−1) L(W^τ) without the anchor
+  // K's analysis, made on first use (AugmentedAnalysis): a problem built only to write poses
+  // (RandomInitialize) never needs it.
+  mutable std::unique_ptr<SparseCholesky> k_analysis_;
 };
 
 // Block helpers on the dn×r layout.

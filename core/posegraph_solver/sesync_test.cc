@@ -5,6 +5,9 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <cmath>
+#include <random>
+
 #include "core/posegraph_solver/certificate.h"
 #include "core/posegraph_solver/chordal.h"
 #include "core/posegraph_solver/costs.h"
@@ -96,6 +99,68 @@ TEST(Certificate, LambdaMinMatchesDenseEigenvalues) {
                   c.lambda_min, dense_min, c.objective, c.certified);
     }
   }
+}
+
+// MIT.g2o with the yaw of every odometry edge corrupted far beyond its information (σ 0.2 rad,
+// seeded): a graph whose measurements disagree as the Intel pipeline graph's wheel odometry does
+// with its scan matches. SE-Sync's relaxation is not exact there: the staircase certifies a
+// rank-r optimum below every rank-2 point, so no rank-2 certificate exists and the reported
+// bound is the relaxation's. Checked against independent evaluations: the dense eigenvalues of
+// Q − Λ at the certified rank-r point (its dual bound is valid) and rank-2 solves from random
+// starts (none goes below that bound).
+TEST(Certificate, InexactRelaxationBoundsTheOptimum) {
+  STRATA_DATA_OR_SKIP(path, "posegraphs/sesync/MIT.g2o");
+  posegraph::Graph graph = posegraph::ReadAnyGraph(path);
+  std::mt19937 rng(5);
+  auto gaussian = [&] {  // Box-Muller on the standard generator: the same numbers everywhere
+    const double u1 = (static_cast<double>(rng()) + 1.0) / 4294967297.0;
+    const double u2 = static_cast<double>(rng()) / 4294967296.0;
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  };
+  for (posegraph::Edge& e : graph.edges) {
+    if (std::abs(e.to - e.from) == 1) e.measurement2.yaw += 0.2 * gaussian();
+  }
+  const auto ends = EdgeEndpoints(graph);
+  posegraph::Graph solved = graph;
+  ChordalInitialize(solved, ends, {});
+  const SeSyncReport r = SolveSeSync(solved, ends, {}, SeSyncOptions{});
+  const Certificate& c = r.certificate;
+  ASSERT_TRUE(r.relaxation_certified);
+  EXPECT_FALSE(c.certified);
+  EXPECT_FALSE(r.limit_reached);
+  EXPECT_GT(r.relaxation_rank, 2);
+  EXPECT_LT(r.relaxation_objective, c.objective * (1.0 - 1e-3));
+  EXPECT_NEAR(c.objective, SeSyncObjective(solved), 1e-9 * c.objective);
+  EXPECT_LE(c.lower_bound, r.relaxation_objective);
+  EXPECT_NEAR(c.relative_suboptimality_bound, (c.objective - c.lower_bound) / c.lower_bound, 1e-12);
+  EXPECT_GT(c.relative_suboptimality_bound, 1e-3);
+  EXPECT_LT(c.relative_suboptimality_bound, 0.1);
+
+  // The relaxation's bound, independently: S = Q − Λ at the rank-r point is PSD (dense).
+  const SeSyncProblem problem(graph, ends, {});
+  const Eigen::MatrixXd& xr = r.relaxation_x;
+  ASSERT_EQ(xr.cols(), r.relaxation_rank);
+  const Eigen::MatrixXd q = DenseQ(problem);
+  const Eigen::MatrixXd s = q - DenseLambda(LagrangeBlocks(xr, q * xr, 2), 2);
+  const double dense_min =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (s + s.transpose())).eigenvalues()(0);
+  EXPECT_GE(dense_min, -1e-6);
+  EXPECT_NEAR(problem.Objective(xr), r.relaxation_objective, 1e-9 * r.relaxation_objective);
+  // ... and no rank-2 point found from random starts lies below it.
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    posegraph::Graph g = graph;
+    RandomInitialize(g, ends, {}, seed);
+    SeSyncOptions none;
+    none.escape = Escape::kNone;
+    const SeSyncReport rs = SolveSeSync(g, ends, {}, none);
+    EXPECT_GE(rs.objective, c.lower_bound) << seed;
+    EXPECT_GE(rs.objective, r.relaxation_objective) << seed;
+  }
+  std::printf(
+      "MIT, odometry yaw noise 0.2 rad: F %.6g (lambda_min %.3g), relaxation rank %d F %.6g, "
+      "dense lambda_min there %.3g, relative bound %.3g\n",
+      c.objective, c.lambda_min, r.relaxation_rank, r.relaxation_objective, dense_min,
+      c.relative_suboptimality_bound);
 }
 
 }  // namespace

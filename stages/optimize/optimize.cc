@@ -47,6 +47,14 @@ Json OptionsJson(const Options& o, int threads) {
           {"certificate_eta", o.certificate_eta}};
 }
 
+// Whether SE-Sync's relaxation is exact on the problem: yes when the rank-d point is certified,
+// no when the staircase certified a higher-rank optimum below it, unknown (null) otherwise.
+Json RelaxationExact(const posegraph_solver::SeSyncReport& s) {
+  if (s.certificate.certified) return true;
+  if (s.relaxation_certified) return false;
+  return nullptr;
+}
+
 // certificate.json: what was certified, the verdict and its bounds (certificate.h).
 Json CertificateJson(const Options& o, const Result& result) {
   const posegraph_solver::SeSyncReport& s = result.report.sesync_report;
@@ -88,6 +96,11 @@ Json CertificateJson(const Options& o, const Result& result) {
           {"escape", s.escape},
           {"staircase_rank", s.staircase_rank},
           {"limit_reached", s.limit_reached},
+          {"relaxation_exact", RelaxationExact(s)},
+          {"relaxation_certified", s.relaxation_certified},
+          {"relaxation_rank", s.relaxation_rank},
+          {"relaxation_objective_F", s.relaxation_objective},
+          {"relaxation_lower_bound", s.relaxation_lower_bound},
           {"tolerance_tightenings", s.tightenings},
           {"time", "resources.json certificate_s (outside the deterministic files)"}};
 }
@@ -95,8 +108,19 @@ Json CertificateJson(const Options& o, const Result& result) {
 }  // namespace
 
 std::string CertificateWarning(const posegraph_solver::SolveReport& r) {
-  const posegraph_solver::Certificate& c = r.sesync_report.certificate;
-  char text[256];
+  const posegraph_solver::SeSyncReport& s = r.sesync_report;
+  const posegraph_solver::Certificate& c = s.certificate;
+  char text[512];
+  if (s.relaxation_certified) {
+    std::snprintf(text, sizeof text,
+                  "not certified globally optimal: SE-Sync's relaxation is not exact on this graph "
+                  "(its certified optimum has rank %d and F %.6g, below F %.6g of the best rank-%d "
+                  "solution found, whose lambda_min is %.3g); that solution is within a relative "
+                  "%.3g of the global optimum of F",
+                  s.relaxation_rank, s.relaxation_objective, c.objective,
+                  r.sesync_report.certificate.rank, c.lambda_min, c.relative_suboptimality_bound);
+    return text;
+  }
   std::snprintf(text, sizeof text,
                 "not certified globally optimal: lambda_min %.3g < -eta %.3g (a local minimum "
                 "or saddle of F %.6g; escape: %s%s)",

@@ -12,7 +12,7 @@
 //                    has a stamp (formats/trajectory)
 //   solve.json       format "strata.optimize_report" v1: objective values before and after, χ²,
 //                    SE-Sync F, iterations, outliers (no times: the file is deterministic)
-//   certificate.json format "strata.certificate" v1 (unless --no-certify): SE-Sync's dual
+//   certificate.json format "strata.certificate" v2 (unless --no-certify): SE-Sync's dual
 //                    certificate of the final problem (core/posegraph_solver/certificate.h):
 //                    certified, λ_min, η, duality gap, relative suboptimality bound, the escape
 //                    taken; its time goes to resources.json (certificate_s), as the file is
@@ -30,7 +30,7 @@ namespace strata::optimize {
 inline constexpr const char* kReportFormat = "strata.optimize_report";
 inline constexpr int kReportVersion = 1;
 inline constexpr const char* kCertificateFormat = "strata.certificate";
-inline constexpr int kCertificateVersion = 1;
+inline constexpr int kCertificateVersion = 2;
 
 struct Options {
   std::filesystem::path graph;     // input pose graph (folder, .pgr, .g2o, .graph)

@@ -60,7 +60,8 @@ TEST(OptimizeTool, IntelChi2ReachesTheOptimumAndWritesEveryFile) {
   // The certificate: of the SE-Sync F optimum (52.35, SE-Sync's f*) the χ² solve started from.
   const Json c = ReadJsonFile(out / "certificate.json");
   EXPECT_EQ(c["format"], "strata.certificate");
-  EXPECT_EQ(c["version"], 1);
+  EXPECT_EQ(c["version"], 2);
+  EXPECT_EQ(c["relaxation_exact"], true);
   EXPECT_TRUE(c["certified"].get<bool>());
   EXPECT_GE(c["lambda_min"].get<double>(), -c["eta"].get<double>());
   EXPECT_NEAR(c["objective_F"].get<double>(), 52.35, 0.005);
