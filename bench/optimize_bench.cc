@@ -11,15 +11,19 @@
 // For each: process CPU and wall seconds (best of up to 5 runs under 0.5 s), iterations, final χ²
 // and F; for strata sesync also the chordal initialisation, the solve and the certificate
 // separately, and the certificate's verdict. The table at the end sets them beside SE-Sync's
-// published times (IJRR 2019, Tables 1-2: a laptop Xeon, the algorithm without file I/O).
+// published times (IJRR 2019, Tables 1-2: a laptop Xeon, the algorithm without file I/O) and
+// issue 23's goals for the 3D graphs; the machine's load averages are printed before and after.
 // Environment: STRATA_DATA (data root), STRATA_BENCH_GRAPHS (comma list of file names to run).
 #include <benchmark/benchmark.h>
 #include <ceres/ceres.h>
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "common/cpu_time.h"
 #include "core/posegraph_solver/costs.h"
@@ -42,6 +46,9 @@ const std::map<std::string, double> kSeSyncSeconds = {
     {"intel.g2o", 0.071},          {"CSAIL.g2o", 0.010},      {"manhattan.g2o", 0.080},
     {"city10000.g2o", 1.576},      {"sphere2500.g2o", 0.580}, {"torus3D.g2o", 0.284},
     {"parking-garage.g2o", 0.468}, {"cubicle.g2o", 0.754}};
+// Issue 23's goals for the 3D graphs on this 2-core machine: within 2x of SE-Sync's times.
+const std::map<std::string, double> kGoalSeconds = {
+    {"torus3D.g2o", 0.6}, {"sphere2500.g2o", 1.2}, {"cubicle.g2o", 1.5}};
 std::map<std::string, std::map<std::string, Figures>> g_table;  // graph -> method -> figures
 
 const char* const kGraphs[] = {"intel.g2o",          "CSAIL.g2o",      "manhattan.g2o",
@@ -240,21 +247,34 @@ void PrintTable() {
     }
   }
   // Solve = chordal initialisation + trust region (CPU: the whole solve minus the certificate's
-  // CPU); the certificate's share of it; SE-Sync's published time and the ratio to it.
+  // CPU); the certificate's share of it; solve + certificate against SE-Sync's published time
+  // (which includes its verification) and, for the 3D graphs, against issue 23's goal (2x that
+  // time); the Ceres examples' configuration in the same run.
   std::printf(
-      "\nstrata sesync: CPU s of solve (init + trust region) and certificate, certificate / solve,"
-      " vs SE-Sync's published time; the certificate\n");
-  std::printf("%-19s %8s %8s %7s %8s %7s %9s %10s %10s\n", "graph", "solve", "cert", "cert/s",
-              "SE-Sync", "ratio", "certified", "lambda_min", "rel_bound");
+      "\nstrata sesync, CPU s: solve (chordal init + trust region), certificate, certificate / "
+      "solve; total = solve + certificate against SE-Sync's published time and the 3D goal; the "
+      "Ceres 2.1 examples' configuration in this run\n");
+  std::printf("%-19s %7s %7s %6s %7s %8s %6s %5s %5s %8s %8s %9s %10s %9s\n", "graph", "solve",
+              "cert", "cert/s", "total", "SE-Sync", "ratio", "goal", "met", "ceres_ex", "ceres/t",
+              "certified", "lambda_min", "rel_bound");
   for (const char* file : kGraphs) {
     if (!g_table.count(file) || !g_table[file].count("strata sesync")) continue;
     const Figures& f = g_table[file]["strata sesync"];
     const double solve = f.cpu_s - f.certificate_cpu_s;
     const double sesync = kSeSyncSeconds.count(file) ? kSeSyncSeconds.at(file) : 0.0;
-    std::printf("%-19s %8.3f %8.3f %6.0f%% %8.3f %6.2fx %9s %10.3g %10.3g\n", file, solve,
-                f.certificate_cpu_s, 100.0 * f.certificate_cpu_s / solve, sesync,
-                sesync > 0 ? solve / sesync : 0.0, f.certified ? "yes" : "NO", f.lambda_min,
-                f.bound);
+    const double goal = kGoalSeconds.count(file) ? kGoalSeconds.at(file) : 0.0;
+    const double ceres =
+        g_table[file].count("ceres examples") ? g_table[file]["ceres examples"].cpu_s : 0.0;
+    char goal_text[16] = "-", met[8] = "-";
+    if (goal > 0) {
+      std::snprintf(goal_text, sizeof goal_text, "%.1f", goal);
+      std::snprintf(met, sizeof met, "%s", f.cpu_s <= goal ? "yes" : "NO");
+    }
+    std::printf(
+        "%-19s %7.3f %7.3f %5.0f%% %7.3f %8.3f %5.2fx %5s %5s %8.3f %7.1fx %9s %10.3g %9.3g\n",
+        file, solve, f.certificate_cpu_s, 100.0 * f.certificate_cpu_s / solve, f.cpu_s, sesync,
+        sesync > 0 ? f.cpu_s / sesync : 0.0, goal_text, met, ceres,
+        ceres > 0 ? ceres / f.cpu_s : 0.0, f.certified ? "yes" : "NO", f.lambda_min, f.bound);
   }
   std::printf(
       "\nstrata sesync and strata chi2 against the Ceres examples' configuration (CPU time "
@@ -274,7 +294,20 @@ void PrintTable() {
 
 }  // namespace
 
+// The machine's load averages (/proc/loadavg) with the time, printed before and after the run.
+void PrintLoad(const char* when) {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  const std::time_t now = std::time(nullptr);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  std::printf("load %s the run (%s): %s %s %s (1, 5, 15 min; %u CPUs)\n", when, stamp, one.c_str(),
+              five.c_str(), fifteen.c_str(), std::thread::hardware_concurrency());
+}
+
 int main(int argc, char** argv) {
+  PrintLoad("before");
   std::vector<std::string> graphs(std::begin(kGraphs), std::end(kGraphs));
   if (const char* only = std::getenv("STRATA_BENCH_GRAPHS")) {
     graphs.clear();
@@ -294,5 +327,6 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   PrintTable();
+  PrintLoad("after");
   return 0;
 }
