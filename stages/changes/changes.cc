@@ -74,6 +74,70 @@ std::vector<uint8_t> OccupiedNear(const std::vector<uint8_t>& state, int width, 
   return out;
 }
 
+// Session b's grid laid on session a's, tile by tile: the whole-cell shift s with b(x + s) ~ a(x)
+// that puts the most of b's occupied cells on a's within `radius` cells, searched over each tile
+// and a border of `border` cells around it. Two sessions' maps disagree by a few centimetres
+// that vary across the building (each trajectory's own error); laid on each other, their walls
+// meet and the tolerance needs to cover only what is left.
+class ShiftField {
+ public:
+  ShiftField(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, int width, int height,
+             int tile, int border, int radius)
+      : width_(width), height_(height), tile_(tile) {
+    tiles_x_ = (width + tile - 1) / tile;
+    tiles_y_ = (height + tile - 1) / tile;
+    shifts_.assign(static_cast<size_t>(tiles_x_) * tiles_y_, Eigen::Vector2i::Zero());
+    if (radius <= 0) return;
+    for (int ty = 0; ty < tiles_y_; ++ty) {
+      for (int tx = 0; tx < tiles_x_; ++tx) {
+        const int x0 = std::max(0, tx * tile - border),
+                  x1 = std::min(width, (tx + 1) * tile + border);
+        const int y0 = std::max(0, ty * tile - border),
+                  y1 = std::min(height, (ty + 1) * tile + border);
+        // Ties go to the smallest shift (then the first in row-major order): no shift unless the
+        // obstacles say so.
+        int64_t best_score = 0;
+        int best_norm = 0;
+        Eigen::Vector2i best = Eigen::Vector2i::Zero();
+        for (int sy = -radius; sy <= radius; ++sy) {
+          for (int sx = -radius; sx <= radius; ++sx) {
+            int64_t score = 0;
+            for (int y = std::max(y0, -sy); y < std::min(y1, height - sy); ++y) {
+              const size_t row = static_cast<size_t>(y) * width;
+              const size_t row_b = static_cast<size_t>(y + sy) * width;
+              for (int x = std::max(x0, -sx); x < std::min(x1, width - sx); ++x) {
+                score += a[row + x] == kOccupied && b[row_b + x + sx] == kOccupied;
+              }
+            }
+            const int norm = sx * sx + sy * sy;
+            if (score > best_score || (score == best_score && norm < best_norm)) {
+              best_score = score;
+              best_norm = norm;
+              best = {sx, sy};
+            }
+          }
+        }
+        shifts_[static_cast<size_t>(ty) * tiles_x_ + tx] = best;
+      }
+    }
+  }
+  // The shift at cell c (row-major index).
+  Eigen::Vector2i At(size_t c) const {
+    const int x = static_cast<int>(c % width_), y = static_cast<int>(c / width_);
+    return shifts_[static_cast<size_t>(y / tile_) * tiles_x_ + x / tile_];
+  }
+  // The cell index of c moved by s, or -1 outside the lattice.
+  int64_t Moved(size_t c, const Eigen::Vector2i& s) const {
+    const int x = static_cast<int>(c % width_) + s.x(), y = static_cast<int>(c / width_) + s.y();
+    if (x < 0 || y < 0 || x >= width_ || y >= height_) return -1;
+    return int64_t{y} * width_ + x;
+  }
+
+ private:
+  int width_, height_, tile_, tiles_x_ = 0, tiles_y_ = 0;
+  std::vector<Eigen::Vector2i> shifts_;
+};
+
 // A transition: which kind of flip between which two sessions.
 using Transition = std::tuple<int, int, Kind>;  // from, to, kind
 
@@ -101,6 +165,11 @@ const cli::OptionTable<Options>& OptionTable() {
        "A cell is free at this value or below; between, and unknown cells, are not compared"},
       {"tolerance_m", "--tolerance", &Options::tolerance_m,
        "A flip counts only this far (m) from any cell the other session saw occupied"},
+      {"register_m", "--register", &Options::register_m,
+       "Lay each session's grid on the previous one's tile by tile, shifting by up to this much "
+       "(m; 0: no registration)"},
+      {"register_tile_m", "--register-tile", &Options::register_tile_m,
+       "Side of the registration tiles (m); each is matched with a border of half a tile"},
       {"link_m", "--link", &Options::link_m,
        "Changed cells this close (m, Chebyshev; at least the 8 neighbours) join one region"},
       {"min_area_m2", "--min-area", &Options::min_area_m2, "Smaller regions are noise (m^2)"},
@@ -119,9 +188,12 @@ Comparison Compare(const std::vector<grid::OccupancyGrid>& grids,
         "<= 100");
   }
   if (!(options.tolerance_m >= 0) || !(options.link_m >= 0) || !(options.min_area_m2 >= 0) ||
-      !std::isfinite(options.tolerance_m + options.link_m + options.min_area_m2)) {
-    throw UsageError("--tolerance, --link and --min-area must be finite and >= 0");
+      !(options.register_m >= 0) ||
+      !std::isfinite(options.tolerance_m + options.link_m + options.min_area_m2 +
+                     options.register_m + options.register_tile_m)) {
+    throw UsageError("--tolerance, --register, --link and --min-area must be finite and >= 0");
   }
+  if (!(options.register_tile_m > 0)) throw UsageError("--register-tile must be > 0");
   const double res = grids[0].resolution_m;
   for (size_t i = 1; i < grids.size(); ++i) {
     if (std::abs(grids[i].resolution_m - res) > 1e-9 * res) {
@@ -184,7 +256,21 @@ Comparison Compare(const std::vector<grid::OccupancyGrid>& grids,
     set.sessions.push_back(std::move(session));
   }
 
-  // Flips between consecutive observations of each cell, kept beyond the tolerance.
+  // Flips between consecutive observations of each cell, kept beyond the tolerance of the other
+  // session's obstacles where the registration lays them.
+  const int tile = std::max(1, CellsIn(options.register_tile_m, res));
+  const int radius = CellsIn(options.register_m, res);
+  std::map<std::pair<int, int>, ShiftField> fields;  // per (earlier, later) session
+  auto field = [&](int a, int b) -> const ShiftField& {
+    auto it = fields.find({a, b});
+    if (it == fields.end()) {
+      it = fields
+               .emplace(std::make_pair(a, b),
+                        ShiftField(state[a], state[b], g.width, g.height, tile, tile / 2, radius))
+               .first;
+    }
+    return it->second;
+  };
   std::map<Transition, std::vector<int64_t>> candidates;  // cells ascending per transition
   out.compared.assign(cells, 0);
   for (size_t c = 0; c < cells; ++c) {
@@ -196,9 +282,13 @@ Comparison Compare(const std::vector<grid::OccupancyGrid>& grids,
       if (last >= 0 && state[last][c] != s) {
         ++set.counts.flipped;
         const bool appeared = s == kOccupied;
-        // The session of the flip that saw the cell free must see no obstacle near it.
+        // The session of the flip that saw the cell free must see no obstacle near it: near
+        // where the registration puts the cell in that session (b(x + s) ~ a(x)).
+        const ShiftField& f = field(last, i);
+        const Eigen::Vector2i shift = f.At(c);
         const int free_session = appeared ? last : i;
-        if (!near[free_session][c]) {
+        const int64_t there = f.Moved(c, appeared ? Eigen::Vector2i(-shift) : shift);
+        if (there < 0 || !near[free_session][static_cast<size_t>(there)]) {
           ++set.counts.beyond_tolerance;
           candidates[{last, i, appeared ? Kind::kAppeared : Kind::kDisappeared}].push_back(
               static_cast<int64_t>(c));

@@ -28,12 +28,14 @@ struct Options {
   // holding one (strata-rasterize's output). All in one map frame, at one resolution, with
   // origins on one lattice (sides and origins may differ).
   std::vector<std::filesystem::path> grids;
-  std::filesystem::path out;  // folder to write; its manifest is written last
-  int occupied_min = 65;      // a cell is occupied at this value or above (nav2 map_saver's)
-  int free_max = 25;          // free at this value or below; between, and -1: unknown
-  double tolerance_m = 0.1;   // a flip counts only this far from the other session's obstacles
-  double link_m = 0.1;        // changed cells this close (Chebyshev) join one region (>= 1 cell)
-  double min_area_m2 = 0.05;  // smaller regions are noise
+  std::filesystem::path out;     // folder to write; its manifest is written last
+  int occupied_min = 65;         // a cell is occupied at this value or above (nav2 map_saver's)
+  int free_max = 25;             // free at this value or below; between, and -1: unknown
+  double tolerance_m = 0.1;      // a flip counts only this far from the other session's obstacles
+  double register_m = 0.15;      // tile-by-tile shift of a later grid onto an earlier one, at most
+  double register_tile_m = 2.0;  // side of the registration tiles
+  double link_m = 0.1;           // changed cells this close (Chebyshev) join one region (>= 1 cell)
+  double min_area_m2 = 0.05;     // smaller regions are noise
 };
 
 // Every option with its flag, help and manifest key (main.cc's flags, the manifest's options).

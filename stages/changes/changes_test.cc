@@ -120,11 +120,35 @@ TEST(Compare, HandMadeGridsGiveTheExactRegionsAndNothingElse) {
                 .set.regions.size(),
             3u);
   loose.tolerance_m = 0;
+  loose.register_m = 0;
   loose.min_area_m2 = 0.05;
   const ChangeSet strict =
       Compare({Window(SessionA, 0, 0, 60, 40), Window(SessionB, 0, 0, 60, 40)}, kNames, loose).set;
   EXPECT_EQ(strict.regions.size(), 4u);
   EXPECT_EQ(strict.counts.beyond_tolerance, strict.counts.flipped);
+}
+
+// Session B's map off by (+2, +1) cells (a trajectory error of 0.1 m, 0.05 m): with a tolerance
+// of one cell, every wall is a change unless the registration lays B on A first.
+TEST(Compare, RegistrationLaysAShiftedMapOnTheEarlierOneBeforeTheTolerance) {
+  auto shifted_b = [](int x, int y) { return SessionB(x - 2, y - 1); };
+  Options o = Defaults();
+  o.tolerance_m = 0.05;
+  o.register_m = 0;
+  const grid::OccupancyGrid a = Window(SessionA, 0, 0, 60, 40);
+  const grid::OccupancyGrid b = Window(shifted_b, 0, 0, 63, 42);  // its walls inside
+  // Unregistered: the two objects, and B's west wall two cells east of A's, as a line that
+  // appeared and one that disappeared (the others differ by one cell, within the tolerance).
+  const ChangeSet unregistered = Compare({a, b}, kNames, o).set;
+  EXPECT_EQ(unregistered.regions.size(), 4u);
+  o.register_m = 0.15;
+  const ChangeSet registered = Compare({a, b}, kNames, o).set;
+  ASSERT_EQ(registered.regions.size(), 2u);
+  EXPECT_EQ(registered.regions[0].kind, Kind::kAppeared);
+  EXPECT_EQ(registered.regions[0].cells, 24);
+  EXPECT_EQ(registered.regions[0].runs[0], (CellRun{21, 42, 48}));  // where B saw it
+  EXPECT_EQ(registered.regions[1].kind, Kind::kDisappeared);
+  EXPECT_EQ(registered.regions[1].cells, 40);
 }
 
 TEST(Compare, GridsOfDifferentOriginsAndSizesMeetOnTheirCommonLattice) {
