@@ -102,7 +102,7 @@ TEST(Certificate, LambdaMinMatchesDenseEigenvalues) {
 }
 
 // MIT.g2o with the yaw of every odometry edge corrupted far beyond its information (σ 0.2 rad,
-// seeded): a graph whose measurements disagree as the Intel pipeline graph's wheel odometry does
+// seeded): a graph whose measurements disagree as the Intel corrected log's wheel odometry does
 // with its scan matches. SE-Sync's relaxation is not exact there: the staircase certifies a
 // rank-r optimum below every rank-2 point, so no rank-2 certificate exists and the reported
 // bound is the relaxation's. Checked against independent evaluations: the dense eigenvalues of

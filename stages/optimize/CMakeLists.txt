@@ -7,3 +7,5 @@ strata_test(optimize_benchmarks_test SOURCES optimize_benchmarks_test.cc DEPS st
   TIMEOUT 600 LABELS realdata slow)
 strata_test(false_loops_test SOURCES false_loops_test.cc DEPS strata_posegraph_solver
   TIMEOUT 600 LABELS realdata slow)
+strata_test(pipeline_certificate_test SOURCES pipeline_certificate_test.cc DEPS strata_common
+  TIMEOUT 600 LABELS e2e realdata slow)

@@ -211,6 +211,25 @@ std::pair<size_t, std::vector<std::string>> PlyHeader(const fs::path& ply) {
 
 // Runs every check whose file the bundle holds; `fig` receives the figures. `layers` are the
 // manifest's layer names.
+// Issue 23 acceptance 3: the bundle carries its pose graph's certificate (SE-Sync's, of the
+// optimize stage `stage`): certified, in the bundle manifest's metrics, printed by `make map`.
+void CheckCertificate(const fs::path& bundle, const char* stage) {
+  const Json c = strata::ReadJsonFile(bundle / "work" / stage / "certificate.json");
+  EXPECT_EQ(c.at("format"), "strata.certificate");
+  EXPECT_EQ(c.at("version"), 2);
+  EXPECT_TRUE(c.at("certified").get<bool>()) << c.dump();
+  EXPECT_GE(c.at("lambda_min").get<double>(), -c.at("eta").get<double>());
+  EXPECT_LE(c.at("relative_suboptimality_bound").get<double>(), 1e-6);
+  const Json metrics = strata::ReadJsonFile(bundle / "manifest.json").at("metrics");
+  EXPECT_EQ(metrics.at("pose_graph_certified"), true);
+  EXPECT_EQ(metrics.at("pose_graph_lambda_min"), c.at("lambda_min"));
+  const std::string verdict = metrics.at("pose_graph_certificate");
+  EXPECT_EQ(verdict.rfind("certified globally optimal", 0), 0u) << verdict;
+  EXPECT_NE(
+      strata::ReadFileText(fs::path(bundle.string() + ".log")).find("map: pose graph " + verdict),
+      std::string::npos);
+}
+
 void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, Json& fig) {
   const fs::path dir = strata::testing::ScratchDir();
   // nav2 map_server, evo, the TUM scripts and Open3D (check_exports.py, Debian's python3).
@@ -502,6 +521,7 @@ TEST(E2E, WardBundleAccurate) {
   for (const char* l : {"grid", "grid_probability", "costmap", "markers", "trajectory", "graph",
                         "loop_audit", "scene", "preview"})
     EXPECT_TRUE(layers.count(l)) << "no layer " << l;
+  CheckCertificate(a, "optimize");
   Json fig;
   const Json ate = EvalAte(a / "trajectory.tum", truth / "trajectory.tum",
                            strata::testing::ScratchDir() / "ate");
@@ -807,6 +827,7 @@ TEST(E2E, MitCsailBundleComplete) {
     EXPECT_TRUE(layers.count(l)) << "no layer " << l;
   EXPECT_NE(strata::ReadFileText(fs::path(out.string() + ".log")).find("with the laser pipeline"),
             std::string::npos);
+  CheckCertificate(out, "optimize");
   const auto grid = strata::grid::ReadMap(out / "grid.yaml");
   size_t known = 0, occupied = 0;
   for (int8_t c : grid.cells) {
@@ -837,6 +858,7 @@ TEST(E2E, CabinetBundleComplete) {
     EXPECT_TRUE(layers.count(l)) << "no layer " << l;
   EXPECT_NE(strata::ReadFileText(fs::path(out.string() + ".log")).find("with the rgbd pipeline"),
             std::string::npos);
+  CheckCertificate(out, "voptimize");
   Json fig;
   const Json ate = EvalAte(out / "trajectory.tum", cabinet / "groundtruth.txt",
                            strata::testing::ScratchDir() / "ate");
