@@ -258,65 +258,127 @@ const cli::OptionTable<Options>& OptionTable() {
   return table;
 }
 
-Stats Run(const Options& options, const std::string& tool) {
-  CheckOptions(options);
-  const log::LogReader reader(options.log);
+std::string SessionTrajectoryFile(size_t session) {
+  return session == 0 ? "trajectory.tum" : "trajectory.session" + std::to_string(session) + ".tum";
+}
+
+namespace {
+
+// One session's scans and their poses in the map frame.
+struct Session {
+  fs::path manifest_path;
+  log::LaserCalibration laser;
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+  std::vector<Pose2> poses;  // one per scan; empty when the graph has no node of the session
+  int64_t nodes = 0;         // graph nodes of the session
+};
+
+Session ReadSession(const fs::path& log_dir) {
+  const log::LogReader reader(log_dir);
   const log::LogInfo& info = reader.info();
   if (!info.laser) throw ErrorInFile(reader.manifest_path(), "the log has no laser scans");
-  const std::vector<log::LaserScan> scans = reader.ReadScans();
-  const std::vector<log::OdometrySample> odometry =
-      info.has_odometry ? reader.ReadOdometry() : std::vector<log::OdometrySample>{};
+  Session s;
+  s.manifest_path = reader.manifest_path();
+  s.laser = *info.laser;
+  s.scans = reader.ReadScans();
+  if (info.has_odometry) s.odometry = reader.ReadOdometry();
+  return s;
+}
 
-  std::vector<Pose2> poses;
+// Poses of every scan from a TUM trajectory holding a pose at each scan's stamp.
+std::vector<Pose2> PosesFromTum(const fs::path& path, const std::vector<log::LaserScan>& scans) {
+  const trajectory::Trajectory t = trajectory::ReadTum(path);
+  std::vector<Pose2> poses(scans.size());
+  size_t j = 0;
+  for (size_t i = 0; i < scans.size(); ++i) {
+    while (j < t.size() && t[j].stamp < scans[i].stamp - 1e-6) ++j;
+    if (j == t.size() || std::abs(t[j].stamp - scans[i].stamp) > 1e-6) {
+      throw ErrorInFile(path, "no pose with the stamp of scan " + std::to_string(i) + " (" +
+                                  std::to_string(scans[i].stamp) + ")");
+    }
+    poses[i] = FromIsometry(t[j].pose);
+  }
+  return poses;
+}
+
+// Poses of every scan of every session from the graph's nodes. With one session the node ids
+// are scan indices; with several, id = session * 2^32 + scan index (strata-align's joint ids).
+void PosesFromGraph(const posegraph::Graph& g, const fs::path& graph_input,
+                    std::vector<Session>& sessions) {
+  if (!g.is_se2()) throw ErrorInFile(graph_input, "expected an SE(2) graph");
+  const bool joint = sessions.size() > 1;
+  std::vector<std::vector<int64_t>> ids(sessions.size());
+  std::vector<std::vector<double>> stamps(sessions.size());
+  std::vector<std::vector<Pose2>> node_poses(sessions.size());
+  for (const auto& n : g.nodes) {
+    if (!n.stamp) throw ErrorInFile(graph_input, "node " + std::to_string(n.id) + " has no stamp");
+    const int64_t session = joint ? n.id >> 32 : 0;
+    if (session < 0 || session >= static_cast<int64_t>(sessions.size())) {
+      throw ErrorInFile(graph_input, "node " + std::to_string(n.id) + " belongs to session " +
+                                         std::to_string(session) + " (id >> 32) but " +
+                                         std::to_string(sessions.size()) + " logs were given");
+    }
+    ids[session].push_back(joint ? (n.id & 0xffffffffLL) : n.id);
+    stamps[session].push_back(*n.stamp);
+    node_poses[session].push_back(n.pose2);
+  }
+  if (ids[0].empty()) throw ErrorInFile(graph_input, "the graph has no node of session 0");
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    Session& s = sessions[k];
+    s.nodes = static_cast<int64_t>(ids[k].size());
+    if (ids[k].empty()) continue;
+    s.poses = ScanPoses(ids[k], stamps[k], node_poses[k], s.scans, s.odometry, graph_input);
+  }
+}
+
+}  // namespace
+
+Stats Run(const Options& options, const std::string& tool) {
+  CheckOptions(options);
+  std::vector<Session> sessions;
+  sessions.push_back(ReadSession(options.log));
+  for (const fs::path& log_dir : options.session_logs) sessions.push_back(ReadSession(log_dir));
+  const bool joint = sessions.size() > 1;
+
   fs::path graph_input;
   const bool from_tum = options.graph.extension() == ".tum";
   if (from_tum) {
+    if (joint) throw UsageError("several logs need a joint pose graph folder, not a .tum file");
     graph_input = options.graph;
-    const trajectory::Trajectory t = trajectory::ReadTum(options.graph);
-    poses.resize(scans.size());
-    size_t j = 0;
-    for (size_t i = 0; i < scans.size(); ++i) {
-      while (j < t.size() && t[j].stamp < scans[i].stamp - 1e-6) ++j;
-      if (j == t.size() || std::abs(t[j].stamp - scans[i].stamp) > 1e-6) {
-        throw ErrorInFile(options.graph, "no pose with the stamp of scan " + std::to_string(i) +
-                                             " (" + std::to_string(scans[i].stamp) + ")");
-      }
-      poses[i] = FromIsometry(t[j].pose);
-    }
+    sessions[0].poses = PosesFromTum(options.graph, sessions[0].scans);
   } else {
     const posegraph::Graph g = posegraph::ReadGraphFolder(options.graph);
     graph_input = ManifestDir(options.graph) / "manifest.json";
-    if (!g.is_se2()) throw ErrorInFile(graph_input, "expected an SE(2) graph");
-    std::vector<int64_t> ids;
-    std::vector<double> stamps;
-    std::vector<Pose2> node_poses;
-    for (const auto& n : g.nodes) {
-      if (!n.stamp)
-        throw ErrorInFile(graph_input, "node " + std::to_string(n.id) + " has no stamp");
-      ids.push_back(n.id);
-      stamps.push_back(*n.stamp);
-      node_poses.push_back(n.pose2);
-    }
-    poses = ScanPoses(ids, stamps, node_poses, scans, odometry, graph_input);
+    PosesFromGraph(g, graph_input, sessions);
   }
 
   // Two passes over the scans, the beams of one scan at a time: the bounds, then the grid (the
-  // beams of a whole log would be ~27 MB a minute, 1 GB for an hour).
+  // beams of a whole log would be ~27 MB a minute, 1 GB for an hour). Sessions in order.
   Stats stats;
   Bounds bounds;
-  for (size_t i = 0; i < scans.size(); ++i) {
-    const std::vector<Beam> beams = ScanBeams(scans[i], *info.laser, poses[i], options);
-    stats.rays += static_cast<int64_t>(beams.size());
-    bounds.Add(beams);
+  size_t total_scans = 0;
+  for (const Session& s : sessions) {
+    if (s.poses.empty()) continue;
+    total_scans += s.scans.size();
+    for (size_t i = 0; i < s.scans.size(); ++i) {
+      const std::vector<Beam> beams = ScanBeams(s.scans[i], s.laser, s.poses[i], options);
+      stats.rays += static_cast<int64_t>(beams.size());
+      bounds.Add(beams);
+    }
   }
   LogOddsGrid grid(bounds.Geometry(options), options);
-  Progress progress(tool, "scans", scans.size());
-  for (size_t i = 0; i < scans.size(); ++i) {
-    stats.cells_visited += grid.AddScan(ScanBeams(scans[i], *info.laser, poses[i], options));
-    if (i % 100 == 0) progress.Update(i);
+  Progress progress(tool, "scans", total_scans);
+  size_t done = 0;
+  for (const Session& s : sessions) {
+    if (s.poses.empty()) continue;
+    for (size_t i = 0; i < s.scans.size(); ++i, ++done) {
+      stats.cells_visited += grid.AddScan(ScanBeams(s.scans[i], s.laser, s.poses[i], options));
+      if (done % 100 == 0) progress.Update(done);
+    }
   }
   progress.Finish();
-  stats.scans = static_cast<int64_t>(scans.size());
+  stats.scans = static_cast<int64_t>(total_scans);
   const grid::OccupancyGrid occupancy = grid.Occupancy();
 
   planning::GridFrame frame;
@@ -351,23 +413,30 @@ Stats Run(const Options& options, const std::string& tool) {
         image.at<cv::Vec3b>(occupancy.height - 1 - y, x) = cv::Vec3b(v, v, v);
       }
     }
-    for (const Pose2& p : poses) {
-      const int x =
-          static_cast<int>(std::floor((p.x - occupancy.origin_m.x()) / occupancy.resolution_m));
-      const int y =
-          static_cast<int>(std::floor((p.y - occupancy.origin_m.y()) / occupancy.resolution_m));
-      if (x >= 0 && y >= 0 && x < occupancy.width && y < occupancy.height) {
-        image.at<cv::Vec3b>(occupancy.height - 1 - y, x) = cv::Vec3b(0, 0, 255);
+    for (const Session& s : sessions) {
+      for (const Pose2& p : s.poses) {
+        const int x =
+            static_cast<int>(std::floor((p.x - occupancy.origin_m.x()) / occupancy.resolution_m));
+        const int y =
+            static_cast<int>(std::floor((p.y - occupancy.origin_m.y()) / occupancy.resolution_m));
+        if (x >= 0 && y >= 0 && x < occupancy.width && y < occupancy.height) {
+          image.at<cv::Vec3b>(occupancy.height - 1 - y, x) = cv::Vec3b(0, 0, 255);
+        }
       }
     }
     WriteFileAtomicVia(options.out / "preview.png", [&](const fs::path& temp) {
       if (!cv::imwrite(temp.string(), image)) throw Error("cannot write " + temp.string());
     });
   }
-  trajectory::Trajectory trajectory;
-  for (size_t i = 0; i < scans.size(); ++i)
-    trajectory.push_back({scans[i].stamp, ToIsometry(poses[i])});
-  trajectory::WriteTum(options.out / "trajectory.tum", trajectory);
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    const Session& s = sessions[k];
+    if (s.poses.empty()) continue;
+    trajectory::Trajectory trajectory;
+    for (size_t i = 0; i < s.scans.size(); ++i) {
+      trajectory.push_back({s.scans[i].stamp, ToIsometry(s.poses[i])});
+    }
+    trajectory::WriteTum(options.out / SessionTrajectoryFile(k), trajectory);
+  }
 
   Manifest manifest;
   manifest.format = kFormat;
@@ -375,7 +444,10 @@ Stats Run(const Options& options, const std::string& tool) {
   manifest.tool = tool;
   manifest.tool_version = ::strata::kVersion;
   manifest.AddInput(options.out, graph_input, from_tum ? "trajectory" : "graph");
-  manifest.AddInput(options.out, reader.manifest_path(), "log");
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    manifest.AddInput(options.out, sessions[k].manifest_path,
+                      k == 0 ? "log" : "session_" + std::to_string(k) + "_log");
+  }
   manifest.options = OptionTable().ToJson(options);
   manifest.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   manifest.frames = {{"grid", "map"}, {"trajectory", "map_from_base"}};
@@ -385,6 +457,12 @@ Stats Run(const Options& options, const std::string& tool) {
   manifest.AddFile(options.out, "costmap_yaml", "costmap.yaml");
   manifest.AddFile(options.out, "costmap_image", "costmap.pgm");
   manifest.AddFile(options.out, "trajectory", "trajectory.tum");
+  for (size_t k = 1; k < sessions.size(); ++k) {
+    if (!sessions[k].poses.empty()) {
+      manifest.AddFile(options.out, "session_" + std::to_string(k) + "_trajectory",
+                       SessionTrajectoryFile(k));
+    }
+  }
   manifest.AddFile(options.out, "preview", "preview.png");
   int64_t occupied = 0, free_cells = 0;
   for (int8_t c : occupancy.cells) {
@@ -399,6 +477,17 @@ Stats Run(const Options& options, const std::string& tool) {
                             {"free_cells", free_cells}};
   manifest.extra["scans"] = stats.scans;
   manifest.extra["rays"] = stats.rays;
+  if (joint) {
+    Json list = Json::array();
+    for (size_t k = 0; k < sessions.size(); ++k) {
+      const Session& s = sessions[k];
+      list.push_back({{"session", k},
+                      {"in_graph", !s.poses.empty()},
+                      {"nodes", s.nodes},
+                      {"scans", s.poses.empty() ? 0 : s.scans.size()}});
+    }
+    manifest.extra["sessions"] = list;
+  }
   WriteManifest(options.out, manifest);
   return stats;
 }

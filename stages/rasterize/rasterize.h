@@ -13,9 +13,17 @@
 // -1 where unknown), costmap.pgm + costmap.yaml (nav2 costmap_2d costs, inflation by the
 // wheelchair's radius, core/planning), trajectory.tum (every scan, the log's stamps), and
 // manifest.json (format "strata.grid", version 1) last.
+//
+// Several sessions (strata-rasterize JOINT_GRAPH LOG_0 LOG_1 ...): GRAPH is a joint graph
+// (strata-align, then strata-optimize) whose node id is session * 2^32 + scan index, session k
+// being the k-th LOG. Every session's scans go into one grid in the joint graph's (session 0's)
+// frame; trajectory.tum holds session 0's scans and trajectory.session<k>.tum session k's. A
+// session with no node in the graph (one strata-align left unaligned) adds nothing and is
+// listed as such in the manifest's "sessions".
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "common/options.h"
@@ -42,6 +50,8 @@ struct Options {
   double robot_radius_m = 0.35;     // wheelchair footprint radius (costmap inscribed radius)
   double inflation_radius_m = 1.0;  // costs decay to 0 at this distance from obstacles
   double cost_scaling_factor = 3.0;  // exponential decay of the inflation cost, 1/m
+  // The logs of sessions 1, 2, ... of a joint graph (`log` is session 0's).
+  std::vector<std::filesystem::path> session_logs;
 };
 
 struct Beam {
@@ -94,6 +104,9 @@ std::vector<Pose2> ScanPoses(const std::vector<int64_t>& node_ids,
                              const std::vector<log::LaserScan>& scans,
                              const std::vector<log::OdometrySample>& odometry,
                              const std::filesystem::path& graph_name);
+
+// Session k's trajectory file: trajectory.tum for session 0, trajectory.session<k>.tum after.
+std::string SessionTrajectoryFile(size_t session);
 
 // Grid comparison (occupancy agreement, occupied recall/precision): eval::CompareGrids.
 

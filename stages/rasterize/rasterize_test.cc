@@ -4,6 +4,7 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
+#include "common/manifest.h"
 #include "formats/posegraph/posegraph.h"
 #include "formats/trajectory/tum.h"
 #include "stages/eval/eval.h"
@@ -13,6 +14,7 @@
 namespace strata::rasterize {
 namespace {
 namespace tw = scan_matching::testworld;
+namespace fs = std::filesystem;
 
 double DistanceToWorld(const tw::World& world, const Eigen::Vector2d& p) {
   double best = 1e9;
@@ -191,6 +193,112 @@ TEST(Rasterize, RunWritesNav2LoadableLayersDeterministically) {
   o.graph = dir / "nothing";
   EXPECT_THROW(rasterize::Run(o, "strata-rasterize"), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "c/manifest.json"));
+}
+
+// Several sessions: a joint graph (node id = session * 2^32 + scan index) over two logs of one
+// loop, the second recorded in its own frame, gives the grid one log holding both sessions' scans
+// in order would give, and a trajectory per session in the map frame.
+TEST(Rasterize, JointGraphOfTwoSessionsIsOneGridInTheMapFrame) {
+  const auto dir = testing::ScratchDir();
+  const tw::World world = tw::LoopWorld();
+  const auto truth = tw::LoopTrajectory(0.5, 0.2);
+  ASSERT_GE(truth.size(), 100u);
+  const std::vector<Pose2> first(truth.begin(), truth.begin() + 60);
+  const std::vector<Pose2> second(truth.begin() + 40, truth.begin() + 100);
+  log::LogInfo info;
+  info.name = "loop";
+  info.source = "test";
+  info.laser = tw::Laser();
+  info.has_odometry = true;
+  // A log of `poses` (map frame) whose odometry is in the frame of its first pose.
+  auto write_log = [&](const fs::path& path, const std::vector<std::vector<Pose2>>& parts) {
+    log::LogWriter w(path, info);
+    double stamp = 1.0;
+    for (const auto& poses : parts) {
+      for (const Pose2& p : poses) {
+        w.AddOdometry({stamp, Between(poses.front(), p)});
+        w.AddScan({stamp, tw::Simulate(world, tw::Laser(), p)});
+        stamp += 0.1;
+      }
+    }
+    w.Finish();
+  };
+  write_log(dir / "s0", {first});
+  write_log(dir / "s1", {second});
+  write_log(dir / "both", {first, second});
+  // Every scan a keyframe at its true pose.
+  posegraph::Graph joint, together;
+  for (int64_t session = 0; session < 2; ++session) {
+    const auto& poses = session == 0 ? first : second;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      posegraph::Node n;
+      n.id = (session << 32) + static_cast<int64_t>(i);
+      n.stamp = 1.0 + 0.1 * i;
+      n.pose2 = poses[i];
+      joint.nodes.push_back(n);
+      n.id = static_cast<int64_t>(session * first.size() + i);
+      n.stamp = 1.0 + 0.1 * n.id;
+      together.nodes.push_back(n);
+    }
+  }
+  Manifest m;
+  m.tool = "test";
+  posegraph::WriteGraphFolder(dir / "joint", joint, m);
+  posegraph::WriteGraphFolder(dir / "together", together, m);
+  Options o;
+  o.graph = dir / "joint";
+  o.log = dir / "s0";
+  o.session_logs = {dir / "s1"};
+  o.out = dir / "a";
+  EXPECT_EQ(rasterize::Run(o, "strata-rasterize").scans, 120);
+  Options one = o;
+  one.graph = dir / "together";
+  one.log = dir / "both";
+  one.session_logs.clear();
+  one.out = dir / "b";
+  rasterize::Run(one, "strata-rasterize");
+  for (const char* f : {"grid.pgm", "grid.yaml", "grid.exr", "costmap.pgm", "preview.png"}) {
+    EXPECT_EQ(Sha256OfFile(dir / "a" / f), Sha256OfFile(dir / "b" / f)) << f;
+  }
+  const trajectory::Trajectory t0 = trajectory::ReadTum(dir / "a/trajectory.tum");
+  const trajectory::Trajectory t1 = trajectory::ReadTum(dir / "a/trajectory.session1.tum");
+  ASSERT_EQ(t0.size(), 60u);
+  ASSERT_EQ(t1.size(), 60u);
+  EXPECT_NEAR(t1[17].pose.translation().x(), second[17].x, 1e-9);
+  EXPECT_NEAR(t1[17].pose.translation().y(), second[17].y, 1e-9);
+  const Json manifest = ReadJsonFile(dir / "a/manifest.json");
+  ASSERT_EQ(manifest.at("sessions").size(), 2u);
+  EXPECT_EQ(manifest.at("sessions")[1].at("nodes"), 60);
+  EXPECT_EQ(manifest.at("inputs").size(), 3u);  // the graph and both logs
+
+  // A session the graph does not hold (one strata-align left out) adds nothing and says so.
+  posegraph::Graph only_first = joint;
+  only_first.nodes.resize(first.size());
+  posegraph::WriteGraphFolder(dir / "only_first", only_first, m);
+  o.graph = dir / "only_first";
+  o.out = dir / "c";
+  EXPECT_EQ(rasterize::Run(o, "strata-rasterize").scans, 60);
+  EXPECT_FALSE(fs::exists(dir / "c/trajectory.session1.tum"));
+  EXPECT_FALSE(ReadJsonFile(dir / "c/manifest.json").at("sessions")[1].at("in_graph").get<bool>());
+
+  // Bad input: a node of a session without a log; a session's node not a scan of its log.
+  posegraph::Graph third = joint;
+  third.nodes.back().id = (int64_t{2} << 32) + 5;
+  posegraph::WriteGraphFolder(dir / "third", third, m);
+  o.graph = dir / "third";
+  o.out = dir / "d";
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { rasterize::Run(o, "strata-rasterize"); }),
+                  "belongs to session 2 (id >> 32) but 2 logs were given");
+  posegraph::Graph late = joint;
+  late.nodes.back().stamp = 99.0;
+  posegraph::WriteGraphFolder(dir / "late", late, m);
+  o.graph = dir / "late";
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { rasterize::Run(o, "strata-rasterize"); }),
+                  "the graph was not built from this log");
+  o.graph = dir / "joint";
+  o.session_logs.clear();
+  EXPECT_THROW(rasterize::Run(o, "strata-rasterize"), Error);  // session 1's ids as scans of s0
+  EXPECT_FALSE(fs::exists(dir / "d/manifest.json"));
 }
 
 }  // namespace
