@@ -192,6 +192,41 @@ bool PoseAt(const trajectory::Trajectory& t, double stamp, double max_gap_s,
   return true;
 }
 
+namespace {
+
+// One session's keyframe clouds: its extract folder and the trajectory they are placed on.
+struct Source {
+  fs::path dir;
+  fs::path manifest_path;
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
+  std::map<std::string, std::string> cloud_digests;  // cloud file -> SHA-256
+  std::vector<std::string> clouds;                   // cloud files in the manifest's order
+  fs::path trajectory_path;
+  trajectory::Trajectory trajectory;
+};
+
+Source ReadSource(const fs::path& features_dir) {
+  Source source;
+  source.dir = features_dir;
+  source.manifest_path = features_dir / "manifest.json";
+  const Manifest fm =
+      ReadManifest(source.manifest_path, features::kManifestFormat, {features::kManifestVersion});
+  source.base_from_camera = features::BaseFromCamera(fm, source.manifest_path);
+  for (const auto& f : fm.files) {
+    if (f.role != "cloud") continue;
+    source.cloud_digests[f.path] = f.sha256;
+    source.clouds.push_back(f.path);
+  }
+  return source;
+}
+
+struct NodeRef {
+  size_t source = 0;  // session index
+  int64_t id = 0;     // keyframe id in that session's extract folder
+};
+
+}  // namespace
+
 Summary Run(const Options& input) {
   Options o = input;
   CheckOptions(o);
@@ -207,31 +242,41 @@ Summary Run(const Options& input) {
     graph = posegraph::ReadGraphFolder(o.graph);
     if (graph.is_se2()) throw ErrorInFile(o.graph, "cloudfuse needs an SE(3) pose graph");
   }
-  const fs::path features_manifest = o.features / "manifest.json";
-  const Manifest fm =
-      ReadManifest(features_manifest, features::kManifestFormat, {features::kManifestVersion});
-  const Eigen::Isometry3d base_from_camera = features::BaseFromCamera(fm, features_manifest);
-  std::map<std::string, std::string> cloud_digests;
-  for (const auto& f : fm.files) {
-    if (f.role == "cloud") cloud_digests[f.path] = f.sha256;
+  // The sessions: session 0 (o.graph, o.features), then o.sessions, each a trajectory and its
+  // extract folder; the nodes to fuse, session by session: the graph's, or every keyframe cloud
+  // of the session's extract folder (by id).
+  std::vector<Source> sources;
+  sources.push_back(ReadSource(o.features));
+  if (from_trajectory) sources[0].trajectory = std::move(base_trajectory);
+  for (const auto& [trajectory_path, features_dir] : o.sessions) {
+    if (!from_trajectory || trajectory_path.extension() != ".tum") {
+      throw UsageError("several sessions need a TUM trajectory (*.tum) for each");
+    }
+    Source source = ReadSource(features_dir);
+    source.trajectory_path = trajectory_path;
+    source.trajectory = trajectory::ReadTum(trajectory_path);
+    if (source.trajectory.empty())
+      throw ErrorInFile(trajectory_path, "the trajectory has no poses");
+    sources.push_back(std::move(source));
   }
-  // The nodes to fuse: the graph's, or every keyframe cloud of the extract folder (by id).
-  std::vector<int64_t> node_ids;
+  sources[0].trajectory_path = o.graph;
+  std::vector<NodeRef> node_ids;
   std::map<int64_t, Eigen::Isometry3d> graph_poses;
   if (from_trajectory) {
-    for (const auto& f : fm.files) {
-      if (f.role != "cloud") continue;
-      const std::string stem = fs::path(f.path).stem().string();
-      int64_t id = 0;
-      if (!text::ParseInt64(stem, &id) || f.path != features::NodeCloudPath(id)) {
-        throw ErrorInFile(features_manifest,
-                          "cloud file '" + f.path + "' is not named clouds/<node id>.ncl");
+    for (size_t k = 0; k < sources.size(); ++k) {
+      for (const std::string& rel : sources[k].clouds) {
+        const std::string stem = fs::path(rel).stem().string();
+        int64_t id = 0;
+        if (!text::ParseInt64(stem, &id) || rel != features::NodeCloudPath(id)) {
+          throw ErrorInFile(sources[k].manifest_path,
+                            "cloud file '" + rel + "' is not named clouds/<node id>.ncl");
+        }
+        node_ids.push_back({k, id});
       }
-      node_ids.push_back(id);
     }
   } else {
     for (const posegraph::Node& node : graph.nodes) {
-      node_ids.push_back(node.id);
+      node_ids.push_back({0, node.id});
       graph_poses[node.id] = node.pose3;
     }
   }
@@ -252,14 +297,15 @@ Summary Run(const Options& input) {
   const size_t block = 4 * static_cast<size_t>(threads);
   std::vector<Placed> current, previous;
   auto place = [&](size_t index, Placed* out) {
-    const int64_t id = node_ids[index];
+    const Source& source = sources[node_ids[index].source];
+    const int64_t id = node_ids[index].id;
     const std::string rel = features::NodeCloudPath(id);
-    const auto digest = cloud_digests.find(rel);
-    if (digest == cloud_digests.end()) {
-      throw ErrorInFile(features_manifest, "no cloud for graph node " + std::to_string(id) +
-                                               " (graph and extract folder disagree)");
+    const auto digest = source.cloud_digests.find(rel);
+    if (digest == source.cloud_digests.end()) {
+      throw ErrorInFile(source.manifest_path, "no cloud for graph node " + std::to_string(id) +
+                                                  " (graph and extract folder disagree)");
     }
-    const fs::path path = ResolveInside(o.features, rel, features_manifest);
+    const fs::path path = ResolveInside(source.dir, rel, source.manifest_path);
     std::vector<uint8_t> bytes = ReadFileBytes(path);
     if (Sha256Hex(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size())) !=
         digest->second) {
@@ -272,11 +318,12 @@ Summary Run(const Options& input) {
     }
     Eigen::Isometry3d map_from_base;
     if (from_trajectory) {
-      if (!PoseAt(base_trajectory, c.stamp, o.max_pose_gap_s, &map_from_base)) return;
+      if (!PoseAt(source.trajectory, c.stamp, o.max_pose_gap_s, &map_from_base)) return;
     } else {
       map_from_base = graph_poses.at(id);
     }
-    const Eigen::Isometry3f map_from_camera = (map_from_base * base_from_camera).cast<float>();
+    const Eigen::Isometry3f map_from_camera =
+        (map_from_base * source.base_from_camera).cast<float>();
     out->placed = true;
     out->origin = map_from_camera.translation();
     out->points.reserve(c.points.size());
@@ -323,8 +370,9 @@ Summary Run(const Options& input) {
     current = std::vector<Placed>();
   }
   if (s.nodes == 0) {
-    throw ErrorInFile(o.graph, "no keyframe of " + features_manifest.string() + " has a pose (" +
-                                   std::to_string(s.unplaced) +
+    throw ErrorInFile(o.graph, "no keyframe of " + sources[0].manifest_path.string() +
+                                   (sources.size() > 1 ? " (or of the other sessions)" : "") +
+                                   " has a pose (" + std::to_string(s.unplaced) +
                                    " outside the trajectory by more than --max-pose-gap-s)");
   }
   progress.Finish();
@@ -465,7 +513,12 @@ Summary Run(const Options& input) {
   } else {
     m.AddInput(o.out, ManifestDir(o.graph) / "manifest.json", "graph");
   }
-  m.AddInput(o.out, features_manifest, "features");
+  m.AddInput(o.out, sources[0].manifest_path, "features");
+  for (size_t k = 1; k < sources.size(); ++k) {
+    const std::string session = "session_" + std::to_string(k) + "_";
+    m.AddInput(o.out, sources[k].trajectory_path, session + "trajectory");
+    m.AddInput(o.out, sources[k].manifest_path, session + "features");
+  }
   m.AddFile(o.out, "cloud", "cloud.pcd");
   if (o.octomap) {
     m.AddFile(o.out, "octomap", "octomap.bt");

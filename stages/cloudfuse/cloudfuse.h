@@ -13,6 +13,10 @@
 // its stamp (linear in position, slerp in rotation); keyframes farther than max_pose_gap_s from
 // the trajectory's poses are left out and counted (never silently).
 //
+// Several sessions (strata-cloudfuse TRAJ_0 EXTRACT_0 TRAJ_1 EXTRACT_1 ...): each session's
+// keyframes are placed on its own trajectory (all in one map frame, e.g. strata-rasterize's over
+// a joint graph) and fused into one cloud and one OctoMap, session after session.
+//
 // Output: cloud.pcd (formats/cloud: binary_compressed x y z rgba label, map frame),
 // octomap.bt (occupancy), octomap.ot (colour), manifest.json ("strata.cloudmap" v1).
 #include <array>
@@ -20,6 +24,7 @@
 #include <filesystem>
 #include <limits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,6 +68,9 @@ struct Options {
   double max_pose_gap_s = 0.25;
   int threads = 0;       // worker threads (0 = all cores); the outputs never depend on it
   bool progress = true;  // progress lines on stderr
+  // Sessions 1, 2, ...: (TUM trajectory, map_from_base in session 0's map frame; extract
+  // folder). Needs `graph` to be a trajectory too.
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> sessions;
 };
 
 struct Summary {

@@ -1,6 +1,7 @@
 #include <iostream>
 
 #include "common/cli.h"
+#include "common/error.h"
 #include "stages/cloudfuse/cloudfuse.h"
 
 int main(int argc, char** argv) {
@@ -9,11 +10,13 @@ int main(int argc, char** argv) {
                          "map and an OctoMap, outliers removed, ground/obstacle labels.");
   strata::cloudfuse::Options o;
   auto& app = tool.app();
-  app.add_option("graph", o.graph,
-                 "Optimised pose graph folder (SE(3)), or a TUM trajectory of the base (*.tum) "
-                 "the keyframes are placed on by their stamps")
+  std::vector<std::filesystem::path> inputs;
+  app.add_option("inputs", inputs,
+                 "POSES EXTRACT: an optimised pose graph folder (SE(3)) or a TUM trajectory of "
+                 "the base (*.tum) the keyframes are placed on by their stamps, and the extract "
+                 "folder with the node clouds; more pairs (trajectories only): further sessions "
+                 "in the same map frame")
       ->required();
-  app.add_option("features", o.features, "Extract folder with the node clouds")->required();
   tool.AddOutOption(&o.out);
   app.add_option("--voxel-m", o.voxel_m, "Voxel edge of the fused cloud, metres");
   app.add_option("--octomap-resolution-m", o.octomap_resolution_m, "OctoMap leaf size, metres");
@@ -36,6 +39,13 @@ int main(int argc, char** argv) {
                  "Trajectory input: largest gap (s) to the poses around a keyframe's stamp");
   tool.AddThreadsOption(&o.threads);
   return tool.Run(argc, argv, [&] {
+    if (inputs.size() < 2 || inputs.size() % 2 != 0) {
+      throw strata::UsageError("expected POSES EXTRACT pairs, got " +
+                               std::to_string(inputs.size()) + " paths");
+    }
+    o.graph = inputs[0];
+    o.features = inputs[1];
+    for (size_t i = 2; i < inputs.size(); i += 2) o.sessions.emplace_back(inputs[i], inputs[i + 1]);
     o.up = Eigen::Vector3d(up[0], up[1], up[2]);
     const auto s = strata::cloudfuse::Run(o);
     std::cerr << "strata-cloudfuse: " << s.nodes << " nodes, " << s.input_points << " points -> "
