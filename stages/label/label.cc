@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <set>
 
 #include <Eigen/Geometry>
@@ -96,7 +97,8 @@ struct FrameDetection {
 };
 
 struct FrameResult {
-  int64_t id = 0;
+  size_t session = 0;
+  int64_t id = 0;  // frame index in its log, + session * 2^32
   double stamp = 0.0;
   bool has_pose = false;
   std::vector<FrameDetection> detections;
@@ -159,24 +161,57 @@ objectdb::Database LoadDatabase(const fs::path& dir_or_file) {
   return objectdb::ReadDatabase(path);
 }
 
+namespace {
+
+// One session's RGB-D frames and the trajectory that places them in the map frame.
+struct SessionInput {
+  std::unique_ptr<log::LogReader> log;
+  log::CameraCalibration camera;
+  Intrinsics k;
+  fs::path trajectory_path;
+  trajectory::Trajectory trajectory;
+  std::vector<log::RgbdFrame> frames;
+};
+
+SessionInput ReadSession(const fs::path& log_dir, const fs::path& trajectory_path) {
+  SessionInput s;
+  s.log = std::make_unique<log::LogReader>(log_dir);
+  if (!s.log->info().camera) {
+    throw ErrorInFile(s.log->manifest_path(), "the log has no RGB-D camera: nothing to label");
+  }
+  s.camera = *s.log->info().camera;
+  s.k = Intrinsics{s.camera.fx, s.camera.fy,          s.camera.cx,
+                   s.camera.cy, s.camera.depth_scale, s.camera.depth_max_m};
+  s.trajectory_path = trajectory_path;
+  s.trajectory = trajectory::ReadTum(trajectory_path);
+  s.frames = s.log->ReadRgbdIndex();
+  return s;
+}
+
+}  // namespace
+
 Summary Run(const Options& options) {
   if (options.out.empty()) throw UsageError("--out is required");
   if (options.every_n < 1) throw UsageError("--every-n must be at least 1");
-  const log::LogReader log(options.log);
-  if (!log.info().camera) {
-    throw ErrorInFile(log.manifest_path(), "the log has no RGB-D camera: nothing to label");
+  std::vector<SessionInput> sessions;
+  sessions.push_back(ReadSession(options.log, options.trajectory));
+  for (const auto& [log_dir, trajectory_path] : options.sessions) {
+    sessions.push_back(ReadSession(log_dir, trajectory_path));
   }
-  const log::CameraCalibration& camera = *log.info().camera;
-  const Intrinsics k{camera.fx, camera.fy,          camera.cx,
-                     camera.cy, camera.depth_scale, camera.depth_max_m};
-  const trajectory::Trajectory trajectory = trajectory::ReadTum(options.trajectory);
   const objectdb::Database db = LoadDatabase(options.db);
   std::optional<grid::OccupancyGrid> grid;
   if (!options.grid.empty()) grid = grid::ReadMap(options.grid);
-  const std::vector<log::RgbdFrame> all_frames = log.ReadRgbdIndex();
-  std::vector<int64_t> ids;
-  for (size_t i = 0; i < all_frames.size(); i += static_cast<size_t>(options.every_n)) {
-    ids.push_back(static_cast<int64_t>(i));
+  // The frames searched, session by session; a frame's id is its index in its log, plus
+  // session * 2^32 after session 0 (the joint graph's ids), so ids stay unique across sessions.
+  struct Job {
+    size_t session;
+    int64_t frame;
+  };
+  std::vector<Job> ids;
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    for (size_t i = 0; i < sessions[k].frames.size(); i += static_cast<size_t>(options.every_n)) {
+      ids.push_back({k, static_cast<int64_t>(i)});
+    }
   }
   EnsureWritableDirectory(options.out);
 
@@ -188,16 +223,20 @@ Summary Run(const Options& options) {
   ParallelFor(
       ids.size(), threads,
       [&](size_t j) {
-        const log::RgbdFrame& frame = all_frames[ids[j]];
+        const SessionInput& session = sessions[ids[j].session];
+        const log::RgbdFrame& frame = session.frames[ids[j].frame];
+        const Intrinsics& k = session.k;
         FrameResult& r = results[j];
-        r.id = ids[j];
+        r.session = ids[j].session;
+        r.id = (static_cast<int64_t>(ids[j].session) << 32) + ids[j].frame;
         r.stamp = frame.stamp;
         Eigen::Isometry3d map_from_base;
-        r.has_pose = PoseAt(trajectory, frame.stamp, options.max_pose_gap_s, &map_from_base);
+        r.has_pose =
+            PoseAt(session.trajectory, frame.stamp, options.max_pose_gap_s, &map_from_base);
         if (!r.has_pose) return;
-        const cv::Mat color = log.LoadColor(frame);
-        const cv::Mat depth = log.LoadDepth(frame);
-        const Eigen::Isometry3d map_from_camera = map_from_base * camera.base_from_camera;
+        const cv::Mat color = session.log->LoadColor(frame);
+        const cv::Mat depth = session.log->LoadDepth(frame);
+        const Eigen::Isometry3d map_from_camera = map_from_base * session.camera.base_from_camera;
         for (const Detection& d : DetectObjects(db, color, options.detector)) {
           const objectdb::Object& object = db.objects[d.object];
           FrameDetection fd;
@@ -259,7 +298,9 @@ Summary Run(const Options& options) {
       dets.push_back(std::move(j));
     }
     if (!dets.empty()) {
-      frames_json.push_back({{"frame", r.id}, {"stamp", r.stamp}, {"detections", dets}});
+      Json frame = {{"frame", r.id & 0xffffffffLL}, {"stamp", r.stamp}, {"detections", dets}};
+      if (sessions.size() > 1) frame["session"] = r.session;
+      frames_json.push_back(std::move(frame));
     }
   }
   const std::vector<FusedObject> fused = FuseObservations(observations, options.fusion);
@@ -300,8 +341,11 @@ Summary Run(const Options& options) {
   m.version = kLabelsVersion;
   m.tool = kTool;
   m.tool_version = ::strata::kVersion;
-  m.AddInput(options.out, log.manifest_path(), "log");
-  m.AddInput(options.out, options.trajectory, "trajectory");
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    const std::string session = k == 0 ? "" : "session_" + std::to_string(k) + "_";
+    m.AddInput(options.out, sessions[k].log->manifest_path(), session + "log");
+    m.AddInput(options.out, sessions[k].trajectory_path, session + "trajectory");
+  }
   m.AddInput(options.out,
              fs::is_regular_file(options.db) ? options.db : options.db / "manifest.json",
              "objects");

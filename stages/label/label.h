@@ -7,8 +7,13 @@
 //   strata-label build-db DB_FOLDER --out DIR         object database -> DIR/objects.odb
 //   strata-label LOG_DIR TRAJECTORY.tum --db DIR [--grid grid.yaml] --out DIR
 //                                                     -> DIR/markers.json, detections.json
+//   strata-label LOG_0 TRAJ_0 LOG_1 TRAJ_1 ... --db DIR --out DIR
+//       several sessions of one building, each log with its trajectory in one map frame: the
+//       detections of every session are fused together, so an object seen in several sessions
+//       becomes one marker
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/progress.h"
@@ -44,6 +49,9 @@ struct Options {
   int every_n = 1;                   // search every N-th RGB-D frame
   double max_pose_gap_s = 0.5;       // frames farther than this from a trajectory pose: skipped
   int threads = 0;                   // worker threads (0 = all cores); output never depends on it
+  // Sessions 1, 2, ...: (log folder, its trajectory in session 0's map frame; `log` and
+  // `trajectory` are session 0's).
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> sessions;
   // The detector; keyframes are searched upsampled 2x (small objects at Kinect resolution:
   // the five simulated objects are found in about twice as many frames as at 1x).
   DetectorOptions detector = [] {

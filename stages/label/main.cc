@@ -44,8 +44,11 @@ int main(int argc, char** argv) {
 
   // Not marked required: CLI11 would then demand them of `build-db` too; checked below.
   auto& d = o.detector;
-  app.add_option("log", o.log, "Input log folder (strata.log) with RGB-D frames");
-  app.add_option("trajectory", o.trajectory, "Optimised map_from_base trajectory (TUM)");
+  std::vector<std::filesystem::path> inputs;
+  app.add_option("inputs", inputs,
+                 "LOG TRAJECTORY: the input log folder (strata.log) with RGB-D frames and its "
+                 "optimised map_from_base trajectory (TUM); more pairs: further sessions in the "
+                 "same map frame, fused into the same markers");
   app.add_option("--db", o.db, "Built object database (strata-label build-db); required");
   app.add_option("--grid", o.grid, "Occupancy grid YAML: adds each marker's grid pixel");
   tool.AddThreadsOption(&o.threads);
@@ -79,11 +82,18 @@ int main(int argc, char** argv) {
                 << " keypoints\n";
       return;
     }
-    if (o.log.empty() || o.trajectory.empty() || o.db.empty()) {
+    if (inputs.empty() || o.db.empty()) {
       throw strata::UsageError(
-          "strata-label LOG TRAJECTORY --db DB --out DIR needs LOG, TRAJECTORY and --db "
-          "(or `strata-label build-db FOLDER --out DIR`)");
+          "strata-label LOG TRAJECTORY [LOG TRAJECTORY]... --db DB --out DIR needs LOG, "
+          "TRAJECTORY and --db (or `strata-label build-db FOLDER --out DIR`)");
     }
+    if (inputs.size() % 2 != 0) {
+      throw strata::UsageError("expected LOG TRAJECTORY pairs, got " +
+                               std::to_string(inputs.size()) + " paths");
+    }
+    o.log = inputs[0];
+    o.trajectory = inputs[1];
+    for (size_t i = 2; i < inputs.size(); i += 2) o.sessions.emplace_back(inputs[i], inputs[i + 1]);
     o.out = out;
     const strata::label::Summary s = strata::label::Run(o);
     std::cerr << "strata-label: " << s.frames << " keyframes searched (" << s.skipped
