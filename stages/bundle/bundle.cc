@@ -45,6 +45,21 @@ const LayerSpec* FindLayer(const std::string& file) {
   return nullptr;
 }
 
+// Session k's trajectory in the map frame (k >= 1), strata-rasterize's over a joint graph:
+// trajectory.session<k>.tum.
+const LayerSpec kSessionTrajectory = {"trajectory.session<k>.tum", "session_trajectory",
+                                      "TUM trajectory",
+                                      "a later session's optimised trajectory, log stamps"};
+bool IsSessionTrajectory(const std::string& file) {
+  const std::string prefix = "trajectory.session", suffix = ".tum";
+  if (file.size() <= prefix.size() + suffix.size()) return false;
+  if (file.compare(0, prefix.size(), prefix) != 0) return false;
+  if (file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
+  const std::string digits =
+      file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+  return std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
 // A stage folder's manifest, checked: every listed file exists with the SHA-256 the manifest
 // records, so a half-written output is never taken for a complete one.
 struct StageOutput {
@@ -190,6 +205,9 @@ Json Metrics(const LayersView& view, const std::map<std::string, fs::path>& sour
 
 void Run(const Options& options) {
   if (options.stages.empty()) throw UsageError("no stage folders given");
+  if (!options.sessions.empty() && options.align.empty()) {
+    throw UsageError("--session needs --align (the joint graph folder with align.json)");
+  }
   EnsureWritableDirectory(options.out);
   // A bundle being rebuilt is incomplete until its new manifest is written.
   std::error_code ec;
@@ -208,7 +226,9 @@ void Run(const Options& options) {
       for (const Json& f : stage.manifest["files"]) {
         const std::string rel = f["path"].get<std::string>();
         const std::string name = fs::path(rel).filename().string();
-        if (FindLayer(name) != nullptr) sources[name] = stage.dir / rel;
+        if (FindLayer(name) != nullptr || IsSessionTrajectory(name)) {
+          sources[name] = stage.dir / rel;
+        }
       }
     }
     if (stage.manifest.contains("metrics") && stage.manifest["metrics"].is_object()) {
@@ -237,6 +257,9 @@ void Run(const Options& options) {
   // staging folder inside the bundle and moved into place only when every one succeeded, so a
   // failure leaves no new file behind; the manifest comes last.
   const LayersView view = LoadLayersView(sources);
+  if (!options.sessions.empty()) {
+    manifest.extra["sessions"] = SessionsJson(options.sessions, options.align, options.out);
+  }
   const Json metrics = Metrics(view, sources, stage_metrics);
   const fs::path staging = options.out / ".staging";
   fs::remove_all(staging, ec);
@@ -250,6 +273,19 @@ void Run(const Options& options) {
       manifest.AddFile(staging, spec.layer, spec.file);
       layers.push_back({{"layer", spec.layer},
                         {"file", spec.file},
+                        {"format", spec.format},
+                        {"description", spec.description},
+                        {"frame", "map"},
+                        {"units", "m"},
+                        {"sha256", manifest.files.back().sha256}});
+    }
+    for (const auto& [file, path] : sources) {
+      if (!IsSessionTrajectory(file)) continue;
+      const LayerSpec& spec = kSessionTrajectory;
+      WriteFileAtomic(staging / file, ReadFileText(path));
+      manifest.AddFile(staging, spec.layer, file);
+      layers.push_back({{"layer", spec.layer},
+                        {"file", file},
                         {"format", spec.format},
                         {"description", spec.description},
                         {"frame", "map"},

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/manifest.h"
+#include "stages/bundle/sessions.h"
 
 namespace strata::bundle {
 
@@ -21,6 +22,11 @@ struct Options {
   std::filesystem::path out;         // the bundle folder
   size_t max_scene_points = 400000;  // map.glb decimates the cloud to this many points
   std::string name = "map";          // the name of the map, shown in the report
+  // Several sessions (pipelines/sessions.mk): every session's log and work folder, in session
+  // order, and the joint graph folder strata-align wrote (align.json): the manifest's
+  // "sessions" (stages/bundle/sessions.h). Empty: a single-session bundle.
+  std::vector<SessionSource> sessions;
+  std::filesystem::path align;
 };
 
 // One layer of the bundle: a file under its bundle name and what it is.
