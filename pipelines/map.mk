@@ -19,19 +19,22 @@ RUN_MK = $(MAKE) --no-print-directory -f pipelines/run.mk BIN=$(BIN) OUT=$(OUT) 
 # tools are built (`tools`); `make test` builds the rest.
 MAP_BUILD ?= tools
 .PHONY: map
+# Several sessions of one building (DATA="A B ...", or BASE=bundle to add DATA to it):
+# pipelines/sessions.mk.
+BASE ?=
+ifneq ($(BASE)$(word 2,$(DATA)),)
+map: $(MAP_BUILD)
+	+@$(MAKE) --no-print-directory -f pipelines/sessions.mk BIN=$(BIN) OUT=$(OUT) DATA="$(DATA)" \
+	  BASE=$(BASE) PIPELINE=$(PIPELINE) WORLD=$(WORLD) SEED=$(SEED) map
+	@echo "map: bundle of $(words $(DATA)) new and $(if $(BASE),$(BASE)'s,no earlier) sessions ready in $(OUT)/ (manifest.json: sessions; open $(OUT)/report.html, $(OUT)/map.glb)"
+else
 map: $(MAP_BUILD)
 	+@$(RUN_MK) log
 	+@log=$$($(RUN_MK) -s print-log); \
 	 pipeline=$(PIPELINE); \
-	 if [ "$$pipeline" = auto ]; then \
-	   laser=$$(grep -c '"laser": true' "$$log/manifest.json" || true); \
-	   rgbd=$$(grep -c '"rgbd": true' "$$log/manifest.json" || true); \
-	   if [ "$$laser" -gt 0 ] && [ "$$rgbd" -gt 0 ]; then pipeline=full; \
-	   elif [ "$$laser" -gt 0 ]; then pipeline=laser; \
-	   elif [ "$$rgbd" -gt 0 ]; then pipeline=rgbd; \
-	   else echo "map: $$log/manifest.json has neither laser nor RGB-D data" >&2; exit 1; fi; \
-	 fi; \
+	 if [ "$$pipeline" = auto ]; then pipeline=$$($(RUN_MK) -s print-pipeline); fi; \
 	 echo "map: $$log -> $(OUT) with the $$pipeline pipeline"; \
 	 $(RUN_MK) PIPELINE=$$pipeline bundle
 	@sed -n 's/^ *"pose_graph_certificate": "\(.*\)",\{0,1\}$$/map: pose graph \1/p' $(OUT)/manifest.json
 	@echo "map: bundle ready in $(OUT)/ (open $(OUT)/report.html, $(OUT)/map.glb)"
+endif

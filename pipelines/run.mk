@@ -34,10 +34,18 @@ $(LOG)/manifest.json: $(DATA) $(BIN)/strata-import $(W)/import.opts
 	$(BIN)/strata-import $(IMPORT_KIND) $(DATA) $(OPTS_import) --out $(LOG)
 endif
 
-.PHONY: log print-log bundle FORCE
+.PHONY: log print-log print-pipeline session bundle FORCE
 log: $(LOG)/manifest.json
 print-log:
 	@echo $(LOG)
+# The pipeline the log's sensors call for (PIPELINE=auto): full, laser or rgbd.
+print-pipeline: $(LOG)/manifest.json
+	@laser=$$(grep -c '"laser": true' "$(LOG)/manifest.json" || true); \
+	 rgbd=$$(grep -c '"rgbd": true' "$(LOG)/manifest.json" || true); \
+	 if [ "$$laser" -gt 0 ] && [ "$$rgbd" -gt 0 ]; then echo full; \
+	 elif [ "$$laser" -gt 0 ]; then echo laser; \
+	 elif [ "$$rgbd" -gt 0 ]; then echo rgbd; \
+	 else echo "map: $(LOG)/manifest.json has neither laser nor RGB-D data" >&2; exit 1; fi
 
 # ---- 2. The stages of the chosen pipeline ------------------------------------------------------
 # Each pipeline file adds its stage folders to BUNDLE_STAGES, in order.
@@ -45,6 +53,9 @@ BUNDLE_STAGES :=
 ifneq ($(PIPELINE),)
 include pipelines/$(PIPELINE).mk
 endif
+
+# One session of several (pipelines/sessions.mk): its front end through its own optimize.
+session: $(W)/optimize/manifest.json
 
 # ---- 3. The bundle -----------------------------------------------------------------------------
 OPTS_bundle := $(BUNDLE_OPTS)
