@@ -37,6 +37,16 @@ int DefaultThreads() {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
+std::vector<std::pair<std::filesystem::path, std::filesystem::path>> PathPairs(
+    const std::vector<std::filesystem::path>& paths, const std::string& pair) {
+  if (paths.empty() || paths.size() % 2 != 0) {
+    throw UsageError("expected " + pair + " pairs, got " + std::to_string(paths.size()) + " paths");
+  }
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> pairs;
+  for (size_t i = 0; i < paths.size(); i += 2) pairs.emplace_back(paths[i], paths[i + 1]);
+  return pairs;
+}
+
 namespace {
 
 Json& ResourceFigures() {

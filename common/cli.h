@@ -16,6 +16,8 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -56,6 +58,11 @@ class Tool {
 
 // Number of worker threads for `--threads 0` (all cores).
 int DefaultThreads();
+
+// Positional paths read as pairs (a session's two inputs, e.g. LOG TRAJECTORY, repeated for
+// several sessions): throws UsageError naming `pair` unless there are one or more whole pairs.
+std::vector<std::pair<std::filesystem::path, std::filesystem::path>> PathPairs(
+    const std::vector<std::filesystem::path>& paths, const std::string& pair);
 
 // Adds a stage's own timing (e.g. strata-optimize's certificate seconds) to the resources.json
 // its Tool writes next, beside the wall time: like it, outside the byte-identical outputs.

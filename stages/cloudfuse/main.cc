@@ -1,7 +1,7 @@
 #include <iostream>
+#include <tuple>
 
 #include "common/cli.h"
-#include "common/error.h"
 #include "stages/cloudfuse/cloudfuse.h"
 
 int main(int argc, char** argv) {
@@ -39,13 +39,9 @@ int main(int argc, char** argv) {
                  "Trajectory input: largest gap (s) to the poses around a keyframe's stamp");
   tool.AddThreadsOption(&o.threads);
   return tool.Run(argc, argv, [&] {
-    if (inputs.size() < 2 || inputs.size() % 2 != 0) {
-      throw strata::UsageError("expected POSES EXTRACT pairs, got " +
-                               std::to_string(inputs.size()) + " paths");
-    }
-    o.graph = inputs[0];
-    o.features = inputs[1];
-    for (size_t i = 2; i < inputs.size(); i += 2) o.sessions.emplace_back(inputs[i], inputs[i + 1]);
+    auto pairs = strata::cli::PathPairs(inputs, "POSES EXTRACT");
+    std::tie(o.graph, o.features) = pairs.front();
+    o.sessions.assign(pairs.begin() + 1, pairs.end());
     o.up = Eigen::Vector3d(up[0], up[1], up[2]);
     const auto s = strata::cloudfuse::Run(o);
     std::cerr << "strata-cloudfuse: " << s.nodes << " nodes, " << s.input_points << " points -> "

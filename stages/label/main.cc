@@ -1,6 +1,7 @@
 // strata-label: the object database and semantic markers (stages/label/label.h).
 #include <filesystem>
 #include <iostream>
+#include <tuple>
 #include <vector>
 
 #include "common/cli.h"
@@ -87,13 +88,9 @@ int main(int argc, char** argv) {
           "strata-label LOG TRAJECTORY [LOG TRAJECTORY]... --db DB --out DIR needs LOG, "
           "TRAJECTORY and --db (or `strata-label build-db FOLDER --out DIR`)");
     }
-    if (inputs.size() % 2 != 0) {
-      throw strata::UsageError("expected LOG TRAJECTORY pairs, got " +
-                               std::to_string(inputs.size()) + " paths");
-    }
-    o.log = inputs[0];
-    o.trajectory = inputs[1];
-    for (size_t i = 2; i < inputs.size(); i += 2) o.sessions.emplace_back(inputs[i], inputs[i + 1]);
+    auto pairs = strata::cli::PathPairs(inputs, "LOG TRAJECTORY");
+    std::tie(o.log, o.trajectory) = pairs.front();
+    o.sessions.assign(pairs.begin() + 1, pairs.end());
     o.out = out;
     const strata::label::Summary s = strata::label::Run(o);
     std::cerr << "strata-label: " << s.frames << " keyframes searched (" << s.skipped
