@@ -2,9 +2,9 @@
 # The sessions suite's fixtures: simulated sessions (strata-sim) and `make map` over several of
 # them as a user runs it (top Makefile, `-o tools`: the calling build tree's tools as they are).
 #   make_sessions.sh SOURCE_DIR BUILD_DIR ROOT CASE
-# ROOT/logs/<name> holds the simulated logs (made once by CASE=logs); every other CASE makes
-# bundles under ROOT/<bundle> (removed first), its make log in ROOT/<bundle>.log and GNU time's
-# figures in ROOT/<bundle>.time:
+# ROOT/logs/<name> holds the simulated logs (made by CASE=logs, once per ctest run); every other
+# CASE makes bundles under ROOT/<bundle> (removed first), its make log in ROOT/<bundle>.log and
+# GNU time's figures in ROOT/<bundle>.time:
 #   logs      ward-a (the bundled route, seed 11), ward-b (starts in the Office, turned, seed
 #             12), ward-c (the route reversed, seed 13): laser and odometry, 130 s each;
 #             rgbd-a, rgbd-b (the bundled route with the Kinect, seeds 21 and 22, 60 s); other
@@ -45,6 +45,8 @@ map() {  # BUNDLE make-map-arguments...
 
 case $case in
   logs)
+    # Every run starts from nothing (STRATA_E2E_KEEP=1 keeps the logs of the last one).
+    [ -n "${STRATA_E2E_KEEP:-}" ] || rm -rf "$logs"
     mkdir -p "$logs"
     sim ward-a examples/ward.json "" 11 130 --no-rgbd
     sim ward-b examples/ward.json examples/routes/ward_from_office.json 12 130 --no-rgbd
