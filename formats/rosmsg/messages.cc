@@ -1,6 +1,8 @@
 #include "formats/rosmsg/messages.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <opencv2/imgcodecs.hpp>
@@ -9,6 +11,21 @@
 #include "common/error.h"
 
 namespace strata::rosmsg {
+
+// The decimal text of the stamp, read back by from_chars, which rounds correctly (sec comes from
+// a u32 or i32 field, so sec x 1e9 fits in 64 bits).
+double Header::Seconds() const {
+  const int64_t ns = sec * 1000000000 + static_cast<int64_t>(nsec);
+  const uint64_t a = ns < 0 ? 0 - static_cast<uint64_t>(ns) : static_cast<uint64_t>(ns);
+  char text[40];
+  const int n = std::snprintf(text, sizeof text, "%s%llu.%09llu", ns < 0 ? "-" : "",
+                              static_cast<unsigned long long>(a / 1000000000),
+                              static_cast<unsigned long long>(a % 1000000000));
+  double s = 0;
+  std::from_chars(text, text + n, s);
+  return s;
+}
+
 namespace {
 
 // Field access that turns a missing field into an error naming the message.
@@ -120,13 +137,16 @@ void CheckImageSize(const ImageMsg& m, const std::string& where) {
   }
 }
 
+// Metres to the nearest millimetre. NaN, infinities, 0 and negative values are "no depth" (0), as
+// is a depth beyond 65.535 m, which 16-bit millimetres cannot hold (clamping it would invent a
+// wall at 65.5 m). A float32 of k / 1000 m comes back as k mm exactly for every k in 1..65535.
 cv::Mat MetresToMillimetres(const cv::Mat& metres) {
   cv::Mat mm(metres.size(), CV_16UC1);
   for (int y = 0; y < metres.rows; ++y) {
     for (int x = 0; x < metres.cols; ++x) {
       const float d = metres.at<float>(y, x);
       const double v = std::isfinite(d) && d > 0 ? std::round(d * 1000.0) : 0.0;
-      mm.at<uint16_t>(y, x) = static_cast<uint16_t>(std::min(v, 65535.0));
+      mm.at<uint16_t>(y, x) = v <= 65535.0 ? static_cast<uint16_t>(v) : 0;
     }
   }
   return mm;

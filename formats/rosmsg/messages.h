@@ -18,7 +18,9 @@ struct Header {
   int64_t sec = 0;
   uint32_t nsec = 0;
   std::string frame_id;  // without a leading '/' (ROS 1 wrote "/laser" for "laser")
-  double Seconds() const { return static_cast<double>(sec) + 1e-9 * nsec; }
+  // The double nearest to sec + nsec / 1e9 (60000000 ns is 0.06, not sec + 1e-9 * nsec =
+  // 0.060000000000000005): stamps of relative time bases survive a bag round trip.
+  double Seconds() const;
 };
 
 struct LaserScanMsg {

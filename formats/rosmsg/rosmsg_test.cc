@@ -22,6 +22,8 @@ const std::map<std::string, std::string> kTypes = {
     {"odometry", "nav_msgs/Odometry"},
     {"image", "sensor_msgs/Image"},
     {"depth", "sensor_msgs/Image"},
+    {"depth32", "sensor_msgs/Image"},
+    {"depth32be", "sensor_msgs/Image"},
     {"compressedimage", "sensor_msgs/CompressedImage"},
     {"camerainfo", "sensor_msgs/CameraInfo"},
     {"tf", "tf2_msgs/TFMessage"},
@@ -83,7 +85,7 @@ TEST(Rosmsg, Ros1Md5OfFileAndBuiltinDefinitionsEqualsGenpys) {
 
 TEST(Rosmsg, Ros2FileDefinitionsHaveTheBuiltinLayout) {
   for (const auto& [name, type] : kTypes) {
-    if (name == "depth") continue;
+    if (name.rfind("depth", 0) == 0) continue;  // written by genpy only
     const Sample& s = Load("cdr", name);
     EXPECT_EQ(Layout(s.schema), Layout(BuiltinSchema(type, Dialect::kRos2))) << name;
   }
@@ -182,7 +184,7 @@ TEST(Rosmsg, DecodesFoxgloveCdrLittleAndBigEndian) {
 TEST(Rosmsg, EveryTruncationIsAnErrorNamingTheByte) {
   for (const std::string which : {"ros1", "cdr"}) {
     for (const auto& [name, type] : kTypes) {
-      if (which == "cdr" && name == "depth") continue;
+      if (which == "cdr" && name.rfind("depth", 0) == 0) continue;
       const Sample& s = Load(which, name);
       const Encoding e = which == "ros1" ? Encoding::kRos1 : Encoding::kCdr;
       EXPECT_NO_THROW(Decode(s.schema, s.bytes, e, "x"));
@@ -248,6 +250,44 @@ TEST(Rosmsg, BadDefinitionsAreErrorsNamingTheLine) {
   EXPECT_TRUE(s.Root().fields[1].is_array);
 }
 
+// genpy's 32FC1 metres, both byte orders: millimetres where 16-bit millimetres hold the depth
+// (1 mm and 65.535 m exactly), 0 (no depth) for NaN, +inf, 0, a negative depth and 70 m.
+TEST(Rosmsg, Depth32fc1MetresBecomeMillimetresAndNoDepth) {
+  for (const char* name : {"depth32", "depth32be"}) {
+    SCOPED_TRACE(name);
+    const ImageMsg image = ToImage(DecodeSample("ros1", Load("ros1", name)), "t");
+    EXPECT_EQ(image.is_bigendian, std::string(name) == "depth32be");
+    const cv::Mat mm = ImageToDepth(image, "t");
+    ASSERT_EQ(mm.type(), CV_16UC1);
+    ASSERT_EQ(mm.size(), cv::Size(4, 2));
+    const std::vector<uint16_t> want = {1500, 0, 0, 0, 0, 0, 1, 65535};
+    for (int i = 0; i < 8; ++i) EXPECT_EQ(mm.at<uint16_t>(i / 4, i % 4), want[i]) << i;
+  }
+  // Every k / 1000 m as float32 comes back as k mm (k = 1..65535, then one 0).
+  cv::Mat metres(2, 32768, CV_32FC1);
+  for (int i = 0; i < 65536; ++i) {
+    metres.at<float>(i / 32768, i % 32768) = i < 65535 ? static_cast<float>((i + 1) / 1000.0) : 0;
+  }
+  ImageMsg m;
+  m.width = 32768;
+  m.height = 2;
+  m.encoding = "32FC1";
+  m.step = 4 * 32768;
+  m.data.assign(reinterpret_cast<const char*>(metres.data), 2 * m.step);
+  const cv::Mat mm = ImageToDepth(m, "t");
+  int wrong = 0;
+  for (int i = 0; i < 65536; ++i) wrong += mm.at<uint16_t>(i / 32768, i % 32768) != (i + 1) % 65536;
+  EXPECT_EQ(wrong, 0);
+}
+
+TEST(Rosmsg, HeaderStampIsTheNearestDouble) {
+  EXPECT_EQ((Header{0, 60000000, ""}.Seconds()), 0.06);
+  EXPECT_EQ((Header{9, 905000000, ""}.Seconds()), 9.905);
+  EXPECT_EQ((Header{1300000000, 123456789, ""}.Seconds()), 1300000000.123456789);
+  EXPECT_EQ((Header{-1, 500000000, ""}.Seconds()), -0.5);
+  EXPECT_EQ((Header{0, 999999999, ""}.Seconds()), 0.999999999);
+}
+
 TEST(Rosmsg, ImageWhoseStepAndSizeDisagreeIsAnError) {
   const Sample& s = Load("ros1", "image");
   const Value v = DecodeSample("ros1", s);
@@ -258,6 +298,20 @@ TEST(Rosmsg, ImageWhoseStepAndSizeDisagreeIsAnError) {
   EXPECT_NE(ErrorMessage([&] {
               ToImage(bad, "b.bag: topic /rgb");
             }).find("b.bag: topic /rgb: image data is 18 bytes, expected step 10 x height 2 = 20"),
+            std::string::npos);
+  // 32FC1: a step of 2 bytes a pixel (16-bit depth relabelled), and data short of step x height.
+  ImageMsg depth = ToImage(DecodeSample("ros1", Load("ros1", "depth32")), "t");
+  depth.step = 8;
+  depth.data.resize(16);
+  EXPECT_NE(ErrorMessage([&] {
+              ImageToDepth(depth, "b.bag: topic /d");
+            }).find("b.bag: topic /d: image step 8 is less than width 4 x 4 bytes"),
+            std::string::npos);
+  depth.step = 16;
+  depth.data.resize(31);
+  EXPECT_NE(ErrorMessage([&] {
+              ImageToDepth(depth, "b.bag: topic /d");
+            }).find("b.bag: topic /d: image data is 31 bytes, expected step 16 x height 2 = 32"),
             std::string::npos);
 }
 

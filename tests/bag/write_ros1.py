@@ -5,6 +5,7 @@ formats/rosmsg's tests: `write_ros1.py OUT_DIR` writes <name>.ros1, <name>.msg (
 definition text, as a bag's connection record carries it) and <name>.md5 per message."""
 import io
 import math
+import struct
 import sys
 
 import genpy
@@ -45,6 +46,15 @@ def main(out):
     depth.height, depth.width, depth.encoding, depth.step = 1, 2, "16UC1", 4
     depth.data = bytes([0x10, 0x27, 0xff, 0x00])  # 10000, 255
 
+    # 32FC1 metres, little and big endian: 1.5 m, NaN, +inf, 0, -1 m, 70 m (beyond 16-bit
+    # millimetres), 1 mm and 65.535 m (the extremes 16-bit millimetres hold).
+    metres = (1.5, float("nan"), float("inf"), 0.0, -1.0, 70.0, 0.001, 65.535)
+    depth32, depth32be = Image(), Image()
+    for msg, order, big in ((depth32, "<", 0), (depth32be, ">", 1)):
+        header(msg, 10, 8, "camera")
+        msg.height, msg.width, msg.encoding, msg.is_bigendian, msg.step = 2, 4, "32FC1", big, 16
+        msg.data = struct.pack(order + "8f", *metres)
+
     compressed = CompressedImage()
     header(compressed, 11, 7, "camera")
     compressed.format = "jpeg"
@@ -67,7 +77,7 @@ def main(out):
         tf.transforms.append(t)
 
     for name, msg in (("laserscan", scan), ("odometry", odom), ("image", image), ("depth", depth),
-                      ("compressedimage", compressed), ("camerainfo", info), ("tf", tf)):
+                      ("depth32", depth32), ("depth32be", depth32be), ("compressedimage", compressed), ("camerainfo", info), ("tf", tf)):
         buf = io.BytesIO()
         msg.serialize(buf)
         open(f"{out}/{name}.ros1", "wb").write(buf.getvalue())
