@@ -243,6 +243,30 @@ struct Survey {
   std::vector<rosmsg::OdometryMsg> odometry;  // the chosen odometry topic's messages
 };
 
+// Copies a folder of object folders (the source of strata-label build-db) to `to`; returns the
+// files copied, in name order. Only folders and regular files: the copy holds no links.
+std::vector<fs::path> CopyObjectDatabase(const fs::path& from, const fs::path& to) {
+  std::vector<fs::path> files;
+  bool any_object = false;
+  for (const auto& e : fs::recursive_directory_iterator(from)) {
+    if (e.is_directory()) {
+      any_object = any_object || e.path().parent_path() == from;
+    } else if (e.is_regular_file()) {
+      files.push_back(e.path());
+    }
+  }
+  if (!any_object) {
+    throw ErrorInFile(from, "--object-database: not a folder of object folders (none inside)");
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    const fs::path target = to / f.lexically_relative(from);
+    fs::create_directories(target.parent_path());
+    fs::copy_file(f, target);
+  }
+  return files;
+}
+
 class BagImport {
  public:
   BagImport(const Options& options, const std::string& tool)
@@ -251,6 +275,7 @@ class BagImport {
   void Run() {
     CheckChoice(b_.unordered_stamps, {"error", "drop"}, "--unordered-stamps");
     if (!(b_.stamp_jump_s > 0)) throw UsageError("--stamp-jump must be positive");
+    if (!(b_.depth_max_m >= 0)) throw UsageError("--depth-max must not be negative");
     reader_ = bag::Reader::Open(o_.input);
     file_ = o_.input.string();
     for (const bag::Connection& c : reader_->connections()) {
@@ -412,7 +437,10 @@ class BagImport {
         t.encoding = img.format;
         t.depth = rosmsg::IsDepthFormat(img.format);
       }
-      if (k == Kind::kCameraInfo) t.frame = rosmsg::ToCameraInfo(v, where).header.frame_id;
+      if (k == Kind::kCameraInfo) {
+        t.camera_info = rosmsg::ToCameraInfo(v, where);
+        t.frame = t.camera_info->header.frame_id;
+      }
     } catch (const Error& e) {
       t.encoding = std::string("(") + e.what() + ")";
     }
@@ -744,6 +772,7 @@ class BagImport {
       // 32FC1 metres are stored in millimetres; 16-bit depth as it is, in the units it has.
       const bool float_depth = d.encoding.rfind("32FC1", 0) == 0;
       cam.depth_scale = float_depth ? 1000.0 : b_.depth_scale;
+      cam.depth_max_m = b_.depth_max_m;
       std::vector<double> stamps;
       for (const Pair& p : pairs) stamps.push_back(p.stamp);
       Json cj = Json::object();
@@ -784,6 +813,11 @@ class BagImport {
     std::error_code ec;
     fs::remove_all(staging, ec);
     try {
+      std::vector<fs::path> objects;  // the object database's files, in name order
+      if (!b_.object_database.empty()) {
+        objects = CopyObjectDatabase(b_.object_database, staging / "objects");
+        info.object_database = "objects";
+      }
       log::LogWriter writer(staging, info);
       if (info.laser) {
         const Topic& t = topics.at(scan_topic_);
@@ -817,6 +851,7 @@ class BagImport {
       const std::string role = bag::ContainerName(reader_->container());
       if (fs::is_directory(o_.input)) writer.AddInput(o_.input / "metadata.yaml", role);
       for (const fs::path& f : reader_->Summarize().files) writer.AddInput(f, role);
+      for (const fs::path& f : objects) writer.AddInput(f, "object_database");
       writer.SetProvenance(tool_, EffectiveOptions());
       writer.SetReport(Report(streams, calibration));
       writer.Finish();
@@ -899,7 +934,9 @@ class BagImport {
             {"unordered_stamps", b_.unordered_stamps},
             {"stamp_jump_s", b_.stamp_jump_s},
             {"depth_scale", b_.depth_scale},
-            {"groundtruth_frame", b_.groundtruth_frame}};
+            {"groundtruth_frame", b_.groundtruth_frame},
+            {"depth_max_m", b_.depth_max_m},
+            {"object_database", !b_.object_database.empty()}};
   }
 
   Json Report(const Json& streams, const Json& calibration) const {

@@ -69,6 +69,8 @@ struct BagOptions {
   double stamp_jump_s = 10.0;     // a stamp this far before/after the previous message is a jump
   double depth_scale = 1000.0;    // units per metre of 16UC1/mono16 depth (ROS: millimetres)
   std::string groundtruth_frame;  // TF frame whose transform to the base is the ground truth
+  double depth_max_m = 0;         // depths beyond are not trusted (0 = no limit)
+  std::filesystem::path object_database;  // a folder of object folders copied into the log
 };
 
 struct Options {

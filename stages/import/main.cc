@@ -129,6 +129,13 @@ int main(int argc, char** argv) {
   bag->add_option("--groundtruth-frame", b.groundtruth_frame,
                   "A TF frame (e.g. a motion-capture 'world') whose transform to the base at each "
                   "scan or RGB-D frame is written as the log's ground truth");
+  bag->add_option("--depth-max", b.depth_max_m,
+                  "Depths beyond this many metres are not trusted (0 = no limit; a bag's "
+                  "CameraInfo does not say)");
+  bag->add_option("--object-database", b.object_database,
+                  "A folder of object folders (formats/objectdb/README.md, 'Source folder'), "
+                  "copied into the log for strata-label's markers (a bag holds none)")
+      ->check(CLI::ExistingDirectory);
   app.get_option("--out")->required(false);
 
   return tool.Run(argc, argv, [&] {
