@@ -19,7 +19,7 @@
 #include "formats/rosmsg/builtin.h"
 #include "formats/rosmsg/decode.h"
 #include "formats/rosmsg/messages.h"
-#include "tests/bag/cabinet_bags.h"
+#include "tests/bag/rgbd_bags.h"
 #include "tests/support/testing.h"
 
 namespace strata {
@@ -272,32 +272,60 @@ TEST(BagImport, SpotFramesDecodeToTheSamePictureFromRawAndCompressedBags) {
   }
 }
 
-TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
-  STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
-  const fs::path& bags = testing::CabinetBags(folder);
-  const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
+// Imports each of `bags` (under `dir`) into `scratch` and expects them byte-identical: streams,
+// images, ground truth, and the manifest but for its options and report (which name the topics,
+// which differ between raw and compressed images), its inputs and its name (the file's).
+void ExpectIdenticalImports(const fs::path& dir, const std::vector<std::string>& bags,
+                            const std::string& opts, const fs::path& scratch) {
   std::map<std::string, std::map<std::string, std::string>> logs;
-  const fs::path scratch = testing::ScratchDir();  // (each call empties it)
-  for (const char* bag :
-       {"compressed.bag", "zstd.mcap", "lz4.mcap", "cabinet_rosbag2", "raw.bag"}) {
+  for (const std::string& bag : bags) {
     const fs::path out = scratch / bag;
-    const log::LogReader log = ImportOk(bags / bag, out, opts);
-    EXPECT_EQ(log.ReadRgbdIndex().size(), 29u) << bag;
-    EXPECT_EQ(log.ReadGroundTruth().size(), 29u) << bag;
+    ImportOk(dir / bag, out, opts);
     logs[bag] = LogBytes(out);
-    // The manifest's options and report name the topics, which differ between raw and
-    // compressed images, and its name is the file's: the log's content is the rest.
     Json m = ParseJson(logs[bag].at("manifest.json"), out);
     m.erase("options");
     m.erase("report");
     m.erase("name");
     logs[bag]["manifest.json"] = m.dump(2);
   }
+  const auto& first = logs.at(bags.front());
   for (const auto& [bag, files] : logs) {
-    ASSERT_EQ(files.size(), logs.at("zstd.mcap").size()) << bag;
+    ASSERT_EQ(files.size(), first.size()) << bag;
     for (const auto& [name, bytes] : files) {
-      EXPECT_TRUE(bytes == logs.at("zstd.mcap").at(name)) << bag << ": " << name << " differs";
+      ASSERT_TRUE(first.count(name)) << bag << ": " << name;
+      EXPECT_TRUE(bytes == first.at(name)) << bag << ": " << name << " differs";
     }
+  }
+}
+
+// The RGB-D frames of two logs: the same stamps, depth and (with `color`) colour pixels.
+void ExpectSameFrames(const log::LogReader& ref, const log::LogReader& bag, bool color) {
+  const auto ref_frames = ref.ReadRgbdIndex();
+  const auto bag_frames = bag.ReadRgbdIndex();
+  ASSERT_EQ(ref_frames.size(), bag_frames.size());
+  for (size_t i = 0; i < ref_frames.size(); ++i) {
+    EXPECT_EQ(ref_frames[i].stamp, bag_frames[i].stamp);
+    const cv::Mat a = ref.LoadDepth(ref_frames[i]), b = bag.LoadDepth(bag_frames[i]);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(cv::countNonZero(a != b), 0) << "frame " << i;
+    if (!color) continue;
+    cv::Mat diff;
+    cv::absdiff(ref.LoadColor(ref_frames[i]), bag.LoadColor(bag_frames[i]), diff);
+    EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << "frame " << i;
+  }
+}
+
+TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
+  STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
+  const fs::path& bags = testing::CabinetBags(folder);
+  const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
+  const fs::path scratch = testing::ScratchDir();  // (each call empties it)
+  ExpectIdenticalImports(bags, {"zstd.mcap", "compressed.bag", "lz4.mcap", "rosbag2", "raw.bag"},
+                         opts, scratch);
+  for (const char* bag : {"compressed.bag", "raw.bag"}) {
+    const log::LogReader log(scratch / bag);
+    EXPECT_EQ(log.ReadRgbdIndex().size(), 29u) << bag;
+    EXPECT_EQ(log.ReadGroundTruth().size(), 29u) << bag;
   }
   // Against the folder's own import: the same pixels, stamps, intrinsics and ground truth.
   const fs::path ref_dir = scratch / "folder";
@@ -307,16 +335,7 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const log::LogReader ref(ref_dir);
   const log::LogReader bag(scratch / "zstd.mcap");
-  const auto ref_frames = ref.ReadRgbdIndex();
-  const auto bag_frames = bag.ReadRgbdIndex();
-  ASSERT_EQ(ref_frames.size(), bag_frames.size());
-  for (size_t i = 0; i < ref_frames.size(); ++i) {
-    EXPECT_EQ(ref_frames[i].stamp, bag_frames[i].stamp);
-    EXPECT_EQ(cv::countNonZero(ref.LoadDepth(ref_frames[i]) != bag.LoadDepth(bag_frames[i])), 0);
-    cv::Mat diff;
-    cv::absdiff(ref.LoadColor(ref_frames[i]), bag.LoadColor(bag_frames[i]), diff);
-    EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << "frame " << i;
-  }
+  ExpectSameFrames(ref, bag, true);
   const log::CameraCalibration& a = *ref.info().camera;
   const log::CameraCalibration& b = *bag.info().camera;
   EXPECT_EQ(a.fx, b.fx);
@@ -330,6 +349,120 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
     EXPECT_NEAR(Eigen::AngleAxisd(ta[i].pose.linear().transpose() * tb[i].pose.linear()).angle(),
                 0.0, 1e-9);
   }
+}
+
+// The simulated ward (laser, odometry, RGB-D, ground truth) as a ROS 1 bag with raw Image, one
+// with CompressedImage (python3-rosbag), two MCAP files (zstd, lz4 chunks: @mcap/core) and a
+// rosbag2 folder (sqlite3, the same CDR bytes): five identical imports, each the folder's log.
+TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
+  const fs::path& folder = testing::WardLog();
+  const fs::path& bags = testing::WardBags();
+  const fs::path scratch = testing::ScratchDir();
+  ExpectIdenticalImports(bags, {"zstd.mcap", "raw.bag", "compressed.bag", "lz4.mcap", "rosbag2"},
+                         testing::WardImportOptions(), scratch);
+  const log::LogReader ref(folder);
+  const log::LogReader bag(scratch / "raw.bag");
+  // The streams: the odometry's numbers, scans.bin byte for byte, the frames pixel for pixel.
+  const auto odom_a = ref.ReadOdometry(), odom_b = bag.ReadOdometry();
+  ASSERT_EQ(odom_a.size(), odom_b.size());
+  for (size_t i = 0; i < odom_a.size(); ++i) {
+    EXPECT_EQ(odom_a[i].stamp, odom_b[i].stamp);
+    EXPECT_EQ(odom_a[i].odom_from_base.x, odom_b[i].odom_from_base.x);
+    EXPECT_EQ(odom_a[i].odom_from_base.y, odom_b[i].odom_from_base.y);
+    EXPECT_EQ(odom_a[i].odom_from_base.yaw, odom_b[i].odom_from_base.yaw);
+  }
+  EXPECT_EQ(Sha256OfFile(folder / "scans.bin"), Sha256OfFile(scratch / "raw.bag/scans.bin"));
+  EXPECT_EQ(bag.ReadScans().size(), 60u);
+  ExpectSameFrames(ref, bag, true);
+  EXPECT_EQ(bag.ReadRgbdIndex().size(), 30u);
+  // The calibration: the laser and camera mounts from /tf_static, the LaserScan's fields, the
+  // CameraInfo's intrinsics, the options' depth limit and object database.
+  const log::LaserCalibration& la = *ref.info().laser;
+  const log::LaserCalibration& lb = *bag.info().laser;
+  EXPECT_EQ(la.base_from_laser.x, lb.base_from_laser.x);
+  EXPECT_EQ(la.base_from_laser.y, lb.base_from_laser.y);
+  EXPECT_EQ(la.base_from_laser.yaw, lb.base_from_laser.yaw);
+  EXPECT_EQ(la.mount_height_m, lb.mount_height_m);
+  EXPECT_EQ(la.beam_count, lb.beam_count);
+  EXPECT_EQ(la.angle_min_rad, lb.angle_min_rad);
+  EXPECT_EQ(la.angle_increment_rad, lb.angle_increment_rad);
+  EXPECT_EQ(la.range_min_m, lb.range_min_m);
+  EXPECT_EQ(la.range_max_m, lb.range_max_m);
+  const log::CameraCalibration& ca = *ref.info().camera;
+  const log::CameraCalibration& cb = *bag.info().camera;
+  EXPECT_EQ(ca.width, cb.width);
+  EXPECT_EQ(ca.fx, cb.fx);
+  EXPECT_EQ(ca.fy, cb.fy);
+  EXPECT_EQ(ca.cx, cb.cx);
+  EXPECT_EQ(ca.cy, cb.cy);
+  EXPECT_EQ(ca.depth_scale, cb.depth_scale);
+  EXPECT_EQ(ca.depth_max_m, cb.depth_max_m);
+  EXPECT_TRUE(ca.base_from_camera.matrix() == cb.base_from_camera.matrix())
+      << ca.base_from_camera.matrix() << "\n"
+      << cb.base_from_camera.matrix();
+  EXPECT_EQ(bag.info().object_database, "objects");
+  for (const auto& e : fs::recursive_directory_iterator(folder / "objects")) {
+    if (!e.is_regular_file()) continue;
+    const fs::path copy =
+        scratch / "raw.bag/objects" / e.path().lexically_relative(folder / "objects");
+    EXPECT_EQ(Sha256OfFile(e.path()), Sha256OfFile(copy)) << copy;
+  }
+  // The ground truth (/tf map -> base_link at 50 Hz) at each frame: the folder's, interpolated.
+  const auto truth = ref.ReadGroundTruth();
+  const auto at_frames = bag.ReadGroundTruth();
+  ASSERT_EQ(at_frames.size(), 30u);
+  double worst_m = 0;
+  for (const auto& p : at_frames) {
+    const auto after = std::lower_bound(truth.begin(), truth.end(), p.stamp,
+                                        [](const auto& q, double s) { return q.stamp < s; });
+    ASSERT_TRUE(after != truth.begin() && after != truth.end());
+    const auto before = after - 1;
+    const double w = (p.stamp - before->stamp) / (after->stamp - before->stamp);
+    const Eigen::Vector3d t = (1 - w) * before->pose.translation() + w * after->pose.translation();
+    worst_m = std::max(worst_m, (t - p.pose.translation()).norm());
+  }
+  EXPECT_LT(worst_m, 1e-9);
+  // --list names the RGB-D topics and the CameraInfo it would use.
+  const testing::CommandResult list = Import(ShellQuoted(bags / "raw.bag") + " --list");
+  EXPECT_EQ(list.exit_code, 0) << list.output;
+  EXPECT_CONTAINS(list.output, "colour:      /camera/rgb/image_color\n");
+  EXPECT_CONTAINS(list.output, "depth:       /camera/depth/image\n");
+  EXPECT_CONTAINS(list.output, "camera info: /camera/rgb/camera_info\n");
+  // The MCAP cut in its middle: an error naming the file and offset, and no log.
+  const std::string bytes = ReadFileText(bags / "zstd.mcap");
+  const fs::path cut = scratch / "cut.mcap";
+  WriteFileAtomic(cut, bytes.substr(0, bytes.size() / 2));
+  const testing::CommandResult r = Import(ShellQuoted(cut) + " " + testing::WardImportOptions() +
+                                          " --out " + ShellQuoted(scratch / "cut-log"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, cut.string() + ": offset ");
+  EXPECT_FALSE(fs::exists(scratch / "cut-log"));
+}
+
+// 32FC1 depth in metres (python3-rosbag, float32 of mm / 1000; every hole written as NaN, +inf,
+// -inf, 0, -1 m or 70 m) imports to the depth of its 16UC1 millimetre twin, pixel for pixel:
+// exact from 1 mm to 65.535 m, and "no depth" (0) for each of the holes.
+TEST(BagImport, Depth32fc1ImportsToTheDepthOfItsMillimetreTwin) {
+  const fs::path& bags = testing::WardBags();
+  const fs::path scratch = testing::ScratchDir();
+  const log::LogReader mm = ImportOk(bags / "twin16.bag", scratch / "16");
+  const log::LogReader metres = ImportOk(bags / "twin32.bag", scratch / "32");
+  EXPECT_EQ(mm.info().camera->depth_scale, 1000.0);
+  EXPECT_EQ(metres.info().camera->depth_scale, 1000.0);
+  ExpectSameFrames(mm, metres, false);
+  const auto frames = metres.ReadRgbdIndex();
+  ASSERT_EQ(frames.size(), 30u);
+  int holes = 0;
+  for (const auto& f : frames) {
+    const cv::Mat d = metres.LoadDepth(f);
+    EXPECT_EQ(d.at<uint16_t>(0, 0), 1);
+    EXPECT_EQ(d.at<uint16_t>(0, 1), 12345);
+    EXPECT_EQ(d.at<uint16_t>(0, 2), 65535);
+    holes += static_cast<int>(d.total()) - cv::countNonZero(d);
+  }
+  std::printf("32FC1 twin: %zu frames, %d pixels without depth (NaN, inf, -inf, 0, -1, 70 m)\n",
+              frames.size(), holes);
+  EXPECT_GT(holes, 6 * 30);  // each kind of hole many times
 }
 
 // The bad bags, written once per process by python3-rosbag and sqlite3.
@@ -364,6 +497,10 @@ TEST(BagImport, BadMessagesAreClearErrorsAndWriteNothing) {
   ExpectFailure("zero_scans.db3", "", 1, "topic /scan (sensor_msgs/LaserScan) has zero messages");
   ExpectFailure("bad_step.bag", "", 1,
                 "topic /camera/rgb: image data is 18 bytes, expected step 10 x height 2 = 20");
+  ExpectFailure("bad_step_32fc1.bag", "", 1,
+                "topic /camera/depth: image step 6 is less than width 3 x 4 bytes");
+  ExpectFailure("bad_size_32fc1.bag", "", 1,
+                "topic /camera/depth: image data is 20 bytes, expected step 12 x height 2 = 24");
   ExpectFailure("md5_mismatch.bag", "", 1,
                 "topic /scan: the definition of sensor_msgs/LaserScan has md5sum");
   ExpectFailure("disagreeing.bag", "", 1,
@@ -391,6 +528,14 @@ TEST(BagImport, BadMessagesAreClearErrorsAndWriteNothing) {
     EXPECT_NE(scans["jumps"][0].get<std::string>().find("jumping_stamps.bag: offset "),
               std::string::npos);
   }
+  // An object database without object folders, a negative depth limit.
+  fs::create_directories(BadBags() / "no_objects");
+  ExpectFailure(
+      "two_scans.bag",
+      "--scan-topic /rear/scan --object-database " + ShellQuoted(BadBags() / "no_objects"), 1,
+      "no_objects: --object-database: not a folder of object folders (none inside)");
+  ExpectFailure("two_scans.bag", "--scan-topic /rear/scan --depth-max -1", 2,
+                "--depth-max must not be negative");
   // With the choice made, the same bag imports.
   const fs::path out = testing::ScratchDir() / "chosen";
   EXPECT_EQ(

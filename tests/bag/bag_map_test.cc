@@ -6,10 +6,11 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "common/file_io.h"
 #include "common/manifest.h"
-#include "tests/bag/cabinet_bags.h"
+#include "tests/bag/rgbd_bags.h"
 #include "tests/support/testing.h"
 
 namespace strata {
@@ -75,8 +76,8 @@ void MakeMapAt(const fs::path& data, const fs::path& out, const std::string& imp
       "cd " + Quoted(testing::SourceDir()) +
       " && env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make --no-print-directory -j2 -o build map "
       "BUILD=" +
-      Quoted(build) + " OUT=" + Quoted(out) + " DATA=" + Quoted(data) + " IMPORT_OPTS='" +
-      import_opts + "' 2>&1 | tail -n 30");
+      Quoted(build) + " OUT=" + Quoted(out) + " DATA=" + Quoted(data) + " IMPORT_OPTS=\"" +
+      import_opts + "\" 2>&1 | tail -n 30");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(out / "manifest.json")) << r.output;
 }
@@ -100,7 +101,7 @@ TEST(BagMap, CabinetBagsMapLikeTheFolder) {
   const Json ate = Ate(scratch / "folder" / "trajectory.tum", folder / "groundtruth.txt");
   const double rmse = ate["translation_m"]["rmse"].get<double>();
   std::printf("cabinet folder: ATE %.4f m\n", rmse);
-  for (const char* bag : {"compressed.bag", "zstd.mcap", "cabinet_rosbag2"}) {
+  for (const char* bag : {"compressed.bag", "zstd.mcap", "rosbag2"}) {
     const fs::path out = scratch / bag;
     MakeMapAt(bags / bag, out, "--depth-scale 5000 --groundtruth-frame world");
     EXPECT_TRUE(ReadFileText(out / "trajectory.tum") == reference) << bag;
@@ -111,6 +112,62 @@ TEST(BagMap, CabinetBagsMapLikeTheFolder) {
     EXPECT_EQ(bag_rmse, rmse) << bag;
   }
   EXPECT_LE(rmse, 0.0139);  // the folder's own figure (stages/match/README.md: 1.38 cm)
+}
+
+// The files of a bundle (outside work/, which holds the stages' own folders) by name.
+std::map<std::string, std::string> BundleFiles(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator();
+       ++it) {
+    if (it->is_directory() && it->path() == dir / "work") it.disable_recursion_pending();
+    if (it->is_regular_file())
+      files[it->path().lexically_relative(dir).generic_string()] = ReadFileText(it->path());
+  }
+  return files;
+}
+
+// The short simulated ward as a ROS 1 bag (python3-rosbag, raw Image), an MCAP file (@mcap/core,
+// zstd) and a rosbag2 folder (sqlite3): `make map` on each gives the folder's bundle. Every
+// layer and file is byte-identical; the bundle manifest is too but for its provenance (`inputs`,
+// the stage manifests' SHA-256, and `stages`, which name the log's producer: strata-sim or
+// strata-import); report.html and resources.json hold wall times (and the producer's name).
+TEST(BagMap, WardBagsMapLikeTheFolder) {
+  const fs::path& folder = testing::WardLog();
+  const fs::path& bags = testing::WardBags();
+  const fs::path scratch = testing::ScratchDir();
+  MakeMapAt(folder, scratch / "folder", "");
+  auto reference = BundleFiles(scratch / "folder");
+  ASSERT_TRUE(reference.count("markers.json"));  // the full pipeline, labels included
+  ASSERT_TRUE(reference.count("cloud.pcd"));
+  Json ref_manifest = ParseJson(reference.at("manifest.json"), "folder manifest");
+  for (const char* key : {"inputs", "stages"}) ref_manifest.erase(key);
+  for (const char* f : {"manifest.json", "report.html", "resources.json"}) reference.erase(f);
+  for (const char* bag : {"raw.bag", "zstd.mcap", "rosbag2"}) {
+    SCOPED_TRACE(bag);
+    const fs::path out = scratch / bag;
+    MakeMapAt(bags / bag, out, testing::WardImportOptions());
+    auto files = BundleFiles(out);
+    Json manifest = ParseJson(files.at("manifest.json"), bag);
+    for (const char* key : {"inputs", "stages"}) manifest.erase(key);
+    EXPECT_EQ(manifest.dump(2), ref_manifest.dump(2));
+    for (const char* f : {"manifest.json", "report.html", "resources.json"}) {
+      EXPECT_TRUE(files.count(f)) << f;
+      files.erase(f);
+    }
+    size_t same = 0;
+    for (const auto& [name, bytes] : reference) {
+      const auto it = files.find(name);
+      if (it == files.end()) {
+        ADD_FAILURE() << name << " is missing from the bag's bundle";
+        continue;
+      }
+      EXPECT_TRUE(it->second == bytes) << name << " differs";
+      same += it->second == bytes;
+    }
+    for (const auto& [name, bytes] : files) EXPECT_TRUE(reference.count(name)) << name << " extra";
+    std::printf("ward %s: %zu of %zu bundle files byte-identical to the folder's\n", bag, same,
+                reference.size());
+  }
 }
 
 }  // namespace

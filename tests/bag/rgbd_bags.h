@@ -63,8 +63,8 @@ inline const std::filesystem::path& WardLog() {
     const std::filesystem::path d = ProcessScratchDir("ward-log");
     const std::string sim = ShellQuoted(ToolPath("sim")) + " " +
                             ShellQuoted(SourceDir() / "examples/ward.json") +
-                            " --seed 1 --max-duration " + std::to_string(kWardSeconds) +
-                            " --out " + ShellQuoted(d / "sim") + " 2>&1";
+                            " --seed 1 --max-duration " + std::to_string(kWardSeconds) + " --out " +
+                            ShellQuoted(d / "sim") + " 2>&1";
     CommandResult r = RunCommand(sim);
     EXPECT_EQ(r.exit_code, 0) << sim << "\n" << r.output;
     const std::string ros = "/usr/bin/python3 " +
@@ -87,9 +87,8 @@ inline const std::filesystem::path& WardBags() {
 // beside its log (a bag holds none). Scratch paths hold no spaces: no quoting inside IMPORT_OPTS.
 inline std::string WardImportOptions() {
   const Json m = ReadJsonFile(WardLog() / "manifest.json");
-  return "--groundtruth-frame map --depth-max " +
-         m["calibration"]["camera"]["depth_max_m"].dump() + " --object-database " +
-         (WardLog() / m["object_database"].get<std::string>()).string();
+  return "--groundtruth-frame map --depth-max " + m["calibration"]["camera"]["depth_max_m"].dump() +
+         " --object-database " + (WardLog() / m["object_database"].get<std::string>()).string();
 }
 
 }  // namespace strata::testing

@@ -6,6 +6,8 @@ sqlite3 (rosbag2, old schema), for the importer's bad-input tests:
 
   zero_scans.db3      rosbag2: a /scan LaserScan topic with no message (and an /odom with some)
   bad_step.bag        ROS 1: an Image whose step x height disagrees with its data
+  bad_step_32fc1.bag  ROS 1: a 32FC1 depth Image whose step is 2 bytes a pixel
+  bad_size_32fc1.bag  ROS 1: a 32FC1 depth Image whose data is short of step x height
   md5_mismatch.bag    ROS 1: a LaserScan definition whose md5sum is not the connection's
   disagreeing.bag     ROS 1: a LaserScan definition (with its own, consistent md5sum) that is not
                       the standard one (angle_min as float64)
@@ -76,6 +78,14 @@ def main(out):
         info.D = [0.0] * 5
         info.K = [2, 0, 1.5, 0, 2, 1, 0, 0, 1]
         b.write("/camera/camera_info", info, genpy.Time(10, 0))
+
+    for name, step, data in (("bad_step_32fc1", 6, bytes(12)), ("bad_size_32fc1", 12, bytes(20))):
+        with rosbag.Bag(f"{out}/{name}.bag", "w") as b:
+            img = Image()
+            img.header.stamp = genpy.Time(10, 0)
+            img.header.frame_id = "camera"
+            img.height, img.width, img.encoding, img.step, img.data = 2, 3, "32FC1", step, data
+            b.write("/camera/depth", img, genpy.Time(10, 0))
 
     changed = LaserScan._full_text.replace("float32 angle_min", "float64 angle_min", 1)
     with rosbag.Bag(f"{out}/md5_mismatch.bag", "w") as b:
