@@ -1,11 +1,13 @@
-// formats/bag's container readers on the real recordings (STRATA_DATA/rosbag) and on 10x
-// recordings made by repeating one (bench/bag_bench_10x.py: python3-rosbag, Python's sqlite3):
-// messages/s and MB/s (file bytes) of Open + every message, against floors run on the same
-// machine in the same run — the chunks' compressed bytes through the bzip2 / lz4 / zstd
+// formats/bag's container readers and strata-import bag on the real recordings
+// (STRATA_DATA/rosbag) and on 10x recordings made by repeating one with independent writers
+// (bench/bag_bench_10x.py: python3-rosbag, Python's sqlite3; tests/bag/repeat_mcap.mjs:
+// @mcap/core): messages/s and MB/s (file bytes) of Open + every message, against floors run on the
+// same machine in the same run — the chunks' compressed bytes through the bzip2 / lz4 / zstd
 // command-line tools, `cat` for uncompressed files, the sqlite3 tool reading every blob — and
-// against Debian's python3-rosbag reading the ROS 1 bags. Each run is its own process (wall and
-// CPU from wait4, peak RSS from /usr/bin/time); best of 3 by wall time. Rates are per CPU second.
-// Prints figures; asserts nothing.
+// against Debian's python3-rosbag reading the ROS 1 bags; then the whole import (decode, TF,
+// write the log) of the files it can import. Each run is its own process (wall and CPU from wait4,
+// peak RSS from /usr/bin/time); best of 3 by wall time. Rates are per CPU second. Prints figures;
+// asserts nothing.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,6 +22,7 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "common/file_io.h"
@@ -177,6 +180,7 @@ struct Case {
   fs::path path;
   std::string floor_name, floor_command;  // empty: no floor
   bool python = false;                    // also python3-rosbag
+  bool import = false;                    // also strata-import bag (its header stamps increase)
 };
 
 // Rates per CPU second (user + system): the machine is shared, so wall time measures the load
@@ -208,6 +212,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::string self = fs::canonical("/proc/self/exe").string();
+  const fs::path import_tool = fs::path(self).parent_path() / "strata-import";
   const char* env = std::getenv("STRATA_DATA");
   const fs::path data = (env ? fs::path(env) : fs::path("../shared/data")) / "rosbag";
   if (!fs::exists(data / "ros1/husky_robot_localization_test1.bag")) {
@@ -246,7 +251,7 @@ int main(int argc, char** argv) {
                      "bzip2 -dc '" +
                          floor_file(path.filename().string() + ".bz2", Ros1ChunkPayloads(path)) +
                          "' > /dev/null",
-                     true});
+                     true, true});
   }
   cases.push_back({"ros1 embag lz4", data / "ros1/embag_test.bag", "lz4 -dc chunks",
                    "lz4 -dc '" +
@@ -255,7 +260,7 @@ int main(int argc, char** argv) {
                    true});
   for (const char* f : {"ccny_scan_matcher_demo.bag", "kidnap_may16_before.bag"}) {
     cases.push_back({std::string("ros1 ") + f + " none", data / "ros1" / f, "cat",
-                     "cat '" + (data / "ros1" / f).string() + "' > /dev/null", true});
+                     "cat '" + (data / "ros1" / f).string() + "' > /dev/null", true, true});
   }
   for (const auto& [name, path] : std::vector<std::pair<std::string, fs::path>>{
            {"rosbag2 turtlebot4", turtlebot}, {"rosbag2 turtlebot4 x10", turtlebot10}}) {
@@ -263,15 +268,47 @@ int main(int argc, char** argv) {
     for (const auto& e : fs::directory_iterator(path)) {
       if (e.path().extension() == ".db3") db = e.path();
     }
+    // (The 10x repeats the CDR blobs as they are: its header stamps repeat, it does not import.)
     cases.push_back({name, path, "sqlite3 every blob",
                      "sqlite3 -readonly '" + db.string() +
                          "' \"SELECT count(*), sum(instr(data, x'0badc0de0badc0de')) FROM "
-                         "messages\" > /dev/null"});
+                         "messages\" > /dev/null",
+                     false, name.find("x10") == std::string::npos});
   }
+  // MCAP: the real zstd file, and by @mcap/core (tests/bag/repeat_mcap.mjs) its 10x, its lz4
+  // rewrite and the 10x of that.
   const fs::path mcap = data / "mcap/evo_nav2_turtlebot.mcap";
-  cases.push_back(
-      {"mcap evo nav2 zstd", mcap, "zstd -dc chunks",
-       "zstd -dc '" + floor_file("nav2.zst", McapChunkPayloads(mcap)) + "' > /dev/null"});
+  const fs::path repeat = source / "tests/bag/repeat_mcap.mjs";
+  std::vector<std::pair<std::string, fs::path>> mcaps = {{"mcap evo nav2 zstd", mcap}};
+  if (fs::exists(source / "tests/bag/node_modules/@mcap/core")) {
+    for (const auto& [name, compression, repeats] :
+         std::vector<std::tuple<std::string, std::string, int>>{
+             {"mcap evo nav2 zstd x10", "zstd", 10},
+             {"mcap evo nav2 lz4 (rewritten)", "lz4", 1},
+             {"mcap evo nav2 lz4 x10", "lz4", 10}}) {
+      const fs::path out =
+          scratch / ("nav2_" + compression + "_x" + std::to_string(repeats) + ".mcap");
+      if (std::system(("node '" + repeat.string() + "' '" + mcap.string() + "' '" + out.string() +
+                       "' " + compression + " " + std::to_string(repeats))
+                          .c_str()) != 0) {
+        std::fprintf(stderr, "bag_bench: %s failed\n", repeat.c_str());
+        return 1;
+      }
+      mcaps.push_back({name, out});
+    }
+  } else {
+    std::printf("(no 10x MCAP: tests/bag/node_modules missing; npm ci there)\n");
+  }
+  for (const auto& [name, path] : mcaps) {
+    const bool lz4 = name.find("lz4") != std::string::npos;
+    const std::string tool = lz4 ? "lz4" : "zstd";
+    cases.push_back({name, path, tool + " -dc chunks",
+                     tool + " -dc '" +
+                         floor_file(path.filename().string() + (lz4 ? ".lz4" : ".zst"),
+                                    McapChunkPayloads(path)) +
+                         "' > /dev/null",
+                     false, true});
+  }
 
   std::printf(
       "bag_bench: Open + every message (Next), file MB/s; floors and peers on the same files\n");
@@ -295,6 +332,16 @@ int main(int argc, char** argv) {
       Run p = Best([&] { return Command(py); });
       p.messages = ours.messages;
       Print("python3-rosbag (raw)", p, bytes, &ours);
+    }
+    if (c.import) {
+      const fs::path log = scratch / "log";
+      Run i = Best([&] {
+        return Command("'" + import_tool.string() + "' bag '" + c.path.string() + "' --out '" +
+                       log.string() + "' > /dev/null");
+      });
+      i.messages = ours.messages;
+      Print("strata-import bag", i, bytes, nullptr);
+      fs::remove_all(log);
     }
   }
   fs::remove_all(scratch);
