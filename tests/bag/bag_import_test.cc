@@ -372,34 +372,14 @@ TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
     EXPECT_EQ(odom_a[i].odom_from_base.yaw, odom_b[i].odom_from_base.yaw);
   }
   EXPECT_EQ(Sha256OfFile(folder / "scans.bin"), Sha256OfFile(scratch / "raw.bag/scans.bin"));
-  EXPECT_EQ(bag.ReadScans().size(), 60u);
+  EXPECT_EQ(bag.ReadScans().size(), 70u);
   ExpectSameFrames(ref, bag, true);
-  EXPECT_EQ(bag.ReadRgbdIndex().size(), 30u);
+  EXPECT_EQ(bag.ReadRgbdIndex().size(), 35u);
   // The calibration: the laser and camera mounts from /tf_static, the LaserScan's fields, the
   // CameraInfo's intrinsics, the options' depth limit and object database.
-  const log::LaserCalibration& la = *ref.info().laser;
-  const log::LaserCalibration& lb = *bag.info().laser;
-  EXPECT_EQ(la.base_from_laser.x, lb.base_from_laser.x);
-  EXPECT_EQ(la.base_from_laser.y, lb.base_from_laser.y);
-  EXPECT_EQ(la.base_from_laser.yaw, lb.base_from_laser.yaw);
-  EXPECT_EQ(la.mount_height_m, lb.mount_height_m);
-  EXPECT_EQ(la.beam_count, lb.beam_count);
-  EXPECT_EQ(la.angle_min_rad, lb.angle_min_rad);
-  EXPECT_EQ(la.angle_increment_rad, lb.angle_increment_rad);
-  EXPECT_EQ(la.range_min_m, lb.range_min_m);
-  EXPECT_EQ(la.range_max_m, lb.range_max_m);
-  const log::CameraCalibration& ca = *ref.info().camera;
-  const log::CameraCalibration& cb = *bag.info().camera;
-  EXPECT_EQ(ca.width, cb.width);
-  EXPECT_EQ(ca.fx, cb.fx);
-  EXPECT_EQ(ca.fy, cb.fy);
-  EXPECT_EQ(ca.cx, cb.cx);
-  EXPECT_EQ(ca.cy, cb.cy);
-  EXPECT_EQ(ca.depth_scale, cb.depth_scale);
-  EXPECT_EQ(ca.depth_max_m, cb.depth_max_m);
-  EXPECT_TRUE(ca.base_from_camera.matrix() == cb.base_from_camera.matrix())
-      << ca.base_from_camera.matrix() << "\n"
-      << cb.base_from_camera.matrix();
+  const Json ca = ReadJsonFile(folder / "manifest.json")["calibration"];
+  const Json cb = ReadJsonFile(scratch / "raw.bag/manifest.json")["calibration"];
+  EXPECT_EQ(ca, cb) << ca.dump(1) << "\n" << cb.dump(1);
   EXPECT_EQ(bag.info().object_database, "objects");
   for (const auto& e : fs::recursive_directory_iterator(folder / "objects")) {
     if (!e.is_regular_file()) continue;
@@ -410,7 +390,7 @@ TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
   // The ground truth (/tf map -> base_link at 50 Hz) at each frame: the folder's, interpolated.
   const auto truth = ref.ReadGroundTruth();
   const auto at_frames = bag.ReadGroundTruth();
-  ASSERT_EQ(at_frames.size(), 30u);
+  ASSERT_EQ(at_frames.size(), 35u);
   double worst_m = 0;
   for (const auto& p : at_frames) {
     const auto after = std::lower_bound(truth.begin(), truth.end(), p.stamp,
@@ -451,7 +431,7 @@ TEST(BagImport, Depth32fc1ImportsToTheDepthOfItsMillimetreTwin) {
   EXPECT_EQ(metres.info().camera->depth_scale, 1000.0);
   ExpectSameFrames(mm, metres, false);
   const auto frames = metres.ReadRgbdIndex();
-  ASSERT_EQ(frames.size(), 30u);
+  ASSERT_EQ(frames.size(), 35u);
   int holes = 0;
   for (const auto& f : frames) {
     const cv::Mat d = metres.LoadDepth(f);
@@ -462,7 +442,7 @@ TEST(BagImport, Depth32fc1ImportsToTheDepthOfItsMillimetreTwin) {
   }
   std::printf("32FC1 twin: %zu frames, %d pixels without depth (NaN, inf, -inf, 0, -1, 70 m)\n",
               frames.size(), holes);
-  EXPECT_GT(holes, 6 * 30);  // each kind of hole many times
+  EXPECT_GT(holes, 6 * 35);  // each kind of hole many times
 }
 
 // The bad bags, written once per process by python3-rosbag and sqlite3.

@@ -138,6 +138,7 @@ TEST(BagMap, WardBagsMapLikeTheFolder) {
   MakeMapAt(folder, scratch / "folder", "");
   auto reference = BundleFiles(scratch / "folder");
   ASSERT_TRUE(reference.count("markers.json"));  // the full pipeline, labels included
+  EXPECT_FALSE(ParseJson(reference.at("markers.json"), "markers")["markers"].empty());
   ASSERT_TRUE(reference.count("cloud.pcd"));
   Json ref_manifest = ParseJson(reference.at("manifest.json"), "folder manifest");
   for (const char* key : {"inputs", "stages"}) ref_manifest.erase(key);

@@ -8,7 +8,8 @@
 //  - CabinetBags: the TUM cabinet keyframes. Their depth is the folder's PNG values (import with
 //    --depth-scale 5000) and their ground truth the TF world -> camera_rgb_optical_frame
 //    (--groundtruth-frame world).
-//  - WardLog / WardBags: a short simulated ward log (laser, odometry, RGB-D, ground truth) as a
+//  - WardLog / WardBags: a short simulated ward log (laser, odometry, RGB-D, ground truth; a route
+//    past two objects of its database) as a
 //    ROS recording carries it (strata_log.py ros: stamps on whole nanoseconds, the LaserScan
 //    fields in float32), and its bags (LaserScan, Odometry, /tf_static mounts, /tf map ->
 //    base_link ground truth: --groundtruth-frame map).
@@ -54,15 +55,16 @@ inline const std::filesystem::path& CabinetBags(const std::filesystem::path& fol
   return dir;
 }
 
-// Seconds of the simulated ward route: long enough to hold laser, odometry and 30 RGB-D frames,
-// short enough for four `make map` runs in a test.
-inline constexpr double kWardSeconds = 6.0;
+// Seconds of the simulated ward route (tests/bag/ward_route.json, in Ward 1 with two objects in
+// view): laser, odometry, 35 RGB-D frames and markers, short enough for four `make map` runs.
+inline constexpr double kWardSeconds = 7.0;
 
 inline const std::filesystem::path& WardLog() {
   static const std::filesystem::path dir = [] {
     const std::filesystem::path d = ProcessScratchDir("ward-log");
     const std::string sim = ShellQuoted(ToolPath("sim")) + " " +
-                            ShellQuoted(SourceDir() / "examples/ward.json") +
+                            ShellQuoted(SourceDir() / "examples/ward.json") + " --route " +
+                            ShellQuoted(SourceDir() / "tests/bag/ward_route.json") +
                             " --seed 1 --max-duration " + std::to_string(kWardSeconds) + " --out " +
                             ShellQuoted(d / "sim") + " 2>&1";
     CommandResult r = RunCommand(sim);
