@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -275,12 +276,13 @@ TEST(BagImport, SpotFramesDecodeToTheSamePictureFromRawAndCompressedBags) {
 // Imports each of `bags` (under `dir`) into `scratch` and expects them byte-identical: streams,
 // images, ground truth, and the manifest but for its options and report (which name the topics,
 // which differ between raw and compressed images), its inputs and its name (the file's).
-void ExpectIdenticalImports(const fs::path& dir, const std::vector<std::string>& bags,
-                            const std::string& opts, const fs::path& scratch) {
+void ExpectIdenticalImports(const std::function<fs::path(const std::string&)>& bag_path,
+                            const std::vector<std::string>& bags, const std::string& opts,
+                            const fs::path& scratch) {
   std::map<std::string, std::map<std::string, std::string>> logs;
   for (const std::string& bag : bags) {
     const fs::path out = scratch / bag;
-    ImportOk(dir / bag, out, opts);
+    ImportOk(bag_path(bag), out, opts);
     logs[bag] = LogBytes(out);
     Json m = ParseJson(logs[bag].at("manifest.json"), out);
     m.erase("options");
@@ -317,11 +319,11 @@ void ExpectSameFrames(const log::LogReader& ref, const log::LogReader& bag, bool
 
 TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
   STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
-  const fs::path& bags = testing::CabinetBags(folder);
   const std::string opts = "--depth-scale 5000 --groundtruth-frame world";
   const fs::path scratch = testing::ScratchDir();  // (each call empties it)
-  ExpectIdenticalImports(bags, {"zstd.mcap", "compressed.bag", "lz4.mcap", "rosbag2", "raw.bag"},
-                         opts, scratch);
+  ExpectIdenticalImports([&](const std::string& b) { return testing::CabinetBag(folder, b); },
+                         {"zstd.mcap", "compressed.bag", "lz4.mcap", "rosbag2", "raw.bag"}, opts,
+                         scratch);
   for (const char* bag : {"compressed.bag", "raw.bag"}) {
     const log::LogReader log(scratch / bag);
     EXPECT_EQ(log.ReadRgbdIndex().size(), 29u) << bag;
@@ -356,9 +358,9 @@ TEST(BagImport, RgbdBagsOfThreeWritersImportToIdenticalLogs) {
 // rosbag2 folder (sqlite3, the same CDR bytes): five identical imports, each the folder's log.
 TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
   const fs::path& folder = testing::WardLog();
-  const fs::path& bags = testing::WardBags();
   const fs::path scratch = testing::ScratchDir();
-  ExpectIdenticalImports(bags, {"zstd.mcap", "raw.bag", "compressed.bag", "lz4.mcap", "rosbag2"},
+  ExpectIdenticalImports(testing::WardBag,
+                         {"zstd.mcap", "raw.bag", "compressed.bag", "lz4.mcap", "rosbag2"},
                          testing::WardImportOptions(), scratch);
   const log::LogReader ref(folder);
   const log::LogReader bag(scratch / "raw.bag");
@@ -403,13 +405,13 @@ TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
   }
   EXPECT_LT(worst_m, 1e-9);
   // --list names the RGB-D topics and the CameraInfo it would use.
-  const testing::CommandResult list = Import(ShellQuoted(bags / "raw.bag") + " --list");
+  const testing::CommandResult list = Import(ShellQuoted(testing::WardBag("raw.bag")) + " --list");
   EXPECT_EQ(list.exit_code, 0) << list.output;
   EXPECT_CONTAINS(list.output, "colour:      /camera/rgb/image_color\n");
   EXPECT_CONTAINS(list.output, "depth:       /camera/depth/image\n");
   EXPECT_CONTAINS(list.output, "camera info: /camera/rgb/camera_info\n");
   // The MCAP cut in its middle: an error naming the file and offset, and no log.
-  const std::string bytes = ReadFileText(bags / "zstd.mcap");
+  const std::string bytes = ReadFileText(testing::WardBag("zstd.mcap"));
   const fs::path cut = scratch / "cut.mcap";
   WriteFileAtomic(cut, bytes.substr(0, bytes.size() / 2));
   const testing::CommandResult r = Import(ShellQuoted(cut) + " " + testing::WardImportOptions() +
@@ -423,10 +425,9 @@ TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
 // -inf, 0, -1 m or 70 m) imports to the depth of its 16UC1 millimetre twin, pixel for pixel:
 // exact from 1 mm to 65.535 m, and "no depth" (0) for each of the holes.
 TEST(BagImport, Depth32fc1ImportsToTheDepthOfItsMillimetreTwin) {
-  const fs::path& bags = testing::WardBags();
   const fs::path scratch = testing::ScratchDir();
-  const log::LogReader mm = ImportOk(bags / "twin16.bag", scratch / "16");
-  const log::LogReader metres = ImportOk(bags / "twin32.bag", scratch / "32");
+  const log::LogReader mm = ImportOk(testing::WardBag("twin16.bag"), scratch / "16");
+  const log::LogReader metres = ImportOk(testing::WardBag("twin32.bag"), scratch / "32");
   EXPECT_EQ(mm.info().camera->depth_scale, 1000.0);
   EXPECT_EQ(metres.info().camera->depth_scale, 1000.0);
   ExpectSameFrames(mm, metres, false);

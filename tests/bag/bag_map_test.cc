@@ -94,7 +94,6 @@ Json Ate(const fs::path& trajectory, const fs::path& truth) {
 // to the byte and so the same ATE against the motion-capture truth.
 TEST(BagMap, CabinetBagsMapLikeTheFolder) {
   STRATA_DATA_OR_SKIP(folder, "tum_fr3_cabinet_kf");
-  const fs::path& bags = testing::CabinetBags(folder);
   const fs::path scratch = testing::ScratchDir();
   MakeMapAt(folder, scratch / "folder", "");
   const std::string reference = ReadFileText(scratch / "folder" / "trajectory.tum");
@@ -103,7 +102,8 @@ TEST(BagMap, CabinetBagsMapLikeTheFolder) {
   std::printf("cabinet folder: ATE %.4f m\n", rmse);
   for (const char* bag : {"compressed.bag", "zstd.mcap", "rosbag2"}) {
     const fs::path out = scratch / bag;
-    MakeMapAt(bags / bag, out, "--depth-scale 5000 --groundtruth-frame world");
+    MakeMapAt(testing::CabinetBag(folder, bag), out,
+              "--depth-scale 5000 --groundtruth-frame world");
     EXPECT_TRUE(ReadFileText(out / "trajectory.tum") == reference) << bag;
     const double bag_rmse =
         Ate(out / "trajectory.tum", folder / "groundtruth.txt")["translation_m"]["rmse"]
@@ -133,7 +133,6 @@ std::map<std::string, std::string> BundleFiles(const fs::path& dir) {
 // strata-import); report.html and resources.json hold wall times (and the producer's name).
 TEST(BagMap, WardBagsMapLikeTheFolder) {
   const fs::path& folder = testing::WardLog();
-  const fs::path& bags = testing::WardBags();
   const fs::path scratch = testing::ScratchDir();
   MakeMapAt(folder, scratch / "folder", "");
   auto reference = BundleFiles(scratch / "folder");
@@ -146,7 +145,7 @@ TEST(BagMap, WardBagsMapLikeTheFolder) {
   for (const char* bag : {"raw.bag", "zstd.mcap", "rosbag2"}) {
     SCOPED_TRACE(bag);
     const fs::path out = scratch / bag;
-    MakeMapAt(bags / bag, out, testing::WardImportOptions());
+    MakeMapAt(testing::WardBag(bag), out, testing::WardImportOptions());
     auto files = BundleFiles(out);
     Json manifest = ParseJson(files.at("manifest.json"), bag);
     for (const char* key : {"inputs", "stages"}) manifest.erase(key);

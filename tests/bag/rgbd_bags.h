@@ -1,14 +1,14 @@
 #pragma once
-// RGB-D recordings as bags written by independent writers, made once per test process:
+// RGB-D recordings as bags written by independent writers, each made once per test process:
 // python3-rosbag (ROS 1, raw Image and CompressedImage, lz4 chunks; write_rgbd_ros1.py),
 // @mcap/core + @foxglove/rosmsg2-serialization (MCAP, zstd and lz4 chunks; write_rgbd_mcap.mjs)
 // and Python's sqlite3 with the same CDR bytes (rosbag2 folder; write_rgbd_rosbag2.py). Files:
-// raw.bag, compressed.bag, zstd.mcap, lz4.mcap, rosbag2/, and with `twins` twin16.bag and
-// twin32.bag (16UC1 millimetres and its 32FC1 metres twin).
-//  - CabinetBags: the TUM cabinet keyframes. Their depth is the folder's PNG values (import with
+// raw.bag, compressed.bag, zstd.mcap, lz4.mcap, rosbag2/, twin16.bag and twin32.bag (16UC1
+// millimetres and its 32FC1 metres twin).
+//  - CabinetBag: the TUM cabinet keyframes. Their depth is the folder's PNG values (import with
 //    --depth-scale 5000) and their ground truth the TF world -> camera_rgb_optical_frame
 //    (--groundtruth-frame world).
-//  - WardLog / WardBags: a short simulated ward log (laser, odometry, RGB-D, ground truth; a route
+//  - WardLog / WardBag: a short simulated ward log (laser, odometry, RGB-D, ground truth; a route
 //    past two objects of its database) as a
 //    ROS recording carries it (strata_log.py ros: stamps on whole nanoseconds, the LaserScan
 //    fields in float32), and its bags (LaserScan, Odometry, /tf_static mounts, /tf map ->
@@ -24,35 +24,39 @@
 
 namespace strata::testing {
 
-inline std::filesystem::path WriteRgbdBags(const std::filesystem::path& folder,
-                                           const std::string& name, bool twins) {
+// The bag `bag` (one of the files above) of `folder`, written into `dir` when it is not there yet:
+// each test process writes only the bags it uses (rosbag2/ needs zstd.mcap's CDR dump first).
+inline std::filesystem::path RgbdBag(const std::filesystem::path& folder,
+                                     const std::filesystem::path& dir, const std::string& bag) {
   namespace fs = std::filesystem;
+  const fs::path out = dir / bag;
+  if (fs::exists(out)) return out;
   const fs::path tools = SourceDir() / "tests" / "bag";
-  const fs::path d = ProcessScratchDir(name + "-bags");
-  const std::string f = ShellQuoted(folder);
-  const std::string py = "/usr/bin/python3 " + ShellQuoted(tools / "write_rgbd_ros1.py") + " " + f;
-  const std::string node = "node " + ShellQuoted(tools / "write_rgbd_mcap.mjs") + " " + f;
-  std::vector<std::string> commands = {
-      py + " " + ShellQuoted(d / "raw.bag") + " raw",
-      py + " " + ShellQuoted(d / "compressed.bag") + " compressed",
-      node + " " + ShellQuoted(d / "zstd.mcap") + " zstd " + ShellQuoted(d / "cdr.jsonl"),
-      node + " " + ShellQuoted(d / "lz4.mcap") + " lz4",
-      "/usr/bin/python3 " + ShellQuoted(tools / "write_rgbd_rosbag2.py") + " " +
-          ShellQuoted(d / "cdr.jsonl") + " " + ShellQuoted(d / "rosbag2")};
-  if (twins) {
-    commands.push_back(py + " " + ShellQuoted(d / "twin16.bag") + " twin16");
-    commands.push_back(py + " " + ShellQuoted(d / "twin32.bag") + " twin32");
+  const std::string py = "/usr/bin/python3 " + ShellQuoted(tools / "write_rgbd_ros1.py") + " " +
+                         ShellQuoted(folder) + " " + ShellQuoted(out) + " ";
+  const std::string node = "node " + ShellQuoted(tools / "write_rgbd_mcap.mjs") + " " +
+                           ShellQuoted(folder) + " " + ShellQuoted(out) + " ";
+  std::string command;
+  if (bag == "rosbag2") {
+    RgbdBag(folder, dir, "zstd.mcap");
+    command = "/usr/bin/python3 " + ShellQuoted(tools / "write_rgbd_rosbag2.py") + " " +
+              ShellQuoted(dir / "cdr.jsonl") + " " + ShellQuoted(out);
+  } else if (bag == "zstd.mcap") {
+    command = node + "zstd " + ShellQuoted(dir / "cdr.jsonl");
+  } else if (bag == "lz4.mcap") {
+    command = node + "lz4";
+  } else {
+    command = py + out.stem().string();  // raw, compressed, twin16, twin32
   }
-  for (const std::string& command : commands) {
-    const CommandResult r = RunCommand(command + " 2>&1");
-    EXPECT_EQ(r.exit_code, 0) << command << "\n" << r.output;
-  }
-  return d;
+  const CommandResult r = RunCommand(command + " 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << command << "\n" << r.output;
+  return out;
 }
 
-inline const std::filesystem::path& CabinetBags(const std::filesystem::path& folder) {
-  static const std::filesystem::path dir = WriteRgbdBags(folder, "cabinet", false);
-  return dir;
+inline std::filesystem::path CabinetBag(const std::filesystem::path& folder,
+                                        const std::string& bag) {
+  static const std::filesystem::path dir = ProcessScratchDir("cabinet-bags");
+  return RgbdBag(folder, dir, bag);
 }
 
 // Seconds of the simulated ward route (tests/bag/ward_route.json, in Ward 1 with two objects in
@@ -79,9 +83,9 @@ inline const std::filesystem::path& WardLog() {
   return dir;
 }
 
-inline const std::filesystem::path& WardBags() {
-  static const std::filesystem::path dir = WriteRgbdBags(WardLog(), "ward", true);
-  return dir;
+inline std::filesystem::path WardBag(const std::string& bag) {
+  static const std::filesystem::path dir = ProcessScratchDir("ward-bags");
+  return RgbdBag(WardLog(), dir, bag);
 }
 
 // The import options the ward bags need to give the folder's log: the ground truth's TF frame,
