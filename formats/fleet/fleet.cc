@@ -160,6 +160,12 @@ Fleet ParseFleet(std::string_view text, const fs::path& name) {
                         "the log's name " + text::Quote(row_name) +
                             " is not a folder name; give one with NAME=...");
     }
+    if (row_name == kMergedName) {
+      throw ErrorAtLine(name, number,
+                        std::string("the log's name '") + kMergedName +
+                            "' is the building's merged map (OUT/<building>/" + kMergedName +
+                            "); give the log another NAME=...");
+    }
     row.name = row_name;
     const auto [it, inserted] = seen.emplace(std::make_pair(row.building, row.name), number);
     if (!inserted) {

@@ -11,6 +11,8 @@ namespace strata::fleet {
 
 inline constexpr char kFleetFormat[] = "strata.fleet";
 inline constexpr int kFleetVersion = 1;
+// OUT/<building>/merged is the building's merged map: no log may take that name.
+inline constexpr char kMergedName[] = "merged";
 
 struct Row {
   int line = 0;               // 1-based line of the row in the fleet file (for messages)

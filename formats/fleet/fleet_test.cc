@@ -70,6 +70,9 @@ TEST(FleetFormat, BadInputNamesTheLineAndWhatWasExpected) {
       {"# strata.fleet 1\na\tx/one.clf\n# c\na\ty/one\n",
        "f.tsv:4: building a already has a log named one (line 2)"},
       {"# strata.fleet 1\na\t..\n", "f.tsv:2: the log's name '..' is not a folder name"},
+      {"# strata.fleet 1\na\tlogs/merged.clf\n",
+       "f.tsv:2: the log's name 'merged' is the building's"},
+      {"# strata.fleet 1\na\tlog\tNAME=merged\n", "f.tsv:2: the log's name 'merged' is the"},
   };
   for (const Case& c : cases) {
     const std::string message =

@@ -31,6 +31,10 @@ constexpr char kStatusFormat[] = "strata.fleet-status";
 constexpr int kRowVersion = 1;
 constexpr int kStampVersion = 1;
 constexpr int kStatusVersion = 1;
+constexpr char kMergeFormat[] = "strata.fleet-merge";
+constexpr char kMergeStampFormat[] = "strata.fleet-merge-stamp";
+constexpr char kLeftOutFormat[] = "strata.fleet-left-out";
+constexpr int kMergeVersion = 1;
 
 // Slurm states that end a job without our task having finished it.
 bool IsSlurmFailure(const std::string& state) {
@@ -136,6 +140,37 @@ void ReadResources(const fs::path& bundle, RowStatus* status) {
     }
   } catch (const Error&) {
     // resources.json is a report, not part of the bundle's promise: a bad one shows as zeros.
+  }
+}
+
+// A task the record says is queued or running under Slurm: what Slurm says of its job.
+void ResolveSlurmState(const std::string& job, std::string* state, std::string* error,
+                       int* restarts) {
+  const ProcessResult r = RunCaptured({"scontrol", "show", "job", "-o", job});
+  const SlurmJobInfo info = ParseScontrolJob(r.output);
+  if (restarts != nullptr) *restarts = info.restarts;
+  if (IsSlurmFailure(info.state)) {
+    *state = "slurm-failed";
+    *error = "Slurm " + info.state +
+             (info.reason.empty() || info.reason == "None" ? "" : " (" + info.reason + ")");
+  } else if (IsSlurmActive(info.state)) {
+    *state = info.state == "RUNNING" ? "running" : "queued";
+  } else if (info.state.empty()) {
+    *state = "slurm-failed";
+    *error = "Slurm no longer knows job " + job + " and the task left no result";
+  } else {
+    // COMPLETED or FAILED without our record being final: the task died before writing.
+    *state = "slurm-failed";
+    *error = "Slurm " + info.state + " before the task wrote its result";
+  }
+}
+
+// A local task the record says is running: interrupted when its process is gone.
+void ResolveLocalState(const Json& record, std::string* state, std::string* error) {
+  const long long pid = record.value("pid", 0LL);
+  if (pid <= 0 || kill(static_cast<pid_t>(pid), 0) != 0) {
+    *state = "interrupted";
+    *error = "the local task (pid " + std::to_string(pid) + ") ended without a result";
   }
 }
 
@@ -293,29 +328,9 @@ std::vector<RowStatus> CollectStatus(const Context& context, bool query_slurm) {
       s.state = record->value("state", "pending");
       if ((s.state == "queued" || s.state == "running") && s.engine == "slurm" && query_slurm &&
           !s.job.empty()) {
-        const ProcessResult r = RunCaptured({"scontrol", "show", "job", "-o", s.job});
-        const SlurmJobInfo info = ParseScontrolJob(r.output);
-        s.restarts = info.restarts;
-        if (IsSlurmFailure(info.state)) {
-          s.state = "slurm-failed";
-          s.error = "Slurm " + info.state +
-                    (info.reason.empty() || info.reason == "None" ? "" : " (" + info.reason + ")");
-        } else if (IsSlurmActive(info.state)) {
-          s.state = info.state == "RUNNING" ? "running" : "queued";
-        } else if (info.state.empty()) {
-          s.state = "slurm-failed";
-          s.error = "Slurm no longer knows job " + s.job + " and the task left no result";
-        } else {
-          // COMPLETED or FAILED without our record being final: the task died before writing.
-          s.state = "slurm-failed";
-          s.error = "Slurm " + info.state + " before the task wrote its result";
-        }
+        ResolveSlurmState(s.job, &s.state, &s.error, &s.restarts);
       } else if (s.state == "running" && s.engine == "local") {
-        const long long pid = record->value("pid", 0LL);
-        if (pid <= 0 || kill(static_cast<pid_t>(pid), 0) != 0) {
-          s.state = "interrupted";
-          s.error = "the local task (pid " + std::to_string(pid) + ") ended without a result";
-        }
+        ResolveLocalState(*record, &s.state, &s.error);
       }
     }
     rows.push_back(s);
@@ -323,7 +338,8 @@ std::vector<RowStatus> CollectStatus(const Context& context, bool query_slurm) {
   return rows;
 }
 
-void WriteStatus(const Context& context, const std::vector<RowStatus>& rows, std::FILE* out) {
+void WriteStatus(const Context& context, const std::vector<RowStatus>& rows,
+                 const std::vector<MergeStatus>& merges, std::FILE* out) {
   Json json = Json::object();
   json["format"] = kStatusFormat;
   json["version"] = kStatusVersion;
@@ -356,6 +372,31 @@ void WriteStatus(const Context& context, const std::vector<RowStatus>& rows, std
   }
   json["counts"] = counts;
   json["rows"] = list;
+  Json merge_list = Json::array();
+  for (const MergeStatus& m : merges) {
+    Json names = Json::array(), left = Json::array();
+    for (size_t i : m.sessions) names.push_back(context.fleet.rows[i].name);
+    for (size_t i : m.left_out) left.push_back(context.fleet.rows[i].name);
+    Json r = Json::object();
+    r["building"] = m.building;
+    r["state"] = m.state;
+    r["sessions"] = names;
+    r["left_out"] = left;
+    r["dropped_options"] = m.dropped_options;
+    r["exit_code"] = m.exit_code;
+    r["error"] = m.error;
+    r["engine"] = m.engine;
+    r["job"] = m.job;
+    r["wall_s"] = std::round(m.wall_s * 1000) / 1000;
+    r["key"] = m.key;
+    merge_list.push_back(r);
+    const std::string what = std::to_string(m.sessions.size()) + " sessions, " +
+                             std::to_string(m.left_out.size()) + " left out";
+    std::fprintf(out, "%-16s %-24s %-13s %4d %8.1f %9s  %s\n", m.building.c_str(),
+                 (std::string(kMergedName) + " (" + what + ")").c_str(), m.state.c_str(),
+                 m.exit_code, m.wall_s, "", m.error.c_str());
+  }
+  json["merges"] = merge_list;
   fs::create_directories(context.out);
   WriteJsonFile(context.out / "fleet.json", json);
 }
@@ -504,12 +545,24 @@ void WriteLocalMakefile(const Context& context, const std::vector<size_t>& rows,
             context.repo.string() + "' --bin '" + context.bin.string() + "' --row " +
             std::to_string(i) + " --engine local\n";
   }
+  // The buildings' merges, run once the rows have ended (`make -f … merges`).
+  text += ".PHONY: merges\nmerges:";
+  std::string merge_rules;
+  for (const std::string& b : Buildings(context)) {
+    text += " merge-" + b;
+    merge_rules += "merge-" + b + ":\n\t@'" + self.string() + "' merge '" +
+                   context.fleet.file.string() + "' --out '" + context.out.string() + "' --repo '" +
+                   context.repo.string() + "' --bin '" + context.bin.string() + "' --building '" +
+                   b + "' --engine local\n";
+  }
+  text += "\n" + merge_rules;
   fs::create_directories(makefile.parent_path());
   WriteFileAtomic(makefile, text);
 }
 
-std::vector<std::string> SubmitSlurm(const Context& context, const std::vector<size_t>& rows,
-                                     const SlurmOptions& options) {
+std::map<std::string, std::string> SubmitSlurm(const Context& context,
+                                               const std::vector<size_t>& rows,
+                                               const SlurmOptions& options) {
   // One array per building, in the order the buildings first appear.
   std::vector<std::string> order;
   std::map<std::string, std::vector<size_t>> by_building;
@@ -521,7 +574,7 @@ std::vector<std::string> SubmitSlurm(const Context& context, const std::vector<s
   const fs::path dir = context.out / ".fleet" / "slurm";
   fs::create_directories(dir);
   const std::string tools = ToolsHash(context);
-  std::vector<std::string> jobs;
+  std::map<std::string, std::string> jobs;
   for (const std::string& building : order) {
     const std::vector<size_t>& indices = by_building[building];
     TaskResources res;
@@ -577,7 +630,7 @@ std::vector<std::string> SubmitSlurm(const Context& context, const std::vector<s
                   std::to_string(r.exit_code) + "): " + FirstErrorLine(r.output));
     }
     std::string id = r.output.substr(0, r.output.find_first_of(";\n"));
-    jobs.push_back(id);
+    jobs[building] = id;
     for (size_t i : indices) {
       WriteRecord(context, context.fleet.rows[i],
                   {{"key", RowKey(context.fleet.rows[i], tools)},
@@ -602,6 +655,13 @@ bool WaitSlurm(const Context& context, double timeout_s) {
     const std::string state = record->value("state", "");
     if (state == "queued" || state == "running") jobs.push_back(record->value("job", ""));
   }
+  for (const std::string& b : Buildings(context)) {
+    const std::optional<Json> record =
+        ReadJsonIf(MergeRecordFile(context, b), kMergeFormat, kMergeVersion);
+    if (!record || record->value("engine", "") != "slurm") continue;
+    const std::string state = record->value("state", "");
+    if (state == "queued" || state == "running") jobs.push_back(record->value("job", ""));
+  }
   if (jobs.empty()) return true;
   std::string list;
   for (const std::string& j : jobs) list += (list.empty() ? "" : ",") + j;
@@ -616,6 +676,373 @@ bool WaitSlurm(const Context& context, double timeout_s) {
     }
     std::this_thread::sleep_for(std::chrono::seconds(2));
   }
+}
+
+// ---- A building's merge ---------------------------------------------------------------------
+
+std::vector<std::string> Buildings(const Context& context) {
+  std::vector<std::string> order;
+  for (const Row& row : context.fleet.rows) {
+    if (std::find(order.begin(), order.end(), row.building) == order.end()) {
+      order.push_back(row.building);
+    }
+  }
+  return order;
+}
+
+fs::path MergeDir(const Context& c, const std::string& building) {
+  return c.out / building / kMergedName;
+}
+fs::path MergeStampFile(const Context& c, const std::string& building) {
+  return c.out / building / (std::string(kMergedName) + ".stamp");
+}
+fs::path MergeRecordFile(const Context& c, const std::string& building) {
+  return c.out / ".fleet" / "merges" / (building + ".json");
+}
+
+namespace {
+
+fs::path MergeLogFile(const Context& c, const std::string& building) {
+  return c.out / ".fleet" / "merges" / (building + ".log");
+}
+fs::path LeftOutFile(const Context& c, const std::string& building) {
+  return c.out / ".fleet" / "merges" / (building + ".left-out.json");
+}
+
+void WriteMergeRecord(const Context& context, const std::string& building, const Json& fields) {
+  Json json = Json::object();
+  json["format"] = kMergeFormat;
+  json["version"] = kMergeVersion;
+  json["building"] = building;
+  for (const auto& [k, v] : fields.items()) json[k] = v;
+  const fs::path path = MergeRecordFile(context, building);
+  fs::create_directories(path.parent_path());
+  WriteJsonFile(path, json);
+}
+
+// The make options every merged row has (the merge is one `make map` for all its sessions);
+// the others are reported as dropped.
+std::vector<std::pair<std::string, std::string>> SharedOptions(const Context& context,
+                                                               const std::vector<size_t>& sessions,
+                                                               std::vector<std::string>* dropped) {
+  std::vector<std::pair<std::string, std::string>> shared;
+  if (sessions.empty()) return shared;
+  shared = MakeOptions(context.fleet.rows[sessions.front()]);
+  std::sort(shared.begin(), shared.end());
+  for (size_t i : sessions) {
+    auto options = MakeOptions(context.fleet.rows[i]);
+    std::sort(options.begin(), options.end());
+    std::vector<std::pair<std::string, std::string>> both;
+    std::set_intersection(shared.begin(), shared.end(), options.begin(), options.end(),
+                          std::back_inserter(both));
+    shared = both;
+  }
+  for (size_t i : sessions) {
+    for (const auto& [k, v] : MakeOptions(context.fleet.rows[i])) {
+      if (std::find(shared.begin(), shared.end(), std::make_pair(k, v)) == shared.end()) {
+        dropped->push_back(context.fleet.rows[i].name + ": " + k + "=" + v);
+      }
+    }
+  }
+  return shared;
+}
+
+// The merge of one building from its rows' status (no Slurm query, no record).
+MergeStatus PlanMerge(const Context& context, const std::string& building,
+                      const std::vector<RowStatus>& rows) {
+  MergeStatus m;
+  m.building = building;
+  bool active = false;
+  for (const RowStatus& r : rows) {
+    if (context.fleet.rows[r.index].building != building) continue;
+    if (r.state == "done") {
+      m.sessions.push_back(r.index);
+    } else {
+      m.left_out.push_back(r.index);
+      active |= r.state == "queued" || r.state == "running" || r.state == "pending";
+    }
+  }
+  const auto shared = SharedOptions(context, m.sessions, &m.dropped_options);
+  if (active) {
+    m.state = "waiting";
+  } else if (m.sessions.empty()) {
+    m.state = "none";
+  } else if (m.sessions.size() == 1) {
+    m.state = "single";
+  } else {
+    m.state = "pending";
+    // The key: the merged rows' own keys, the left-out rows' outcomes and the shared options.
+    std::string text = "strata.fleet-merge-key 1\nstrata " + std::string(kVersion) + "\n";
+    for (const RowStatus& r : rows) {
+      const Row& row = context.fleet.rows[r.index];
+      if (row.building != building) continue;
+      text += r.state == "done" ? "session " + row.name + " " + r.key + "\n"
+                                : "left-out " + row.name + " " + r.state + " " +
+                                      std::to_string(r.exit_code) + " " + r.error + "\n";
+    }
+    for (const auto& [k, v] : shared) text += "option " + k + "=" + v + "\n";
+    m.key = Sha256Hex(text);
+  }
+  return m;
+}
+
+}  // namespace
+
+std::vector<MergeStatus> CollectMergeStatus(const Context& context,
+                                            const std::vector<RowStatus>& rows, bool query_slurm) {
+  std::vector<MergeStatus> merges;
+  for (const std::string& building : Buildings(context)) {
+    MergeStatus m = PlanMerge(context, building, rows);
+    const std::optional<Json> record =
+        ReadJsonIf(MergeRecordFile(context, building), kMergeFormat, kMergeVersion);
+    const std::string recorded = record ? record->value("state", "") : "";
+    const bool queued_job = record && record->value("engine", "") == "slurm" &&
+                            (recorded == "queued" || recorded == "running");
+    if (queued_job) {
+      // A submitted merge job: its outcome is Slurm's until its task writes the record.
+      m.engine = "slurm";
+      m.job = record->value("job", "");
+      m.state = recorded;
+      if (query_slurm && !m.job.empty()) ResolveSlurmState(m.job, &m.state, &m.error, nullptr);
+    } else if (!m.key.empty()) {
+      const std::optional<Json> stamp =
+          ReadJsonIf(MergeStampFile(context, building), kMergeStampFormat, kMergeVersion);
+      if (stamp && stamp->value("key", "") == m.key &&
+          fs::is_directory(MergeDir(context, building))) {
+        m.state = "done";
+      } else if (record && record->value("key", "") == m.key) {
+        m.state = recorded;
+        m.exit_code = record->value("exit_code", 0);
+        m.error = record->value("error", "");
+        if (m.state == "running" && record->value("engine", "") == "local") {
+          ResolveLocalState(*record, &m.state, &m.error);
+        }
+      }
+      if (record && record->value("key", "") == m.key) {
+        m.engine = record->value("engine", "");
+        m.job = record->value("job", "");
+        m.wall_s = record->value("wall_s", 0.0);
+      }
+    }
+    merges.push_back(m);
+  }
+  return merges;
+}
+
+int RunMerge(const Context& context, const std::string& building, const std::string& engine) {
+  const std::vector<std::string> buildings = Buildings(context);
+  if (std::find(buildings.begin(), buildings.end(), building) == buildings.end()) {
+    throw UsageError("--building " + building + ": the fleet has no such building");
+  }
+  const fs::path dir = context.out / building;
+  fs::create_directories(dir);
+  RowLock lock(dir / ("." + std::string(kMergedName) + ".lock"));
+  const std::string tmp_prefix = "." + std::string(kMergedName) + ".tmp.";
+  const std::string old_prefix = "." + std::string(kMergedName) + ".old.";
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(tmp_prefix, 0) == 0 || n.rfind(old_prefix, 0) == 0) fs::remove_all(e.path());
+  }
+  const std::string attempt = Attempt(engine);
+  const std::string job = engine == "slurm" ? SlurmJobOfTask() : "";
+  const MergeStatus plan = PlanMerge(context, building, CollectStatus(context, false));
+  const auto ended = [&](const std::string& note) {
+    WriteMergeRecord(context, building,
+                     {{"key", plan.key},
+                      {"state", plan.state},
+                      {"note", note},
+                      {"engine", engine},
+                      {"job", job},
+                      {"attempt", attempt}});
+    std::fprintf(stderr, "strata-fleet: %s/%s: %s\n", building.c_str(), kMergedName, note.c_str());
+    return 0;
+  };
+  if (plan.state == "waiting") return ended("a row of the building is still to run: not merged");
+  if (plan.state == "none") return ended("no log of the building was mapped: nothing to merge");
+  if (plan.state == "single")
+    return ended("one log of the building was mapped: its bundle is the map");
+  if (const auto stamp =
+          ReadJsonIf(MergeStampFile(context, building), kMergeStampFormat, kMergeVersion);
+      stamp && stamp->value("key", "") == plan.key &&
+      fs::is_directory(MergeDir(context, building))) {
+    WriteMergeRecord(context, building,
+                     {{"key", plan.key}, {"state", "done"}, {"engine", engine}, {"job", job}});
+    std::fprintf(stderr, "strata-fleet: %s/%s is current (key %.12s), nothing to do\n",
+                 building.c_str(), kMergedName, plan.key.c_str());
+    return 0;
+  }
+
+  // The rows left out, for the merged manifest (strata-bundle --left-out).
+  Json left = Json::array();
+  const std::vector<RowStatus> rows = CollectStatus(context, false);
+  for (size_t i : plan.left_out) {
+    const Row& row = context.fleet.rows[i];
+    left.push_back({{"name", row.name},
+                    {"line", row.line},
+                    {"log", row.log.generic_string()},
+                    {"state", rows[i].state},
+                    {"exit_code", rows[i].exit_code},
+                    {"error", rows[i].error}});
+  }
+  Json left_out = {{"format", kLeftOutFormat},
+                   {"version", kMergeVersion},
+                   {"building", building},
+                   {"left_out", left}};
+  fs::create_directories(LeftOutFile(context, building).parent_path());
+  WriteJsonFile(LeftOutFile(context, building), left_out);
+
+  WriteMergeRecord(context, building,
+                   {{"key", plan.key},
+                    {"state", "running"},
+                    {"engine", engine},
+                    {"job", job},
+                    {"attempt", attempt},
+                    {"pid", static_cast<long long>(getpid())}});
+  const auto started = std::chrono::steady_clock::now();
+  const fs::path tmp = dir / (tmp_prefix + plan.key.substr(0, 12) + "." + attempt);
+  const fs::path log = MergeLogFile(context, building);
+  fs::remove(log);
+  unsetenv("MAKEFLAGS");
+  unsetenv("MFLAGS");
+  unsetenv("MAKELEVEL");
+  std::string data;
+  for (size_t i : plan.sessions) {
+    data += (data.empty() ? "" : " ") + context.fleet.rows[i].log.string();
+  }
+  std::vector<std::string> dropped;
+  const auto shared = SharedOptions(context, plan.sessions, &dropped);
+  std::string bundle_opts = "--left-out " + LeftOutFile(context, building).string();
+  std::vector<std::string> argv = {"make",
+                                   "-C",
+                                   context.repo.string(),
+                                   "--no-print-directory",
+                                   "map",
+                                   "MAP_BUILD=",
+                                   "BIN=" + context.bin.string(),
+                                   "DATA=" + data,
+                                   "OUT=" + tmp.string()};
+  for (const auto& [k, v] : shared) {
+    if (k == "BUNDLE_OPTS") {
+      bundle_opts += " " + v;
+    } else {
+      argv.push_back(k + "=" + v);
+    }
+  }
+  argv.push_back("BUNDLE_OPTS=" + bundle_opts);
+  const ProcessResult result = RunLogged(argv, log);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::string output;
+  try {
+    output = ReadFileText(log, uint64_t{64} << 20);
+  } catch (const Error&) {
+  }
+  if (result.exit_code != 0 || !fs::exists(tmp / "manifest.json")) {
+    const int code = FailedRecipeCode(output, result.exit_code == 0 ? 1 : result.exit_code);
+    const std::string error = FirstErrorLine(output);
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    WriteMergeRecord(context, building,
+                     {{"key", plan.key},
+                      {"state", "failed"},
+                      {"exit_code", code},
+                      {"error", error},
+                      {"engine", engine},
+                      {"job", job},
+                      {"attempt", attempt},
+                      {"wall_s", std::round(wall * 1000) / 1000}});
+    std::fprintf(stderr, "strata-fleet: %s/%s failed (exit %d): %s\n", building.c_str(),
+                 kMergedName, code, error.c_str());
+    return code;
+  }
+  fs::remove(MergeStampFile(context, building));
+  const fs::path final_dir = MergeDir(context, building);
+  const fs::path old = dir / (old_prefix + attempt);
+  if (fs::exists(final_dir)) fs::rename(final_dir, old);
+  fs::rename(tmp, final_dir);
+  std::error_code ec;
+  fs::remove_all(old, ec);
+  WriteJsonFile(MergeStampFile(context, building), {{"format", kMergeStampFormat},
+                                                    {"version", kMergeVersion},
+                                                    {"key", plan.key},
+                                                    {"building", building}});
+  WriteMergeRecord(context, building,
+                   {{"key", plan.key},
+                    {"state", "done"},
+                    {"exit_code", 0},
+                    {"error", ""},
+                    {"engine", engine},
+                    {"job", job},
+                    {"attempt", attempt},
+                    {"wall_s", std::round(wall * 1000) / 1000}});
+  std::fprintf(stderr, "strata-fleet: %s/%s done in %.1f s (%zu sessions, %zu left out)\n",
+               building.c_str(), kMergedName, wall, plan.sessions.size(), plan.left_out.size());
+  return 0;
+}
+
+std::vector<std::string> SubmitSlurmMerges(const Context& context,
+                                           const std::map<std::string, std::string>& arrays,
+                                           const SlurmOptions& options) {
+  const std::vector<RowStatus> rows = CollectStatus(context, true);
+  const std::vector<MergeStatus> merges = CollectMergeStatus(context, rows, true);
+  const fs::path dir = context.out / ".fleet" / "slurm";
+  fs::create_directories(dir);
+  std::vector<std::string> jobs;
+  for (const MergeStatus& m : merges) {
+    const auto array = arrays.find(m.building);
+    size_t building_rows = 0;
+    TaskResources res;
+    for (const Row& row : context.fleet.rows) {
+      if (row.building != m.building) continue;
+      ++building_rows;
+      const TaskResources r = ResourcesFor(row, 0);
+      res.cpus = std::max(res.cpus, r.cpus);
+      res.mem_mb = std::max(res.mem_mb, r.mem_mb);
+    }
+    if (building_rows < 2) continue;  // one log: its bundle is the building's map
+    // After a new array: the merge follows it whatever its tasks' outcome. Without one: only a
+    // merge the rows' outcomes call for that has not run (or that Slurm ended).
+    const bool after_array = array != arrays.end();
+    if (!after_array && m.state != "pending" && m.state != "slurm-failed" &&
+        m.state != "interrupted") {
+      continue;
+    }
+    const fs::path script = dir / (m.building + ".merge.sh");
+    WriteFileAtomic(script, "#!/bin/bash\n# strata-fleet: building " + m.building +
+                                "'s merge, after its array.\nexec '" + options.self.string() +
+                                "' merge '" + context.fleet.file.string() + "' --out '" +
+                                context.out.string() + "' --repo '" + context.repo.string() +
+                                "' --bin '" + context.bin.string() + "' --building '" + m.building +
+                                "' --engine slurm\n");
+    fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
+                    fs::perm_options::add);
+    std::vector<std::string> argv = {"sbatch",
+                                     "--parsable",
+                                     "--job-name=strata-merge-" + m.building,
+                                     "--requeue",
+                                     "--cpus-per-task=" + std::to_string(res.cpus),
+                                     "--mem=" + std::to_string(2 * res.mem_mb),
+                                     "--chdir=" + context.repo.string(),
+                                     "--output=" + (dir / (m.building + "_merge_%j.out")).string()};
+    if (after_array) {
+      argv.push_back("--dependency=afterany:" + array->second);
+      argv.push_back("--kill-on-invalid-dep=no");
+    }
+    if (!options.partition.empty()) argv.push_back("--partition=" + options.partition);
+    argv.push_back(script.string());
+    const ProcessResult r = RunCaptured(argv);
+    if (r.exit_code != 0) {
+      throw Error("strata-fleet: sbatch of building " + m.building + "'s merge failed (exit " +
+                  std::to_string(r.exit_code) + "): " + FirstErrorLine(r.output));
+    }
+    const std::string id = r.output.substr(0, r.output.find_first_of(";\n"));
+    jobs.push_back(id);
+    WriteMergeRecord(context, m.building,
+                     {{"key", ""}, {"state", "queued"}, {"engine", "slurm"}, {"job", id}});
+    std::fprintf(stderr, "strata-fleet: building %s: merge job %s%s\n", m.building.c_str(),
+                 id.c_str(), after_array ? (" after array " + array->second).c_str() : "");
+  }
+  return jobs;
 }
 
 }  // namespace strata::fleet

@@ -4,6 +4,7 @@
 // `make map` chain into a temporary folder beside its bundle and renames it into place, keyed
 // on the hash of the row's inputs and options (formats/fleet/README.md).
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,8 +58,11 @@ struct RowStatus {
 
 // The status of every row; `query_slurm` asks squeue/scontrol about rows a Slurm job holds.
 std::vector<RowStatus> CollectStatus(const Context& context, bool query_slurm);
-// Writes OUT/fleet.json (strata.fleet-status v1) and prints one line per row on `out`.
-void WriteStatus(const Context& context, const std::vector<RowStatus>& rows, std::FILE* out);
+struct MergeStatus;
+// Writes OUT/fleet.json (strata.fleet-status v1) and prints one line per row and per building's
+// merge on `out`.
+void WriteStatus(const Context& context, const std::vector<RowStatus>& rows,
+                 const std::vector<MergeStatus>& merges, std::FILE* out);
 
 // The rows a run would start: not done, not queued or running under Slurm, and not failed with
 // the same key unless `retry_failed`.
@@ -79,10 +83,53 @@ struct SlurmOptions {
   std::filesystem::path self;  // this executable, run by each task
 };
 // The Slurm engine: one job array per building over its rows to run; returns the job ids.
-std::vector<std::string> SubmitSlurm(const Context& context, const std::vector<size_t>& rows,
-                                     const SlurmOptions& options);
+// Returns the array's job id per building.
+std::map<std::string, std::string> SubmitSlurm(const Context& context,
+                                               const std::vector<size_t>& rows,
+                                               const SlurmOptions& options);
 // Waits until no row of the fleet is queued or running under Slurm (or `timeout_s` passed).
 bool WaitSlurm(const Context& context, double timeout_s);
+
+// ---- A building's merge ---------------------------------------------------------------------
+// The logs of one building are sessions of one map: once the building's rows have ended (Slurm:
+// `afterany` on its array), every row that was mapped goes into one multi-session bundle,
+// `make map DATA="LOG_1 LOG_2 ..."` into OUT/<building>/merged/, with the rows that failed listed
+// in its manifest (`left_out`), so that one corrupt log never holds back a building's map. A
+// building with a single mapped log has no merge: that row's bundle is its map.
+
+// The buildings in the order they first appear in the fleet file.
+std::vector<std::string> Buildings(const Context& context);
+std::filesystem::path MergeDir(const Context& context, const std::string& building);
+std::filesystem::path MergeStampFile(const Context& context, const std::string& building);
+std::filesystem::path MergeRecordFile(const Context& context, const std::string& building);
+
+struct MergeStatus {
+  std::string building;
+  std::string key;  // of the rows' outcomes the merge would take ("" while a row is active)
+  // waiting (a row still queued or running), single (one log mapped: no merge), none (no log
+  // mapped), pending, queued, running, done, failed, slurm-failed
+  std::string state;
+  std::vector<size_t> sessions;              // the rows merged, in fleet order
+  std::vector<size_t> left_out;              // the building's rows that were not mapped
+  std::vector<std::string> dropped_options;  // per-row options the rows do not share
+  int exit_code = 0;
+  std::string error;
+  std::string engine;
+  std::string job;
+  double wall_s = 0;
+};
+// The merge of every building, from the rows' status.
+std::vector<MergeStatus> CollectMergeStatus(const Context& context,
+                                            const std::vector<RowStatus>& rows, bool query_slurm);
+// Runs a building's merge (both engines' merge task): skips it when current, when a row is still
+// active, or when fewer than two logs were mapped; else `make map` over the mapped rows' logs into
+// a temporary folder renamed into place, with its stamp and record. Returns the exit code.
+int RunMerge(const Context& context, const std::string& building, const std::string& engine);
+// The Slurm engine: one merge job per building whose merge is not current, after its array
+// (`afterany`) when `arrays` holds one for it; returns the job ids.
+std::vector<std::string> SubmitSlurmMerges(const Context& context,
+                                           const std::map<std::string, std::string>& arrays,
+                                           const SlurmOptions& options);
 
 // The Slurm resources of a row's task from its log's size (unless the row sets them).
 struct TaskResources {

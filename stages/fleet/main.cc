@@ -1,6 +1,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
 
 #include "common/cli.h"
 #include "common/error.h"
@@ -55,7 +58,16 @@ int main(int argc, char** argv) {
   submit->add_option("--partition", partition, "Slurm partition (default: the cluster's)");
   submit->add_option("--wait", wait_s, "Wait up to this many seconds for the jobs to end")
       ->check(CLI::NonNegativeNumber);
-  CLI::App* status = app.add_subcommand("status", "Print every row's state; write OUT/fleet.json");
+  std::string building;
+  CLI::App* merge = app.add_subcommand(
+      "merge", "Merge a building's mapped rows into OUT/<building>/merged (either engine's task)");
+  common(merge);
+  merge->add_option("--building", building, "The building")->required();
+  merge->add_option("--engine", engine, "local or slurm")
+      ->check(CLI::IsMember({"local", "slurm"}))
+      ->capture_default_str();
+  CLI::App* status = app.add_subcommand(
+      "status", "Print every row's and building merge's state; write OUT/fleet.json");
   common(status);
   CLI::App* wait = app.add_subcommand("wait", "Wait for the fleet's Slurm jobs to end");
   common(wait);
@@ -73,14 +85,18 @@ int main(int argc, char** argv) {
                    context.fleet.rows.size());
     } else if (run_row->parsed()) {
       code = RunRow(context, row, engine);
+    } else if (merge->parsed()) {
+      code = RunMerge(context, building, engine);
     } else if (submit->parsed()) {
       const std::vector<size_t> rows = RowsToRun(CollectStatus(context, true), retry == "failed");
-      if (rows.empty()) {
+      std::map<std::string, std::string> arrays;
+      if (!rows.empty()) arrays = SubmitSlurm(context, rows, {partition, SelfPath()});
+      const std::vector<std::string> merges =
+          SubmitSlurmMerges(context, arrays, {partition, SelfPath()});
+      if (rows.empty() && merges.empty()) {
         std::fprintf(stderr,
                      "strata-fleet: every row is done, queued or failed with the same "
-                     "inputs; nothing to submit\n");
-      } else {
-        SubmitSlurm(context, rows, {partition, SelfPath()});
+                     "inputs, every building's merge current; nothing to submit\n");
       }
       if (wait_s > 0 && !WaitSlurm(context, wait_s)) {
         throw strata::Error("the fleet's Slurm jobs did not end within " + std::to_string(wait_s) +
@@ -88,9 +104,15 @@ int main(int argc, char** argv) {
       }
     } else if (status->parsed()) {
       const std::vector<RowStatus> rows = CollectStatus(context, true);
-      WriteStatus(context, rows, stdout);
+      const std::vector<MergeStatus> merges = CollectMergeStatus(context, rows, true);
+      WriteStatus(context, rows, merges, stdout);
       for (const RowStatus& s : rows) {
         if (s.state != "done") code = strata::cli::kExitFailed;
+      }
+      for (const MergeStatus& m : merges) {
+        if (m.state != "done" && m.state != "single" && m.state != "none") {
+          code = strata::cli::kExitFailed;
+        }
       }
     } else if (wait->parsed()) {
       if (!WaitSlurm(context, timeout_s)) {

@@ -8,8 +8,12 @@
 #  2. Slurm engine: the same bundles, the same status;
 #  3. fault (a longer log): slurmd and the running task killed with -9 mid-task; Slurm marks the node down and
 #     requeues the task when slurmd is back; the same bundles, no temporary folder left;
-#  4. a second `make fleet` submits nothing; one row's changed options re-run that row only;
-#  5. a task cancelled by Slurm shows as slurm-failed, told apart from our own failures.
+#  4. a second `make fleet` submits nothing; one row's changed options re-run that row and its
+#     building's merge only;
+#  5. a task cancelled by Slurm shows as slurm-failed, told apart from our own failures;
+#  6. on both engines each building's mapped logs are merged into OUT/<building>/merged (the
+#     policy: afterany, the failed rows listed in the merged manifest's left_out), identical
+#     between the engines.
 # Exit 77 (CTest: skipped) when not root or Slurm is not installed, unless STRATA_REQUIRE_SLURM=1.
 set -euo pipefail
 src=$(cd "$1" && pwd) bin=$(cd "$2" && pwd) scratch=$3
@@ -81,7 +85,7 @@ check_status() {  # check_status OUT: the five good rows done, the corrupt one f
   local out=$1 status
   status=$(fleet_make "$out" fleet-status || true)
   echo "$status"
-  [ "$(grep -c ' done ' <<<"$status")" = 5 ] || fail "five rows done expected"
+  [ "$(grep -c ' done ' <<<"$status")" = 7 ] || fail "five rows and two merges done expected"
   grep -q "^east *broken *failed *1 .*strata-import: error: .*broken.clf:2: " <<<"$status" ||
     fail "the corrupt row's status has no importer error naming broken.clf:2"
   python3 - "$out/fleet.json" <<'PY' || fail "fleet.json"
@@ -93,6 +97,23 @@ assert states["east/broken"]["state"] == "failed" and states["east/broken"]["exi
 for k, r in states.items():
     if k != "east/broken":
         assert r["state"] == "done" and r["wall_s"] > 0 and r["peak_mib"] > 0, r
+merges = {m["building"]: m for m in j["merges"]}
+assert merges["east"]["state"] == "done", merges
+assert merges["east"]["sessions"] == ["east-1", "east-2", "east-3"], merges["east"]
+assert merges["east"]["left_out"] == ["broken"], merges["east"]
+assert merges["west"]["state"] == "done" and merges["west"]["left_out"] == [], merges["west"]
+PY
+  # The merged bundles: every mapped log a session, the failed row in the manifest's left_out.
+  python3 - "$out" <<'PY' || fail "merged manifests"
+import json, sys
+out = sys.argv[1]
+for building, names, left in (("east", 3, ["broken"]), ("west", 2, [])):
+    m = json.load(open(f"{out}/{building}/merged/manifest.json"))
+    assert m["format"] == "strata.bundle", m["format"]
+    assert len(m["sessions"]) == names, (building, m["sessions"])
+    assert [r["name"] for r in m["left_out"]] == left, (building, m["left_out"])
+    for r in m["left_out"]:
+        assert r["state"] == "failed" and "broken.clf:2:" in r["error"], r
 PY
 }
 
@@ -126,9 +147,12 @@ fleet_make "$scratch/slurm-out" fleet ENGINE=slurm FLEET_WAIT=150 >"$scratch/slu
   { cat "$scratch/slurm.log"; fail "make fleet ENGINE=slurm"; }
 grep -c "job array" "$scratch/slurm.log" | grep -qx 2 || fail "one job array per building expected"
 for g in "${good[@]}"; do same_bundle "$scratch/alone/$g" "$scratch/slurm-out/$g"; done
+grep -q "building east: merge job [0-9]* after array" "$scratch/slurm.log" ||
+  fail "a merge job after building east's array expected"
 no_temporaries "$scratch/slurm-out"
 check_status "$scratch/slurm-out"
-note "slurm engine: 5 bundles as alone, the corrupt row failed"
+for b in east west; do same_bundle "$scratch/local/$b/merged" "$scratch/slurm-out/$b/merged"; done
+note "slurm engine: 5 bundles as alone, the corrupt row failed, the merges as local"
 
 # ---- 4. resubmission submits nothing; a changed row re-runs alone ------------------------------
 fleet_make "$scratch/slurm-out" fleet ENGINE=slurm >"$scratch/again.log" 2>&1 || fail "second fleet"
@@ -140,14 +164,20 @@ fleet_make "$scratch/slurm-out" fleet ENGINE=slurm FLEET_WAIT=120 >"$scratch/cha
 grep -q "building west: job array [0-9]* over rows 3 " "$scratch/changed.log" ||
   { cat "$scratch/changed.log"; fail "only the changed row (3) should be submitted"; }
 [ "$(grep -c 'job array' "$scratch/changed.log")" = 1 ] || fail "only building west resubmitted"
+grep -q "building west: merge job" "$scratch/changed.log" || fail "west's merge not re-run"
+! grep -q "building east: merge job" "$scratch/changed.log" || fail "east's merge re-run"
 fleet_make "$scratch/slurm-out" fleet-status >/dev/null 2>&1 || true
 python3 - "$scratch/slurm-out/fleet.json" <<'PY' || fail "changed row not done"
 import json, sys
-rows = {r["name"]: r for r in json.load(open(sys.argv[1]))["rows"]}
+j = json.load(open(sys.argv[1]))
+rows = {r["name"]: r for r in j["rows"]}
 assert rows["west-1"]["state"] == "done", rows["west-1"]
+merges = {m["building"]: m for m in j["merges"]}
+assert merges["west"]["state"] == "done", merges["west"]
+assert merges["west"]["dropped_options"] == ["west-1: LASER_MATCH_OPTS=--keyframe-distance 0.3"], merges
 PY
 sed -i 's|\tLASER_MATCH_OPTS=--keyframe-distance 0.3$||' "$fleet"
-note "resubmission: nothing; changed row: only it"
+note "resubmission: nothing; changed row: only it and its building's merge"
 
 # ---- 3. fault: slurmd and the running task killed with -9 ---------------------------------------
 # A row long enough to be killed in its middle on an idle machine (a 90-s log).
