@@ -203,11 +203,51 @@ Json Metrics(const LayersView& view, const std::map<std::string, fs::path>& sour
 
 }  // namespace
 
+namespace {
+
+// The rows a fleet's building merge left out (stages/fleet: name, line, log, state, exit code,
+// first error line), checked field by field.
+Json ReadLeftOut(const fs::path& path) {
+  const Json j = ReadJsonFile(path);
+  if (!j.is_object() || j.value("format", "") != "strata.fleet-left-out") {
+    throw ErrorInFile(path, "expected a strata.fleet-left-out file");
+  }
+  if (j.value("version", -1) != 1) {
+    throw ErrorInFile(path, "strata.fleet-left-out version " + j.value("version", Json()).dump() +
+                                " is not supported (this build reads version 1)");
+  }
+  if (!j.contains("left_out") || !j["left_out"].is_array()) {
+    throw ErrorInFile(path, "\"left_out\" must be an array");
+  }
+  Json rows = Json::array();
+  for (const Json& r : j["left_out"]) {
+    const bool ok = r.is_object() && r.contains("name") && r["name"].is_string() &&
+                    r.contains("line") && r["line"].is_number_integer() && r.contains("log") &&
+                    r["log"].is_string() && r.contains("state") && r["state"].is_string() &&
+                    r.contains("exit_code") && r["exit_code"].is_number_integer() &&
+                    r.contains("error") && r["error"].is_string();
+    if (!ok) {
+      throw ErrorInFile(path, "left_out[" + std::to_string(rows.size()) +
+                                  "]: expected name, line, log, state, exit_code and error");
+    }
+    rows.push_back({{"name", r["name"]},
+                    {"line", r["line"]},
+                    {"log", r["log"]},
+                    {"state", r["state"]},
+                    {"exit_code", r["exit_code"]},
+                    {"error", r["error"]}});
+  }
+  return rows;
+}
+
+}  // namespace
+
 void Run(const Options& options) {
   if (options.stages.empty()) throw UsageError("no stage folders given");
   if (!options.sessions.empty() && options.align.empty()) {
     throw UsageError("--session needs --align (the joint graph folder with align.json)");
   }
+  const Json left_out = options.left_out.empty() ? Json() : ReadLeftOut(options.left_out);
   EnsureWritableDirectory(options.out);
   // A bundle being rebuilt is incomplete until its new manifest is written.
   std::error_code ec;
@@ -332,6 +372,7 @@ void Run(const Options& options) {
     manifest.extra["layers"] = layers;
     manifest.extra["stages"] = provenance;
     manifest.extra["metrics"] = metrics;
+    if (!left_out.is_null()) manifest.extra["left_out"] = left_out;
 
     // resources.json and report.html are the only files outside the byte-identical promise.
     // Every stage that ran, upstream ones included (the log's, extract, merge), in

@@ -27,6 +27,9 @@ struct Options {
   // "sessions" (stages/bundle/sessions.h). Empty: a single-session bundle.
   std::vector<SessionSource> sessions;
   std::filesystem::path align;
+  // strata-fleet's logs of the building that were not mapped (strata.fleet-left-out v1 JSON):
+  // listed as the manifest's "left_out". Empty: none.
+  std::filesystem::path left_out;
 };
 
 // One layer of the bundle: a file under its bundle name and what it is.

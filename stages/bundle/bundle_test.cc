@@ -308,6 +308,42 @@ TEST(Bundle, RefusesAStageWhoseFileChangedAfterItsManifest) {
   EXPECT_FALSE(fs::exists(root / "out/manifest.json"));
 }
 
+// A fleet's building merge lists the logs it left out (strata-fleet's left-out file) in the
+// manifest; a malformed file is refused naming it, before anything is written.
+TEST(Bundle, ListsTheLogsAFleetMergeLeftOut) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "stage");
+  const Json row = {{"name", "broken"},
+                    {"line", 4},
+                    {"log", "/logs/broken.clf"},
+                    {"state", "failed"},
+                    {"exit_code", 1},
+                    {"error", "strata-import: error: /logs/broken.clf:2: bad number"}};
+  WriteJsonFile(root / "left.json", Json{{"format", "strata.fleet-left-out"},
+                                         {"version", 1},
+                                         {"building", "east"},
+                                         {"left_out", Json::array({row})}});
+  Options options;
+  options.stages = {stage};
+  options.out = root / "out";
+  options.left_out = root / "left.json";
+  bundle::Run(options);
+  EXPECT_EQ(ReadJsonFile(root / "out/manifest.json")["left_out"], Json::array({row}));
+
+  const std::pair<Json, const char*> bad[] = {
+      {Json{{"format", "strata.fleet-left-out"}, {"version", 2}, {"left_out", Json::array()}},
+       "left.json: strata.fleet-left-out version 2 is not supported"},
+      {Json{{"format", "strata.fleet-left-out"}, {"version", 1}, {"left_out", Json::array({1})}},
+       "left.json: left_out[0]: expected name, line, log, state, exit_code and error"},
+      {Json{{"format", "strata.other"}, {"version", 1}}, "expected a strata.fleet-left-out file"}};
+  for (const auto& [json, message] : bad) {
+    WriteJsonFile(root / "left.json", json);
+    options.out = root / "bad";
+    EXPECT_CONTAINS(testing::ErrorMessage([&] { bundle::Run(options); }), message);
+    EXPECT_FALSE(fs::exists(root / "bad/manifest.json"));
+  }
+}
+
 TEST(Bundle, RefusesAnIncompleteStage) {
   const fs::path root = testing::ScratchDir();
   fs::create_directories(root / "half");

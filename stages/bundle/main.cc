@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
   tool.app().add_option("--max-scene-points", options.max_scene_points,
                         "Points kept in map.glb (the PCD keeps all)");
   tool.app().add_option("--name", options.name, "Name of the map shown in the report");
+  tool.app().add_option("--left-out", options.left_out,
+                        "strata-fleet's left-out rows (strata.fleet-left-out JSON): the logs of "
+                        "the building that were not mapped, listed in the manifest");
   std::vector<std::filesystem::path> sessions;
   tool.app()
       .add_option("--session", sessions,
