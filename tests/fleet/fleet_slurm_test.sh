@@ -76,6 +76,13 @@ same_bundle() {  # same_bundle A B
     fail "$1 and $2 differ"
   }
 }
+same_merge() {  # same_merge A B: as same_bundle, but for Make's options stamps (*.opts), which
+  # hold the command line and so OUT's own path to its left-out file
+  diff -r -q -x resources.json -x report.html -x '*.opts' "$1" "$2" >/dev/null || {
+    diff -r -q -x resources.json -x report.html -x '*.opts' "$1" "$2" | head -5 >&2
+    fail "$1 and $2 differ"
+  }
+}
 no_temporaries() {
   local left
   left=$(find "$1" -name '.*.tmp.*' -o -name '.*.old.*' | head -5)
@@ -151,7 +158,7 @@ grep -q "building east: merge job [0-9]* after array" "$scratch/slurm.log" ||
   fail "a merge job after building east's array expected"
 no_temporaries "$scratch/slurm-out"
 check_status "$scratch/slurm-out"
-for b in east west; do same_bundle "$scratch/local/$b/merged" "$scratch/slurm-out/$b/merged"; done
+for b in east west; do same_merge "$scratch/local/$b/merged" "$scratch/slurm-out/$b/merged"; done
 note "slurm engine: 5 bundles as alone, the corrupt row failed, the merges as local"
 
 # ---- 4. resubmission submits nothing; a changed row re-runs alone ------------------------------
