@@ -419,5 +419,46 @@ TEST(OptionTable, FlagsAndManifestFromOneDescription) {
   EXPECT_NE(app.help().find("--size FLOAT=0.25"), std::string::npos) << app.help();  // default
 }
 
+struct Inner {
+  double radius_m = 1.0;
+  uint8_t cost = 128;
+};
+struct NestedOptions {
+  Inner inner;
+  std::filesystem::path voice;
+  bool astar = false;
+};
+
+// Members of a member, a uint8_t read and printed as a number, a path recorded as given or not,
+// a flag's own check.
+TEST(OptionTable, NestedFieldsBytesPathsAndChecks) {
+  using Table = cli::OptionTable<NestedOptions>;
+  const Table table = {
+      {"voice", "--voice", &NestedOptions::voice, "Voice", cli::kGivenInManifest},
+      {"radius_m", "--radius", Table::Member(&NestedOptions::inner, &Inner::radius_m), "Radius",
+       cli::kValue, CLI::Range(0.0, 5.0)},
+      {"cost", "--cost", Table::Member(&NestedOptions::inner, &Inner::cost), "Cost"},
+      {"astar", "--astar", &NestedOptions::astar, "A*", cli::kOnOff}};
+  NestedOptions o;
+  EXPECT_EQ(table.ToJson(o).dump(), R"({"voice":false,"radius_m":1.0,"cost":128,"astar":false})");
+  auto parse = [&](std::vector<const char*> args) {
+    CLI::App app;
+    table.AddFlags(app, &o);
+    args.insert(args.begin(), "tool");
+    app.parse(static_cast<int>(args.size()), const_cast<char**>(args.data()));
+    return app.help();
+  };
+  const std::string help =
+      parse({"--voice", "a.wav", "--radius", "2.5", "--cost", "200", "--astar"});
+  EXPECT_EQ(o.voice, "a.wav");
+  EXPECT_EQ(o.inner.radius_m, 2.5);
+  EXPECT_EQ(o.inner.cost, 200);
+  EXPECT_TRUE(o.astar);
+  EXPECT_EQ(table.ToJson(o).dump(), R"({"voice":true,"radius_m":2.5,"cost":200,"astar":true})");
+  EXPECT_NE(help.find("=128"), std::string::npos) << help;  // the default as a number
+  EXPECT_THROW(parse({"--radius", "6"}), CLI::ValidationError);
+  EXPECT_THROW(parse({"--cost", "300"}), CLI::ValidationError);
+}
+
 }  // namespace
 }  // namespace strata

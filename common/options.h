@@ -4,15 +4,22 @@
 // one table, so they cannot drift apart or miss a field.
 //
 //   const cli::OptionTable<Options>& Table() {
-//     static const cli::OptionTable<Options> table = {
+//     using T = cli::OptionTable<Options>;
+//     static const T table = {
 //         {"resolution_m", "--resolution", &Options::resolution_m, "Cell size, m"},
 //         {"floor", "--floor", &Options::floor, "Floor detection", cli::kOnOff},
+//         {"radius_m", "--radius", T::Member(&Options::costmap, &CostmapOptions::radius_m),
+//          "Footprint radius, m", cli::kValue, CLI::Range(0.0, 5.0)},
 //         {"", "--threads", &Options::threads, "Worker threads", cli::kNotInManifest}};
 //     return table;
 //   }
 #include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <initializer_list>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -22,24 +29,37 @@
 
 namespace strata::cli {
 
+// How an entry is offered and recorded; kOnOff and one of the manifest kinds may be combined.
 enum OptionKind {
-  kValue = 0,          // --flag VALUE, and in the manifest
-  kOnOff = 1,          // a bool as --flag / --no-flag, and in the manifest
-  kNotInManifest = 2,  // --flag VALUE only (threads, progress: no effect on the outputs)
+  kValue = 0,            // --flag VALUE, and in the manifest
+  kOnOff = 1,            // a bool as --flag / --no-flag
+  kNotInManifest = 2,    // not in the manifest (threads, progress, files: no option of the outputs)
+  kGivenInManifest = 4,  // a path or text; the manifest says whether it was given (true/false),
+                         // not its value (a file given is one of the inputs)
 };
 
 template <typename Options>
 class OptionTable {
  public:
-  using Field = std::variant<int Options::*, int64_t Options::*, uint64_t Options::*,
-                             double Options::*, bool Options::*, std::string Options::*>;
+  // A field of Options: a member (&Options::x) or a member of one (Member(&Options::a, &A::x)).
+  template <typename T>
+  using Ref = std::function<T&(Options&)>;
+  using Field = std::variant<Ref<int>, Ref<int64_t>, Ref<uint64_t>, Ref<uint8_t>, Ref<double>,
+                             Ref<bool>, Ref<std::string>, Ref<std::filesystem::path>>;
   struct Entry {
-    std::string key;   // manifest key (empty with kNotInManifest)
+    std::string key;   // manifest key (empty when not in the manifest)
     std::string flag;  // "--name"
     Field field;
     std::string help;
-    OptionKind kind = kValue;
+    int kind = kValue;  // OptionKind values, or'ed
+    std::optional<CLI::Validator> check =
+        std::nullopt;  // CLI11's check of the value (a range, a file, ...)
   };
+
+  template <typename Outer, typename T>
+  static Ref<T> Member(Outer Options::*outer, T Outer::*inner) {
+    return [outer, inner](Options& o) -> T& { return (o.*outer).*inner; };
+  }
 
   OptionTable(std::initializer_list<Entry> entries) : entries_(entries) {}
 
@@ -47,17 +67,27 @@ class OptionTable {
   void AddFlags(CLI::App& app, Options* options) const {
     for (const Entry& e : entries_) {
       std::visit(
-          [&](auto member) {
-            auto& value = options->*member;
+          [&](const auto& ref) {
+            auto& value = ref(*options);
             using T = std::decay_t<decltype(value)>;
+            CLI::Option* option = nullptr;
             if constexpr (std::is_same_v<T, bool>) {
-              if (e.kind == kOnOff) {
-                app.add_flag(e.flag + ",!--no-" + e.flag.substr(2), value, e.help)
-                    ->capture_default_str();
-                return;
+              if (e.kind & kOnOff) {
+                option = app.add_flag(e.flag + ",!--no-" + e.flag.substr(2), value, e.help)
+                             ->capture_default_str();
               }
             }
-            app.add_option(e.flag, value, e.help)->capture_default_str();
+            if constexpr (std::is_same_v<T, uint8_t>) {
+              // CLI11 reads a uint8_t as a character and prints its default as one: an int.
+              option = app.add_option_function<int>(
+                              e.flag, [&value](const int& v) { value = static_cast<uint8_t>(v); },
+                              e.help)
+                           ->default_str(std::to_string(value))
+                           ->check(CLI::Range(0, 255));
+            }
+            if (option == nullptr)
+              option = app.add_option(e.flag, value, e.help)->capture_default_str();
+            if (e.check) option->check(*e.check);
           },
           e.field);
     }
@@ -66,9 +96,28 @@ class OptionTable {
   // The manifest's "options" object: every field in the table's order, by its key.
   Json ToJson(const Options& options) const {
     Json out = Json::object();
+    // The references only read here.
+    Options& fields = const_cast<Options&>(options);
     for (const Entry& e : entries_) {
-      if (e.kind == kNotInManifest) continue;
-      std::visit([&](auto member) { out[e.key] = options.*member; }, e.field);
+      if (e.kind & kNotInManifest) continue;
+      std::visit(
+          [&](const auto& ref) {
+            const auto& value = ref(fields);
+            using T = std::decay_t<decltype(value)>;
+            if constexpr (std::is_same_v<T, std::string> ||
+                          std::is_same_v<T, std::filesystem::path>) {
+              if (e.kind & kGivenInManifest) {
+                out[e.key] = !value.empty();
+                return;
+              }
+            }
+            if constexpr (std::is_same_v<T, std::filesystem::path>) {
+              out[e.key] = value.string();
+            } else {
+              out[e.key] = value;
+            }
+          },
+          e.field);
     }
     return out;
   }

@@ -23,6 +23,8 @@
 #include <Eigen/Geometry>
 
 #include "common/manifest.h"
+#include "common/options.h"
+#include "core/truth/trajectory_error.h"
 #include "formats/grid/grid.h"
 #include "formats/log/log.h"
 #include "formats/markers/markers.h"
@@ -34,45 +36,16 @@ namespace strata::eval {
 inline constexpr const char* kMetricsFormat = "strata.metrics";
 inline constexpr int kMetricsVersion = 1;
 
-// Pairs (estimate index, reference index) whose stamps differ by at most `max_dt`, one-to-one,
-// chosen greedily by smallest difference (as TUM's associate.py), sorted by estimate index.
-std::vector<std::pair<size_t, size_t>> Associate(const trajectory::Trajectory& estimate,
-                                                 const trajectory::Trajectory& reference,
-                                                 double max_dt);
-
-struct ErrorStats {
-  size_t count = 0;
-  double rmse = 0, mean = 0, median = 0, std = 0, min = 0, max = 0;  // std: sample (n − 1)
-};
-ErrorStats Stats(std::vector<double> values);
-
-struct AteOptions {
-  bool sim3 = false;     // align with a similarity (scale too), else SE(3)
-  double max_dt = 0.02;  // association tolerance, seconds
-};
-struct AteResult {
-  size_t estimate_poses = 0, reference_poses = 0;
-  ErrorStats translation_m;  // ‖aligned estimate position − reference position‖ per matched pose
-  double scale = 1.0;        // the Sim(3) scale (1 for SE(3))
-  Eigen::Isometry3d reference_from_estimate = Eigen::Isometry3d::Identity();  // rigid part
-};
-// Umeyama alignment of the estimate's positions onto the reference's, then the residuals.
-// Throws Error if fewer than 3 poses match.
-AteResult ComputeAte(const trajectory::Trajectory& estimate,
-                     const trajectory::Trajectory& reference, const AteOptions& options);
-
-struct RpeOptions {
-  double delta_s = 1.0;  // pose pairs about this far apart in time
-  double max_dt = 0.02;  // association tolerance, seconds
-};
-struct RpeResult {
-  ErrorStats translation_m;
-  ErrorStats rotation_deg;
-};
-// E = (Q_i⁻¹ Q_j)⁻¹ (P_i⁻¹ P_j) over matched pairs i < j with stamp_j − stamp_i ≥ delta (the
-// first such j); translation ‖t(E)‖, rotation angle(E).
-RpeResult ComputeRpe(const trajectory::Trajectory& estimate,
-                     const trajectory::Trajectory& reference, const RpeOptions& options);
+// The trajectory errors (core/truth: the bundle reports them too).
+using truth::Associate;
+using truth::AteOptions;
+using truth::AteResult;
+using truth::ComputeAte;
+using truth::ComputeRpe;
+using truth::ErrorStats;
+using truth::RpeOptions;
+using truth::RpeResult;
+using truth::Stats;
 
 // A Kümmerle et al. 2009 relation: the motion from the pose at t1 to the pose at t2, in t1's frame.
 struct Relation {
@@ -183,5 +156,16 @@ Json ToJson(const GraphScore& r);
 // Writes DIR/metrics.json then DIR/manifest.json (format "strata.metrics", version 1).
 void WriteMetrics(const std::filesystem::path& dir, const Json& metrics,
                   const std::vector<std::filesystem::path>& inputs, const Json& options);
+
+struct GridOptions {
+  int tolerance_cells = 1;  // cells around an occupied cell searched for occupied recall/precision
+};
+
+// Each subcommand's options: flag, help and key in the manifest's "options" (in this order).
+const cli::OptionTable<AteOptions>& AteOptionTable();
+const cli::OptionTable<RpeOptions>& RpeOptionTable();
+const cli::OptionTable<RelationsOptions>& RelationsOptionTable();
+const cli::OptionTable<GridOptions>& GridOptionTable();
+const cli::OptionTable<CrispnessOptions>& CrispnessOptionTable();
 
 }  // namespace strata::eval

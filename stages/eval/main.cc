@@ -27,29 +27,20 @@ int main(int argc, char** argv) {
       "ate", "Absolute trajectory error after SE(3) (or Sim(3)) Umeyama alignment");
   ate_cmd->add_option("estimate", a, "Estimated trajectory (TUM)")->required();
   ate_cmd->add_option("reference", b, "Reference trajectory (TUM)")->required();
-  ate_cmd->add_flag("--sim3", ate.sim3, "Align with a similarity (also estimates the scale)");
-  ate_cmd->add_option("--max-dt", ate.max_dt, "Stamp association tolerance, seconds")
-      ->capture_default_str();
+  strata::eval::AteOptionTable().AddFlags(*ate_cmd, &ate);
   ate_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   CLI::App* rpe_cmd =
       app.add_subcommand("rpe", "Relative pose error over pose pairs --delta seconds apart");
   rpe_cmd->add_option("estimate", a, "Estimated trajectory (TUM)")->required();
   rpe_cmd->add_option("reference", b, "Reference trajectory (TUM)")->required();
-  rpe_cmd->add_option("--delta", rpe.delta_s, "Time between the poses of a pair, seconds")
-      ->capture_default_str();
-  rpe_cmd->add_option("--max-dt", rpe.max_dt, "Stamp association tolerance, seconds")
-      ->capture_default_str();
+  strata::eval::RpeOptionTable().AddFlags(*rpe_cmd, &rpe);
   rpe_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   CLI::App* rel_cmd = app.add_subcommand("relations", "Kuemmerle et al. 2009 relations metric");
   rel_cmd->add_option("trajectory", a, "Trajectory with stamps (TUM)")->required();
   rel_cmd->add_option("relations", b, "Relations file (t1 t2 x y z roll pitch yaw)")->required();
-  rel_cmd->add_option("--max-dt", rel.max_dt, "Nearest pose tolerance, seconds")
-      ->capture_default_str();
-  rel_cmd
-      ->add_option("--stamp-offset", rel.stamp_offset, "Added to the trajectory's stamps, seconds")
-      ->capture_default_str();
+  strata::eval::RelationsOptionTable().AddFlags(*rel_cmd, &rel);
   rel_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   CLI::App* graph_cmd =
@@ -63,11 +54,8 @@ int main(int argc, char** argv) {
       app.add_subcommand("grid", "Occupancy agreement of two nav2 maps (cells known in both)");
   grid_cmd->add_option("a", a, "Map YAML (nav2)")->required();
   grid_cmd->add_option("b", b, "Reference map YAML (nav2)")->required();
-  int tolerance_cells = 1;
-  grid_cmd
-      ->add_option("--tolerance", tolerance_cells,
-                   "Cells around an occupied cell searched for occupied recall/precision")
-      ->capture_default_str();
+  strata::eval::GridOptions grid;
+  strata::eval::GridOptionTable().AddFlags(*grid_cmd, &grid);
   grid_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   CLI::App* markers_cmd = app.add_subcommand("markers", "Marker position errors, matched by name");
@@ -105,8 +93,7 @@ int main(int argc, char** argv) {
   crisp_cmd->add_option("trajectory", b, "One pose per scan (TUM), e.g. rasterize's trajectory.tum")
       ->required();
   crisp_cmd->add_option("log", log_dir, "The strata log the map was made from")->required();
-  crisp_cmd->add_option("--max-range", crisp.max_range_m, "Returns beyond are not scored, metres")
-      ->capture_default_str();
+  strata::eval::CrispnessOptionTable().AddFlags(*crisp_cmd, &crisp);
   crisp_cmd->add_option("--out", out, "Also write DIR/metrics.json and DIR/manifest.json");
 
   return tool.Run(argc, argv, [&] {
@@ -116,22 +103,22 @@ int main(int argc, char** argv) {
     if (ate_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::ComputeAte(strata::trajectory::ReadTum(a),
                                                               strata::trajectory::ReadTum(b), ate));
-      options = {{"sim3", ate.sim3}, {"max_dt", ate.max_dt}};
+      options = strata::eval::AteOptionTable().ToJson(ate);
       inputs.push_back(b);
     } else if (rpe_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::ComputeRpe(strata::trajectory::ReadTum(a),
                                                               strata::trajectory::ReadTum(b), rpe));
-      options = {{"delta", rpe.delta_s}, {"max_dt", rpe.max_dt}};
+      options = strata::eval::RpeOptionTable().ToJson(rpe);
       inputs.push_back(b);
     } else if (rel_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::ScoreRelations(
           strata::trajectory::ReadTum(a), strata::eval::ReadRelations(b), rel));
-      options = {{"max_dt", rel.max_dt}, {"stamp_offset", rel.stamp_offset}};
+      options = strata::eval::RelationsOptionTable().ToJson(rel);
       inputs.push_back(b);
     } else if (grid_cmd->parsed()) {
       metrics = strata::eval::ToJson(strata::eval::CompareGrids(
-          strata::grid::ReadMap(a), strata::grid::ReadMap(b), tolerance_cells));
-      options = {{"tolerance_cells", tolerance_cells}};
+          strata::grid::ReadMap(a), strata::grid::ReadMap(b), grid.tolerance_cells));
+      options = strata::eval::GridOptionTable().ToJson(grid);
       inputs.push_back(b);
     } else if (corrected_cmd->parsed()) {
       if (grid_a.empty() != grid_b.empty()) {
@@ -161,7 +148,7 @@ int main(int argc, char** argv) {
       metrics = strata::eval::ToJson(
           strata::eval::ComputeCrispness(strata::grid::ReadMap(a), strata::trajectory::ReadTum(b),
                                          reader.ReadScans(), *reader.info().laser, crisp));
-      options = {{"max_range_m", crisp.max_range_m}};
+      options = strata::eval::CrispnessOptionTable().ToJson(crisp);
       inputs.push_back(b);
       inputs.push_back(reader.manifest_path());
     } else if (markers_cmd->parsed()) {

@@ -120,42 +120,6 @@ Json AuditJson(const LaserResult& r, const LaserOptions& o, const RevisitAudit* 
   return audit;
 }
 
-Json LaserOptionsJson(const LaserOptions& o) {
-  return Json{{"submap_nodes", o.submap_nodes},
-              {"submap_length_m", o.submap_length_m},
-              {"max_range_m", o.max_range_m},
-              {"resolution_m", o.resolution_m},
-              {"sigma_m", o.sigma_m},
-              {"max_gap_m", o.max_gap_m},
-              {"branch_and_bound_depth", o.branch_and_bound_depth},
-              {"search_voxel_m", o.search_voxel_m},
-              {"refine_voxel_m", o.refine_voxel_m},
-              {"query_stride", o.query_stride},
-              {"min_travel_m", o.min_travel_m},
-              {"base_radius_m", o.base_radius_m},
-              {"radius_per_m", o.radius_per_m},
-              {"max_radius_m", o.max_radius_m},
-              {"base_angle_rad", o.base_angle_rad},
-              {"angle_per_m", o.angle_per_m},
-              {"max_angle_rad", o.max_angle_rad},
-              {"angular_step_rad", o.angular_step_rad},
-              {"max_candidates_per_query", o.max_candidates_per_query},
-              {"min_score", o.min_score},
-              {"min_hit_ratio", o.min_hit_ratio},
-              {"strong_score", o.strong_score},
-              {"consistency_nodes", o.consistency_nodes},
-              {"independent_partners", o.independent_partners},
-              {"consistency_m", o.consistency_m},
-              {"consistency_rad", o.consistency_rad},
-              {"information_scale", o.information_scale},
-              {"degenerate_ratio", o.degenerate_ratio},
-              {"degenerate", o.degenerate},
-              {"degenerate_min_partners", o.degenerate_min_partners},
-              {"uncovered_drift_weight", o.uncovered_drift_weight},
-              {"cache_submaps", o.cache_submaps},
-              {"passes", o.passes}};
-}
-
 }  // namespace
 
 LaserResult Run(const Options& options, const std::string& tool) {
@@ -195,7 +159,7 @@ LaserResult Run(const Options& options, const std::string& tool) {
   manifest.tool_version = kVersion;
   manifest.AddInput(options.out, ManifestDir(options.graph) / "manifest.json", "graph");
   manifest.AddInput(options.out, reader.manifest_path(), "log");
-  manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionsJson(options.laser)}};
+  manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionTable().ToJson(options.laser)}};
   manifest.AddFile(options.out, "loop_audit", "loops.json");
   // The keyframe table travels with the graph (read, so a bad one stops here).
   const fs::path keyframes_in = ManifestDir(options.graph) / "keyframes.txt";
@@ -213,6 +177,70 @@ LaserResult Run(const Options& options, const std::string& tool) {
   manifest.extra["node_ids"] = "scan index in the log";
   posegraph::WriteGraphFolder(options.out, result.graph, manifest);
   return result;
+}
+
+const cli::OptionTable<LaserOptions>& LaserOptionTable() {
+  using L = LaserOptions;
+  static const cli::OptionTable<L> table = {
+      {"submap_nodes", "--submap-nodes", &L::submap_nodes, "Keyframes per submap, at most"},
+      {"submap_length_m", "--submap-length", &L::submap_length_m,
+       "Trajectory length a submap spans, at most, m (0: no limit)"},
+      {"max_range_m", "--max-range", &L::max_range_m, "Beams beyond are not used, m"},
+      {"resolution_m", "--resolution", &L::resolution_m, "Likelihood field cell size, m"},
+      {"sigma_m", "--sigma", &L::sigma_m, "Likelihood field kernel, m"},
+      {"max_gap_m", "--max-gap", &L::max_gap_m,
+       "Consecutive beam points closer are joined in the field, m"},
+      {"branch_and_bound_depth", "--branch-and-bound-depth", &L::branch_and_bound_depth,
+       "Levels of the multi-resolution stack"},
+      {"search_voxel_m", "--search-voxel", &L::search_voxel_m,
+       "Thinning of the query scan for the search, m"},
+      {"refine_voxel_m", "--refine-voxel", &L::refine_voxel_m,
+       "Thinning of the query scan for the refinement, m"},
+      {"query_stride", "--query-stride", &L::query_stride, "Every n-th keyframe is a query"},
+      {"min_travel_m", "--min-travel", &L::min_travel_m,
+       "Submaps nearer along the trajectory are skipped, m"},
+      {"base_radius_m", "--base-radius", &L::base_radius_m, "Search radius without drift, m"},
+      {"radius_per_m", "--radius-per-m", &L::radius_per_m,
+       "Search radius growth per metre travelled"},
+      {"max_radius_m", "--max-radius", &L::max_radius_m, "Search radius cap, m"},
+      {"base_angle_rad", "--base-angle", &L::base_angle_rad, "Yaw window without drift, rad"},
+      {"angle_per_m", "--angle-per-m", &L::angle_per_m,
+       "Yaw window growth per metre travelled, rad/m"},
+      {"max_angle_rad", "--max-angle", &L::max_angle_rad, "Yaw window cap, rad"},
+      {"angular_step_rad", "--angular-step", &L::angular_step_rad,
+       "Search step, rad (0: one cell at the farthest point)"},
+      {"max_candidates_per_query", "--max-candidates", &L::max_candidates_per_query,
+       "Submaps searched per query"},
+      {"min_score", "--min-score", &L::min_score, "Minimum match score"},
+      {"min_hit_ratio", "--min-hit-ratio", &L::min_hit_ratio,
+       "Minimum fraction of points on surfaces"},
+      {"strong_score", "--strong-score", &L::strong_score,
+       "Score accepted without a consistent partner"},
+      {"consistency_nodes", "--consistency-nodes", &L::consistency_nodes,
+       "A consistent partner has both ends within this many keyframes"},
+      {"independent_partners", "--independent-partners", &L::independent_partners,
+       "A consistent partner needs another query and another submap (true|false)"},
+      {"consistency_m", "--consistency-m", &L::consistency_m, "Cycle tolerance between loops, m"},
+      {"consistency_rad", "--consistency-rad", &L::consistency_rad,
+       "Cycle tolerance between loops, rad"},
+      {"information_scale", "--information-scale", &L::information_scale,
+       "Fit curvature to information factor"},
+      {"degenerate_ratio", "--degenerate-ratio", &L::degenerate_ratio,
+       "Hessian eigenvalue ratio below which a loop is degenerate"},
+      {"degenerate", "--degenerate-loops", &L::degenerate,
+       "Degenerate (corridor) loops: weak-axis (kept without information along the corridor), "
+       "reject, accept"},
+      {"degenerate_min_partners", "--degenerate-min-partners", &L::degenerate_min_partners,
+       "Consistent partners a weak-axis (degenerate) loop needs, whatever its score"},
+      {"uncovered_drift_weight", "--uncovered-drift-weight", &L::uncovered_drift_weight,
+       "Candidate ranking: metres added per metre of drift radius beyond --max-radius (0: by "
+       "distance alone)"},
+      {"cache_submaps", "--cache-submaps", &L::cache_submaps,
+       "Multi-resolution stacks kept in memory per thread"},
+      {"passes", "--passes", &L::passes,
+       "Loop searches: each after the first from the poses optimised with the loops found "
+       "before"}};
+  return table;
 }
 
 }  // namespace strata::loopclose

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "common/options.h"
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
 #include "types/pose2.h"
@@ -124,5 +125,8 @@ LaserResult CloseLoops(const posegraph::Graph& graph, const log::LaserCalibratio
 
 // Reads the graph and the log, closes loops, writes the graph folder and loops.json.
 LaserResult Run(const Options& options, const std::string& tool);
+
+// The laser options but threads: flag, help and key in the manifest's options.laser (this order).
+const cli::OptionTable<LaserOptions>& LaserOptionTable();
 
 }  // namespace strata::loopclose

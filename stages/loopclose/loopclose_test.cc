@@ -18,24 +18,14 @@ namespace strata::loopclose {
 namespace {
 namespace tw = scan_matching::testworld;
 
-struct Sim {
-  std::vector<Pose2> truth;
-  std::vector<log::LaserScan> scans;
-  std::vector<log::OdometrySample> odometry;
-};
+using Sim = tw::LaserLog;
 
 Sim Simulate(double laps, uint32_t seed) {
-  Sim s;
-  s.truth = tw::LoopTrajectory(laps, 0.15);
-  std::mt19937 rng(seed);
+  const std::vector<Pose2> truth = tw::LoopTrajectory(laps, 0.15);
   // Strong heading drift, so the front end is visibly off when it comes back.
-  const std::vector<Pose2> odom = tw::NoisyOdometry(s.truth, seed, 0.03, 0.05, 0.02, 0.01);
-  for (size_t i = 0; i < s.truth.size(); ++i) {
-    const double stamp = 50.0 + 0.1 * i;
-    s.scans.push_back({stamp, tw::Simulate(tw::LoopWorld(), tw::Laser(), s.truth[i], &rng, 0.01)});
-    s.odometry.push_back({stamp, odom[i]});
-  }
-  return s;
+  return tw::SimulateLaserLog(tw::LoopWorld(), tw::Laser(), truth,
+                              tw::NoisyOdometry(truth, seed, 0.03, 0.05, 0.02, 0.01), 50.0, seed,
+                              0.01);
 }
 
 TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
@@ -205,17 +195,7 @@ TEST(LoopcloseLaser, RevisitAuditAgainstTheTruth) {
 TEST(LoopcloseLaser, RunWritesGraphAndAudit) {
   const auto dir = testing::ScratchDir();
   const Sim s = Simulate(1.15, 9);
-  log::LogInfo info;
-  info.name = "loop";
-  info.source = "test";
-  info.laser = tw::Laser();
-  info.has_odometry = true;
-  {
-    log::LogWriter w(dir / "log", info);
-    for (const auto& o : s.odometry) w.AddOdometry(o);
-    for (const auto& sc : s.scans) w.AddScan(sc);
-    w.Finish();
-  }
+  tw::WriteLaserLog(dir / "log", s);
   match::Options mo;
   mo.log = dir / "log";
   mo.out = dir / "match";

@@ -25,48 +25,7 @@ int main(int argc, char** argv) {
       "--sensor", options.sensor,
       "laser|visual|auto (auto: visual when LOG is a strata-extract folder, else what the "
       "log holds)");
-  app.add_option("--submap-nodes", l.submap_nodes, "Keyframes per submap, at most")
-      ->capture_default_str();
-  app.add_option("--submap-length", l.submap_length_m,
-                 "Trajectory length a submap spans, at most, m (0: no limit)")
-      ->capture_default_str();
-  app.add_option("--max-range", l.max_range_m, "Beams beyond are not used, m");
-  app.add_option("--query-stride", l.query_stride, "Every n-th keyframe is a query");
-  app.add_option("--min-travel", l.min_travel_m,
-                 "Submaps nearer along the trajectory are skipped, m");
-  app.add_option("--base-radius", l.base_radius_m, "Search radius without drift, m");
-  app.add_option("--radius-per-m", l.radius_per_m, "Search radius growth per metre travelled");
-  app.add_option("--max-radius", l.max_radius_m, "Search radius cap, m");
-  app.add_option("--base-angle", l.base_angle_rad, "Yaw window without drift, rad");
-  app.add_option("--angle-per-m", l.angle_per_m, "Yaw window growth per metre travelled, rad/m");
-  app.add_option("--max-angle", l.max_angle_rad, "Yaw window cap, rad");
-  app.add_option("--min-score", l.min_score, "Minimum match score");
-  app.add_option("--min-hit-ratio", l.min_hit_ratio, "Minimum fraction of points on surfaces");
-  app.add_option("--strong-score", l.strong_score, "Score accepted without a consistent partner");
-  app.add_option("--consistency-m", l.consistency_m, "Cycle tolerance between loops, m");
-  app.add_option("--consistency-rad", l.consistency_rad, "Cycle tolerance between loops, rad");
-  app.add_option("--information-scale", l.information_scale, "Fit curvature to information factor");
-  app.add_option("--degenerate-ratio", l.degenerate_ratio,
-                 "Hessian eigenvalue ratio below which a loop is degenerate");
-  app.add_option("--degenerate-loops", l.degenerate,
-                 "Degenerate (corridor) loops: weak-axis (kept without information along the "
-                 "corridor), reject, accept")
-      ->capture_default_str();
-  app.add_option("--degenerate-min-partners", l.degenerate_min_partners,
-                 "Consistent partners a weak-axis (degenerate) loop needs, whatever its score")
-      ->capture_default_str();
-  app.add_option("--independent-partners", l.independent_partners,
-                 "A consistent partner needs another query and another submap (true|false)")
-      ->capture_default_str();
-  app.add_option("--passes", l.passes,
-                 "Loop searches: each after the first from the poses optimised with the loops "
-                 "found before")
-      ->capture_default_str();
-  app.add_option("--max-candidates", l.max_candidates_per_query, "Submaps searched per query");
-  app.add_option("--uncovered-drift-weight", l.uncovered_drift_weight,
-                 "Candidate ranking: metres added per metre of drift radius beyond --max-radius "
-                 "(0: by distance alone)")
-      ->capture_default_str();
+  strata::loopclose::LaserOptionTable().AddFlags(app, &l);
   // Visual (--sensor visual): RTAB-Map's Bayes filter and the geometric check.
   strata::loopclose::visual::Options v;
   app.add_option("--threshold-h", v.threshold_h,

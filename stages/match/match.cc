@@ -167,33 +167,6 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
 
 namespace {
 
-Json LaserOptionsJson(const LaserOptions& o) {
-  return Json{{"keyframe_distance_m", o.keyframe_distance_m},
-              {"keyframe_rotation_rad", o.keyframe_rotation_rad},
-              {"submap_keyframes", o.submap_keyframes},
-              {"max_range_m", o.max_range_m},
-              {"resolution_m", o.resolution_m},
-              {"sigma_m", o.sigma_m},
-              {"max_gap_m", o.max_gap_m},
-              {"voxel_m", o.voxel_m},
-              {"window_linear_m", o.window_linear_m},
-              {"window_angular_rad", o.window_angular_rad},
-              {"angular_step_rad", o.angular_step_rad},
-              {"translation_penalty", o.translation_penalty},
-              {"rotation_penalty", o.rotation_penalty},
-              {"translation_weight", o.translation_weight},
-              {"rotation_weight", o.rotation_weight},
-              {"min_score", o.min_score},
-              {"min_points", o.min_points},
-              {"degenerate_ratio", o.degenerate_ratio},
-              {"information_scale", o.information_scale},
-              {"odom_trans_per_m", o.odometry.trans_per_m},
-              {"odom_rot_per_rad", o.odometry.rot_per_rad},
-              {"odom_rot_per_m", o.odometry.rot_per_m},
-              {"odom_min_trans_m", o.odometry.min_trans_m},
-              {"odom_min_rot_rad", o.odometry.min_rot_rad}};
-}
-
 void RunLaser(const Options& options, const log::LogReader& reader, const std::string& tool) {
   const log::LogInfo& info = reader.info();
   const std::vector<log::LaserScan> scans = reader.ReadScans();
@@ -215,7 +188,7 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
   manifest.tool = tool;
   manifest.tool_version = kVersion;
   manifest.AddInput(options.out, reader.manifest_path(), "log");
-  manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionsJson(options.laser)}};
+  manifest.options = {{"sensor", "laser"}, {"laser", LaserOptionTable().ToJson(options.laser)}};
   manifest.AddFile(options.out, "keyframes", "keyframes.txt");
   const LaserStats& s = result.stats;
   manifest.extra["front_end"] = {{"sensor", "laser"},          {"scans", s.scans},
@@ -236,6 +209,66 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
 }
 
 }  // namespace
+
+const cli::OptionTable<LaserOptions>& LaserOptionTable() {
+  using T = cli::OptionTable<LaserOptions>;
+  using geometry::OdometryNoise;
+  static const T table = {
+      {"keyframe_distance_m", "--keyframe-distance", &LaserOptions::keyframe_distance_m,
+       "New keyframe after this travel, m"},
+      {"keyframe_rotation_rad", "--keyframe-rotation", &LaserOptions::keyframe_rotation_rad,
+       "New keyframe after this rotation, rad"},
+      {"submap_keyframes", "--submap-keyframes", &LaserOptions::submap_keyframes,
+       "Keyframes in the local submap matched against"},
+      {"max_range_m", "--max-range", &LaserOptions::max_range_m, "Beams beyond are not matched, m"},
+      {"resolution_m", "--resolution", &LaserOptions::resolution_m,
+       "Likelihood field cell size, m"},
+      {"sigma_m", "--sigma", &LaserOptions::sigma_m, "Likelihood field kernel width, m"},
+      {"max_gap_m", "--max-gap", &LaserOptions::max_gap_m,
+       "Consecutive beam points closer are joined in the field, m"},
+      {"voxel_m", "--voxel", &LaserOptions::voxel_m, "Thinning of the matched scan, m"},
+      {"window_linear_m", "--window-linear", &LaserOptions::window_linear_m,
+       "Correlative search half-width, m"},
+      {"window_angular_rad", "--window-angular", &LaserOptions::window_angular_rad,
+       "Correlative search half-width, rad"},
+      {"angular_step_rad", "--angular-step", &LaserOptions::angular_step_rad,
+       "Correlative search step, rad"},
+      {"translation_penalty", "--translation-penalty", &LaserOptions::translation_penalty,
+       "Correlative score discount exp(-p |dt|^2) away from the seed, per m^2"},
+      {"rotation_penalty", "--rotation-penalty", &LaserOptions::rotation_penalty,
+       "Correlative score discount exp(-p dyaw^2) away from the seed, per rad^2"},
+      {"translation_weight", "--translation-weight", &LaserOptions::translation_weight,
+       "Refinement pull towards the coarse pose, per m"},
+      {"rotation_weight", "--rotation-weight", &LaserOptions::rotation_weight,
+       "Refinement pull towards the coarse pose, per rad"},
+      {"min_score", "--min-score", &LaserOptions::min_score, "Matches scoring below use odometry"},
+      {"min_points", "--min-points", &LaserOptions::min_points,
+       "Scans with fewer points are not matched"},
+      {"degenerate_ratio", "--degenerate-ratio", &LaserOptions::degenerate_ratio,
+       "Hessian eigenvalue ratio below which a match is degenerate"},
+      {"information_scale", "--information-scale", &LaserOptions::information_scale,
+       "Fit curvature to information factor (accounts for correlated beams)"},
+      {"odom_trans_per_m", "--odom-trans-per-m",
+       T::Member(&LaserOptions::odometry, &OdometryNoise::trans_per_m), "Odometry sigma per metre"},
+      {"odom_rot_per_rad", "--odom-rot-per-rad",
+       T::Member(&LaserOptions::odometry, &OdometryNoise::rot_per_rad),
+       "Odometry yaw sigma per radian"},
+      {"odom_rot_per_m", "--odom-rot-per-m",
+       T::Member(&LaserOptions::odometry, &OdometryNoise::rot_per_m),
+       "Odometry yaw sigma per metre, rad/m"},
+      {"odom_min_trans_m", "--odom-min-trans",
+       T::Member(&LaserOptions::odometry, &OdometryNoise::min_trans_m),
+       "Odometry translation sigma floor, m"},
+      {"odom_min_rot_rad", "--odom-min-rot",
+       T::Member(&LaserOptions::odometry, &OdometryNoise::min_rot_rad),
+       "Odometry rotation sigma floor, rad"},
+      // Recorded in the manifest's front_end, and only for a log without odometry.
+      {"", "--no-odometry-window-linear", &LaserOptions::no_odometry_window_linear_m,
+       "Search half-width without odometry (constant-velocity seed), m", cli::kNotInManifest},
+      {"", "--no-odometry-window-angular", &LaserOptions::no_odometry_window_angular_rad,
+       "Search half-width without odometry (constant-velocity seed), rad", cli::kNotInManifest}};
+  return table;
+}
 
 void Run(const Options& options, const std::string& tool) {
   const log::LogReader reader(options.log);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/options.h"
 #include "core/geometry/odometry.h"
 #include "core/scan_matching/scan_matching.h"
 #include "formats/keyframes/keyframes.h"
@@ -86,6 +87,9 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
                              const std::vector<log::OdometrySample>& odometry,
                              const LaserOptions& options,
                              const std::function<void(size_t)>& on_progress = {});
+
+// The laser options but threads: flag, help and key in the manifest's options.laser (this order).
+const cli::OptionTable<LaserOptions>& LaserOptionTable();
 
 // Reads the log, runs the front end of the resolved sensor, writes the output folder.
 void Run(const Options& options, const std::string& tool);

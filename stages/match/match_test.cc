@@ -12,23 +12,11 @@ namespace strata::match {
 namespace {
 namespace tw = scan_matching::testworld;
 
-struct Sim {
-  std::vector<Pose2> truth;
-  std::vector<log::LaserScan> scans;
-  std::vector<log::OdometrySample> odometry;
-};
+using Sim = tw::LaserLog;
 
 Sim Simulate(const tw::World& world, const std::vector<Pose2>& truth, uint32_t seed) {
-  Sim s;
-  s.truth = truth;
-  std::mt19937 rng(seed);
-  const std::vector<Pose2> odom = tw::NoisyOdometry(truth, seed);
-  for (size_t i = 0; i < truth.size(); ++i) {
-    const double stamp = 100.0 + 0.1 * i;
-    s.scans.push_back({stamp, tw::Simulate(world, tw::Laser(), truth[i], &rng, 0.01)});
-    s.odometry.push_back({stamp, odom[i]});
-  }
-  return s;
+  return tw::SimulateLaserLog(world, tw::Laser(), truth, tw::NoisyOdometry(truth, seed), 100.0,
+                              seed, 0.01);
 }
 
 // Error of pose i relative to the first pose (the map frame is the first scan's base frame).
@@ -78,14 +66,9 @@ TEST(MatchLaser, CorridorFallsBackToOdometryAlongTheAxis) {
   laser.range_max_m = 8.0;
   std::vector<Pose2> truth;
   for (int i = 0; i < 150; ++i) truth.push_back({-10.0 + 0.1 * i, 0.2 * std::sin(0.05 * i), 0.0});
-  std::vector<log::LaserScan> scans;
-  std::vector<log::OdometrySample> odometry;
   const std::vector<Pose2> odom = tw::NoisyOdometry(truth, 3, 0.0, 0.0, 0.05, 0.0);
-  for (size_t i = 0; i < truth.size(); ++i) {
-    scans.push_back({0.1 * i, tw::Simulate(world, laser, truth[i])});
-    odometry.push_back({0.1 * i, odom[i]});
-  }
-  const LaserResult r = RunLaserFrontEnd(laser, scans, odometry, {});
+  const Sim s = tw::SimulateLaserLog(world, laser, truth, odom, 0.0, 0, 0.0);
+  const LaserResult r = RunLaserFrontEnd(laser, s.scans, s.odometry, {});
   EXPECT_GT(r.stats.degenerate, 100);
   const size_t last = truth.size() - 1;
   const Pose2 t = Between(truth[0], truth[last]);
@@ -104,17 +87,7 @@ TEST(MatchLaser, RunWritesAGraphFolderDeterministically) {
   std::vector<Pose2> truth = tw::LoopTrajectory(0.5, 0.1);
   truth.resize(120);
   const Sim s = Simulate(tw::LoopWorld(), truth, 11);
-  {
-    log::LogInfo info;
-    info.name = "loop";
-    info.source = "test";
-    info.laser = tw::Laser();
-    info.has_odometry = true;
-    log::LogWriter w(dir / "log", info);
-    for (const auto& o : s.odometry) w.AddOdometry(o);
-    for (const auto& sc : s.scans) w.AddScan(sc);
-    w.Finish();
-  }
+  tw::WriteLaserLog(dir / "log", s);
   Options options;
   options.log = dir / "log";
   options.out = dir / "a";

@@ -123,19 +123,7 @@ TEST(Rasterize, RunWritesNav2LoadableLayersDeterministically) {
   const tw::World world = tw::LoopWorld();
   auto truth = tw::LoopTrajectory(0.5, 0.2);
   truth.resize(60);
-  log::LogInfo info;
-  info.name = "loop";
-  info.source = "test";
-  info.laser = tw::Laser();
-  info.has_odometry = true;
-  {
-    log::LogWriter w(dir / "log", info);
-    for (size_t i = 0; i < truth.size(); ++i) {
-      w.AddOdometry({1.0 + 0.1 * i, truth[i]});
-      w.AddScan({1.0 + 0.1 * i, tw::Simulate(world, tw::Laser(), truth[i])});
-    }
-    w.Finish();
-  }
+  tw::WriteLaserLog(dir / "log", tw::SimulateLaserLog(world, tw::Laser(), truth, truth, 1.0, 0, 0));
   posegraph::Graph g;
   for (size_t i = 0; i < truth.size(); i += 10) {
     posegraph::Node n;

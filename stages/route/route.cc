@@ -339,6 +339,85 @@ Json PathJson(const RouteResult& r, const Map& map, const Options& options) {
                 {"cloud_lethal_cells", r.costmap_stats.cloud_lethal_cells}}}};
 }
 
+const cli::OptionTable<Options>& OptionTable() {
+  using T = cli::OptionTable<Options>;
+  using planning::CostmapOptions;
+  static const T table = {
+      {"to", "--to", &Options::to, "Destination: a marker name or alias, or X,Y in metres"},
+      {"from", "--from", &Options::from,
+       "Start: a marker name, or X,Y,YAW (m, rad); default: the trajectory's last pose"},
+      {"voice", "--voice", &Options::voice,
+       "Spoken destination, 16 kHz mono 16-bit PCM WAV (\"take me to the <name>\", the name "
+       "alone, ...); refused below the confidence thresholds",
+       cli::kGivenInManifest, CLI::ExistingFile},
+      {"confirm", "--confirm", &Options::confirm,
+       "Print the destination understood and wait for yes/no on stdin (or --confirm-voice) "
+       "before planning is written out",
+       cli::kOnOff},
+      {"", "--confirm-voice", &Options::confirm_voice,
+       "With --confirm: the spoken answer (yes/no) as a second WAV instead of stdin",
+       cli::kNotInManifest, CLI::ExistingFile},
+      {"max_gap_per_frame", "--voice-max-gap",
+       T::Member(&Options::speech, &VoiceOptions::max_gap_per_frame),
+       "Refuse an utterance whose best marker explains the destination words this much worse "
+       "than free phones (log units per frame; default chosen on the development set)"},
+      {"min_margin_per_frame", "--voice-min-margin",
+       T::Member(&Options::speech, &VoiceOptions::min_margin_per_frame),
+       "Refuse (as ambiguous) when the best marker beats the second by less than this (log "
+       "units per frame; default chosen on the development set)"},
+      {"", "--voice-max-seconds", T::Member(&Options::speech, &VoiceOptions::max_seconds),
+       "Longest recording accepted, s (longer ones are refused from the WAV header)",
+       cli::kNotInManifest, CLI::PositiveNumber},
+      {"", "--speech-model", T::Member(&Options::speech, &VoiceOptions::model_dir),
+       "PocketSphinx model folder (en-us/ and cmudict-en-us.dict)", cli::kNotInManifest},
+      {"use_cloud", "--cloud", &Options::use_cloud,
+       "Add the cloud's obstacle points to the costmap (--no-cloud: ignore them)", cli::kOnOff},
+      {"unknown", "--unknown", &Options::unknown, "Unknown space: lethal, free or cost",
+       cli::kValue, CLI::IsMember({"lethal", "free", "cost"})},
+      {"footprint_radius_m", "--footprint-radius",
+       T::Member(&Options::costmap, &CostmapOptions::footprint_radius_m),
+       "Wheelchair footprint radius, m", cli::kValue, CLI::Range(0.0, 5.0)},
+      {"footprint_padding_m", "--footprint-padding",
+       T::Member(&Options::costmap, &CostmapOptions::footprint_padding_m),
+       "Added to the radius, m (negative: one cell diagonal, exact for the disc)"},
+      {"inflation_radius_m", "--inflation-radius",
+       T::Member(&Options::costmap, &CostmapOptions::inflation_radius_m),
+       "Distance from obstacles where the cost reaches 0, m", cli::kValue, CLI::Range(0.0, 20.0)},
+      {"cost_scaling_factor", "--cost-scaling",
+       T::Member(&Options::costmap, &CostmapOptions::cost_scaling_factor),
+       "Exponential decay of the inflation cost, 1/m", cli::kValue, CLI::PositiveNumber},
+      {"unknown_cost", "--unknown-cost",
+       T::Member(&Options::costmap, &CostmapOptions::unknown_cost),
+       "Cost of unknown cells with --unknown cost (1..252)", cli::kValue, CLI::Range(1, 252)},
+      {"obstacle_min_z_m", "--obstacle-min-z",
+       T::Member(&Options::costmap, &CostmapOptions::obstacle_min_z_m),
+       "Cloud obstacle points below this height are ignored, m"},
+      {"obstacle_max_z_m", "--obstacle-max-z",
+       T::Member(&Options::costmap, &CostmapOptions::obstacle_max_z_m),
+       "Cloud obstacle points above this height are ignored, m"},
+      {"astar", "--astar", T::Member(&Options::planner, &planning::PlannerOptions::astar),
+       "Plan with A* instead of Dijkstra (same optimal cost)", cli::kOnOff},
+      {"cost_weight", "--cost-weight",
+       T::Member(&Options::planner, &planning::PlannerOptions::cost_weight),
+       "Weight of the inflation cost in the step cost (0: shortest)", cli::kValue,
+       CLI::NonNegativeNumber},
+      {"goal_max_distance_m", "--goal-max-distance",
+       T::Member(&Options::goal, &planning::GoalSearchOptions::max_distance_m),
+       "Farthest a goal cell may be from its marker (path distance), m", cli::kValue,
+       CLI::PositiveNumber},
+      {"goal_margin_m", "--goal-margin", &Options::goal_margin_m,
+       "The goal keeps this much more than the footprint from mapped obstacles when it can, m "
+       "(map error: supports the sensors miss)",
+       cli::kValue, CLI::Range(0.0, 2.0)},
+      {"path_margin_m", "--path-margin", &Options::path_margin_m,
+       "Segments of the shortened path keep this much more than the footprint from mapped "
+       "obstacles where the planned path did, m",
+       cli::kValue, CLI::Range(0.0, 2.0)},
+      {"", "--gltf", &Options::gltf, "Also write map.glb with the path layer",
+       cli::kOnOff | cli::kNotInManifest}};
+  return table;
+}
+
 void Run(const Options& options, Progress& progress) {
   if (options.to.empty() == options.voice.empty()) {
     throw UsageError("give exactly one of --to NAME|X,Y and --voice WAV");
@@ -387,26 +466,7 @@ void Run(const Options& options, Progress& progress) {
   if (!options.confirm_voice.empty()) {
     manifest.AddInput(options.out, options.confirm_voice, "confirm_voice");
   }
-  manifest.options = {{"to", options.to},
-                      {"from", options.from},
-                      {"voice", !options.voice.empty()},
-                      {"confirm", options.confirm},
-                      {"max_gap_per_frame", options.speech.max_gap_per_frame},
-                      {"min_margin_per_frame", options.speech.min_margin_per_frame},
-                      {"use_cloud", options.use_cloud},
-                      {"unknown", options.unknown},
-                      {"footprint_radius_m", options.costmap.footprint_radius_m},
-                      {"footprint_padding_m", options.costmap.footprint_padding_m},
-                      {"inflation_radius_m", options.costmap.inflation_radius_m},
-                      {"cost_scaling_factor", options.costmap.cost_scaling_factor},
-                      {"unknown_cost", options.costmap.unknown_cost},
-                      {"obstacle_min_z_m", options.costmap.obstacle_min_z_m},
-                      {"obstacle_max_z_m", options.costmap.obstacle_max_z_m},
-                      {"astar", options.planner.astar},
-                      {"cost_weight", options.planner.cost_weight},
-                      {"goal_max_distance_m", options.goal.max_distance_m},
-                      {"goal_margin_m", options.goal_margin_m},
-                      {"path_margin_m", options.path_margin_m}};
+  manifest.options = OptionTable().ToJson(options);
   manifest.units = {{"length", "m"}, {"angle", "rad"}};
   manifest.frames = {{"path", "map"}};
   manifest.AddFile(options.out, "path", "path.json");

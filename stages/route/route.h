@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 
 #include "common/manifest.h"
+#include "common/options.h"
 #include "common/progress.h"
 #include "core/planning/costmap.h"
 #include "core/planning/planner.h"
@@ -127,6 +128,10 @@ std::optional<Pose2> ParseXYYaw(const std::string& text);
 Json PathJson(const RouteResult& result, const Map& map, const Options& options);
 
 // The whole stage.
+// Every option but the bundle, the output folder and the confirmation streams: its flag, help
+// and manifest key (the manifest's "options" in this order).
+const cli::OptionTable<Options>& OptionTable();
+
 void Run(const Options& options, Progress& progress);
 
 }  // namespace strata::route

@@ -1,7 +1,10 @@
 #pragma once
 // Test helper (header-only): a 2D world of wall segments, a laser simulated in it, trajectories
-// and noisy odometry, for the unit and end-to-end tests of match, loopclose and rasterize.
+// and noisy odometry, and a strata log of them, for the unit and end-to-end tests of match,
+// loopclose and rasterize.
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -130,6 +133,44 @@ inline std::vector<Pose2> NoisyOdometry(const std::vector<Pose2>& truth, uint32_
     odom.push_back(o);
   }
   return odom;
+}
+
+// A simulated laser log: the true poses, a scan at each (range noise of sigma_m drawn from
+// `seed`; none when sigma_m is 0) and the given odometry, stamped first_stamp + 0.1 s × index.
+struct LaserLog {
+  std::vector<Pose2> truth;
+  std::vector<log::LaserScan> scans;
+  std::vector<log::OdometrySample> odometry;
+};
+
+inline LaserLog SimulateLaserLog(const World& world, const log::LaserCalibration& laser,
+                                 const std::vector<Pose2>& truth,
+                                 const std::vector<Pose2>& odometry, double first_stamp,
+                                 uint32_t seed, double sigma_m) {
+  LaserLog s;
+  s.truth = truth;
+  std::mt19937 rng(seed);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double stamp = first_stamp + 0.1 * i;
+    s.scans.push_back(
+        {stamp, Simulate(world, laser, truth[i], sigma_m > 0.0 ? &rng : nullptr, sigma_m)});
+    s.odometry.push_back({stamp, odometry[i]});
+  }
+  return s;
+}
+
+// Writes `s` as a strata log folder (formats/log) with the laser and the odometry.
+inline void WriteLaserLog(const std::filesystem::path& dir, const LaserLog& s,
+                          const log::LaserCalibration& laser = Laser()) {
+  log::LogInfo info;
+  info.name = "loop";
+  info.source = "test";
+  info.laser = laser;
+  info.has_odometry = true;
+  log::LogWriter w(dir, info);
+  for (const log::OdometrySample& o : s.odometry) w.AddOdometry(o);
+  for (const log::LaserScan& scan : s.scans) w.AddScan(scan);
+  w.Finish();
 }
 
 }  // namespace strata::scan_matching::testworld
