@@ -29,7 +29,8 @@ void Tool::AddOutOption(std::filesystem::path* out) {
 void Tool::AddThreadsOption(int* threads) {
   app_.add_option("--threads", *threads,
                   "Worker threads (0 = all cores); outputs are identical for any value")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::NonNegativeNumber)
+      ->envname(kThreadsVariable);
 }
 
 int DefaultThreads() {

@@ -43,7 +43,8 @@ class Tool {
   // For a tool that writes DIR/resources.json itself (strata-bundle gathers every stage's into
   // one summary): the tool's own figures are then not written over that file.
   void KeepOwnResourcesFile() { keep_own_resources_ = true; }
-  // Registers `--threads N` (default: all cores). Outputs never depend on it.
+  // Registers `--threads N` (default: the environment's STRATA_THREADS, else all cores), so one
+  // variable sets every stage of a pipeline. Outputs never depend on it.
   void AddThreadsOption(int* threads);
 
   // Parses argv and runs `body`, mapping exceptions to messages and exit codes.
@@ -57,6 +58,9 @@ class Tool {
 };
 
 // Number of worker threads for `--threads 0` (all cores).
+// The environment variable every stage's --threads defaults to when set.
+inline constexpr const char* kThreadsVariable = "STRATA_THREADS";
+
 int DefaultThreads();
 
 // Positional paths read as pairs (a session's two inputs, e.g. LOG TRAJECTORY, repeated for

@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
                  "visual: GICP converged when a step lowers the mean cost by less (share)");
   app.add_option("--threads", v.threads,
                  "Worker threads (0 = all cores): visual pairs in parallel; laser: the search, "
-                 "fit and field of each match. Outputs are identical for any value");
+                 "fit and field of each match. Outputs are identical for any value")
+      ->envname(strata::cli::kThreadsVariable);
   return tool.Run(argc, argv, [&] {
     const bool keyframes =
         strata::ManifestFormatOf(options.log) == strata::features::kManifestFormat;
