@@ -16,7 +16,8 @@ strata_library(strata_bundle
   SOURCES bundle.cc layers_view.cc derived.cc report.cc sessions.cc ${bundle_viewer_source}
   DEPS strata_common strata_format_grid strata_format_markers strata_format_trajectory
        strata_format_posegraph strata_format_gltf strata_format_cloud strata_format_changes
-       strata_format_log opencv_imgcodecs opencv_imgproc)
+       strata_format_log strata_truth
+       opencv_imgcodecs opencv_imgproc)
 if(TARGET strata_viewer)
   add_dependencies(strata_bundle strata_viewer)
 endif()

@@ -9,6 +9,8 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/version.h"
+#include "core/truth/trajectory_error.h"
+#include "formats/log/log.h"
 #include "stages/bundle/layers_view.h"
 #include "stages/bundle/viewer_files.h"
 
@@ -178,11 +180,49 @@ Json Provenance(const StageOutput& stage, const fs::path& out) {
   return p;
 }
 
-// The bundle's metrics: first the figures its layers hold, then what the stages measured and
-// recorded in their manifests' "metrics" objects (each key as the stage wrote it: optimize adds
-// its certificate verdict there, loopclose its loop recall against the log's truth).
+// ATE and RPE (core/truth, as strata-eval computes them: SE(3) alignment, 0.02 s association,
+// pairs 1 s apart) of the bundle's trajectory against the ground truth of the log it comes
+// from, when it comes from one log and that log has one.
+void AddTruthMetrics(const std::vector<ProvenanceStage>& order, const LayersView& view, Json& m) {
+  std::vector<const StageOutput*> logs;
+  for (const ProvenanceStage& p : order) {
+    const StageOutput& stage = p.gathered ? *p.stage : p.upstream;
+    if (stage.manifest.value("format", std::string()) == log::kFormat) logs.push_back(&stage);
+  }
+  if (logs.size() != 1 || view.trajectory.empty()) return;
+  const Json files = logs.front()->manifest.value("files", Json::array());
+  if (std::none_of(files.begin(), files.end(), [](const Json& f) {
+        return f.is_object() && f.value("role", std::string()) == "groundtruth";
+      })) {
+    return;
+  }
+  const trajectory::Trajectory reference = log::LogReader(logs.front()->dir).ReadGroundTruth();
+  try {
+    const truth::AteResult ate = truth::ComputeAte(view.trajectory, reference, {});
+    m["ate"] = {{"rmse_m", ate.translation_m.rmse},
+                {"max_m", ate.translation_m.max},
+                {"matched_poses", ate.translation_m.count}};
+  } catch (const Error& e) {
+    m["ate"] = {{"unavailable", e.what()}};
+  }
+  try {
+    const truth::RpeOptions options;
+    const truth::RpeResult rpe = truth::ComputeRpe(view.trajectory, reference, options);
+    m["rpe"] = {{"delta_s", options.delta_s},
+                {"translation_rmse_m", rpe.translation_m.rmse},
+                {"rotation_rmse_deg", rpe.rotation_deg.rmse},
+                {"pairs", rpe.translation_m.count}};
+  } catch (const Error& e) {
+    m["rpe"] = {{"unavailable", e.what()}};
+  }
+}
+
+// The bundle's metrics: first the figures its layers hold, then the trajectory's errors against
+// the log's truth, then what the stages measured and recorded in their manifests' "metrics"
+// objects (each key as the stage wrote it: optimize adds its certificate verdict there,
+// loopclose its loop recall against the log's truth).
 Json Metrics(const LayersView& view, const std::map<std::string, fs::path>& sources,
-             const Json& stage_metrics) {
+             const std::vector<ProvenanceStage>& order, const Json& stage_metrics) {
   Json m = Json::object();
   if (view.grid) {
     m["grid"] = {{"width", view.grid->width},
@@ -197,6 +237,7 @@ Json Metrics(const LayersView& view, const std::map<std::string, fs::path>& sour
     m["loops"] = {{"candidates", JsonInteger(audit, "candidates_total", it->second)},
                   {"accepted", JsonInteger(audit, "accepted", it->second)}};
   }
+  AddTruthMetrics(order, view, m);
   for (const auto& [key, value] : stage_metrics.items()) m[key] = value;
   return m;
 }
@@ -300,7 +341,7 @@ void Run(const Options& options) {
   if (!options.sessions.empty()) {
     manifest.extra["sessions"] = SessionsJson(options.sessions, options.align, options.out);
   }
-  const Json metrics = Metrics(view, sources, stage_metrics);
+  const Json metrics = Metrics(view, sources, provenance_order, stage_metrics);
   const fs::path staging = options.out / ".staging";
   fs::remove_all(staging, ec);
   EnsureWritableDirectory(staging);

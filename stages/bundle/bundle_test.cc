@@ -8,8 +8,10 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
+#include "core/truth/trajectory_error.h"
 #include "formats/changes/changes.h"
 #include "formats/grid/grid.h"
+#include "formats/log/log.h"
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/bundle/viewer_files.h"
@@ -115,6 +117,65 @@ TEST(Bundle, MetricsFromTheLayersAndTheStages) {
   EXPECT_NE(report.find("25 accepted of 1823 candidates"), std::string::npos);
   EXPECT_NE(report.find("<td>stage_figure</td><td>0.03855</td>"), std::string::npos);
   EXPECT_EQ(report.find("0.038550999999999995"), std::string::npos);
+}
+
+// From one log with a ground truth, the metrics hold the trajectory's ATE and RPE against it, as
+// strata-eval's functions (core/truth) give them, and the report shows them.
+TEST(Bundle, MetricsHoldTheTrajectoryErrorsAgainstTheLogsTruth) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "work/stage");
+  const trajectory::Trajectory estimate = trajectory::ReadTum(stage / "trajectory.tum");
+  trajectory::Trajectory truth = estimate;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    truth[i].pose.translation() += Eigen::Vector3d(0.0, i % 2 ? 0.03 : -0.03, 0.0);
+  }
+  // A log of odometry, with the ground truth or without.
+  auto write_log = [&](bool with_truth) {
+    log::LogInfo info;
+    info.name = "truth";
+    info.source = "test";
+    info.has_odometry = true;
+    log::LogWriter w(root / "work/log", info);
+    for (const auto& p : estimate) w.AddOdometry({p.stamp, {}});
+    if (with_truth) w.SetGroundTruth(truth);
+    w.Finish();
+  };
+  write_log(true);
+  Json m = ReadJsonFile(stage / "manifest.json");
+  m["inputs"] = Json::array({{{"role", "log"},
+                              {"path", "../log/manifest.json"},
+                              {"sha256", Sha256OfFile(root / "work/log/manifest.json")}}});
+  WriteJsonFile(stage / "manifest.json", m);
+  Options options;
+  options.stages = {stage};
+  options.out = root / "out";
+  bundle::Run(options);
+  const Json metrics = ReadJsonFile(root / "out/manifest.json")["metrics"];
+  // Against the truth as the log holds it (groundtruth.tum, written to 9 decimals).
+  const trajectory::Trajectory reference = log::LogReader(root / "work/log").ReadGroundTruth();
+  const truth::AteResult ate = truth::ComputeAte(estimate, reference, {});
+  const truth::RpeResult rpe = truth::ComputeRpe(estimate, reference, {});
+  EXPECT_GT(ate.translation_m.rmse, 0.02);  // the bundle's figures are not zeros
+  EXPECT_EQ(metrics["ate"]["rmse_m"], ate.translation_m.rmse);
+  EXPECT_EQ(metrics["ate"]["max_m"], ate.translation_m.max);
+  EXPECT_EQ(metrics["ate"]["matched_poses"], 10);
+  EXPECT_EQ(metrics["rpe"]["delta_s"], 1.0);
+  EXPECT_EQ(metrics["rpe"]["translation_rmse_m"], rpe.translation_m.rmse);
+  EXPECT_EQ(metrics["rpe"]["rotation_rmse_deg"], rpe.rotation_deg.rmse);
+  EXPECT_EQ(metrics["rpe"]["pairs"], 9);
+  const std::string report = ReadFileText(root / "out/report.html");
+  EXPECT_NE(report.find("<td>ate</td><td>rmse_m "), std::string::npos) << report;
+  EXPECT_NE(report.find("<td>rpe</td><td>delta_s 1"), std::string::npos) << report;
+  // Without a ground truth (a log of odometry alone), no trajectory errors.
+  fs::remove(root / "work/log/groundtruth.tum");
+  write_log(false);
+  m["inputs"][0]["sha256"] = Sha256OfFile(root / "work/log/manifest.json");
+  WriteJsonFile(stage / "manifest.json", m);
+  options.out = root / "out2";
+  bundle::Run(options);
+  const Json plain = ReadJsonFile(root / "out2/manifest.json")["metrics"];
+  EXPECT_FALSE(plain.contains("ate"));
+  EXPECT_FALSE(plain.contains("rpe"));
 }
 
 // The viewer page compiled into strata-bundle lands beside map.glb, byte for byte, listed in the
