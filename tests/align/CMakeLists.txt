@@ -2,3 +2,6 @@
 strata_test(align_ward_test SOURCES align_ward_test.cc
   DEPS strata_align strata_eval strata_format_posegraph strata_format_trajectory strata_common
   LABELS e2e TIMEOUT 600)
+strata_test(align_other_world_test SOURCES align_other_world_test.cc
+  DEPS strata_align strata_format_posegraph strata_common
+  LABELS e2e TIMEOUT 600)
