@@ -1,16 +1,29 @@
 #include "core/scan_matching/consensus.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 
 namespace strata::scan_matching {
 
-bool Agrees(const Pose2& map_from_session, const PlacementHypothesis& h,
+bool Agrees(const Pose2& map_from_session, const PlacementHypothesis& h, double travel_m,
             const ConsensusOptions& o) {
   const Pose2 placed = map_from_session * h.session_from_anchor;
-  return (placed.translation() - h.map_from_anchor.translation()).norm() <= o.tolerance_m &&
-         std::abs(NormalizeAngle(placed.yaw - h.map_from_anchor.yaw)) <= o.tolerance_rad;
+  const double tolerance_m =
+      std::min(o.tolerance_m + o.tolerance_per_m * travel_m, o.max_tolerance_m);
+  const double tolerance_rad =
+      std::min(o.tolerance_rad + o.tolerance_rad_per_m * travel_m, o.max_tolerance_rad);
+  return (placed.translation() - h.map_from_anchor.translation()).norm() <= tolerance_m &&
+         std::abs(NormalizeAngle(placed.yaw - h.map_from_anchor.yaw)) <= tolerance_rad;
+}
+
+double TravelFrom(const std::vector<PlacementHypothesis>& hypotheses, const std::vector<int>& set,
+                  const PlacementHypothesis& h) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int k : set) best = std::min(best, std::abs(hypotheses[k].travel_m - h.travel_m));
+  return set.empty() ? 0.0 : best;
 }
 
 TransformFit FitTransform(const std::vector<PlacementHypothesis>& hypotheses,
@@ -47,11 +60,16 @@ TransformFit FitTransform(const std::vector<PlacementHypothesis>& hypotheses,
 
 namespace {
 
+// The hypotheses `map_from_session` places within the tolerances, the trajectory length counted
+// from hypothesis `from`'s anchor, or (from < 0) from the nearest of `known`.
 std::vector<int> SupportOf(const std::vector<PlacementHypothesis>& hypotheses,
-                           const Pose2& map_from_session, const ConsensusOptions& o) {
+                           const Pose2& map_from_session, int from, const std::vector<int>& known,
+                           const ConsensusOptions& o) {
   std::vector<int> support;
   for (int j = 0; j < static_cast<int>(hypotheses.size()); ++j) {
-    if (Agrees(map_from_session, hypotheses[j], o)) support.push_back(j);
+    const double travel = from >= 0 ? std::abs(hypotheses[j].travel_m - hypotheses[from].travel_m)
+                                    : TravelFrom(hypotheses, known, hypotheses[j]);
+    if (Agrees(map_from_session, hypotheses[j], travel, o)) support.push_back(j);
   }
   return support;
 }
@@ -79,14 +97,16 @@ Consensus FindConsensus(const std::vector<PlacementHypothesis>& hypotheses,
   std::vector<std::vector<int>> supports(n);
   int best = -1;
   for (int i = 0; i < n; ++i) {
-    supports[i] = SupportOf(hypotheses, hypotheses[i].MapFromSession(), o);
+    supports[i] = SupportOf(hypotheses, hypotheses[i].MapFromSession(), i, {}, o);
     if (best < 0 || BetterSupport(hypotheses, supports[i], supports[best])) best = i;
   }
   if (best < 0) return result;
   result.support = supports[best];
   result.fit = FitTransform(hypotheses, result.support, hypotheses[best].MapFromSession());
-  std::vector<int> refined = SupportOf(hypotheses, result.fit.map_from_session, o);
-  if (!refined.empty() && refined != result.support) {
+  std::vector<int> refined =
+      SupportOf(hypotheses, result.fit.map_from_session, -1, result.support, o);
+  // The fit may take in more (never fewer: a fit between the members may leave an end one out).
+  if (refined.size() > result.support.size()) {
     result.support = std::move(refined);
     result.fit = FitTransform(hypotheses, result.support, result.fit.map_from_session);
   }

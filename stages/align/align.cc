@@ -36,6 +36,9 @@ void CheckOptions(const Options& o) {
   positive(o.resolution_m, "resolution");
   positive(o.sigma_m, "sigma");
   positive(o.search_voxel_m, "search-voxel");
+  positive(o.global_resolution_m, "global-resolution");
+  positive(o.global_sigma_m, "global-sigma");
+  positive(o.global_voxel_m, "global-voxel");
   positive(o.refine_voxel_m, "refine-voxel");
   positive(o.consistency_m, "consistency-m");
   positive(o.consistency_rad, "consistency-rad");
@@ -44,6 +47,7 @@ void CheckOptions(const Options& o) {
   if (o.branch_and_bound_depth < 1 || o.branch_and_bound_depth > 12) {
     throw UsageError("--depth must lie in [1, 12]");
   }
+  if (o.query_stride < 0) throw UsageError("--query-stride must not be negative");
   if (o.min_support < 1) throw UsageError("--min-support must be at least 1");
   if (!(o.angular_step_rad >= 0)) throw UsageError("--angular-step must not be negative");
   if (!(o.local_window_m >= 0) || !(o.local_window_rad >= 0)) {
@@ -71,62 +75,75 @@ struct MapNode {
 
 int64_t JointId(int session, int64_t local) { return session * kSessionIdStride + local; }
 
-sm::PlacementHypothesis HypothesisOf(const Session& s, const Candidate& c) {
+sm::PlacementHypothesis HypothesisOf(const Candidate& c) {
   sm::PlacementHypothesis h;
   h.map_from_anchor = c.map_from_anchor;
-  h.session_from_anchor = s.poses[s.submaps[c.submap].anchor];
+  h.session_from_anchor = c.session_from_anchor;
   h.information = c.information;
   h.score = c.score;
+  h.travel_m = c.travel_m;
   return h;
 }
 
-// Matches every submap of `s` on `map` (globally, or near `predicted[i]` when given), in
-// parallel; each result depends on its own inputs only.
-std::vector<Candidate> MatchAll(const sm::MultiResolutionField& map, const Session& s, int session,
-                                const std::vector<int>& submaps,
-                                const std::vector<Pose2>* predicted, const Options& o,
-                                Progress* progress, size_t* done) {
+// Matches the submaps `submaps` of `list` (s.submaps or s.queries) on `map` (globally, or near
+// `predicted[i]` when given), in parallel; each result depends on its own inputs only.
+std::vector<Candidate> MatchAll(const MapStacks& map, const Session& s, int session,
+                                const std::vector<Submap>& list, const std::vector<int>& submaps,
+                                const std::vector<Pose2>* predicted, const std::string& search,
+                                const Options& o, Progress* progress, size_t* done) {
   std::vector<Candidate> out(submaps.size());
   const size_t base = *done;
   ParallelFor(
       submaps.size(), o.threads,
       [&](size_t i) {
         Candidate& c = out[i];
-        const Submap& m = s.submaps[submaps[i]];
+        const Submap& m = list[submaps[i]];
         c.session = session;
         c.submap = submaps[i];
         c.anchor = s.ids[m.anchor];
         c.first = s.ids[m.first];
         c.last = s.ids[m.last];
-        c.search = predicted == nullptr ? "global" : "local";
+        c.session_from_anchor = s.poses[m.anchor];
+        c.travel_m = s.travel_m[m.anchor];
+        c.search = search;
         MatchSubmap(map, m, o, predicted == nullptr ? nullptr : &(*predicted)[i], &c);
       },
       [&](size_t finished) {
         if (progress != nullptr) progress->Update(base + finished);
       });
-  *done += submaps.size();
+  if (progress != nullptr) *done += submaps.size();  // the progress counts global searches
   return out;
 }
 
 // Aligns session `index` on `map`: fills its result and its candidates' verdicts.
-void AlignSession(const sm::MultiResolutionField& map, const Session& s, int index,
-                  const Options& o, Progress* progress, size_t* done, SessionResult* r,
-                  std::vector<Candidate>* all) {
+void AlignSession(const MapStacks& map, const Session& s, int index, const Options& o,
+                  Progress* progress, size_t* done, SessionResult* r, std::vector<Candidate>* all) {
   std::vector<int> every(s.submaps.size());
   for (size_t i = 0; i < every.size(); ++i) every[i] = static_cast<int>(i);
-  std::vector<Candidate> global = MatchAll(map, s, index, every, nullptr, o, progress, done);
-  const sm::ConsensusOptions co{o.consistency_m, o.consistency_rad, o.min_support};
+  std::vector<Candidate> global =
+      MatchAll(map, s, index, s.submaps, every, nullptr, "global", o, progress, done);
+  sm::ConsensusOptions co;
+  co.tolerance_m = o.consistency_m;
+  co.tolerance_rad = o.consistency_rad;
+  co.tolerance_per_m = o.consistency_per_m;
+  co.tolerance_rad_per_m = o.consistency_rad_per_m;
+  co.max_tolerance_m = o.max_consistency_m;
+  co.max_tolerance_rad = o.max_consistency_rad;
+  co.min_support = o.min_support;
   std::vector<sm::PlacementHypothesis> hypotheses;
   std::vector<int> owner;  // hypothesis -> global candidate
   for (size_t i = 0; i < global.size(); ++i) {
     if (global[i].found && global[i].reason.empty()) {
-      hypotheses.push_back(HypothesisOf(s, global[i]));
+      hypotheses.push_back(HypothesisOf(global[i]));
       owner.push_back(static_cast<int>(i));
     }
   }
   for (size_t h = 0; h < hypotheses.size(); ++h) {
     const Pose2 x = hypotheses[h].MapFromSession();
-    for (const auto& other : hypotheses) global[owner[h]].support += sm::Agrees(x, other, co);
+    for (const auto& other : hypotheses) {
+      const double travel = std::abs(other.travel_m - hypotheses[h].travel_m);
+      global[owner[h]].support += sm::Agrees(x, other, travel, co);
+    }
   }
   const sm::Consensus consensus = sm::FindConsensus(hypotheses, co);
   const int support = static_cast<int>(consensus.support.size());
@@ -172,12 +189,13 @@ void AlignSession(const sm::MultiResolutionField& map, const Session& s, int ind
       rest.push_back(static_cast<int>(i));
       predicted.push_back(consensus.fit.map_from_session * s.poses[s.submaps[i].anchor]);
     }
-    local = MatchAll(map, s, index, rest, &predicted, o, nullptr, done);
+    local = MatchAll(map, s, index, s.submaps, rest, &predicted, "local", o, nullptr, done);
     std::vector<int> chosen = consensus.support;
     for (Candidate& c : local) {
       if (!c.found || !c.reason.empty()) continue;
-      const sm::PlacementHypothesis h = HypothesisOf(s, c);
-      if (sm::Agrees(consensus.fit.map_from_session, h, co)) {
+      const sm::PlacementHypothesis h = HypothesisOf(c);
+      if (sm::Agrees(consensus.fit.map_from_session, h,
+                     sm::TravelFrom(hypotheses, consensus.support, h), co)) {
         c.accepted = true;
         c.reason = "accepted: found near the agreed place, and agrees with the transform";
         chosen.push_back(static_cast<int>(hypotheses.size()));
@@ -188,6 +206,31 @@ void AlignSession(const sm::MultiResolutionField& map, const Session& s, int ind
     }
     const sm::TransformFit fit =
         sm::FitTransform(hypotheses, chosen, consensus.fit.map_from_session);
+    // Keyframe queries near where the fitted transform puts them: more inter-session edges
+    // (the submaps' anchors alone tie the sessions at a few places).
+    std::vector<int> queries(s.queries.size());
+    std::vector<Pose2> query_predicted;
+    for (size_t q = 0; q < queries.size(); ++q) {
+      queries[q] = static_cast<int>(q);
+      query_predicted.push_back(fit.map_from_session * s.poses[s.queries[q].anchor]);
+    }
+    std::vector<Candidate> keyframes =
+        MatchAll(map, s, index, s.queries, queries, &query_predicted, "keyframe", o, nullptr, done);
+    for (Candidate& c : keyframes) {
+      if (!c.found || !c.reason.empty()) continue;
+      const sm::PlacementHypothesis h = HypothesisOf(c);
+      if (sm::Agrees(fit.map_from_session, h, sm::TravelFrom(hypotheses, chosen, h), co)) {
+        c.accepted = true;
+        c.reason =
+            "accepted: the keyframe found near the agreed place, and agrees with the "
+            "transform";
+      } else {
+        c.reason =
+            "rejected: the keyframe found near the agreed place but disagrees with the "
+            "transform";
+      }
+    }
+    local.insert(local.end(), keyframes.begin(), keyframes.end());
     r->map_from_session = fit.map_from_session;
     r->covariance = fit.covariance;
     r->support = static_cast<int>(chosen.size());
@@ -201,9 +244,8 @@ void AlignSession(const sm::MultiResolutionField& map, const Session& s, int ind
 }
 
 // The likelihood field and stack of every aligned session's scans in the map frame.
-std::unique_ptr<sm::MultiResolutionField> MapOf(const std::vector<Session>& sessions,
-                                                const std::vector<SessionResult>& results,
-                                                const Options& o, WorkerPool* pool) {
+MapStacks MapOf(const std::vector<Session>& sessions, const std::vector<SessionResult>& results,
+                const Options& o, WorkerPool* pool) {
   std::vector<sm::Points> scans;
   for (size_t a = 0; a < results.size(); ++a) {
     if (!results[a].aligned) continue;
@@ -212,8 +254,13 @@ std::unique_ptr<sm::MultiResolutionField> MapOf(const std::vector<Session>& sess
       scans.push_back(sm::Transform(results[a].map_from_session * s.poses[k], s.points[k]));
     }
   }
-  const sm::LikelihoodField field(scans, o.resolution_m, o.sigma_m, 1.0, o.max_gap_m, pool);
-  return std::make_unique<sm::MultiResolutionField>(field, o.branch_and_bound_depth);
+  MapStacks stacks;
+  const sm::LikelihoodField fine(scans, o.resolution_m, o.sigma_m, 1.0, o.max_gap_m, pool);
+  stacks.fine = std::make_unique<sm::MultiResolutionField>(fine, o.branch_and_bound_depth);
+  const sm::LikelihoodField coarse(scans, o.global_resolution_m, o.global_sigma_m, 1.0, o.max_gap_m,
+                                   pool);
+  stacks.coarse = std::make_unique<sm::MultiResolutionField>(coarse, o.branch_and_bound_depth);
+  return stacks;
 }
 
 posegraph::Edge InterSessionEdge(const std::vector<MapNode>& map_nodes, int session,
@@ -285,11 +332,10 @@ Result Run(const Options& o, const std::string& tool) {
   size_t done = 0;
   WorkerPool pool(o.threads);
   for (size_t i = 1; i < sessions.size(); ++i) {
-    const std::unique_ptr<sm::MultiResolutionField> map =
-        MapOf(sessions, result.sessions, o, &pool);
+    const MapStacks map = MapOf(sessions, result.sessions, o, &pool);
     SessionResult& r = result.sessions[i];
     const size_t first_candidate = result.candidates.size();
-    AlignSession(*map, sessions[i], static_cast<int>(i), o, &progress, &done, &r,
+    AlignSession(map, sessions[i], static_cast<int>(i), o, &progress, &done, &r,
                  &result.candidates);
     if (!r.aligned) continue;
     std::vector<posegraph::Edge> edges;

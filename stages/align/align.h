@@ -51,20 +51,32 @@ struct Options {
   double sigma_m = 0.05;               // likelihood field kernel, metres
   double max_gap_m = 0.5;              // consecutive beam points closer are joined in the field
   int branch_and_bound_depth = 7;      // levels of the multi-resolution stack
-  double search_voxel_m = 0.1;         // thinning of a submap's points for the search, metres
-  double refine_voxel_m = 0.05;        // thinning for the refinement and the score, metres
-  double angular_step_rad = 0.0;       // global search's heading step (0: one cell at 20 m)
-  int min_points = 100;                // submaps with fewer refinement points are not searched
-  double min_score = 0.55;             // candidates scoring below are rejected
-  double min_hit_ratio = 0.5;          // fraction of points within ~1.2 sigma of a surface
-  double degenerate_ratio = 0.15;      // Hessian eigenvalue ratio below which a fit is degenerate
-  int min_support = 3;                 // submaps that must agree on a transform (N)
-  double consistency_m = 0.3;          // agreement: an anchor placed this near its match...
-  double consistency_rad = 0.05;       // ...and this near in heading
-  double local_window_m = 0.5;         // the other submaps searched this near the agreed place
-  double local_window_rad = 0.1;       // ...and within this of its heading
-  double information_scale = 0.05;     // fit curvature -> information (as strata-loopclose)
-  int threads = 1;                     // submaps matched in parallel; outputs do not depend on it
+  // The global search runs on a coarser field (fewer cells, headings and points: 16 to 32 times
+  // less work), its best pose then searched again on the fine field nearby and refined there.
+  double global_resolution_m = 0.1;  // coarse likelihood field cell, metres
+  double global_sigma_m = 0.1;       // coarse likelihood field kernel, metres
+  double global_voxel_m = 0.2;       // thinning of a submap's points for the global search
+  double search_voxel_m = 0.1;       // thinning for the searches on the fine field, metres
+  double refine_voxel_m = 0.05;      // thinning for the refinement and the score, metres
+  double angular_step_rad = 0.0;     // global search's heading step (0: one coarse cell at the
+                                     // submap's farthest point)
+  int min_points = 100;              // submaps with fewer refinement points are not searched
+  double min_score = 0.55;           // candidates scoring below are rejected
+  double min_hit_ratio = 0.5;        // fraction of points within ~1.2 sigma of a surface
+  double degenerate_ratio = 0.15;    // Hessian eigenvalue ratio below which a fit is degenerate
+  int query_stride = 3;              // once aligned, every n-th keyframe searched near its place
+                                     // for more inter-session edges (0: none)
+  int min_support = 3;               // submaps that must agree on a transform (N)
+  double consistency_m = 0.3;        // agreement: an anchor placed this near its match...
+  double consistency_rad = 0.05;     // ...and this near in heading,
+  double consistency_per_m = 0.02;   // plus this per metre of the session's trajectory from
+  double consistency_rad_per_m = 0.002;  // where the transform was found (rad/m: its own drift)
+  double max_consistency_m = 1.0;        // up to these
+  double max_consistency_rad = 0.15;
+  double local_window_m = 0.5;      // the other submaps searched this near the agreed place
+  double local_window_rad = 0.1;    // ...and within this of its heading
+  double information_scale = 0.05;  // fit curvature -> information (as strata-loopclose)
+  int threads = 1;                  // submaps matched in parallel; outputs do not depend on it
 };
 
 struct Candidate {
@@ -72,9 +84,14 @@ struct Candidate {
   int submap = 0;
   int64_t anchor = 0;           // local node id of the submap's anchor
   int64_t first = 0, last = 0;  // local node ids of its first and last keyframes
-  std::string search;           // "global" (whole map, every heading) or "local"
-  bool found = false;           // a pose scoring min_score or more was found
-  Pose2 map_from_anchor;        // the refined match
+  // "global" (a submap over the whole map, every heading), "local" (a submap near the agreed
+  // place) or "keyframe" (one keyframe's scan near the agreed place; `submap` indexes the
+  // queries, every query_stride-th keyframe)
+  std::string search;
+  Pose2 session_from_anchor;  // the session's own pose of the anchor
+  double travel_m = 0.0;      // the anchor's trajectory length from the session's start
+  bool found = false;         // a pose scoring min_score or more was found
+  Pose2 map_from_anchor;      // the refined match
   double score = 0.0;
   double hit_ratio = 0.0;
   bool degenerate = false;

@@ -80,7 +80,7 @@ TEST(Consensus, AgreeingHypothesesOutvoteAConsistentPairOfOutliers) {
     p.score = 0.95;
     h.push_back(p);
   }
-  const sm::Consensus c = sm::FindConsensus(h, {0.3, 0.05, 3});
+  const sm::Consensus c = sm::FindConsensus(h, sm::ConsensusOptions{});
   ASSERT_EQ(c.support, (std::vector<int>{0, 1, 2, 3, 4, 5}));
   EXPECT_EQ(c.rival.size(), 2u);
   EXPECT_NEAR(c.fit.map_from_session.x, truth.x, 0.03);

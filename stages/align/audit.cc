@@ -22,6 +22,9 @@ Json OptionsJson(const Options& o) {
           {"sigma_m", o.sigma_m},
           {"max_gap_m", o.max_gap_m},
           {"branch_and_bound_depth", o.branch_and_bound_depth},
+          {"global_resolution_m", o.global_resolution_m},
+          {"global_sigma_m", o.global_sigma_m},
+          {"global_voxel_m", o.global_voxel_m},
           {"search_voxel_m", o.search_voxel_m},
           {"refine_voxel_m", o.refine_voxel_m},
           {"angular_step_rad", o.angular_step_rad},
@@ -30,8 +33,13 @@ Json OptionsJson(const Options& o) {
           {"min_hit_ratio", o.min_hit_ratio},
           {"degenerate_ratio", o.degenerate_ratio},
           {"min_support", o.min_support},
+          {"query_stride", o.query_stride},
           {"consistency_m", o.consistency_m},
           {"consistency_rad", o.consistency_rad},
+          {"consistency_per_m", o.consistency_per_m},
+          {"consistency_rad_per_m", o.consistency_rad_per_m},
+          {"max_consistency_m", o.max_consistency_m},
+          {"max_consistency_rad", o.max_consistency_rad},
           {"local_window_m", o.local_window_m},
           {"local_window_rad", o.local_window_rad},
           {"information_scale", o.information_scale}};
@@ -67,8 +75,6 @@ Json AuditJson(const Options& o, const Result& result, const std::vector<Session
   out["sessions"] = std::move(list);
   Json candidates = Json::array();
   for (const Candidate& c : result.candidates) {
-    const Session& s = sessions[c.session];
-    const Pose2& anchor = s.poses[s.submaps[c.submap].anchor];
     Json j = {{"session", c.session}, {"submap", c.submap}, {"anchor", c.anchor},
               {"first", c.first},     {"last", c.last},     {"search", c.search},
               {"found", c.found},     {"scored", c.scored}};
@@ -77,7 +83,7 @@ Json AuditJson(const Options& o, const Result& result, const std::vector<Session
       j["hit_ratio"] = c.hit_ratio;
       j["degenerate"] = c.degenerate;
       j["map_from_anchor"] = PoseJson(c.map_from_anchor);
-      j["map_from_session"] = PoseJson(c.map_from_anchor * anchor.Inverse());
+      j["map_from_session"] = PoseJson(c.map_from_anchor * c.session_from_anchor.Inverse());
       if (c.search == "global") j["support"] = c.support;
     }
     j["accepted"] = c.accepted;

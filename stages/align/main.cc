@@ -31,7 +31,15 @@ int main(int argc, char** argv) {
   app.add_option("--sigma", o.sigma_m, "Likelihood field kernel, m")->capture_default_str();
   app.add_option("--depth", o.branch_and_bound_depth, "Branch-and-bound levels")
       ->capture_default_str();
-  app.add_option("--search-voxel", o.search_voxel_m, "Submap thinning for the search, m")
+  app.add_option("--global-resolution", o.global_resolution_m,
+                 "Coarse likelihood field cell of the global search, m")
+      ->capture_default_str();
+  app.add_option("--global-sigma", o.global_sigma_m, "Coarse likelihood field kernel, m")
+      ->capture_default_str();
+  app.add_option("--global-voxel", o.global_voxel_m, "Submap thinning for the global search, m")
+      ->capture_default_str();
+  app.add_option("--search-voxel", o.search_voxel_m,
+                 "Submap thinning for the searches on the fine field, m")
       ->capture_default_str();
   app.add_option("--refine-voxel", o.refine_voxel_m, "Submap thinning for the refinement, m")
       ->capture_default_str();
@@ -46,11 +54,25 @@ int main(int argc, char** argv) {
   app.add_option("--degenerate-ratio", o.degenerate_ratio,
                  "Hessian eigenvalue ratio below which a match is degenerate (it does not vote)")
       ->capture_default_str();
+  app.add_option("--query-stride", o.query_stride,
+                 "Once aligned, every n-th keyframe is searched near its place for more "
+                 "inter-session edges (0: none)")
+      ->capture_default_str();
   app.add_option("--min-support", o.min_support, "Submaps that must agree on a transform (N)")
       ->capture_default_str();
   app.add_option("--consistency-m", o.consistency_m, "Agreement tolerance, m")
       ->capture_default_str();
   app.add_option("--consistency-rad", o.consistency_rad, "Agreement tolerance, rad")
+      ->capture_default_str();
+  app.add_option("--consistency-per-m", o.consistency_per_m,
+                 "Agreement tolerance growth per metre of the session's trajectory, m/m")
+      ->capture_default_str();
+  app.add_option("--consistency-rad-per-m", o.consistency_rad_per_m,
+                 "Agreement tolerance growth per metre of the session's trajectory, rad/m")
+      ->capture_default_str();
+  app.add_option("--max-consistency-m", o.max_consistency_m, "Agreement tolerance cap, m")
+      ->capture_default_str();
+  app.add_option("--max-consistency-rad", o.max_consistency_rad, "Agreement tolerance cap, rad")
       ->capture_default_str();
   app.add_option("--local-window-m", o.local_window_m,
                  "The other submaps are searched this near the agreed place, m")

@@ -15,7 +15,7 @@ std::string Fixed(double v, int digits) {
   return buffer;
 }
 
-void MatchSubmap(const sm::MultiResolutionField& map, const Submap& submap, const Options& o,
+void MatchSubmap(const MapStacks& map, const Submap& submap, const Options& o,
                  const Pose2* predicted, Candidate* candidate) {
   Candidate& c = *candidate;
   if (static_cast<int>(submap.refine_points.size()) < o.min_points) {
@@ -26,20 +26,30 @@ void MatchSubmap(const sm::MultiResolutionField& map, const Submap& submap, cons
   sm::BranchAndBoundStats stats;
   sm::MatchResult coarse;
   if (predicted == nullptr) {
-    coarse = sm::GlobalMatch(map, submap.search_points, o.min_score, o.angular_step_rad, &stats);
+    coarse =
+        sm::GlobalMatch(*map.coarse, submap.global_points, o.min_score, o.angular_step_rad, &stats);
+    c.scored = stats.scored_candidates;
+    if (coarse.found) {
+      // Two coarse cells and two coarse heading steps around it, on the fine field.
+      const double step =
+          sm::AngularStep(submap.global_points, o.global_resolution_m, o.angular_step_rad);
+      coarse = sm::BranchAndBoundMatch(*map.fine, submap.search_points, coarse.pose,
+                                       {2.0 * o.global_resolution_m, 2.0 * step, 0.0}, 0.0, &stats);
+      c.scored += stats.scored_candidates;
+    }
   } else {
-    coarse = sm::BranchAndBoundMatch(map, submap.search_points, *predicted,
-                                     {o.local_window_m, o.local_window_rad, o.angular_step_rad},
-                                     o.min_score, &stats);
+    coarse =
+        sm::BranchAndBoundMatch(*map.fine, submap.search_points, *predicted,
+                                {o.local_window_m, o.local_window_rad, 0.0}, o.min_score, &stats);
+    c.scored = stats.scored_candidates;
   }
-  c.scored = stats.scored_candidates;
   if (!coarse.found) {
     c.reason = std::string("rejected: no pose scores ") + Fixed(o.min_score, 2) + " or more " +
                (predicted == nullptr ? "anywhere on the map" : "near the agreed place");
     return;
   }
   c.found = true;
-  const sm::LikelihoodField& field = map.base();
+  const sm::LikelihoodField& field = map.fine->base();
   sm::RefineResult fine = sm::Refine(field, submap.refine_points, coarse.pose, coarse.pose, {});
   c.map_from_anchor = fine.pose;
   c.score = sm::Score(field, submap.refine_points, fine.pose);

@@ -47,6 +47,10 @@ Session ReadSession(const SessionInput& input, const Options& options) {
       throw Error(where + " does not have the stamp of scan " + std::to_string(n->id) + " of " +
                   s.log_manifest.string() + ": the graph was not built from this log");
     }
+    s.travel_m.push_back(s.poses.empty()
+                             ? 0.0
+                             : s.travel_m.back() +
+                                   (n->pose2.translation() - s.poses.back().translation()).norm());
     s.ids.push_back(n->id);
     s.poses.push_back(n->pose2);
     s.points.push_back(sm::ScanToPoints(scans[n->id].ranges, geometry, options.max_range_m));
@@ -78,10 +82,19 @@ void BuildSubmaps(const Options& o, Session* session) {
       const sm::Points p = sm::Transform(anchor_from_session * s.poses[k], s.points[k]);
       all.insert(all.end(), p.begin(), p.end());
     }
+    m.global_points = sm::VoxelFilter(all, o.global_voxel_m);
     m.search_points = sm::VoxelFilter(all, o.search_voxel_m);
     m.refine_points = sm::VoxelFilter(all, o.refine_voxel_m);
     s.submaps.push_back(std::move(m));
     first = last + 1;
+  }
+  for (size_t k = 0; o.query_stride > 0 && k < n; k += static_cast<size_t>(o.query_stride)) {
+    Submap q;
+    q.first = q.last = q.anchor = k;
+    q.global_points = sm::VoxelFilter(s.points[k], o.global_voxel_m);
+    q.search_points = sm::VoxelFilter(s.points[k], o.search_voxel_m);
+    q.refine_points = sm::VoxelFilter(s.points[k], o.refine_voxel_m);
+    s.queries.push_back(std::move(q));
   }
 }
 

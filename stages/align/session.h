@@ -14,7 +14,8 @@ namespace strata::align {
 struct Submap {
   size_t first = 0, last = 0;           // keyframe indices (inclusive)
   size_t anchor = 0;                    // keyframe index of the middle one
-  scan_matching::Points search_points;  // every scan in the anchor's frame, search thinning
+  scan_matching::Points global_points;  // every scan in the anchor's frame, global thinning
+  scan_matching::Points search_points;  // the same, thinned for the searches on the fine field
   scan_matching::Points refine_points;  // the same, refinement thinning
 };
 
@@ -23,9 +24,12 @@ struct Session {
   std::filesystem::path log_manifest, graph_manifest;
   posegraph::Graph graph;                     // as read (SE(2))
   std::vector<int64_t> ids;                   // keyframes' local ids, ascending (= scan index)
+  std::vector<double> travel_m;               // trajectory length from the first keyframe
   std::vector<Pose2> poses;                   // session_from_base of each keyframe
   std::vector<scan_matching::Points> points;  // each keyframe's scan, base frame
   std::vector<Submap> submaps;
+  // Every query_stride-th keyframe's scan alone (first = last = anchor).
+  std::vector<Submap> queries;
 };
 
 // Reads the log and the graph; throws Error naming the file when the log has no laser, the graph

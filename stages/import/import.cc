@@ -37,11 +37,13 @@ void Run(const Options& options, const std::string& tool) {
     ImportIcl(options, tool);
   } else if (options.source == "g2o" || options.source == "toro") {
     ImportGraph(options, tool);
+  } else if (options.source == "cut") {
+    CutLog(options, tool);
   } else if (options.source == "bag") {
     ImportBag(options, tool);
   } else {
     throw UsageError("unknown source '" + options.source +
-                     "' (carmen, tum, icl, g2o, toro or bag)");
+                     "' (carmen, tum, icl, g2o, toro, bag or cut)");
   }
 }
 

@@ -12,12 +12,16 @@
 //   strata-import bag PATH --out DIR      ROS 1 bags, rosbag2 folders / .db3 files, MCAP files
 //                                         (LaserScan, Odometry or /tf, Image / CompressedImage +
 //                                         CameraInfo; extrinsics from the TF tree); --list
+//   strata-import cut LOG --out DIR       a strata log cut to a time window, its odometry
+//                                         re-based to a given or random pose (the start pose
+//                                         withheld: a session whose place is unknown)
 //
 // Spec of the conversions: stages/import/README.md. The output folder's manifest is written
 // last; on any error nothing is left that passes for a log.
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace strata::import {
 
@@ -73,6 +77,19 @@ struct BagOptions {
   std::filesystem::path object_database;  // a folder of object folders copied into the log
 };
 
+// strata-import cut: the part of a strata log in [from_s, to_s] (its own stamps, kept), the
+// odometry re-based so that its first sample in the window is `rebase` (or a pose drawn from
+// `rebase_seed`: x, y uniform in +-rebase_extent_m, yaw uniform in [-pi, pi)). Scans and RGB-D
+// frames (images copied) in the window, the ground truth's rows in the window unchanged (its frame
+// is the map's, not the odometry's), the object database copied.
+struct CutOptions {
+  double from_s = -1e300;         // first stamp kept
+  double to_s = 1e300;            // last stamp kept
+  std::vector<double> rebase;     // x y yaw (m, m, rad) of the first odometry sample, or empty
+  uint64_t rebase_seed = 0;       // 0: no random re-basing
+  double rebase_extent_m = 50.0;  // random re-basing: |x|, |y| at most this
+};
+
 struct Options {
   std::string source;           // carmen|tum|icl|g2o|toro|bag
   std::filesystem::path input;  // CARMEN file, or the RGB-D folder
@@ -80,6 +97,7 @@ struct Options {
   CarmenOptions carmen;
   RgbdOptions rgbd;
   BagOptions bag;
+  CutOptions cut;
 };
 
 // Converts options.input into a log in options.out. Throws Error (bad data: file and line) or
@@ -94,5 +112,7 @@ void ImportGraph(const Options& options, const std::string& tool);
 // ROS 1 bag, rosbag2 folder or .db3, or MCAP file -> Strata log (README "ROS bags"); with
 // options.bag.list prints the topics and the choice instead.
 void ImportBag(const Options& options, const std::string& tool);
+// A strata log (options.input) cut and re-based as options.cut says.
+void CutLog(const Options& options, const std::string& tool);
 
 }  // namespace strata::import

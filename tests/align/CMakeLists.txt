@@ -5,3 +5,4 @@ strata_test(align_ward_test SOURCES align_ward_test.cc
 strata_test(align_other_world_test SOURCES align_other_world_test.cc
   DEPS strata_align strata_format_posegraph strata_common
   LABELS e2e TIMEOUT 600)
+strata_test(cut_test SOURCES cut_test.cc DEPS strata_format_log LABELS e2e)

@@ -14,14 +14,14 @@ namespace {
 TEST(AlignOtherWorld, AClinicSessionIsNeverMergedIntoTheWard) {
   const fs::path dir = testing::ScratchDir();
   const fs::path ward = dir / "ward";
-  ASSERT_FALSE(SimulatedSession(ward, testing::SourceDir() / "examples/ward.json", "", 1, 130)
-                   .empty());
+  ASSERT_FALSE(
+      SimulatedSession(ward, testing::SourceDir() / "examples/ward.json", "", 1, 130).empty());
   const size_t ward_nodes = posegraph::ReadGraphFolder(ward / "optimize").nodes.size();
   int false_merges = 0;
   for (int seed = 1; seed <= 5; ++seed) {
     const fs::path clinic = dir / ("clinic" + std::to_string(seed));
     ASSERT_FALSE(
-        SimulatedSession(clinic, testing::SourceDir() / "examples/clinic.json", "", seed, 150)
+        SimulatedSession(clinic, testing::SourceDir() / "examples/clinic.json", "", seed, 100)
             .empty());
     const fs::path out = dir / ("joint" + std::to_string(seed));
     const auto r = RunAlign({ward, clinic}, out, "--threads 2");
