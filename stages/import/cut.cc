@@ -89,18 +89,13 @@ void CutLog(const Options& options, const std::string& tool) {
     writer.AddRgbdFrameFiles(f);
   }
   size_t kept_truth = 0;
-  const fs::path truth_tmp = options.out / ".groundtruth.cut.tum";
   if (reader.info().has_ground_truth) {
     trajectory::Trajectory truth;
     for (const auto& p : reader.ReadGroundTruth()) {
       if (in_window(p.stamp)) truth.push_back(p);
     }
     kept_truth = truth.size();
-    if (!truth.empty()) {
-      trajectory::WriteTum(truth_tmp, truth);
-      writer.SetGroundTruthFile(truth_tmp);
-      fs::remove(truth_tmp);
-    }
+    if (!truth.empty()) writer.SetGroundTruth(truth);
   }
   if (!info.object_database.empty()) {
     const fs::path db = fs::path(info.object_database).begin()->string();  // its top folder
