@@ -93,7 +93,7 @@ test-tsan: deps
 # An input over 1 GB of allocation or 10 s counts as a finding.
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS := log posegraph trajectory keyframes grid markers features objectdb manifest world bundle bundle_align pcd fleet bag_ros1 bag_rosbag2 bag_mcap rosmsg_laserscan rosmsg_odometry rosmsg_tf rosmsg_image rosmsg_compressedimage rosmsg_camerainfo
+FUZZ_TARGETS := log posegraph trajectory keyframes grid markers features objectdb manifest world sim_moves changes bundle bundle_align pcd fleet bag_ros1 bag_rosbag2 bag_mcap rosmsg_laserscan rosmsg_odometry rosmsg_tf rosmsg_image rosmsg_compressedimage rosmsg_camerainfo
 FUZZ_FLAGS := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 fuzz:
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -14,6 +14,8 @@
 #   rasterize  every aligned session's scans into one grid; a trajectory per session
 #   cloudfuse, objectdb, label (RGB-D logs): every aligned session's keyframes on its trajectory;
 #              an object seen in several sessions is one marker
+#   grids, changes  each aligned session's own grid on its joint trajectory, and strata-changes
+#              over them: what changed between the sessions (with two aligned sessions or more)
 # A session strata-align leaves unaligned is built as its own map, OUT/sessions/<k>/ (its own
 # bundle: grid, cloud, markers), never mixed into the joint layers; the bundle's manifest lists
 # every session and how it was aligned, or why not.
@@ -28,8 +30,9 @@
 #   check-sensors  every session has session 0's sensors
 #   align   the joint graph; OUT/joint/aligned.mk: which sessions it holds
 #   joint   the joint back end, the own maps of unaligned sessions, the bundle
-# Options: ALIGN_OPTS, JOINT_OPTIMIZE_OPTS (default: the single-session pipeline's optimize
-# options), and those of the per-log pipelines (LASER_*_OPTS, CLOUDFUSE_OPTS, LABEL_OPTS, ...).
+# Options: ALIGN_OPTS, CHANGES_OPTS, JOINT_OPTIMIZE_OPTS (default: the single-session pipeline's
+# optimize options), and those of the per-log pipelines (LASER_*_OPTS, CLOUDFUSE_OPTS,
+# LABEL_OPTS, ...).
 SHELL := bash
 .SHELLFLAGS := -eu -o pipefail -c
 .DELETE_ON_ERROR:
@@ -162,6 +165,21 @@ $(J)/label/manifest.json: $(J)/rasterize/manifest.json $(J)/objectdb/manifest.js
 	  --db $(J)/objectdb --grid $(J)/rasterize/grid.yaml $(OPTS_label) --out $(J)/label
 JOINT_STAGES += $(J)/label
 endif
+endif
+
+# The change layer (stages/changes): each aligned session's scans alone on its joint trajectory,
+# a grid per session in the map frame (rasterize aligns every grid to the resolution: one
+# lattice), compared in session order by strata-changes.
+ifneq ($(word 2,$(ALIGNED)),)
+OPTS_changes := $(CHANGES_OPTS)
+$(foreach k,$(ALIGNED),$(J)/grids/$(k)/manifest.json): $(J)/grids/%/manifest.json: \
+    $(J)/rasterize/manifest.json $(BIN)/strata-rasterize $(J)/rasterize.opts
+	$(BIN)/strata-rasterize $(call trajectory_of,$*) $(call log_of,$*) $(OPTS_rasterize) \
+	  --out $(J)/grids/$*
+$(J)/changes/manifest.json: $(foreach k,$(ALIGNED),$(J)/grids/$(k)/manifest.json) \
+                            $(BIN)/strata-changes $(J)/changes.opts
+	$(BIN)/strata-changes $(foreach k,$(ALIGNED),$(J)/grids/$(k)) $(OPTS_changes) --out $(J)/changes
+JOINT_STAGES += $(J)/changes
 endif
 
 # An unaligned session: its own bundle from its own work (the per-log pipeline's bundle target;

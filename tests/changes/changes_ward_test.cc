@@ -3,13 +3,18 @@
 // 0.1 m^2.
 //
 // Session A: the e2e suite's ward bundle (`make map`, examples/ward.json, seed 1). Session B: the
-// same route with another seed (2) after examples/moves/ward_rearranged.json, through the same
-// full pipeline (pipelines/run.mk, PIPELINE=full) up to rasterize. Both start at the same pose,
-// the first pose being the map origin of each, so their grids share one frame; each is
-// rasterised on its own optimised graph. Which items moved and where is read from the two
-// sessions' truth (truth/world.json), not from this file.
+// same route with another seed (2) after examples/moves/ward_rearranged.json, added to A's bundle
+// by `make map BASE=` (fixture make_changes.sh). Two cases:
+//  - each session rasterised on its own optimised graph (B's: its front end's optimize in the
+//    bundle's sessions/1/work), compared by strata-changes: both start at the same pose, the
+//    first pose being the map origin of each, so their grids share one frame;
+//  - through `make map` itself: the bundle's change layer (the sessions aligned by strata-align,
+//    optimised jointly, each rasterised alone on its joint trajectory).
+// Which items moved and where is read from the two sessions' truth (truth/world.json), not from
+// this file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -102,32 +107,17 @@ void RunOrFail(const std::string& command) {
   ASSERT_EQ(result.exit_code, 0) << command << "\n" << result.output;
 }
 
-TEST(ChangeLayer, WardWithFurnitureMovedFindsEveryOldAndNewFootprintAndNothingElse) {
-  const fs::path a(STRATA_WARD_BUNDLE "/work");
-  ASSERT_TRUE(fs::exists(a / "rasterize/manifest.json"))
-      << a << ": the e2e ward bundle is missing (fixture e2e_ward_j1)";
-  const fs::path source = testing::SourceDir();
-  const fs::path bin = testing::ToolPath("sim").parent_path();
-  const fs::path dir = testing::ScratchDir();
-  const fs::path b = dir / "b";
-  RunOrFail(ShellQuoted(bin / "strata-sim") + " " + ShellQuoted(source / "examples/ward.json") +
-      " --moves " + ShellQuoted(source / "examples/moves/ward_rearranged.json") +
-      " --seed 2 --out " + ShellQuoted(b / "log"));
-  RunOrFail("cd " + ShellQuoted(source) + " && make --no-print-directory -f pipelines/run.mk BIN=" +
-      ShellQuoted(bin) + " OUT=" + ShellQuoted(b) + " DATA=" + ShellQuoted(b / "log") +
-      " PIPELINE=full " + ShellQuoted(b / "work/rasterize/manifest.json"));
-  RunOrFail(ShellQuoted(bin / "strata-changes") + " " + ShellQuoted(a / "rasterize") + " " +
-      ShellQuoted(b / "work/rasterize") + " --out " + ShellQuoted(dir / "changes"));
+const fs::path kWard(STRATA_WARD_BUNDLE "/work");
+const fs::path kRoot(STRATA_CHANGES_ROOT);
 
-  const Json world_a = ReadJsonFile(a / "log/truth/world.json");
-  const Json world_b = ReadJsonFile(b / "log/truth/world.json");
+// Scores a change layer against the moved items: every old and new footprint found, and the
+// largest region that is none of them no larger than the figure. `world_from_map` is the
+// map frame in the world's.
+void ExpectEveryMoveAndNothingElse(const ChangeSet& set, const Eigen::Isometry2d& world_from_map) {
+  const Json world_a = ReadJsonFile(kWard / "log/truth/world.json");
+  const Json world_b = ReadJsonFile(kRoot / "log-b/truth/world.json");
   const std::vector<Footprint> moved = MovedFootprints(world_a, world_b);
   ASSERT_EQ(moved.size(), 6u) << "examples/moves/ward_rearranged.json moves three pieces";
-  const Eigen::Isometry2d world_from_map = FirstPose(a / "log/groundtruth.tum");
-  const Eigen::Isometry2d first_b = FirstPose(b / "log/groundtruth.tum");
-  ASSERT_LT((first_b.matrix() - world_from_map.matrix()).norm(), 1e-9) << "not one start pose";
-
-  const ChangeSet set = ReadChangesJson(dir / "changes/changes.json");
   const grid::GridGeometry& g = set.geometry;
   std::vector<int> found(moved.size(), 0);
   double other_area_max = 0;
@@ -167,8 +157,7 @@ TEST(ChangeLayer, WardWithFurnitureMovedFindsEveryOldAndNewFootprintAndNothingEl
       }
       const double span = hi - lo + g.resolution_m;
       std::printf(" %.0f %% in the %s place of %s, spanning %.2f of its %.2f m\n", 100 * fraction,
-                  r.kind == Kind::kDisappeared ? "old" : "new", f.name.c_str(), span,
-                  f.size[axis]);
+                  r.kind == Kind::kDisappeared ? "old" : "new", f.name.c_str(), span, f.size[axis]);
       if (span >= kSpanFraction * f.size[axis]) ++found[best];
     } else {
       std::printf(" no moved item's (best %.0f %%)\n", 100 * fraction);
@@ -181,6 +170,53 @@ TEST(ChangeLayer, WardWithFurnitureMovedFindsEveryOldAndNewFootprintAndNothingEl
   }
   std::cout << "largest region that is no moved item's: " << other_area_max << " m^2\n";
   EXPECT_LE(other_area_max, kOtherAreaMaxM2);
+}
+
+// The sessions' true first pose, the same in both (one route): each one's map origin.
+Eigen::Isometry2d SharedStart() {
+  const Eigen::Isometry2d a = FirstPose(kWard / "log/groundtruth.tum");
+  const Eigen::Isometry2d b = FirstPose(kRoot / "log-b/groundtruth.tum");
+  EXPECT_LT((a.matrix() - b.matrix()).norm(), 1e-9) << "not one start pose";
+  return a;
+}
+
+TEST(ChangeLayer, WardOnEachSessionsOwnGraphFindsEveryOldAndNewFootprintAndNothingElse) {
+  ASSERT_TRUE(fs::exists(kWard / "rasterize/manifest.json")) << kWard << ": fixture e2e_ward_j1";
+  const fs::path b_graph = kRoot / "bundle/sessions/1/work/optimize";
+  ASSERT_TRUE(fs::exists(b_graph / "manifest.json")) << b_graph << ": fixture changes_bundle";
+  const fs::path bin = testing::ToolPath("changes").parent_path();
+  const fs::path dir = testing::ScratchDir();
+  RunOrFail(ShellQuoted(bin / "strata-rasterize") + " " + ShellQuoted(b_graph) + " " +
+            ShellQuoted(kRoot / "log-b") + " --out " + ShellQuoted(dir / "b"));
+  RunOrFail(ShellQuoted(bin / "strata-changes") + " " + ShellQuoted(kWard / "rasterize") + " " +
+            ShellQuoted(dir / "b") + " --out " + ShellQuoted(dir / "changes"));
+  ExpectEveryMoveAndNothingElse(ReadChangesJson(dir / "changes/changes.json"), SharedStart());
+}
+
+TEST(ChangeLayer, WardThroughMakeMapFindsEveryOldAndNewFootprintAndNothingElse) {
+  const fs::path bundle = kRoot / "bundle";
+  ASSERT_TRUE(fs::exists(bundle / "manifest.json")) << bundle << ": fixture changes_bundle";
+  const Json manifest = ReadJsonFile(bundle / "manifest.json");
+  std::vector<std::string> files;
+  for (const Json& layer : manifest["layers"]) files.push_back(layer["file"]);
+  ASSERT_NE(std::find(files.begin(), files.end(), "changes.json"), files.end());
+  EXPECT_NE(std::find(files.begin(), files.end(), "changes.pgm"), files.end());
+  // Both sessions aligned (the map frame is session 0's, whose first pose is its origin).
+  ASSERT_EQ(manifest["sessions"].size(), 2u);
+  const ChangeSet set = ReadChangesJson(bundle / "changes.json");
+  ASSERT_EQ(set.sessions.size(), 2u);
+  ExpectEveryMoveAndNothingElse(set, FirstPose(kWard / "log/groundtruth.tum"));
+  // The layer's node in the scene (one child per region) and its section in the report.
+  const std::string glb = ReadFileText(bundle / "map.glb");
+  const uint32_t json_length = static_cast<uint8_t>(glb[12]) | static_cast<uint8_t>(glb[13]) << 8 |
+                               static_cast<uint8_t>(glb[14]) << 16;
+  size_t children = 0;
+  const Json gltf = Json::parse(glb.substr(20, json_length));
+  for (const Json& node : gltf["nodes"]) {
+    if (node["name"] == "changes") children = node["children"].size();
+  }
+  EXPECT_EQ(children, set.regions.size());
+  EXPECT_CONTAINS(ReadFileText(bundle / "report.html"), "<h2>Changes between sessions</h2>");
 }
 
 }  // namespace
