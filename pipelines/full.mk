@@ -22,7 +22,7 @@
 # (tests/fullpipe) the visual loops take the trajectory from 0.0171 m to 0.0208 m ATE, worse
 # than the laser graph alone (0.0204 m). Measured: stages/merge/README.md.
 VISUAL_EDGES ?= 1
-VISUAL_LOOPS ?= 0
+VISUAL_LOOPS ?= 1
 ifeq ($(VISUAL_EDGES),1)
 OPTIMIZE_INPUT := $(W)/merge
 # One robust back end over the loops of both sensors.

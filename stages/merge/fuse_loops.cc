@@ -9,6 +9,7 @@
 #include "common/progress.h"
 #include "core/posegraph_solver/costs.h"
 #include "core/posegraph_solver/solver.h"
+#include "stages/merge/variance_components.h"
 #include "stages/merge/visual_merge.h"
 
 namespace strata::merge {
@@ -42,8 +43,9 @@ long NearestKeyframe(const std::vector<features::Keyframe>& kfs, double stamp, d
 // The robust solve of the whole graph; each loop in it gets its χ² at the solution and is kept
 // when that passes the solver's gate (the χ² quantile, or 50 times the loops' median χ² when
 // lower: core/posegraph_solver/solver.cc).
-void ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_of,
-                const LoopCheckOptions& options, std::vector<LoopRecord>* loops) {
+// Returns the solved graph.
+posegraph::Graph ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_of,
+                            const LoopCheckOptions& options, std::vector<LoopRecord>* loops) {
   posegraph::Graph solved = graph;
   posegraph_solver::SolveOptions solve;
   solve.robust = posegraph_solver::Robust::kDcs;
@@ -79,6 +81,28 @@ void ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_o
     r.reason += "; " + std::string(r.sensor == "laser" ? "camera " : "laser ") +
                 VerdictName(r.other.verdict);
   }
+  return solved;
+}
+
+// The variance components of the fused graph's noise models (variance_components.h), estimated
+// over the edges the robust solve kept and applied to every edge of each model.
+VarianceResult WeighSensors(posegraph::Graph solved, const std::vector<EdgeModel>& model,
+                            const std::vector<LoopRecord>& loops,
+                            const std::vector<size_t>& edge_of, const VarianceOptions& options,
+                            posegraph::Graph* graph) {
+  std::vector<std::string> names;
+  for (int m = 0; m < kEdgeModels; ++m) names.push_back(EdgeModelName(static_cast<EdgeModel>(m)));
+  std::vector<int> group_of(graph->edges.size());
+  std::vector<bool> use(graph->edges.size(), true);
+  for (size_t k = 0; k < graph->edges.size(); ++k) group_of[k] = model[k];
+  for (size_t k = 0; k < loops.size(); ++k) {
+    if (loops[k].in_graph) use[edge_of[k]] = loops[k].outcome == "kept";
+  }
+  const VarianceResult result = EstimateVarianceComponents(solved, group_of, use, names, options);
+  for (size_t k = 0; k < graph->edges.size(); ++k) {
+    graph->edges[k].information2 = solved.edges[k].information2;
+  }
+  return result;
 }
 
 Json PoseJson(const Pose2& p) { return Json::array({p.x, p.y, p.yaw}); }
@@ -92,6 +116,12 @@ Json FusionJson(const LoopRecord& r) {
   if (r.sensor == "visual") {
     other["hit_ratio"] = r.other.hit_ratio;
     other["free_share"] = r.other.free_share;
+    other["drift_m"] = r.other.drift_m;
+    other["drift_rad"] = r.other.drift_rad;
+    other["travel_m"] = r.other.travel_m;
+    other["drift_window_m"] = r.other.window_m;
+    other["drift_window_rad"] = r.other.window_rad;
+
   } else {
     other["inliers"] = r.other.inliers;
     other["view_overlap"] = r.other.view_overlap;
@@ -138,10 +168,12 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
 
   // The laser graph's loops, checked by the camera.
   std::vector<posegraph::Edge> edges;
+  std::vector<EdgeModel> models;
   for (size_t k = 0; k < g.edges.size(); ++k) {
     const posegraph::Edge& e = g.edges[k];
     if (k >= context.laser_edges || e.kind != posegraph::EdgeKind::kLoop) {
       edges.push_back(e);
+      models.push_back(result->edge_model[k]);
       continue;
     }
     LoopRecord r;
@@ -169,10 +201,12 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
       r.in_graph = true;
       edge_of.push_back(edges.size());
       edges.push_back(e);
+      models.push_back(result->edge_model[k]);
     }
     loops.push_back(r);
   }
   g.edges = std::move(edges);
+  result->edge_model = std::move(models);
 
   // The visual loops, attached to the laser nodes as the pairs are and checked by the laser.
   if (!options.visual_loops.empty()) {
@@ -207,9 +241,9 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
         r.outcome = "skipped";
         r.reason = "skipped: " + r.reason;
       } else {
+        r.other = laser.Check(le.from, le.to, le.measurement2);
         r.measurement = le.measurement2;
         r.information = le.information2;
-        r.other = laser.Check(le.from, le.to, le.measurement2);
         if (r.other.verdict == Verdict::kContradicts) {
           r.outcome = "rejected";
           r.reason = "rejected: the laser scans contradict it (" + r.other.detail + ")";
@@ -219,12 +253,18 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
           r.in_graph = true;
           edge_of.back() = g.edges.size();
           g.edges.push_back(le);
+          result->edge_model.push_back(EdgeModel::kVisualLoop);
         }
       }
       loops.push_back(r);
     }
   }
-  ScoreLoops(g, edge_of, options.loops, &loops);
+  posegraph::Graph solved = ScoreLoops(g, edge_of, options.loops, &loops);
+  if (options.variance_components) {
+    result->variance =
+        WeighSensors(std::move(solved), result->edge_model, loops, edge_of, options.variance, &g);
+    ScoreLoops(g, edge_of, options.loops, &loops);  // the loops' outcomes under the new weights
+  }
 }
 
 Json LoopAuditJson(const Options& options, const Result& result) {

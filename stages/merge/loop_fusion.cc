@@ -65,6 +65,9 @@ LaserEvidence::LaserEvidence(const posegraph::Graph& laser_graph,
     if (n->id < 0 || n->id >= static_cast<int64_t>(scans.size())) {
       throw Error("laser node " + std::to_string(n->id) + " is not a scan index of the log");
     }
+    travel_.push_back(poses_.empty() ? 0.0
+                                     : travel_.back() + std::hypot(n->pose2.x - poses_.back().x,
+                                                                   n->pose2.y - poses_.back().y));
     ids_.push_back(n->id);
     poses_.push_back(n->pose2);
     points_.push_back(sm::ScanToPoints(scans[n->id].ranges, geometry, options.laser_max_range_m));
@@ -78,6 +81,24 @@ CrossCheck LaserEvidence::Check(int64_t a, int64_t b, const Pose2& a_from_b) con
   if (ia >= static_cast<long>(ids_.size()) || ids_[ia] != a ||
       ib >= static_cast<long>(ids_.size()) || ids_[ib] != b) {
     c.detail = "no laser node";
+    return c;
+  }
+  // The front end's drift window.
+  const Pose2 drift = Between(Between(poses_[ia], poses_[ib]), a_from_b);
+  c.drift_m = std::hypot(drift.x, drift.y);
+  c.drift_rad = std::abs(NormalizeAngle(drift.yaw));
+  c.travel_m = std::abs(travel_[ib] - travel_[ia]);
+  c.window_m =
+      std::min(options_.drift_max_m, options_.drift_base_m + options_.drift_per_m * c.travel_m);
+  c.window_rad = std::min(options_.drift_max_rad,
+                          options_.drift_base_rad + options_.drift_rad_per_m * c.travel_m);
+  if (c.drift_m > c.window_m || c.drift_rad > c.window_rad) {
+    c.verdict = Verdict::kContradicts;
+    c.detail = Figures(
+        "laser front end: the loop moves the newer node %.3f m %.3f rad from its front-end pose, "
+        "beyond the drift window %.3f m %.3f rad",
+        c.drift_m, c.drift_rad, c.window_m, c.window_rad);
+    c.detail += Figures(" after %.1f m of travel", c.travel_m);
     return c;
   }
   // The scans around a in a's frame, without those around b (b is not matched to itself).
@@ -146,11 +167,10 @@ CrossCheck LaserEvidence::Check(int64_t a, int64_t b, const Pose2& a_from_b) con
   } else if (fits || c.free_share >= options_.max_free_share) {
     c.verdict = Verdict::kContradicts;  // the laser fits elsewhere, or sees through the walls
   }
-  c.detail = Figures(
-      "laser: hit ratio %.3f at the loop's pose, %.3f after refinement %.3f m %.3f rad; %.3f of "
-      "the points in the older scans' free space",
-      hit_at_loop, hit_refined, c.correction_m, c.correction_rad);
-  c.detail += Figures(" %.3f", c.free_share);
+  c.detail =
+      Figures("laser: hit ratio %.3f at the loop's pose, %.3f after refinement %.3f m %.3f rad",
+              hit_at_loop, hit_refined, c.correction_m, c.correction_rad);
+  c.detail += Figures("; %.3f of the points in the older scans' free space", c.free_share);
   return c;
 }
 

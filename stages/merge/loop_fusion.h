@@ -3,6 +3,9 @@
 // that did not find it, then the fused graph is solved once with the robust back end and every
 // loop's χ² at that solution says whether it was kept or set aside.
 //
+// - A visual loop first meets the laser front end's trajectory: if it moves b farther from a
+//   than the front end's drift window allows (the window the laser loop closer searches, grown
+//   with the trajectory travelled between them), the laser contradicts it.
 // - A visual loop (bag of words + RANSAC, strata-loopclose --sensor visual, moved onto the laser
 //   keyframes a -> b like the pairs) is checked against the laser: scan b is placed at the loop's
 //   a_from_b on a likelihood field of the scans around a (front-end poses, the scans near b left
@@ -54,7 +57,17 @@ struct LoopCheckOptions {
   double max_free_share = 0.2;    // laser: more of b's points in free space: contradiction
   double min_view_overlap = 0.5;  // camera: share of j's points i should see
   double max_view_yaw_rad = 0.5;  // camera: views turned farther apart may not match
-  double outlier_chi2 = 16.27;    // robust solve: χ² above which a loop is set aside (SE(2))
+  // The laser front end's drift window (the laser loop closer's search window, its defaults): a
+  // loop that moves b farther from a than the front end's a_from_b allows after the trajectory
+  // travelled between them is one the laser trajectory contradicts (perceptual aliasing: the two
+  // ends of a symmetric corridor look and scan alike).
+  double drift_base_m = 1.0;  // window without travel
+  double drift_per_m = 0.02;  // growth per metre travelled between a and b
+  double drift_max_m = 5.0;   // cap
+  double drift_base_rad = 0.1;
+  double drift_rad_per_m = 0.002;
+  double drift_max_rad = 0.5;
+  double outlier_chi2 = 16.27;  // robust solve: χ² above which a loop is set aside (SE(2))
 };
 
 enum class Verdict { kAgrees, kContradicts, kNoEvidence };
@@ -70,6 +83,9 @@ struct CrossCheck {
   int inliers = 0;            // camera: RANSAC inliers
   double view_overlap = 0.0;  // camera: share of j's points inside i's view at the loop's pose
   double free_share = 0.0;    // laser: share of b's points in the older scans' free space
+  // Laser: the loop against the front end's a_from_b, the trajectory travelled between them and
+  // the drift window that allows.
+  double drift_m = 0.0, drift_rad = 0.0, travel_m = 0.0, window_m = 0.0, window_rad = 0.0;
 };
 
 // The laser's view of the place: scans at their front-end poses (graph nodes = scan indices).
@@ -85,6 +101,7 @@ class LaserEvidence {
   Pose2 base_from_laser_;
   std::vector<int64_t> ids_;                   // node ids in scan order
   std::vector<Pose2> poses_;                   // their front-end poses
+  std::vector<double> travel_;                 // trajectory length from the first node
   std::vector<scan_matching::Points> points_;  // their scans' points (base frame)
 };
 

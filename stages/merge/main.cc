@@ -15,9 +15,14 @@ int main(int argc, char** argv) {
   app.add_option("features", o.features, "Extract folder (RGB-D keyframes)")->required();
   app.add_option("log", o.log, "The log (wheel odometry)")->required();
   tool.AddOutOption(&o.out);
-  o.visual.icp = false;  // RANSAC only by default: ICP costs ~10x more (see the README)
+  o.threads = 0;
+  tool.AddThreadsOption(&o.threads);
   app.add_option("--visual-window", o.visual.window, "Keyframes each keyframe is matched with");
-  app.add_option("--icp", o.visual.icp, "Refine pairs by ICP on the node clouds");
+  app.add_option("--icp", o.visual.icp, "Refine pairs by ICP on the node clouds")
+      ->capture_default_str();
+  app.add_option("--icp-voxel", o.visual.icp_options.voxel_m, "GICP's voxel subsampling, m");
+  app.add_option("--icp-max-gap", o.visual.icp_max_gap,
+                 "ICP only for pairs at most this many keyframes apart");
   app.add_option("--ransac-iterations", o.visual.ransac_iterations, "RANSAC samples at most");
   app.add_option("--min-inliers", o.visual.min_inliers, "Fewer RANSAC inliers: pair refused");
   app.add_option("--inlier-threshold-m", o.visual.inlier_threshold_m, "RANSAC inlier distance");
@@ -43,7 +48,11 @@ int main(int argc, char** argv) {
                  "Camera check: share of points the other view should see for a failed match to "
                  "contradict")
       ->capture_default_str();
+  app.add_option("--variance-components", o.variance_components,
+                 "Scale each sensor's information by its variance component (needs --loop-check)")
+      ->capture_default_str();
   return tool.Run(argc, argv, [&] {
+    if (o.threads == 0) o.threads = strata::cli::DefaultThreads();
     const auto r = strata::merge::Run(o);
     std::cerr << "strata-merge: " << r.pairs.size() << " visual pairs, " << r.visual_edges
               << " edges merged into " << r.graph.nodes.size() << " laser nodes, " << r.loops.size()

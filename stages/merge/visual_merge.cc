@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/manifest.h"
+#include "common/parallel.h"
 #include "common/progress.h"
 #include "common/version.h"
 #include "core/geometry/odometry.h"
@@ -42,6 +44,26 @@ void CheckOptions(const Options& o) {
 }
 
 }  // namespace
+
+const char* EdgeModelName(EdgeModel model) {
+  switch (model) {
+    case kOdometry:
+      return "odometry";
+    case kLaserMatch:
+      return "laser matches";
+    case kLaserLoop:
+      return "laser loops";
+    case kVisualPair:
+      return "visual pairs (RANSAC)";
+    case kVisualPairIcp:
+      return "visual pairs (ICP)";
+    case kVisualLoop:
+      return "visual loops";
+    case kEdgeModels:
+      break;
+  }
+  return "?";
+}
 
 Pose2 Planar(const Eigen::Isometry3d& t) {
   const Eigen::Matrix3d r = t.rotation();
@@ -172,32 +194,60 @@ Result Run(const Options& options) {
   };
 
   const bool use_icp = options.visual.icp;
-  std::map<int64_t, strata::visual::IcpCloud> clouds;  // each prepared once for all its pairs
-  auto cloud = [&](int64_t id) -> const strata::visual::IcpCloud& {
-    auto it = clouds.find(id);
-    if (it == clouds.end()) {
-      const features::NodeCloud c = features::ReadNodeCloud(
-          ResolveInside(options.features, features::NodeCloudPath(id), features_manifest));
-      it = clouds.emplace(id, strata::visual::IcpCloud(c.points, options.visual.icp_options)).first;
-    }
-    return it->second;
-  };
+  const int threads = options.threads > 0 ? options.threads : 1;
+  const size_t window = static_cast<size_t>(options.visual.window);
+  // ICP clouds, each prepared once for all its pairs: those of a block's keyframes and the window
+  // before it.
+  std::map<int64_t, strata::visual::IcpCloud> clouds;
   Progress progress =
       options.progress ? Progress("strata-merge", "keyframes", kfs.size()) : Progress::Silent();
   const size_t laser_edges = g.edges.size();
-  for (size_t j = 1; j < kfs.size(); ++j) {
-    while (use_icp && !clouds.empty() &&
-           clouds.begin()->first + options.visual.window < kfs[j].node_id) {
-      clouds.erase(clouds.begin());
+  for (const posegraph::Edge& e : g.edges) {
+    result.edge_model.push_back(e.kind == posegraph::EdgeKind::kOdometry ? kOdometry
+                                : e.kind == posegraph::EdgeKind::kLoop   ? kLaserLoop
+                                                                         : kLaserMatch);
+  }
+  // Keyframes in blocks: a block's pairs (each a function of its two keyframes alone) are matched
+  // on the workers, then attached in order, so the graph does not depend on the thread count.
+  constexpr size_t kBlock = 32;
+  for (size_t j0 = 1; j0 < kfs.size(); j0 += kBlock) {
+    const size_t j1 = std::min(kfs.size(), j0 + kBlock);
+    const size_t first = j0 >= window ? j0 - window : 0;
+    std::vector<std::pair<size_t, size_t>> todo;  // (i, j)
+    for (size_t j = j0; j < j1; ++j) {
+      for (size_t i = j >= window ? j - window : 0; i < j; ++i) todo.emplace_back(i, j);
     }
-    const size_t first =
-        j >= static_cast<size_t>(options.visual.window) ? j - options.visual.window : 0;
-    for (size_t i = first; i < j; ++i) {
-      strata::visual::PairResult p = strata::visual::MatchPair(kfs[i], kfs[j], options.visual);
-      if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.visual.icp_max_gap) {
-        strata::visual::RefinePair(cloud(kfs[i].node_id), cloud(kfs[j].node_id), options.visual,
-                                   &p);
+    if (use_icp) {
+      while (!clouds.empty() && clouds.begin()->first < kfs[first].node_id) {
+        clouds.erase(clouds.begin());
       }
+      std::vector<size_t> missing;
+      for (size_t k = first; k < j1; ++k) {
+        if (!clouds.count(kfs[k].node_id)) missing.push_back(k);
+      }
+      std::vector<std::unique_ptr<strata::visual::IcpCloud>> made(missing.size());
+      ParallelFor(missing.size(), threads, [&](size_t m) {
+        const features::NodeCloud c = features::ReadNodeCloud(ResolveInside(
+            options.features, features::NodeCloudPath(kfs[missing[m]].node_id), features_manifest));
+        made[m] = std::make_unique<strata::visual::IcpCloud>(c.points, options.visual.icp_options);
+      });
+      for (size_t m = 0; m < missing.size(); ++m) {
+        clouds.emplace(kfs[missing[m]].node_id, std::move(*made[m]));
+      }
+    }
+    std::vector<strata::visual::PairResult> matched(todo.size());
+    ParallelFor(todo.size(), threads, [&](size_t k) {
+      const auto [i, j] = todo[k];
+      strata::visual::PairResult& p = matched[k];
+      p = strata::visual::MatchPair(kfs[i], kfs[j], options.visual);
+      if (p.accepted && use_icp && static_cast<int64_t>(j - i) <= options.visual.icp_max_gap) {
+        strata::visual::RefinePair(clouds.at(kfs[i].node_id), clouds.at(kfs[j].node_id),
+                                   options.visual, &p);
+      }
+    });
+    for (size_t k = 0; k < todo.size(); ++k) {
+      const auto [i, j] = todo[k];
+      const strata::visual::PairResult& p = matched[k];
       PairRecord rec;
       rec.from_keyframe = kfs[i].node_id;
       rec.to_keyframe = kfs[j].node_id;
@@ -213,6 +263,7 @@ Result Run(const Options& options) {
                    &rec.from_node, &rec.to_node, &e, &rec.reason)) {
           e.kind = posegraph::EdgeKind::kVisual;
           g.edges.push_back(e);
+          result.edge_model.push_back(p.icp_refined ? kVisualPairIcp : kVisualPair);
           rec.merged = true;
           rec.reason = "merged: " + p.reason;
           ++result.visual_edges;
@@ -220,7 +271,7 @@ Result Run(const Options& options) {
       }
       result.pairs.push_back(rec);
     }
-    progress.Update(j + 1);
+    progress.Update(j1);
   }
   progress.Finish();
   if (options.loops.enabled) {
@@ -313,6 +364,20 @@ Result Run(const Options& options) {
                         {"rejected", count("rejected")},
                         {"skipped", count("skipped")}};
     m.AddFile(options.out, "loop_audit", "loops.json");
+  }
+  if (options.loops.enabled && options.variance_components) {
+    Json groups = Json::array();
+    for (const VarianceGroup& v : result.variance.groups) {
+      groups.push_back({{"group", v.name},
+                        {"edges", v.edges},
+                        {"estimated", {v.estimated[0], v.estimated[1]}},
+                        {"scale", {v.scale_translation, v.scale_rotation}},
+                        {"chi2", {v.chi2[0], v.chi2[1]}},
+                        {"redundancy", {v.redundancy[0], v.redundancy[1]}}});
+    }
+    m.extra["variance_components"] = {{"iterations", result.variance.iterations},
+                                      {"converged", result.variance.converged},
+                                      {"groups", groups}};
   }
   posegraph::WriteGraphFolder(options.out, g, m);
   return result;

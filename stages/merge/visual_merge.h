@@ -36,6 +36,7 @@
 #include "formats/log/log.h"
 #include "formats/posegraph/posegraph.h"
 #include "stages/merge/loop_fusion.h"
+#include "stages/merge/variance_components.h"
 #include "types/pose2.h"
 
 namespace strata::merge {
@@ -57,6 +58,13 @@ struct Options {
   // and scored by one robust solve (loop_fusion.h), and audited in loops.json.
   std::filesystem::path visual_loops;
   LoopCheckOptions loops;
+  // With the loop check: each sensor's information scaled by its variance component, estimated
+  // from the fused graph's residuals (variance_components.h).
+  bool variance_components = true;
+  VarianceOptions variance;
+  // Worker threads (>= 1) for the pairs and their ICP clouds; the outputs are the same for any
+  // number.
+  int threads = 1;
   bool progress = true;  // progress lines on stderr
 };
 
@@ -93,11 +101,26 @@ struct LoopRecord {
   std::string reason;
 };
 
+// The noise model an edge of the fused graph was weighted by: its variance component
+// (variance_components.h) is estimated per model.
+enum EdgeModel : int {
+  kOdometry,       // the laser graph's wheel odometry edges
+  kLaserMatch,     // its scan matches (and any other edge of the laser graph)
+  kLaserLoop,      // its loops
+  kVisualPair,     // RGB-D pairs, RANSAC fits
+  kVisualPairIcp,  // RGB-D pairs refined by ICP
+  kVisualLoop,     // visual loops
+  kEdgeModels
+};
+const char* EdgeModelName(EdgeModel model);
+
 struct Result {
-  posegraph::Graph graph;  // the laser graph plus the visual edges
+  posegraph::Graph graph;             // the laser graph plus the visual edges
+  std::vector<EdgeModel> edge_model;  // per edge of graph
   std::vector<PairRecord> pairs;
   int visual_edges = 0;
   std::vector<LoopRecord> loops;  // the laser graph's loops, then the visual loops
+  VarianceResult variance;        // the sensors' scales (variance_components)
 };
 
 // What the loop fusion needs from Run: the inputs read and how keyframe stamps are attached to
