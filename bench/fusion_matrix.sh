@@ -31,9 +31,9 @@ echo "# issue 24: ward routes x seeds, ATE RMSE (m) per pipeline on the same log
 echo "# markers (within 10 cm of 5), routes (issue 8: routed of 5, worst length excess, least"
 echo "# clearance on the true grid); wall seconds of the full pipeline (make -j$jobs), this and base"
 echo "# host $(hostname), $(nproc) cores, load at start: $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "# commit $(git -C "$src" rev-parse --short HEAD)${base_src:+, base $(git -C "$base_src" rev-parse --short HEAD 2>/dev/null || echo "$base_src")}"
+echo "# commit ${COMMIT:-$(git -C "$src" rev-parse --short HEAD)}${base_src:+, base $(git -C "$base_src" rev-parse --short HEAD 2>/dev/null || echo "$base_src")}"
 printf "%-9s %-4s %-7s %-7s %-7s %-7s %-6s %-7s %-6s %-7s %-6s %-7s %-7s %-6s %s\n" \
-  route seed laser rgbd full base full<=min markers routed excess clear wall_s base_s ratio load
+  route seed laser rgbd full base 'full<=min' markers routed excess clear wall_s base_s ratio load
 for route in ${ROUTES:-bundled reversed rooms}; do
   for seed in ${SEEDS:-1 2 3}; do
     d="$work/$route-s$seed"
