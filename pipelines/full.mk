@@ -3,24 +3,25 @@
 # keyframes, placed on that trajectory, give the point cloud and the semantic markers.
 #
 #   log -> match -> loopclose (laser loops: scan-to-submap branch and bound)
-#   log -> extract (RGB-D keyframes, node clouds) [-> vloopclose, with VISUAL_LOOPS=1: visual
-#     loops by strata-loopclose --sensor visual without a front end: bag of words, Bayes filter,
-#     RANSAC; runs beside the laser stages]
-#   loopclose + extract + vloopclose + log -> merge (stages/merge): visual pair constraints and
-#     visual loops moved to the base frame, projected to SE(2) with their covariance and attached
-#     to the laser keyframes nearest in stamp; every loop of either sensor checked by the other
-#     (contradicted: rejected), the rest scored by one robust solve; loops.json (v2) lists both
-#     sensors' candidates, which sensor found each, the other's verdict and the outcome
+#   log -> extract (RGB-D keyframes, node clouds) -> vloopclose (visual loops: strata-loopclose
+#     --sensor visual without a front end: bag of words, Bayes filter, RANSAC; runs beside the
+#     laser stages)
+#   loopclose + extract + vloopclose + log -> merge (stages/merge): visual pairs (RANSAC + ICP)
+#     and visual loops moved to the base frame, projected to SE(2) with their covariance and
+#     attached to the laser keyframes nearest in stamp; every loop of either sensor checked by the
+#     other (a visual loop against the laser front end's drift window and the scans; a laser loop
+#     against the camera; contradicted: rejected), the rest scored by one robust solve, each
+#     sensor's information scaled by its estimated variance components; loops.json (v2) lists
+#     both sensors' candidates, which sensor found each, the other's verdict and the outcome
 #   merge -> optimize (--robust dcs: a false loop of either sensor is set aside) -> rasterize
 #   rasterize/trajectory.tum + extract -> cloudfuse: every keyframe at the optimised base pose
 #     interpolated at its stamp (SE(2) lifted to SE(3), z up) x base_from_camera of the log, so
 #     cloud.pcd / octomap.bt / octomap.ot are in the grid's map frame
 #   -> label (semantic.mk) along the same trajectory, on the same grid
 # Options: those of laser.mk and semantic.mk, EXTRACT_OPTS, VISUAL_LOOPCLOSE_OPTS, MERGE_OPTS,
-# CLOUDFUSE_OPTS, VISUAL_EDGES (1 default, 0: the laser graph alone, no merge), VISUAL_LOOPS (0
-# default, 1: the visual loops too). Off by default: on the 30-s simulated ward
-# (tests/fullpipe) the visual loops take the trajectory from 0.0171 m to 0.0208 m ATE, worse
-# than the laser graph alone (0.0204 m). Measured: stages/merge/README.md.
+# CLOUDFUSE_OPTS, VISUAL_EDGES (1 default, 0: the laser graph alone, no merge), VISUAL_LOOPS (1
+# default, 0: no visual loops). Measured (bench/results.fusion.txt): on the 30-s simulated ward
+# (tests/fullpipe) and the ward's three routes x seeds 1-3 the visual loops beat the laser graph.
 VISUAL_EDGES ?= 1
 VISUAL_LOOPS ?= 1
 ifeq ($(VISUAL_EDGES),1)

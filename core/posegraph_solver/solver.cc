@@ -411,6 +411,7 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
     initialise(options.initialization, mask);
     report.initial_objective = ObjectiveValue(graph, ends, options.objective, mask);
     final_solve(mask, options.initialization == Initialization::kChordal);
+    report.kept = mask.empty() ? std::vector<bool>(graph.edges.size(), true) : mask;
   } else {
     // Rounds: solve with the robust loss on all edges; set aside the switchable edges whose
     // robust weight ρ'(s) fell below 1/4; redo the global initialisation on the edges kept;
@@ -470,6 +471,7 @@ SolveReport Solve(Graph& graph, const SolveOptions& options, Progress& progress)
       initialise(options.initialization, kept);
     }
     report.outliers = static_cast<int>(std::count(kept.begin(), kept.end(), false));
+    report.kept = kept;
     // Last: the plain objective over the edges kept, so that a correct classification gives
     // exactly the optimum of the clean graph; its certificate is that of this final
     // (reweighted: 1 kept, 0 set aside) least-squares problem.

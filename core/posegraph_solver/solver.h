@@ -77,6 +77,7 @@ struct SolveReport {
   double certificate_seconds = 0.0;  // wall time of the certificates (and their escapes' solves
                                      // are in solve_seconds)
   int outliers = 0;                  // edges set aside by the robust mode
+  std::vector<bool> kept;            // per edge: in the last solve (false: set aside)
   // Ceres reported convergence in the last round, or the solve ended where the next step's
   // predicted relative decrease was below function_tolerance (solver.cc, IterationCallback)
   bool converged = false;

@@ -4,9 +4,9 @@
 // same graph"). The one place where the RGB-D front end's edges meet the laser graph.
 //
 // 1. Every RGB-D keyframe of EXTRACT_DIR is matched against the `window` keyframes before it by
-//    the pair matcher of core/visual (ORB, RANSAC, optional ICP) that the visual front end uses,
-//    which gives camera_i_from_camera_j with an information Ω_c over the g2o error of that
-//    camera-frame transform.
+//    the pair matcher of core/visual (ORB, RANSAC, then ICP on the node clouds) that the visual
+//    front end uses, which gives camera_i_from_camera_j with an information Ω_c over the g2o
+//    error of that camera-frame transform.
 // 2. Base frame: T_b = B · T_c · B⁻¹ (B = base_from_camera of the extract manifest). A right
 //    perturbation ξ = (ρ, θ) moves as ξ_b = Ad_B ξ_c with Ad_B = [R, [t]×R; 0, R], and the g2o
 //    error is e = (ρ, θ/2), so Σ_b = Ad_B Σ_c Ad_Bᵀ with Σ_c = D Ω_c⁻¹ D, D = diag(1,1,1,2,2,2).
@@ -18,9 +18,12 @@
 //    odometry noise model of the laser front end (core/geometry/odometry.h). Pairs whose keyframes
 //    fall on the same laser node, or farther than max_stamp_gap_s from any, are left out and
 //    counted.
-// 5. The laser graph with these edges (kind "visual") added after its own: a strata.posegraph
+// 5. The loops of both sensors, checked by the other sensor and scored by one robust solve
+//    (loop_fusion.h); each noise model's information then scaled by its variance components
+//    (variance_components.h) and the loops scored again.
+// 6. The laser graph with these edges (kind "visual") added after its own: a strata.posegraph
 //    folder for strata-optimize, plus merge.json ("strata.visual_merge" v1: every pair, its
-//    laser nodes and why it was merged or not).
+//    laser nodes and why it was merged or not) and loops.json.
 #include <cstdint>
 #include <filesystem>
 #include <functional>

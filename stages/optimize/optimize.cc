@@ -175,8 +175,20 @@ Result Run(const Options& options, Progress& progress) {
       options.out,
       fs::is_directory(options.graph) ? options.graph / "manifest.json" : options.graph, "graph");
   manifest.options = OptionsJson(options, solve.threads);
-  posegraph::WriteG2oFile(options.out / "graph.g2o", result.graph);
+  // graph.g2o holds the problem the last solve solved: a robust solve's set-aside loops are left
+  // out, so that g2o or evo users re-solving the file are not pulled by them (graph.pgr keeps
+  // every edge).
+  posegraph::Graph exported = result.graph;
+  exported.edges.clear();
+  for (size_t k = 0; k < result.graph.edges.size(); ++k) {
+    if (result.report.kept.empty() || result.report.kept[k]) {
+      exported.edges.push_back(result.graph.edges[k]);
+    }
+  }
+  posegraph::WriteG2oFile(options.out / "graph.g2o", exported);
   manifest.AddFile(options.out, "g2o", "graph.g2o");
+  manifest.extra["g2o_edges"] = exported.edges.size();
+  manifest.extra["g2o_chi2"] = posegraph_solver::Chi2(exported);
   const bool stamped = !result.graph.nodes.empty() &&
                        std::all_of(result.graph.nodes.begin(), result.graph.nodes.end(),
                                    [](const posegraph::Node& n) { return n.stamp.has_value(); });

@@ -407,15 +407,12 @@ void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, J
   }
   if (layers.count("graph")) {
     // graph.g2o reloads into strata-optimize: started from the file's poses (--init none), it
-    // has the vertices and edges and the chi2 the optimize stage recorded, and a second solve
-    // with the stage's own loss finds it at the optimum already (the g2o text lost nothing that
-    // matters). A robust stage's graph keeps the loops its loss set aside, so only a solve with
-    // that loss is the stage's problem again.
+    // has the vertices and edges and the chi2 the optimize stage recorded for it, and a plain
+    // second solve finds it at the optimum already (the g2o text lost nothing that matters; a
+    // robust stage exports only the edges it kept).
     const fs::path g2o = bundle / "graph.g2o";
     const Json bm = strata::ReadJsonFile(bundle / "manifest.json");
     double stage_chi2 = -1;
-    std::string robust = "none";
-    double robust_scale = 0;
     for (const Json& st : bm.at("stages")) {
       const fs::path sm = bundle / st.at("folder").get<std::string>() / "manifest.json";
       if (!fs::exists(sm)) continue;
@@ -424,10 +421,7 @@ void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, J
       for (const Json& f : m.value("files", Json::array()))
         lists |= f.value("path", "") == "graph.g2o";
       if (!lists) continue;
-      stage_chi2 = m.contains("chi2") ? m["chi2"].get<double>() : -1;
-      const Json options = m.value("options", Json::object());
-      robust = options.value("robust", std::string("none"));
-      robust_scale = options.value("robust_scale", 0.0);
+      stage_chi2 = m.contains("g2o_chi2") ? m["g2o_chi2"].get<double>() : -1;
     }
     const auto r = RunCommand(Quote(strata::testing::ToolPath("optimize")) + " " + Quote(g2o) +
                               " --init none --out " + Quote(dir / "reopt"));
@@ -450,26 +444,7 @@ void CheckExports(const fs::path& bundle, const std::set<std::string>& layers, J
                          {"resolved_chi2", after}};
     if (stage_chi2 > 0) EXPECT_NEAR(before, stage_chi2, 1e-5 * stage_chi2) << r.output;
     EXPECT_LE(after, before * (1 + 1e-9)) << r.output;
-    if (robust == "none") {
-      EXPECT_GE(after, before * (1 - 1e-3)) << "a second solve still lowers the cost: " << r.output;
-    } else {
-      const auto rr =
-          RunCommand(Quote(strata::testing::ToolPath("optimize")) + " " + Quote(g2o) +
-                     " --init none --robust " + robust + " --robust-scale " +
-                     std::to_string(robust_scale) + " --out " + Quote(dir / "reopt_robust"));
-      ASSERT_EQ(rr.exit_code, 0) << rr.output;
-      double robust_before = -1, robust_after = -1;
-      const size_t rat = rr.output.find("; chi2 ");
-      ASSERT_NE(rat, std::string::npos) << rr.output;
-      ASSERT_EQ(
-          std::sscanf(rr.output.c_str() + rat, "; chi2 %lf -> %lf", &robust_before, &robust_after),
-          2)
-          << rr.output;
-      fig["g2o_reload"]["robust"] = robust;
-      fig["g2o_reload"]["robust_resolved"] = {robust_before, robust_after};
-      EXPECT_GE(robust_after, robust_before * (1 - 1e-3))
-          << "a second solve with the stage's loss still lowers its cost: " << rr.output;
-    }
+    EXPECT_GE(after, before * (1 - 1e-3)) << "a second solve still lowers the cost: " << r.output;
   }
   // Khronos' validator on the bundle's own map.glb.
   const fs::path validate = strata::testing::SourceDir() / "tests/gltf/validate.mjs";

@@ -11,3 +11,7 @@ strata_library(strata_fullpipe_score SOURCES bundle_score.cc
   DEPS strata_eval strata_route strata_format_grid strata_format_markers strata_format_trajectory)
 add_executable(fullpipe_score_bundle score_bundle_main.cc)
 target_link_libraries(fullpipe_score_bundle PRIVATE strata_fullpipe_score strata_common)
+# Issue 24: false loops of both sensors injected into the fused graph.
+strata_test(fusion_false_loops_test SOURCES false_loops_test.cc
+  DEPS strata_eval strata_format_posegraph strata_format_trajectory strata_common
+  LABELS e2e TIMEOUT 600)
