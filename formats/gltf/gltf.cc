@@ -208,11 +208,11 @@ class GlbBuilder {
 bool Finite(const Eigen::Vector3d& p) { return p.allFinite(); }
 
 void CheckFinite(const std::vector<Eigen::Vector3d>& points, const std::filesystem::path& name,
-                 const char* layer) {
+                 const std::string& layer) {
   for (size_t i = 0; i < points.size(); ++i) {
     if (!Finite(points[i])) {
-      throw ErrorInFile(name, std::string(layer) + " point " + std::to_string(i) +
-                                  " has a non-finite coordinate");
+      throw ErrorInFile(name,
+                        layer + " point " + std::to_string(i) + " has a non-finite coordinate");
     }
   }
 }
@@ -408,8 +408,8 @@ void AddMarkers(GlbBuilder& b, const std::vector<SceneMarker>& markers, const Gl
   b.node(root)["children"].push_back(group);
 }
 
-void AddPolyline(GlbBuilder& b, const std::vector<Eigen::Vector3d>& points, int mode,
-                 const char* node_name, Rgb8 colour, int root) {
+int AddPolyline(GlbBuilder& b, const std::vector<Eigen::Vector3d>& points, int mode,
+                const char* node_name, Rgb8 colour, int root) {
   std::vector<float> positions;
   positions.reserve(3 * points.size());
   for (const Eigen::Vector3d& p : points) AppendGltf(positions, p);
@@ -422,6 +422,29 @@ void AddPolyline(GlbBuilder& b, const std::vector<Eigen::Vector3d>& points, int 
   extras["vertices"] = points.size();
   const int node = b.AddNode(Json{{"name", node_name}, {"mesh", mesh}, {"extras", extras}});
   b.node(root)["children"].push_back(node);
+  return node;
+}
+
+// Later sessions' trajectories as children of the trajectory node (a group node of that name
+// when session 0 has no strip), each in its session's colour.
+void AddSessionTrajectories(GlbBuilder& b, const std::vector<SceneTrajectory>& trajectories,
+                            int trajectory_node, int root) {
+  int parent = trajectory_node;
+  for (const SceneTrajectory& t : trajectories) {
+    if (t.points.size() < 2) continue;  // a strip needs two vertices
+    if (parent < 0) {
+      parent = b.AddNode(Json{{"name", kTrajectoryNode},
+                              {"children", Json::array()},
+                              {"extras", Json{{"layer", kTrajectoryNode}}}});
+      b.node(root)["children"].push_back(parent);
+    }
+    if (!b.node(parent).contains("children")) b.node(parent)["children"] = Json::array();
+    const std::string name = std::string(kTrajectoryNode) + "_session" + std::to_string(t.session);
+    const int node = AddPolyline(b, t.points, kModeLineStrip, name.c_str(),
+                                 SessionTrajectoryColour(t.session), parent);
+    b.node(node)["extras"]["layer"] = kTrajectoryNode;
+    b.node(node)["extras"]["session"] = t.session;
+  }
 }
 
 // The change regions: a group node with one child per region, its cells as flat quads
@@ -545,6 +568,9 @@ std::vector<uint8_t> EncodeGlb(const Scene& scene, const GlbOptions& options,
                                const std::filesystem::path& name) {
   CheckFinite(scene.trajectory, name, "trajectory");
   CheckFinite(scene.path, name, "path");
+  for (const SceneTrajectory& t : scene.session_trajectories) {
+    CheckFinite(t.points, name, "session " + std::to_string(t.session) + " trajectory");
+  }
   for (size_t i = 0; i < scene.loop_closures.size(); ++i) {
     if (!Finite(scene.loop_closures[i].first) || !Finite(scene.loop_closures[i].second)) {
       throw ErrorInFile(name, "loop closure " + std::to_string(i) + " has a non-finite end");
@@ -562,9 +588,12 @@ std::vector<uint8_t> EncodeGlb(const Scene& scene, const GlbOptions& options,
   if (!scene.points.empty()) AddCloud(b, scene.points, options, name, root);
   if (!scene.markers.empty()) AddMarkers(b, scene.markers, options, name, root);
   // A strip needs two vertices to draw anything; a single pose is not drawn.
+  int trajectory_node = -1;
   if (scene.trajectory.size() >= 2) {
-    AddPolyline(b, scene.trajectory, kModeLineStrip, kTrajectoryNode, kTrajectoryColour, root);
+    trajectory_node =
+        AddPolyline(b, scene.trajectory, kModeLineStrip, kTrajectoryNode, kTrajectoryColour, root);
   }
+  AddSessionTrajectories(b, scene.session_trajectories, trajectory_node, root);
   if (!scene.loop_closures.empty()) {
     std::vector<Eigen::Vector3d> ends;
     ends.reserve(2 * scene.loop_closures.size());

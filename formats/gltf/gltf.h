@@ -52,6 +52,14 @@ inline constexpr Rgb8 kObstacleColour{229, 57, 53};      // label 1, in cloud_la
 inline constexpr Rgb8 kOtherLabelColour{160, 160, 160};  // any other label value
 inline constexpr Rgb8 kAppearedColour{255, 140, 0};      // orange: a change region, occupied later
 inline constexpr Rgb8 kDisappearedColour{150, 90, 255};  // violet: a change region, free later
+// Later sessions' trajectories (session 1, 2, ...; then again from the first): teal, brown,
+// olive, pink, apart from the other layers' colours.
+inline constexpr Rgb8 kSessionTrajectoryColours[] = {
+    {0, 150, 136}, {121, 85, 72}, {130, 119, 23}, {216, 27, 96}};
+inline Rgb8 SessionTrajectoryColour(int session) {
+  constexpr int n = sizeof kSessionTrajectoryColours / sizeof kSessionTrajectoryColours[0];
+  return kSessionTrajectoryColours[(session - 1 + n) % n];
+}
 
 // An image of the floor: the occupancy grid as the viewer shows it.
 struct SceneGrid {
@@ -87,11 +95,19 @@ struct SceneChange {
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> rectangles;
 };
 
+// A later session's trajectory in a multi-session map (session 0's is Scene::trajectory).
+struct SceneTrajectory {
+  int session = 1;                      // its index; the node is "trajectory_session<k>"
+  std::vector<Eigen::Vector3d> points;  // poses' positions in time order (LINE_STRIP)
+};
+
 struct Scene {
   SceneGrid grid;
   std::vector<ScenePoint> points;
   std::vector<SceneMarker> markers;
   std::vector<Eigen::Vector3d> trajectory;  // poses' positions in time order (LINE_STRIP)
+  // Later sessions' trajectories, children of the trajectory node (one toggle for all).
+  std::vector<SceneTrajectory> session_trajectories;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;  // segment ends (LINES)
   std::vector<Eigen::Vector3d> path;  // optional planned path (LINE_STRIP); may be empty
   std::vector<SceneChange> changes;   // optional change regions between sessions

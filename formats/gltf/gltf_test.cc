@@ -224,6 +224,39 @@ TEST(Gltf, ChangeRegionsAreFlatQuadsNamedByIdInTheirKindsColour) {
                   "m.glb: change region 1 needs at least one rectangle, all finite");
 }
 
+// Later sessions' trajectories: children of the trajectory node, each a strip in its session's
+// colour; without session 0's strip the trajectory node is a group holding them.
+TEST(Gltf, LaterSessionsTrajectoriesAreChildrenOfTheTrajectoryNode) {
+  Scene scene;
+  scene.trajectory = {{0, 0, 0}, {1, 0, 0}};
+  scene.session_trajectories = {{1, {{2, 0, 0}, {2, 1, 0}, {2, 2, 0}}}, {2, {{5, 5, 0}}}};
+  const tinygltf::Model model = Load(EncodeGlb(scene, GlbOptions{}));
+  const tinygltf::Node& trajectory = NodeNamed(model, kTrajectoryNode);
+  EXPECT_GE(trajectory.mesh, 0);
+  ASSERT_EQ(trajectory.children.size(), 1u);  // session 2 has one pose: no strip
+  const tinygltf::Node& one = model.nodes[trajectory.children[0]];
+  EXPECT_EQ(one.name, "trajectory_session1");
+  EXPECT_EQ(one.extras.Get("session").GetNumberAsInt(), 1);
+  EXPECT_EQ(one.extras.Get("layer").Get<std::string>(), "trajectory");
+  const auto& prim = model.meshes[one.mesh].primitives[0];
+  EXPECT_EQ(prim.mode, TINYGLTF_MODE_LINE_STRIP);
+  const auto positions = Floats(model, prim.attributes.at("POSITION"));
+  ASSERT_EQ(positions.size(), 3u);
+  EXPECT_EQ(positions[2], (std::vector<float>{2.0f, 0.0f, -2.0f}));
+  EXPECT_NEAR(model.materials[prim.material].pbrMetallicRoughness.baseColorFactor[1],
+              std::pow((150 / 255.0 + 0.055) / 1.055, 2.4), 1e-6);  // teal 0, 150, 136
+  EXPECT_EQ(SessionTrajectoryColour(5).r, SessionTrajectoryColour(1).r);
+  // No strip of session 0: a group node of that name holds the later ones.
+  scene.trajectory.clear();
+  const tinygltf::Model group = Load(EncodeGlb(scene, GlbOptions{}));
+  EXPECT_EQ(NodeNamed(group, kTrajectoryNode).mesh, -1);
+  ASSERT_EQ(NodeNamed(group, kTrajectoryNode).children.size(), 1u);
+  EXPECT_EQ(group.nodes[NodeNamed(group, kTrajectoryNode).children[0]].name, "trajectory_session1");
+  scene.session_trajectories[0].points[1].y() = NAN;
+  EXPECT_CONTAINS(testing::ErrorMessage([&] { EncodeGlb(scene, GlbOptions{}, "m.glb"); }),
+                  "m.glb: session 1 trajectory point 1 has a non-finite coordinate");
+}
+
 TEST(Gltf, RgbaGridIsStoredAsRgbaPng) {
   Scene scene;
   scene.grid.width = 2;

@@ -52,15 +52,7 @@ const LayerSpec* FindLayer(const std::string& file) {
 const LayerSpec kSessionTrajectory = {"trajectory.session<k>.tum", "session_trajectory",
                                       "TUM trajectory",
                                       "a later session's optimised trajectory, log stamps"};
-bool IsSessionTrajectory(const std::string& file) {
-  const std::string prefix = "trajectory.session", suffix = ".tum";
-  if (file.size() <= prefix.size() + suffix.size()) return false;
-  if (file.compare(0, prefix.size(), prefix) != 0) return false;
-  if (file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
-  const std::string digits =
-      file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
-  return std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
-}
+bool IsSessionTrajectory(const std::string& file) { return SessionOfTrajectory(file) > 0; }
 
 // A stage folder's manifest, checked: every listed file exists with the SHA-256 the manifest
 // records, so a half-written output is never taken for a complete one.

@@ -352,6 +352,61 @@ TEST(Bundle, TheChangeLayerGoesIntoTheSceneThePreviewAndTheReport) {
   EXPECT_FALSE(fs::exists(root / "out2/manifest.json"));
 }
 
+// A joint rasterize folder holds trajectory.session<k>.tum beside trajectory.tum: map.glb draws
+// it as the trajectory node's child, the preview in its colour, the report counts it; the single
+// session bundle of the same stage has no such node (its bytes do not depend on the feature).
+TEST(Bundle, EverySessionsTrajectoryIsDrawn) {
+  const fs::path root = testing::ScratchDir();
+  const fs::path stage = MakeStage(root / "work/stage");
+  Options options;
+  options.stages = {stage};
+  options.out = root / "one";
+  bundle::Run(options);
+  trajectory::Trajectory t;
+  for (int i = 0; i < 10; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = Eigen::Vector3d(0.5, -1.0 + 0.2 * i, 0.0);  // along x = 0.5 m
+    t.push_back({200.0 + i, pose});
+  }
+  trajectory::WriteTum(stage / "trajectory.session1.tum", t);
+  Manifest manifest;
+  manifest.format = "strata.test_stage";
+  manifest.tool = "test";
+  for (const char* f : {"grid.pgm", "grid.yaml", "trajectory.tum", "markers.json"}) {
+    manifest.AddFile(stage, fs::path(f).stem().string(), f);
+  }
+  manifest.AddFile(stage, "session_trajectory", "trajectory.session1.tum");
+  WriteManifest(stage, manifest);
+  options.out = root / "two";
+  bundle::Run(options);
+  auto scene_json = [](const fs::path& glb_path) {
+    const std::string glb = ReadFileText(glb_path);
+    const uint32_t n = static_cast<uint8_t>(glb[12]) | static_cast<uint8_t>(glb[13]) << 8 |
+                       static_cast<uint8_t>(glb[14]) << 16;
+    return Json::parse(glb.substr(20, n));
+  };
+  auto children_of_trajectory = [](const Json& gltf) {
+    std::vector<std::string> names;
+    for (const Json& node : gltf["nodes"]) {
+      if (node["name"] != "trajectory" || !node.contains("children")) continue;
+      for (const Json& c : node["children"]) names.push_back(gltf["nodes"][c.get<int>()]["name"]);
+    }
+    return names;
+  };
+  EXPECT_TRUE(children_of_trajectory(scene_json(root / "one/map.glb")).empty());
+  EXPECT_EQ(children_of_trajectory(scene_json(root / "two/map.glb")),
+            (std::vector<std::string>{"trajectory_session1"}));
+  // The preview (8 pixels a cell, grid origin (-1, -2)): x = 0.5 m is pixel column 120, y = 0 m
+  // row (30 - 20) * 8 = 80; teal (BGR 136, 150, 0) there only with the second session.
+  const auto pixel = [](const fs::path& png) {
+    return cv::imread(png.string(), cv::IMREAD_COLOR).at<cv::Vec3b>(80, 120);
+  };
+  EXPECT_EQ(pixel(root / "two/preview.png"), cv::Vec3b(136, 150, 0));
+  EXPECT_EQ(pixel(root / "one/preview.png"), cv::Vec3b(254, 254, 254));
+  EXPECT_CONTAINS(ReadFileText(root / "two/report.html"),
+                  "<tr><td>trajectory of session 1 (drawn in its own colour)</td><td>10 poses");
+}
+
 TEST(Bundle, RefusesAStageWhoseFileChangedAfterItsManifest) {
   const fs::path root = testing::ScratchDir();
   const fs::path stage = MakeStage(root / "stage");

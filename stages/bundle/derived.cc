@@ -36,6 +36,11 @@ gltf::Scene SceneOf(const LayersView& view, const Json& metrics) {
     scene.markers.push_back({m.name, m.position});
   for (const trajectory::StampedPose& p : view.trajectory)
     scene.trajectory.push_back(p.pose.translation());
+  for (const auto& [k, t] : view.session_trajectories) {
+    gltf::SceneTrajectory& s = scene.session_trajectories.emplace_back();
+    s.session = k;
+    for (const trajectory::StampedPose& p : t) s.points.push_back(p.pose.translation());
+  }
   scene.loop_closures = view.loop_closures;
   if (view.changes) {
     const grid::GridGeometry& g = view.changes->geometry;
@@ -89,6 +94,9 @@ Canvas CanvasOf(const LayersView& view) {
     };
     for (const ViewPoint& p : view.points) grow(p.p.x(), p.p.y());
     for (const auto& p : view.trajectory) grow(p.pose.translation().x(), p.pose.translation().y());
+    for (const auto& [k, t] : view.session_trajectories) {
+      for (const auto& p : t) grow(p.pose.translation().x(), p.pose.translation().y());
+    }
     if (lo.x() > hi.x()) lo = hi = Eigen::Vector2d::Zero();
     c.origin_m = lo - Eigen::Vector2d(1, 1);
     c.width = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x() + 2) / c.resolution_m)));
@@ -133,6 +141,16 @@ cv::Mat GridPanel(const LayersView& view, const Canvas& c) {
   std::vector<cv::Point> line;
   for (const auto& p : view.trajectory) line.push_back(c.ToPixel(p.pose.translation().head<2>()));
   if (line.size() >= 2) cv::polylines(panel, line, false, cv::Scalar(255, 101, 21), 2, cv::LINE_AA);
+  // Later sessions' trajectories in the scene's colours.
+  for (const auto& [k, t] : view.session_trajectories) {
+    std::vector<cv::Point> session_line;
+    for (const auto& p : t) session_line.push_back(c.ToPixel(p.pose.translation().head<2>()));
+    const gltf::Rgb8 colour = gltf::SessionTrajectoryColour(k);
+    if (session_line.size() >= 2) {
+      cv::polylines(panel, session_line, false, cv::Scalar(colour.b, colour.g, colour.r), 2,
+                    cv::LINE_AA);
+    }
+  }
   for (const markers::Marker& m : view.markers.markers) {
     const cv::Point p = c.ToPixel(m.position.head<2>());
     cv::circle(panel, p, 6, cv::Scalar(200, 0, 255), cv::FILLED, cv::LINE_AA);

@@ -1,6 +1,8 @@
 #include "stages/bundle/layers_view.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "formats/cloud/cloud.h"
 #include "formats/posegraph/posegraph.h"
@@ -17,6 +19,21 @@ Eigen::Vector3d NodePosition(const posegraph::Graph& graph, const posegraph::Nod
 
 }  // namespace
 
+int SessionOfTrajectory(const std::string& file) {
+  const std::string prefix = "trajectory.session", suffix = ".tum";
+  if (file.size() <= prefix.size() + suffix.size() || file.compare(0, prefix.size(), prefix) != 0 ||
+      file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return 0;
+  }
+  const std::string digits =
+      file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+  if (digits.size() > 9 ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return 0;
+  }
+  return std::stoi(digits);
+}
+
 LayersView LoadLayersView(const std::map<std::string, fs::path>& files) {
   LayersView view;
   auto find = [&](const char* name) -> const fs::path* {
@@ -26,6 +43,12 @@ LayersView LoadLayersView(const std::map<std::string, fs::path>& files) {
   if (const fs::path* p = find("grid.yaml")) view.grid = grid::ReadMap(*p);
   if (const fs::path* p = find("markers.json")) view.markers = markers::ReadMarkers(*p);
   if (const fs::path* p = find("trajectory.tum")) view.trajectory = trajectory::ReadTum(*p);
+  for (const auto& [file, path] : files) {
+    const int k = SessionOfTrajectory(file);
+    if (k > 0) view.session_trajectories.emplace_back(k, trajectory::ReadTum(path));
+  }
+  std::sort(view.session_trajectories.begin(), view.session_trajectories.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   if (const fs::path* p = find("changes.json")) view.changes = changes::ReadChangesJson(*p);
   if (const fs::path* p = find("cloud.pcd")) {
     const cloud::Cloud c = cloud::ReadPcd(*p);

@@ -30,14 +30,20 @@ struct LayersView {
   std::vector<ViewPoint> points;
   markers::MarkerSet markers;
   trajectory::Trajectory trajectory;
+  // Later sessions' trajectories (trajectory.session<k>.tum), by ascending session index k.
+  std::vector<std::pair<int, trajectory::Trajectory>> session_trajectories;
   // Accepted loop closures as segments between the optimised node positions.
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> loop_closures;
   // What changed between sessions (strata-changes), when the bundle has the layer.
   std::optional<changes::ChangeSet> changes;
 };
 
+// k of a later session's trajectory file "trajectory.session<k>.tum" (k >= 1), else 0.
+int SessionOfTrajectory(const std::string& file);
+
 // Reads the layers among `files` (bundle file name -> where it is now): grid.yaml (with its
-// grid.pgm beside it), cloud.pcd, markers.json, trajectory.tum, graph.g2o, changes.json.
+// grid.pgm beside it), cloud.pcd, markers.json, trajectory.tum, trajectory.session<k>.tum,
+// graph.g2o, changes.json.
 LayersView LoadLayersView(const std::map<std::string, std::filesystem::path>& files);
 
 // A file the bundle derives from its layers.

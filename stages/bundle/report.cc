@@ -118,6 +118,10 @@ void WriteReport(const LayersView& view, const Options& options, const Json& met
          << " cells at " << Number(view.grid->resolution_m) << " m</td></tr>\n";
   }
   html << "<tr><td>trajectory</td><td>" << view.trajectory.size() << " poses</td></tr>\n";
+  for (const auto& [k, t] : view.session_trajectories) {
+    html << "<tr><td>trajectory of session " << k << " (drawn in its own colour)</td><td>"
+         << t.size() << " poses</td></tr>\n";
+  }
   if (metrics.contains("loops")) {
     html << "<tr><td>loop closures (loops.json)</td><td>" << Cell(metrics["loops"]["accepted"])
          << " accepted of " << Cell(metrics["loops"]["candidates"]) << " candidates</td></tr>\n";
