@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/file_stream.h"
 
 namespace strata {
 namespace fs = std::filesystem;
@@ -113,6 +114,36 @@ void WriteFileAtomicVia(const fs::path& path,
     fs::remove(temp, ignored);
     throw;
   }
+}
+
+AtomicFileStream::AtomicFileStream(fs::path path)
+    : path_(std::move(path)), temp_(TemporaryNameFor(path_)) {
+  out_.open(temp_, std::ios::binary | std::ios::trunc);
+  if (!out_) throw ErrorInFile(path_, "cannot create file: " + ErrnoText());
+}
+
+AtomicFileStream::~AtomicFileStream() {
+  if (committed_) return;
+  out_.close();
+  std::error_code ignored;
+  fs::remove(temp_, ignored);
+}
+
+void AtomicFileStream::Patch(uint64_t offset, const void* data, size_t size) {
+  out_.seekp(static_cast<std::streamoff>(offset));
+  out_.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out_.seekp(0, std::ios::end);
+  if (!out_) throw ErrorInFile(path_, "write failed (disk full?)");
+}
+
+void AtomicFileStream::Commit() {
+  if (committed_) throw Error("AtomicFileStream: " + path_.string() + " committed twice");
+  out_.flush();
+  if (!out_) throw ErrorInFile(path_, "write failed (disk full?)");
+  out_.close();
+  if (!out_) throw ErrorInFile(path_, "close failed (disk full?)");
+  CommitTemporary(temp_, path_);
+  committed_ = true;
 }
 
 bool IsAtomicTemporaryName(const std::string& name, long long* pid) {

@@ -77,11 +77,20 @@ void Bz2(std::span<const uint8_t> in, uint64_t expected, std::vector<uint8_t>* o
 
 void Lz4(std::span<const uint8_t> in, uint64_t expected, std::vector<uint8_t>* out,
          const std::filesystem::path& file, uint64_t offset, const std::string& what) {
-  LZ4F_dctx* ctx = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) {
-    Fail(file, offset, what, "lz4 init failed");
+  // One context per thread, reset for each frame: a context allocates its block buffers (up to
+  // 4 MiB each) as the frame needs them, and allocating them again for every chunk of a long bag
+  // fragments the heap into a peak that grows with the bag.
+  thread_local std::unique_ptr<LZ4F_dctx, size_t (*)(LZ4F_dctx*)> context(
+      nullptr, LZ4F_freeDecompressionContext);
+  if (!context) {
+    LZ4F_dctx* created = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&created, LZ4F_VERSION))) {
+      Fail(file, offset, what, "lz4 init failed");
+    }
+    context.reset(created);
   }
-  std::unique_ptr<LZ4F_dctx, size_t (*)(LZ4F_dctx*)> guard(ctx, LZ4F_freeDecompressionContext);
+  LZ4F_dctx* ctx = context.get();
+  LZ4F_resetDecompressionContext(ctx);
   size_t in_pos = 0;
   size_t used = 0;
   for (;;) {

@@ -11,6 +11,7 @@
 #include "common/binary.h"
 #include "common/error.h"
 #include "common/file_io.h"
+#include "common/file_stream.h"
 #include "common/manifest.h"
 #include "common/text.h"
 #include "common/version.h"
@@ -447,17 +448,49 @@ LogWriter::LogWriter(fs::path dir, LogInfo info) : dir_(std::move(dir)), info_(s
   }
 }
 
+LogWriter::~LogWriter() = default;
+
+void LogWriter::OpenOdometry() {
+  if (odometry_file_) return;
+  odometry_file_ = std::make_unique<AtomicFileStream>(dir_ / kOdometryFile);
+  std::ostream& out = odometry_file_->out();
+  out << kOdometryHeader << " " << kOdometryVersion << "\n";
+  out << "# stamp_s x_m y_m yaw_rad (odom_from_base)\n";
+}
+
+// scans.bin: the binary header and u32 beams + u64 count, whose sizes Finish patches.
+void LogWriter::OpenScans() {
+  if (scans_file_) return;
+  scans_file_ = std::make_unique<AtomicFileStream>(dir_ / kScansFile);
+  BinaryHeader header;
+  header.kind = kScanKind;
+  header.major = kScanMajor;
+  header.minor = kScanMinor;
+  ByteWriter w;
+  w.U32(static_cast<uint32_t>(info_.laser->beam_count));
+  w.U64(0);
+  const std::vector<uint8_t> bytes = EncodeBinaryFile(header, w.bytes());
+  scans_file_->out().write(reinterpret_cast<const char*>(bytes.data()),
+                           static_cast<std::streamsize>(bytes.size()));
+}
+
 void LogWriter::AddOdometry(const OdometrySample& s) {
   if (!std::isfinite(s.stamp) || !std::isfinite(s.odom_from_base.x) ||
       !std::isfinite(s.odom_from_base.y) || !std::isfinite(s.odom_from_base.yaw)) {
     throw Error("LogWriter: odometry sample at stamp " + Format("%.9f", s.stamp) +
                 " is not finite");
   }
-  if (!odometry_.empty() && !(s.stamp > odometry_.back().stamp)) {
+  if (odometry_count_ > 0 && !(s.stamp > last_odometry_stamp_)) {
     throw Error("LogWriter: odometry stamp " + Format("%.9f", s.stamp) +
-                " is not after the previous " + Format("%.9f", odometry_.back().stamp));
+                " is not after the previous " + Format("%.9f", last_odometry_stamp_));
   }
-  odometry_.push_back(s);
+  OpenOdometry();
+  char line[160];
+  std::snprintf(line, sizeof line, " %.9f %.9f %.12f\n", s.odom_from_base.x, s.odom_from_base.y,
+                s.odom_from_base.yaw);
+  odometry_file_->out() << text::FormatStamp(s.stamp) << line;
+  last_odometry_stamp_ = s.stamp;
+  ++odometry_count_;
 }
 
 void LogWriter::AddScan(LaserScan scan) {
@@ -468,9 +501,9 @@ void LogWriter::AddScan(LaserScan scan) {
                 std::to_string(info_.laser->beam_count));
   }
   if (!std::isfinite(scan.stamp)) throw Error("LogWriter: scan stamp is not finite");
-  if (!scans_.empty() && !(scan.stamp > scans_.back().stamp)) {
+  if (scan_count_ > 0 && !(scan.stamp > last_scan_stamp_)) {
     throw Error("LogWriter: scan stamp " + Format("%.9f", scan.stamp) +
-                " is not after the previous " + Format("%.9f", scans_.back().stamp));
+                " is not after the previous " + Format("%.9f", last_scan_stamp_));
   }
   for (float r : scan.ranges) {
     if (std::isnan(r) || r < 0) {
@@ -478,7 +511,15 @@ void LogWriter::AddScan(LaserScan scan) {
                   " has an invalid range " + Format("%g", r));
     }
   }
-  scans_.push_back(std::move(scan));
+  OpenScans();
+  ByteWriter w;
+  w.bytes().reserve(8 + 4 * scan.ranges.size());
+  w.F64(scan.stamp);
+  for (float r : scan.ranges) w.F32(r);
+  scans_file_->out().write(reinterpret_cast<const char*>(w.bytes().data()),
+                           static_cast<std::streamsize>(w.bytes().size()));
+  last_scan_stamp_ = scan.stamp;
+  ++scan_count_;
 }
 
 void LogWriter::AddRgbdFrame(double stamp, const cv::Mat& color_bgr, const cv::Mat& depth_u16) {
@@ -581,31 +622,22 @@ void LogWriter::Finish() {
               {"odom", "wheel odometry origin (odometry.txt is odom_from_base)"},
               {"map", "ground truth origin (groundtruth.tum is map_from_base)"}};
 
-  const bool has_odometry = !odometry_.empty() || info_.has_odometry;
+  const bool has_odometry = odometry_count_ > 0 || info_.has_odometry;
   if (has_odometry) {
-    WriteFileAtomic(dir_ / kOdometryFile, [&](std::ostream& out) {
-      out << kOdometryHeader << " " << kOdometryVersion << "\n";
-      out << "# stamp_s x_m y_m yaw_rad (odom_from_base)\n";
-      char line[160];
-      for (const OdometrySample& s : odometry_) {
-        std::snprintf(line, sizeof line, " %.9f %.9f %.12f\n", s.odom_from_base.x,
-                      s.odom_from_base.y, s.odom_from_base.yaw);
-        out << text::FormatStamp(s.stamp) << line;
-      }
-    });
+    OpenOdometry();
+    odometry_file_->Commit();
     m.AddFile(dir_, "odometry", kOdometryFile);
   }
   if (info_.laser) {
-    const uint32_t beams = static_cast<uint32_t>(info_.laser->beam_count);
-    ByteWriter w;
-    w.bytes().reserve(12 + scans_.size() * (8 + 4 * size_t{beams}));
-    w.U32(beams);
-    w.U64(scans_.size());
-    for (const LaserScan& s : scans_) {
-      w.F64(s.stamp);
-      for (float r : s.ranges) w.F32(r);
-    }
-    WriteBinaryFile(dir_ / kScansFile, kScanKind, kScanMajor, kScanMinor, w.bytes());
+    OpenScans();
+    const uint64_t beams = static_cast<uint64_t>(info_.laser->beam_count);
+    const uint64_t payload_size = 12 + scan_count_ * (8 + 4 * beams);
+    ByteWriter size, count;
+    size.U64(payload_size);
+    count.U64(scan_count_);
+    scans_file_->Patch(24, size.bytes().data(), 8);  // BinaryHeader payload_size
+    scans_file_->Patch(kBinaryHeaderSize + 4, count.bytes().data(), 8);
+    scans_file_->Commit();
     m.AddFile(dir_, "scans", kScansFile);
   }
   if (info_.camera) {
@@ -637,7 +669,7 @@ void LogWriter::Finish() {
   if (info_.camera) calibration["camera"] = CameraJson(*info_.camera);
   x["calibration"] = calibration;
   x["counts"] = {
-      {"odometry", odometry_.size()}, {"scans", scans_.size()}, {"rgbd_frames", frames_.size()}};
+      {"odometry", odometry_count_}, {"scans", scan_count_}, {"rgbd_frames", frames_.size()}};
   if (!report_.is_null()) x["report"] = report_;
   if (!info_.object_database.empty()) {
     ResolveInside(dir_, info_.object_database, dir_ / "manifest.json");

@@ -15,6 +15,7 @@
 // forward), `laser`, `camera` (optical: z forward, x right, y down), `odom`, `map`.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@
 
 #include "formats/trajectory/tum.h"
 #include "types/pose2.h"
+
+namespace strata {
+class AtomicFileStream;  // common/file_stream.h
+}  // namespace strata
 
 namespace strata::log {
 
@@ -114,12 +119,14 @@ class LogReader {
   LogInfo info_;
 };
 
-// Writes a log folder. Streams are buffered (odometry, scans) or written as they come (images);
-// Finish() writes the stream files atomically, then the manifest last. A writer destroyed
-// without Finish() leaves no manifest, so the folder is never taken for a complete log.
+// Writes a log folder. Streams are written as they come (odometry and scans into temporary
+// files, images under their names); Finish() puts the stream files in place atomically, then
+// writes the manifest last. A writer destroyed without Finish() leaves no manifest (nor stream
+// files), so the folder is never taken for a complete log.
 class LogWriter {
  public:
   LogWriter(std::filesystem::path dir, LogInfo info);
+  ~LogWriter();
   void AddOdometry(const OdometrySample& sample);
   void AddScan(LaserScan scan);
   // Writes rgbd/<index>-color.png and rgbd/<index>-depth.png (index = frame number, 6 digits).
@@ -143,8 +150,13 @@ class LogWriter {
  private:
   std::filesystem::path dir_;
   LogInfo info_;
-  std::vector<OdometrySample> odometry_;
-  std::vector<LaserScan> scans_;
+  // The streams go to their files as they come (temporaries until Finish), so a writer holds
+  // one scan at a time, not the log.
+  void OpenOdometry();
+  void OpenScans();
+  std::unique_ptr<AtomicFileStream> odometry_file_, scans_file_;
+  uint64_t odometry_count_ = 0, scan_count_ = 0;
+  double last_odometry_stamp_ = 0, last_scan_stamp_ = 0;
   std::vector<RgbdFrame> frames_;
   std::string tool_;
   nlohmann::ordered_json options_;

@@ -2,13 +2,18 @@
 //
 // Two passes over the container (formats/bag streams it; nothing holds the bag):
 //  1. every message of a type the log can use is decoded: the chosen LaserScan and Odometry
-//     topics are kept (they are the log's output buffers), /tf and /tf_static fill the TF tree,
-//     CameraInfo and the first image of each image topic give sizes and encodings, every stream
-//     keeps its header stamps with the file and offset of each message;
+//     topics go to temporary spill files in file order (stages/import/spill.h), /tf and
+//     /tf_static fill the TF tree (its dynamic samples spilled too), CameraInfo and the first
+//     image of each image topic give sizes and encodings; each stream keeps only its header
+//     stamps in memory (8 bytes a message), for the stamp order;
 //  2. only when the log gets RGB-D frames: the chosen colour and depth images are decoded and
 //     written as PNGs under their final index (the association is known from pass 1).
-// Everything is written into a sibling staging folder that is renamed to --out at the end, so
-// bad input leaves nothing behind. Spec: stages/import/README.md "ROS bags".
+// The scans and odometry are then read back from the spills in stamp order straight into the
+// log writer, which streams them to their files, so memory does not grow with the bag's length
+// beyond the stamps. A message's location (file, offset, topic) is made only for an error or a
+// report, by reading the bag again to it. Everything is written into a sibling staging folder
+// that is renamed to --out at the end, so bad input leaves nothing behind. Spec:
+// stages/import/README.md "ROS bags".
 #include <unistd.h>
 #include <algorithm>
 #include <cmath>
@@ -33,6 +38,7 @@
 #include "formats/trajectory/tum.h"
 #include "stages/import/import.h"
 #include "stages/import/import_util.h"
+#include "stages/import/spill.h"
 #include "stages/import/tf_tree.h"
 
 namespace strata::import {
@@ -67,6 +73,24 @@ std::string Where(const bag::MessageView& m) {
   std::string w = std::string(m.file) + ": offset " + std::to_string(m.offset);
   if (m.offset_in_chunk) w += " of the chunk at offset " + std::to_string(m.chunk_offset);
   return w + ": topic " + m.connection->topic;
+}
+
+// The decoders name the message they decode in their errors. Pass 1 gives them this marker
+// instead of the message's location, which is made (Where) only when an error is thrown.
+const std::string& Here() {
+  static const std::string here = "\x1f(message)\x1f";
+  return here;
+}
+
+std::string Located(std::string text, const bag::MessageView& m) {
+  const std::string& here = Here();
+  std::string where;
+  for (size_t at = text.find(here); at != std::string::npos; at = text.find(here, at)) {
+    if (where.empty()) where = Where(m);
+    text.replace(at, here.size(), where);
+    at += where.size();
+  }
+  return text;
 }
 
 Decoder MakeDecoder(const bag::Connection& c, const std::string& file) {
@@ -113,12 +137,6 @@ Decoder MakeDecoder(const bag::Connection& c, const std::string& file) {
   return d;
 }
 
-// A message's header stamp and where it is, in file order.
-struct StampRef {
-  double stamp = 0;
-  std::string where;
-};
-
 struct Topic {
   std::string name;
   Kind kind = Kind::kOther;
@@ -130,7 +148,7 @@ struct Topic {
   int width = 0, height = 0;
   bool depth = false;  // an image topic holding depth
   std::optional<rosmsg::CameraInfoMsg> camera_info;
-  std::vector<StampRef> stamps;
+  std::vector<double> stamps;  // header stamps of the messages decoded, file order
 };
 
 std::string Join(const std::vector<std::string>& v, const char* sep = ", ") {
@@ -171,30 +189,41 @@ std::string Choose(const std::map<std::string, Topic>& topics,
 
 std::string FormatSeconds(double s) { return text::FormatStamp(s); }
 
+// The locations (Where) of a stream's messages, by index in the stream's file order.
+using LocateFn = std::function<std::vector<std::string>(const std::vector<size_t>& indices)>;
+
 // Header stamps of a stream in stamp order: messages out of order in the file are sorted; a jump
 // (backwards or forwards by more than `jump_s` against the previous message in file order) is
 // reported with its offset and, under the "error" policy, refused; under "drop" a message that
 // jumps away from both neighbours is dropped, as is a repeated stamp. Returns indices into
 // `stamps`.
-std::vector<size_t> OrderStream(const std::vector<StampRef>& stamps, const std::string& policy,
-                                double jump_s, const std::string& name, Json* report) {
+std::vector<size_t> OrderStream(const std::vector<double>& stamps, const std::string& policy,
+                                double jump_s, const std::string& name, Json* report,
+                                const LocateFn& locate) {
   const size_t n = stamps.size();
   std::vector<bool> drop(n, false);
-  Json jumps = Json::array();
+  std::vector<size_t> jumped;
+  auto jump_text = [&](size_t i, const std::string& where) {
+    const double d = stamps[i] - stamps[i - 1];
+    return where + ": header stamp " + FormatSeconds(stamps[i]) + " jumps " +
+           (d < 0 ? "backwards" : "forwards") + " from " + FormatSeconds(stamps[i - 1]) +
+           " (more than --stamp-jump " + FormatSeconds(jump_s) + " s)";
+  };
   for (size_t i = 1; i < n; ++i) {
-    const double d = stamps[i].stamp - stamps[i - 1].stamp;
+    const double d = stamps[i] - stamps[i - 1];
     if (std::abs(d) <= jump_s) continue;
-    const std::string what = stamps[i].where + ": header stamp " + FormatSeconds(stamps[i].stamp) +
-                             " jumps " + (d < 0 ? "backwards" : "forwards") + " from " +
-                             FormatSeconds(stamps[i - 1].stamp) + " (more than --stamp-jump " +
-                             FormatSeconds(jump_s) + " s)";
     if (policy == "error") {
-      throw Error(what + "; --unordered-stamps drop drops such messages");
+      throw Error(jump_text(i, locate({i}).front()) +
+                  "; --unordered-stamps drop drops such messages");
     }
-    jumps.push_back(what);
-    const bool isolated =
-        i + 1 < n ? std::abs(stamps[i + 1].stamp - stamps[i].stamp) > jump_s : true;
+    jumped.push_back(i);
+    const bool isolated = i + 1 < n ? std::abs(stamps[i + 1] - stamps[i]) > jump_s : true;
     if (isolated) drop[i] = true;
+  }
+  Json jumps = Json::array();
+  if (!jumped.empty()) {
+    const std::vector<std::string> where = locate(jumped);
+    for (size_t k = 0; k < jumped.size(); ++k) jumps.push_back(jump_text(jumped[k], where[k]));
   }
   std::vector<size_t> order;
   for (size_t i = 0; i < n; ++i) {
@@ -202,17 +231,18 @@ std::vector<size_t> OrderStream(const std::vector<StampRef>& stamps, const std::
   }
   size_t reordered = 0;
   for (size_t k = 1; k < order.size(); ++k) {
-    if (stamps[order[k]].stamp < stamps[order[k - 1]].stamp) ++reordered;
+    if (stamps[order[k]] < stamps[order[k - 1]]) ++reordered;
   }
   std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return stamps[a].stamp < stamps[b].stamp; });
+                   [&](size_t a, size_t b) { return stamps[a] < stamps[b]; });
   std::vector<size_t> kept;
   size_t repeated = 0;
   for (size_t i : order) {
-    if (!kept.empty() && !(stamps[i].stamp > stamps[kept.back()].stamp)) {
+    if (!kept.empty() && !(stamps[i] > stamps[kept.back()])) {
       if (policy == "error") {
-        throw Error(stamps[i].where + ": header stamp " + FormatSeconds(stamps[i].stamp) +
-                    " repeats the stamp of " + stamps[kept.back()].where +
+        const std::vector<std::string> where = locate({i, kept.back()});
+        throw Error(where[0] + ": header stamp " + FormatSeconds(stamps[i]) +
+                    " repeats the stamp of " + where[1] +
                     " (stamps must increase; --unordered-stamps drop keeps the first)");
       }
       ++repeated;
@@ -239,8 +269,16 @@ struct Survey {
   std::map<std::string, std::map<std::string, uint64_t>> skipped;  // topic -> type -> count
   TfTree tf;
   uint64_t tf_messages = 0;
-  std::vector<rosmsg::LaserScanMsg> scans;    // the chosen scan topic's messages, file order
-  std::vector<rosmsg::OdometryMsg> odometry;  // the chosen odometry topic's messages
+  // The chosen scan topic: its first message, and every message's ranges (no return as +inf),
+  // file order.
+  std::optional<rosmsg::LaserScanMsg> first_scan;
+  std::unique_ptr<RecordSpill> scans;
+  // The chosen odometry topic: odom_from_child of each message (position x y z, orientation
+  // x y z w), file order.
+  std::unique_ptr<RecordSpill> odometry;
+  // Messages that do not fit their stream (another beam count, another child frame): the error
+  // to raise if the message is kept, by index in the stream.
+  std::map<size_t, std::string> scan_errors, odometry_errors;
 };
 
 // Copies a folder of object folders (the source of strata-label build-db) to `to`; returns the
@@ -298,12 +336,14 @@ class BagImport {
           survey_.topics, counts_, [](const Topic& t) { return t.kind == Kind::kOdometry; },
           b_.odom_topic, "--odom-topic", "nav_msgs/Odometry");
     }
+    if (!b_.list) survey_.tf.SpillSamples();
     Pass1();
     if (b_.list) {
       List();
       return;
     }
     Plan();
+    LoadTf();
     Write();
   }
 
@@ -338,79 +378,154 @@ class BagImport {
         if (b_.list && t.count == 1 && d.schema) Peek(m, t);
         continue;
       }
-      const std::string where = Where(m);
-      const rosmsg::Value v = Decode(m, where);
-      switch (d.kind) {
-        case Kind::kScan: {
-          rosmsg::LaserScanMsg s = rosmsg::ToLaserScan(v, where);
-          if (t.count == 1) t.frame = s.header.frame_id;
-          t.stamps.push_back({s.header.Seconds(), where});
-          survey_.scans.push_back(std::move(s));
-          break;
-        }
-        case Kind::kOdometry: {
-          rosmsg::OdometryMsg s = rosmsg::ToOdometry(v, where);
-          if (t.count == 1) {
-            t.frame = s.header.frame_id;
-            t.child_frame = s.child_frame_id;
-          }
-          t.stamps.push_back({s.header.Seconds(), where});
-          survey_.odometry.push_back(std::move(s));
-          break;
-        }
-        case Kind::kTf: {
-          const bool is_static = topic == "/tf_static" || m.connection->latching;
-          for (const rosmsg::TransformStampedMsg& ts : rosmsg::ToTf(v, where).transforms) {
-            survey_.tf.Add(ts, is_static, where);
-          }
-          ++survey_.tf_messages;
-          break;
-        }
-        case Kind::kImage: {
-          const rosmsg::ImageMsg img = rosmsg::ToImage(v, where);
-          if (t.count == 1) {
-            t.frame = img.header.frame_id;
-            t.encoding = img.encoding;
-            t.width = static_cast<int>(img.width);
-            t.height = static_cast<int>(img.height);
-            t.depth = rosmsg::IsDepthEncoding(img.encoding);
-          } else if (static_cast<int>(img.width) != t.width ||
-                     static_cast<int>(img.height) != t.height) {
-            throw Error(where + ": image is " + std::to_string(img.width) + "x" +
-                        std::to_string(img.height) + ", the topic's first was " +
-                        std::to_string(t.width) + "x" + std::to_string(t.height));
-          }
-          t.stamps.push_back({img.header.Seconds(), where});
-          break;
-        }
-        case Kind::kCompressed: {
-          const rosmsg::CompressedImageMsg img = rosmsg::ToCompressedImage(v, where);
-          if (t.count == 1) {
-            t.frame = img.header.frame_id;
-            t.encoding = img.format;
-            t.depth = rosmsg::IsDepthFormat(img.format);
-            const cv::Mat pic = t.depth ? rosmsg::CompressedToDepth(img, where)
-                                        : rosmsg::CompressedToColor(img, where);
-            t.width = pic.cols;
-            t.height = pic.rows;
-          }
-          t.stamps.push_back({img.header.Seconds(), where});
-          break;
-        }
-        case Kind::kCameraInfo: {
-          rosmsg::CameraInfoMsg info = rosmsg::ToCameraInfo(v, where);
-          if (t.count == 1) {
-            t.frame = info.header.frame_id;
-            t.camera_info = info;
-          }
-          t.stamps.push_back({info.header.Seconds(), where});
-          break;
-        }
-        case Kind::kOther:
-          break;
+      try {
+        Use(m, d, t);
+      } catch (const Error& e) {
+        throw Error(Located(e.what(), m));
       }
     }
     survey_.tf.Finalize();
+  }
+
+  // Pass 1 on one message the log may use; errors name Here(), the message.
+  void Use(const bag::MessageView& m, const Decoder& d, Topic& t) {
+    const std::string& where = Here();
+    const rosmsg::Value v = Decode(m, where);
+    switch (d.kind) {
+      case Kind::kScan: {
+        rosmsg::LaserScanMsg s = rosmsg::ToLaserScan(v, where);
+        if (t.count == 1) t.frame = s.header.frame_id;
+        const size_t index = t.stamps.size();
+        t.stamps.push_back(s.header.Seconds());
+        if (!survey_.first_scan) {
+          survey_.first_scan = s;
+          survey_.scans = std::make_unique<RecordSpill>(sizeof(float) * s.ranges.size());
+        }
+        const rosmsg::LaserScanMsg& first = *survey_.first_scan;
+        if (s.ranges.size() != first.ranges.size() || s.angle_min != first.angle_min ||
+            s.angle_increment != first.angle_increment) {
+          survey_.scan_errors[index] =
+              Where(m) + ": scan of " + std::to_string(s.ranges.size()) + " beams from " +
+              std::to_string(s.angle_min) + " rad, the first had " +
+              std::to_string(first.ranges.size()) + " from " + std::to_string(first.angle_min);
+          s.ranges.assign(first.ranges.size(), 0.0f);
+        }
+        for (float& r : s.ranges) {
+          r = std::isfinite(r) && r >= 0 && r < s.range_max
+                  ? r
+                  : std::numeric_limits<float>::infinity();
+        }
+        survey_.scans->Append(s.ranges.data());
+        break;
+      }
+      case Kind::kOdometry: {
+        const rosmsg::OdometryMsg s = rosmsg::ToOdometry(v, where);
+        if (t.count == 1) {
+          t.frame = s.header.frame_id;
+          t.child_frame = s.child_frame_id;
+        }
+        const size_t index = t.stamps.size();
+        t.stamps.push_back(s.header.Seconds());
+        if (s.child_frame_id != t.child_frame) {
+          survey_.odometry_errors[index] =
+              Where(m) + ": odometry of " + s.header.frame_id + " -> " + s.child_frame_id +
+              ", the topic's first message was " + t.frame + " -> " + t.child_frame;
+        }
+        if (!survey_.odometry) survey_.odometry = std::make_unique<RecordSpill>(7 * sizeof(double));
+        const Eigen::Vector4d& q = s.orientation.coeffs();
+        const double record[7] = {
+            s.position.x(), s.position.y(), s.position.z(), q[0], q[1], q[2], q[3]};
+        survey_.odometry->Append(record);
+        break;
+      }
+      case Kind::kTf: {
+        const bool is_static = m.connection->topic == "/tf_static" || m.connection->latching;
+        for (const rosmsg::TransformStampedMsg& ts : rosmsg::ToTf(v, where).transforms) {
+          survey_.tf.Add(ts, is_static, where);
+        }
+        ++survey_.tf_messages;
+        break;
+      }
+      case Kind::kImage: {
+        const rosmsg::ImageMsg img = rosmsg::ToImage(v, where);
+        if (t.count == 1) {
+          t.frame = img.header.frame_id;
+          t.encoding = img.encoding;
+          t.width = static_cast<int>(img.width);
+          t.height = static_cast<int>(img.height);
+          t.depth = rosmsg::IsDepthEncoding(img.encoding);
+        } else if (static_cast<int>(img.width) != t.width ||
+                   static_cast<int>(img.height) != t.height) {
+          throw Error(where + ": image is " + std::to_string(img.width) + "x" +
+                      std::to_string(img.height) + ", the topic's first was " +
+                      std::to_string(t.width) + "x" + std::to_string(t.height));
+        }
+        t.stamps.push_back(img.header.Seconds());
+        break;
+      }
+      case Kind::kCompressed: {
+        const rosmsg::CompressedImageMsg img = rosmsg::ToCompressedImage(v, where);
+        if (t.count == 1) {
+          t.frame = img.header.frame_id;
+          t.encoding = img.format;
+          t.depth = rosmsg::IsDepthFormat(img.format);
+          const cv::Mat pic = t.depth ? rosmsg::CompressedToDepth(img, where)
+                                      : rosmsg::CompressedToColor(img, where);
+          t.width = pic.cols;
+          t.height = pic.rows;
+        }
+        t.stamps.push_back(img.header.Seconds());
+        break;
+      }
+      case Kind::kCameraInfo: {
+        rosmsg::CameraInfoMsg info = rosmsg::ToCameraInfo(v, where);
+        if (t.count == 1) {
+          t.frame = info.header.frame_id;
+          t.camera_info = info;
+        }
+        t.stamps.push_back(info.header.Seconds());
+        break;
+      }
+      case Kind::kOther:
+        break;
+    }
+  }
+
+  // The locations of messages of `topic` by index in its file order, found by reading the bag
+  // again (only for errors and the report's jumps).
+  std::vector<std::string> Locate(const std::string& topic, const std::vector<size_t>& indices) {
+    std::map<size_t, std::vector<size_t>> wanted;  // message index -> positions in `indices`
+    for (size_t k = 0; k < indices.size(); ++k) wanted[indices[k]].push_back(k);
+    std::vector<std::string> where(indices.size(), file_ + ": topic " + topic);
+    reader_->Rewind();
+    bag::MessageView m;
+    size_t index = 0, found = 0;
+    while (found < wanted.size() && reader_->Next(&m)) {
+      if (m.connection->topic != topic) continue;
+      const auto it = wanted.find(index++);
+      if (it == wanted.end()) continue;
+      for (size_t k : it->second) where[k] = Where(m);
+      ++found;
+    }
+    return where;
+  }
+
+  LocateFn LocateOn(const std::string& topic) {
+    return [this, topic](const std::vector<size_t>& indices) { return Locate(topic, indices); };
+  }
+
+  // The TF samples the lookups of Write need: the sensors' mounts, the odometry from /tf, the
+  // ground truth.
+  void LoadTf() {
+    std::vector<std::pair<std::string, std::string>> chains;
+    if (!scan_topic_.empty()) chains.push_back({base_frame_, survey_.topics.at(scan_topic_).frame});
+    if (!depth_topic_.empty()) {
+      chains.push_back({base_frame_, survey_.topics.at(depth_topic_).frame});
+    }
+    if (odom_topic_.empty() && !odometry_source_.empty())
+      chains.push_back({odom_frame_, base_frame_});
+    if (!b_.groundtruth_frame.empty()) chains.push_back({b_.groundtruth_frame, base_frame_});
+    survey_.tf.Load(chains);
   }
 
   // --list: the first message's frame, encoding and size (errors shown, not raised).
@@ -633,10 +748,11 @@ class BagImport {
     bool flipped = false;
     if (!scan_topic_.empty()) {
       const Topic& t = topics.at(scan_topic_);
-      scan_order = OrderStream(t.stamps, b_.unordered_stamps, b_.stamp_jump_s, "scans", &streams);
-      const rosmsg::LaserScanMsg& first = survey_.scans.front();
+      scan_order = OrderStream(t.stamps, b_.unordered_stamps, b_.stamp_jump_s, "scans", &streams,
+                               LocateOn(scan_topic_));
+      const rosmsg::LaserScanMsg& first = *survey_.first_scan;
       std::vector<double> stamps;
-      for (size_t i : scan_order) stamps.push_back(t.stamps[i].stamp);
+      for (size_t i : scan_order) stamps.push_back(t.stamps[i]);
       Json c = Json::object();
       c["frame"] = t.frame;
       Eigen::Isometry3d base_from_laser = Extrinsic(t.frame, stamps, "laser", &c);
@@ -669,14 +785,15 @@ class BagImport {
       calibration["laser"] = c;
     }
 
-    // Odometry.
-    std::vector<log::OdometrySample> odometry;
+    // Odometry: the order and the transform here, the samples read back into the writer.
+    std::vector<size_t> odometry_order;
+    Eigen::Isometry3d child_from_base = Eigen::Isometry3d::Identity();
+    std::vector<double> tf_odometry_stamps;
     if (!odom_topic_.empty()) {
       const Topic& t = topics.at(odom_topic_);
-      const std::vector<size_t> order =
-          OrderStream(t.stamps, b_.unordered_stamps, b_.stamp_jump_s, "odometry", &streams);
+      odometry_order = OrderStream(t.stamps, b_.unordered_stamps, b_.stamp_jump_s, "odometry",
+                                   &streams, LocateOn(odom_topic_));
       // Odometry of another child frame is moved onto the base through the (static) TF tree.
-      Eigen::Isometry3d child_from_base = Eigen::Isometry3d::Identity();
       // (An empty child frame, as Stage's ground-truth odometry has, is taken as the base.)
       if (!t.child_frame.empty() && t.child_frame != base_frame_) {
         if (!survey_.tf.IsStatic(t.child_frame, base_frame_)) {
@@ -685,31 +802,27 @@ class BagImport {
         }
         child_from_base = *survey_.tf.Lookup(t.child_frame, base_frame_, 0, 0);
       }
-      for (size_t i : order) {
-        const rosmsg::OdometryMsg& m = survey_.odometry[i];
-        if (m.child_frame_id != t.child_frame) {
-          throw Error(t.stamps[i].where + ": odometry of " + m.header.frame_id + " -> " +
-                      m.child_frame_id + ", the topic's first message was " + t.frame + " -> " +
-                      t.child_frame);
+      if (!survey_.odometry_errors.empty()) {
+        for (size_t i : odometry_order) {
+          const auto e = survey_.odometry_errors.find(i);
+          if (e != survey_.odometry_errors.end()) throw Error(e->second);
         }
-        Eigen::Isometry3d odom_from_child = Eigen::Isometry3d::Identity();
-        odom_from_child.linear() = m.orientation.toRotationMatrix();
-        odom_from_child.translation() = m.position;
-        odometry.push_back({t.stamps[i].stamp, PlanarPose(odom_from_child * child_from_base)});
       }
+      info.has_odometry = !odometry_order.empty();
     } else if (!odometry_source_.empty()) {
-      std::vector<StampRef> stamps;
-      for (double s : survey_.tf.DynamicStamps(odom_frame_, base_frame_)) {
-        stamps.push_back({s, file_ + ": /tf"});
-      }
-      const std::vector<size_t> order =
-          OrderStream(stamps, "drop", b_.stamp_jump_s, "odometry", &streams);
-      for (size_t i : order) {
-        const auto p = survey_.tf.Lookup(odom_frame_, base_frame_, stamps[i].stamp, 0);
-        if (p) odometry.push_back({stamps[i].stamp, PlanarPose(*p)});
+      tf_odometry_stamps = survey_.tf.DynamicStamps(odom_frame_, base_frame_);
+      odometry_order =
+          OrderStream(tf_odometry_stamps, "drop", b_.stamp_jump_s, "odometry", &streams,
+                      [&](const std::vector<size_t>& indices) {
+                        return std::vector<std::string>(indices.size(), file_ + ": /tf");
+                      });
+      for (size_t i : odometry_order) {
+        if (survey_.tf.Lookup(odom_frame_, base_frame_, tf_odometry_stamps[i], 0)) {
+          info.has_odometry = true;
+          break;
+        }
       }
     }
-    info.has_odometry = !odometry.empty();
     info.odometry_source = info.has_odometry ? odometry_source_ : "";
 
     // RGB-D: frames of the depth topic, each with the nearest colour image within 0.02 s (as
@@ -730,19 +843,20 @@ class BagImport {
                     " (a Strata log holds registered depth of the colour's size)");
       }
       if (static_cast<int>(ci.width) != d.width || static_cast<int>(ci.height) != d.height) {
-        throw Error(topics.at(camera_info_topic_).stamps.front().where + ": CameraInfo is for " +
+        throw Error(Locate(camera_info_topic_, {0}).front() + ": CameraInfo is for " +
                     std::to_string(ci.width) + "x" + std::to_string(ci.height) +
                     " images, the images are " + std::to_string(d.width) + "x" +
                     std::to_string(d.height));
       }
       const std::vector<size_t> depth_order =
-          OrderStream(d.stamps, b_.unordered_stamps, b_.stamp_jump_s, "depth", &streams);
-      const std::vector<size_t> color_order =
-          OrderStream(c.stamps, b_.unordered_stamps, b_.stamp_jump_s, "color", &streams);
+          OrderStream(d.stamps, b_.unordered_stamps, b_.stamp_jump_s, "depth", &streams,
+                      LocateOn(depth_topic_));
+      const std::vector<size_t> color_order = OrderStream(
+          c.stamps, b_.unordered_stamps, b_.stamp_jump_s, "color", &streams, LocateOn(rgb_topic_));
       std::vector<std::tuple<double, size_t, size_t>> candidates;
       for (size_t i : depth_order) {
         for (size_t j : color_order) {
-          const double gap = std::abs(d.stamps[i].stamp - c.stamps[j].stamp);
+          const double gap = std::abs(d.stamps[i] - c.stamps[j]);
           if (gap <= 0.02) candidates.emplace_back(gap, i, j);
         }
       }
@@ -752,7 +866,7 @@ class BagImport {
         if (used_d.count(i) || used_c.count(j)) continue;
         used_d.insert(i);
         used_c.insert(j);
-        pairs.push_back({i, j, d.stamps[i].stamp});
+        pairs.push_back({i, j, d.stamps[i]});
       }
       std::sort(pairs.begin(), pairs.end(),
                 [](const Pair& a, const Pair& b) { return a.stamp < b.stamp; });
@@ -791,7 +905,7 @@ class BagImport {
       std::vector<double> stamps;
       for (const Pair& p : pairs) stamps.push_back(p.stamp);
       if (stamps.empty()) {
-        for (size_t i : scan_order) stamps.push_back(topics.at(scan_topic_).stamps[i].stamp);
+        for (size_t i : scan_order) stamps.push_back(topics.at(scan_topic_).stamps[i]);
       }
       std::string why;
       for (double s : stamps) {
@@ -821,30 +935,41 @@ class BagImport {
       log::LogWriter writer(staging, info);
       if (info.laser) {
         const Topic& t = topics.at(scan_topic_);
+        const size_t beams = static_cast<size_t>(info.laser->beam_count);
+        std::vector<float> ranges(beams);
         for (size_t i : scan_order) {
-          const rosmsg::LaserScanMsg& s = survey_.scans[i];
-          if (s.ranges.size() != static_cast<size_t>(info.laser->beam_count) ||
-              s.angle_min != survey_.scans.front().angle_min ||
-              s.angle_increment != survey_.scans.front().angle_increment) {
-            throw Error(t.stamps[i].where + ": scan of " + std::to_string(s.ranges.size()) +
-                        " beams from " + std::to_string(s.angle_min) + " rad, the first had " +
-                        std::to_string(info.laser->beam_count) + " from " +
-                        std::to_string(survey_.scans.front().angle_min));
-          }
+          const auto e = survey_.scan_errors.find(i);
+          if (e != survey_.scan_errors.end()) throw Error(e->second);
+          survey_.scans->Read(i, ranges.data());
           log::LaserScan scan;
-          scan.stamp = t.stamps[i].stamp;
-          scan.ranges.resize(s.ranges.size());
-          for (size_t k = 0; k < s.ranges.size(); ++k) {
-            const float r = s.ranges[flipped ? s.ranges.size() - 1 - k : k];
-            scan.ranges[k] = std::isfinite(r) && r >= 0 && r < s.range_max
-                                 ? r
-                                 : std::numeric_limits<float>::infinity();
+          scan.stamp = t.stamps[i];
+          scan.ranges.resize(beams);
+          for (size_t k = 0; k < beams; ++k) {
+            scan.ranges[k] = ranges[flipped ? beams - 1 - k : k];
             if (std::isinf(scan.ranges[k])) ++no_return_;
           }
           writer.AddScan(std::move(scan));
         }
       }
-      for (const log::OdometrySample& s : odometry) writer.AddOdometry(s);
+      if (!odom_topic_.empty()) {
+        const std::vector<double>& stamps = topics.at(odom_topic_).stamps;
+        double r[7];
+        for (size_t i : odometry_order) {
+          survey_.odometry->Read(i, r);
+          Eigen::Quaterniond q;
+          q.coeffs() << r[3], r[4], r[5], r[6];
+          Eigen::Isometry3d odom_from_child = Eigen::Isometry3d::Identity();
+          odom_from_child.linear() = q.toRotationMatrix();
+          odom_from_child.translation() = Eigen::Vector3d(r[0], r[1], r[2]);
+          writer.AddOdometry({stamps[i], PlanarPose(odom_from_child * child_from_base)});
+        }
+      } else if (!odometry_source_.empty()) {
+        for (size_t i : odometry_order) {
+          const double stamp = tf_odometry_stamps[i];
+          const auto p = survey_.tf.Lookup(odom_frame_, base_frame_, stamp, 0);
+          if (p) writer.AddOdometry({stamp, PlanarPose(*p)});
+        }
+      }
       if (!pairs.empty()) WriteImages(staging, pairs, writer);
       if (!truth.empty()) writer.SetGroundTruth(truth);
       // The inputs: the bag file, or a rosbag2 folder's metadata.yaml and split files.
@@ -958,7 +1083,7 @@ class BagImport {
     r["calibration"] = calibration;
     r["tf_messages"] = survey_.tf_messages;
     r["no_return_readings"] = no_return_;
-    if (!scan_topic_.empty() && !survey_.scans.front().intensities.empty()) {
+    if (!scan_topic_.empty() && !survey_.first_scan->intensities.empty()) {
       r["intensities"] = "present in the bag, not stored (scans.bin holds ranges only)";
     }
     r["skipped_types"] = skipped;

@@ -1,6 +1,7 @@
 #include "stages/import/tf_tree.h"
 
 #include <algorithm>
+#include <cstring>
 #include <set>
 
 #include "common/error.h"
@@ -14,7 +15,12 @@ void TfTree::Add(const rosmsg::TransformStampedMsg& t, bool is_static, const std
     throw Error(where + ": transform '" + parent + "' -> '" + child +
                 "' needs two different, non-empty frames");
   }
-  Link& link = links_[child];
+  const auto [it, added] = links_.try_emplace(child);
+  Link& link = it->second;
+  if (added) {
+    link.id = static_cast<uint32_t>(by_id_.size());
+    by_id_.push_back(&link);
+  }
   if (!link.parent.empty() && link.parent != parent) {
     throw Error(where + ": frame '" + child + "' has two parents, '" + link.parent + "' and '" +
                 parent + "' (a TF tree gives each frame one parent)");
@@ -24,9 +30,59 @@ void TfTree::Add(const rosmsg::TransformStampedMsg& t, bool is_static, const std
   if (is_static) {
     link.is_static = true;
     link.samples.assign(1, Sample{t.header.Seconds(), t.translation, t.rotation});
+  } else if (!link.is_static && spilling_) {
+    if (!spill_) spill_ = std::make_unique<RecordSpill>(sizeof(SpilledSample));
+    SpilledSample r;
+    r.link = link.id;
+    r.stamp = t.header.Seconds();
+    for (int k = 0; k < 3; ++k) r.translation[k] = t.translation[k];
+    for (int k = 0; k < 4; ++k) r.rotation[k] = t.rotation.coeffs()[k];
+    spill_->Append(&r);
   } else if (!link.is_static) {
     link.samples.push_back({t.header.Seconds(), t.translation, t.rotation});
   }
+}
+
+void TfTree::SpillSamples() { spilling_ = true; }
+
+void TfTree::Load(const std::vector<std::pair<std::string, std::string>>& chains) {
+  std::vector<bool> wanted(by_id_.size(), false);
+  bool any = false;
+  for (const auto& [target, source] : chains) {
+    const std::vector<std::string> chain = Chain(target, source);
+    for (size_t i = 0; i + 1 < chain.size(); ++i) {
+      const Link* link = Between(chain[i], chain[i + 1]);
+      if (link && !link->is_static && link->samples.empty()) {
+        wanted[link->id] = true;
+        any = true;
+      }
+    }
+  }
+  if (!any || !spill_) return;
+  // A link made static by a later /tf_static message keeps that one transform, as Add does.
+  spill_->ForEach([&](const void* record) {
+    SpilledSample r;
+    std::memcpy(&r, record, sizeof r);
+    Link& link = *by_id_.at(r.link);
+    if (!wanted[r.link] || link.is_static) return;
+    Sample sample;
+    sample.stamp = r.stamp;
+    sample.translation = Eigen::Vector3d(r.translation[0], r.translation[1], r.translation[2]);
+    sample.rotation.coeffs() << r.rotation[0], r.rotation[1], r.rotation[2], r.rotation[3];
+    link.samples.push_back(sample);
+  });
+  for (Link* link : by_id_) {
+    if (!wanted[link->id]) continue;
+    std::stable_sort(link->samples.begin(), link->samples.end(),
+                     [](const Sample& a, const Sample& b) { return a.stamp < b.stamp; });
+  }
+}
+
+const TfTree::Link* TfTree::Between(const std::string& a, const std::string& b) const {
+  const auto up = links_.find(a);
+  if (up != links_.end() && up->second.parent == b) return &up->second;
+  const auto down = links_.find(b);
+  return down == links_.end() ? nullptr : &down->second;
 }
 
 void TfTree::Finalize() {
@@ -84,10 +140,8 @@ std::vector<std::string> TfTree::Chain(const std::string& target, const std::str
 bool TfTree::IsStatic(const std::string& target, const std::string& source) const {
   const std::vector<std::string> chain = Chain(target, source);
   for (size_t i = 0; i + 1 < chain.size(); ++i) {
-    const std::string& a = chain[i];
-    const std::string& b = chain[i + 1];
-    const auto it = links_.count(a) && links_.at(a).parent == b ? links_.find(a) : links_.find(b);
-    if (it != links_.end() && !it->second.is_static) return false;
+    const Link* link = Between(chain[i], chain[i + 1]);
+    if (link && !link->is_static) return false;
   }
   return !chain.empty();
 }
@@ -97,11 +151,9 @@ std::vector<double> TfTree::DynamicStamps(const std::string& target,
   const std::vector<std::string> chain = Chain(target, source);
   std::vector<double> stamps;
   for (size_t i = 0; i + 1 < chain.size(); ++i) {
-    const std::string& a = chain[i];
-    const std::string& b = chain[i + 1];
-    const auto it = links_.count(a) && links_.at(a).parent == b ? links_.find(a) : links_.find(b);
-    if (it == links_.end() || it->second.is_static) continue;
-    for (const Sample& s : it->second.samples) stamps.push_back(s.stamp);
+    const Link* link = Between(chain[i], chain[i + 1]);
+    if (!link || link->is_static) continue;
+    for (const Sample& s : link->samples) stamps.push_back(s.stamp);
   }
   std::sort(stamps.begin(), stamps.end());
   stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
@@ -118,6 +170,10 @@ std::optional<Eigen::Isometry3d> TfTree::At(const Link& link, const std::string&
     return p;
   };
   const std::vector<Sample>& s = link.samples;
+  if (s.empty()) {
+    if (why) *why = "link " + link.parent + " -> " + child + " has no samples loaded";
+    return std::nullopt;
+  }
   if (link.is_static || s.size() == 1) {
     if (!link.is_static && std::abs(s[0].stamp - stamp) > tolerance) {
       if (why)

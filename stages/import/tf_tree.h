@@ -5,6 +5,7 @@
 // (linear translation, slerp rotation), as tf2 does; a stamp outside a dynamic link's samples
 // (beyond `tolerance_s`) has no answer rather than an extrapolated one.
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "formats/rosmsg/messages.h"
+#include "stages/import/spill.h"
 
 namespace strata::import {
 
@@ -22,6 +24,12 @@ class TfTree {
   void Add(const rosmsg::TransformStampedMsg& t, bool is_static, const std::string& where);
   // Sorts the samples; call after the last Add and before lookups.
   void Finalize();
+  // Keeps the dynamic links' samples out of memory (a long recording's /tf): from now on Add
+  // writes them to a temporary file, and Load reads back only those that lookups will need.
+  void SpillSamples();
+  // After SpillSamples and the last Add: loads and sorts the samples of the dynamic links on
+  // each (target, source) chain; a dynamic link not loaded has no answer in a lookup.
+  void Load(const std::vector<std::pair<std::string, std::string>>& chains);
 
   bool empty() const { return links_.empty(); }
   bool HasFrame(const std::string& frame) const;
@@ -50,13 +58,26 @@ class TfTree {
   struct Link {
     std::string parent;
     bool is_static = false;
+    uint32_t id = 0;  // its index in by_id_
     std::vector<Sample> samples;
   };
+  // A dynamic sample in the spill file.
+  struct SpilledSample {
+    uint32_t link = 0, unused = 0;
+    double stamp = 0;
+    double translation[3] = {};
+    double rotation[4] = {};  // x y z w
+  };
+  // The link between neighbours `a` and `b` of a chain (either may be the child).
+  const Link* Between(const std::string& a, const std::string& b) const;
   std::optional<Eigen::Isometry3d> At(const Link& link, const std::string& child, double stamp,
                                       double tolerance, std::string* why) const;
   std::vector<std::string> PathToRoot(const std::string& frame) const;
 
   std::map<std::string, Link> links_;  // by child frame
+  std::vector<Link*> by_id_;
+  std::unique_ptr<RecordSpill> spill_;
+  bool spilling_ = false;
 };
 
 }  // namespace strata::import

@@ -65,6 +65,38 @@ TEST(TfTree, ChainOfStaticAndMovingLinksInterpolatedAtTheStamp) {
   EXPECT_NE(why.find("not connected"), std::string::npos);
 }
 
+TEST(TfTree, SpilledSamplesLoadOnlyForTheChainsAskedAndAnswerAsInMemory) {
+  // The same recording into a tree that holds its samples and one that spills them: out of
+  // order, two moving links, one link made static by a later /tf_static message.
+  TfTree held, spilled;
+  spilled.SpillSamples();
+  for (TfTree* tf : {&held, &spilled}) {
+    for (int i = 0; i < 2000; ++i) {
+      const double stamp = 100.0 + 0.01 * ((i * 7919) % 2000);  // a permutation of the stamps
+      tf->Add(Link("odom", "base_link", stamp, 0.001 * (stamp - 100.0) * 1000, 0.1 * stamp), false,
+              "t");
+      tf->Add(Link("map", "odom", stamp, 0.5, 0.01 * stamp), false, "t");
+      tf->Add(Link("base_link", "laser", stamp, 0.2, 0.0), false, "t");
+    }
+    tf->Add(Link("base_link", "laser", 0.0, 0.3, 0.0), true, "t");
+    tf->Finalize();
+  }
+  spilled.Load({{"odom", "laser"}});
+  EXPECT_TRUE(spilled.IsStatic("base_link", "laser"));
+  EXPECT_EQ(spilled.DynamicStamps("odom", "laser"), held.DynamicStamps("odom", "laser"));
+  for (double stamp : {100.0, 100.005, 107.333, 119.99}) {
+    const auto a = held.Lookup("odom", "laser", stamp, 0);
+    const auto b = spilled.Lookup("odom", "laser", stamp, 0);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->matrix(), b->matrix());  // bit for bit: the same samples in the same order
+  }
+  // map -> odom was not asked for: no samples, no answer (and the reason says so).
+  std::string why;
+  EXPECT_FALSE(spilled.Lookup("map", "odom", 105.0, 0, &why));
+  EXPECT_NE(why.find("no samples loaded"), std::string::npos);
+  EXPECT_TRUE(held.Lookup("map", "odom", 105.0, 0));
+}
+
 TEST(TfTree, AFrameWithTwoParentsIsAnError) {
   TfTree tf;
   tf.Add(Link("odom", "base_link", 1.0, 0.0, 0.0), false, "bag.bag: offset 7: topic /tf");
