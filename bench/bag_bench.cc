@@ -1,13 +1,14 @@
 // formats/bag's container readers and strata-import bag on the real recordings
 // (STRATA_DATA/rosbag) and on 10x recordings made by repeating one with independent writers
-// (bench/bag_bench_10x.py: python3-rosbag, Python's sqlite3; tests/bag/repeat_mcap.mjs:
-// @mcap/core): messages/s and MB/s (file bytes) of Open + every message, against floors run on the
-// same machine in the same run — the chunks' compressed bytes through the bzip2 / lz4 / zstd
-// command-line tools, `cat` for uncompressed files, the sqlite3 tool reading every blob — and
-// against Debian's python3-rosbag reading the ROS 1 bags; then the whole import (decode, TF,
-// write the log) of the files it can import. Each run is its own process (wall and CPU from wait4,
-// peak RSS from /usr/bin/time); best of 3 by wall time. Rates are per CPU second. Prints figures;
-// asserts nothing.
+// (bench/bag_bench_10x.py: python3-rosbag; Python's sqlite3 with the CDR stamps shifted by
+// tests/bag/repeat_cdr.mjs; tests/bag/repeat_mcap.mjs: @mcap/core): messages/s and MB/s (file
+// bytes) of Open + every message, against floors run on the same machine in the same run — the
+// chunks' compressed bytes through the bzip2 / lz4 / zstd command-line tools, `cat` for
+// uncompressed files, the sqlite3 tool reading every blob — and against Debian's python3-rosbag
+// reading the ROS 1 bags; then the whole import (decode, TF, write the log) of every file it can
+// import, 1x and 10x. Each run is its own process (wall and CPU from wait4, peak RSS from
+// /usr/bin/time); best of 3 by wall time. Rates are per CPU second. Prints figures; asserts
+// nothing.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -268,12 +269,11 @@ int main(int argc, char** argv) {
     for (const auto& e : fs::directory_iterator(path)) {
       if (e.path().extension() == ".db3") db = e.path();
     }
-    // (The 10x repeats the CDR blobs as they are: its header stamps repeat, it does not import.)
     cases.push_back({name, path, "sqlite3 every blob",
                      "sqlite3 -readonly '" + db.string() +
                          "' \"SELECT count(*), sum(instr(data, x'0badc0de0badc0de')) FROM "
                          "messages\" > /dev/null",
-                     false, name.find("x10") == std::string::npos});
+                     false, true});
   }
   // MCAP: the real zstd file, and by @mcap/core (tests/bag/repeat_mcap.mjs) its 10x, its lz4
   // rewrite and the 10x of that.
