@@ -10,6 +10,7 @@
 import { readFileSync, openSync, writeSync, closeSync } from "node:fs";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader, MessageWriter } from "@foxglove/rosmsg2-serialization";
+import { shift } from "./shift_stamps.mjs";
 import { definition, types } from "./ros2_definitions.mjs";
 
 const [inPath, outPath, repeatsText, spanText] = process.argv.slice(2);
@@ -21,21 +22,6 @@ const codecs = new Map();
 for (const type of types) {
   const definitions = parse(definition(type), { ros2: true });
   codecs.set(type, { read: new MessageReader(definitions), write: new MessageWriter(definitions) });
-}
-
-function shift(value, ns) {
-  if (Array.isArray(value)) return value.map((v) => shift(v, ns));
-  if (value === null || typeof value !== "object" || ArrayBuffer.isView(value)) return value;
-  const out = {};
-  for (const [k, v] of Object.entries(value)) {
-    if (k === "stamp" && v && typeof v.sec === "number" && typeof v.nanosec === "number") {
-      const t = BigInt(v.sec) * 1000000000n + BigInt(v.nanosec) + ns;
-      out[k] = { sec: Number(t / 1000000000n), nanosec: Number(t % 1000000000n) };
-    } else {
-      out[k] = shift(v, ns);
-    }
-  }
-  return out;
 }
 
 const out = openSync(outPath, "w");

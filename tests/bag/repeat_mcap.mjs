@@ -11,6 +11,7 @@ import { openSync, readSync, fstatSync, writeSync, closeSync } from "node:fs";
 import { McapIndexedReader, McapWriter } from "@mcap/core";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader, MessageWriter } from "@foxglove/rosmsg2-serialization";
+import { shift } from "./shift_stamps.mjs";
 import * as zstd from "@foxglove/wasm-zstd";
 import lz4 from "lz4js";
 
@@ -74,21 +75,6 @@ for (const [id, c] of reader.channelsById) {
 const start = reader.chunkIndexes.reduce((m, c) => (c.messageStartTime < m ? c.messageStartTime : m), 2n ** 64n);
 const end = reader.chunkIndexes.reduce((m, c) => (c.messageEndTime > m ? c.messageEndTime : m), 0n);
 const span = end - start + 1000000000n;
-
-function shift(value, ns) {
-  if (Array.isArray(value)) return value.map((v) => shift(v, ns));
-  if (value === null || typeof value !== "object" || ArrayBuffer.isView(value)) return value;
-  const out = {};
-  for (const [k, v] of Object.entries(value)) {
-    if (k === "stamp" && v && typeof v.sec === "number" && typeof v.nanosec === "number") {
-      const t = BigInt(v.sec) * 1000000000n + BigInt(v.nanosec) + ns;
-      out[k] = { sec: Number(t / 1000000000n), nanosec: Number(t % 1000000000n) };
-    } else {
-      out[k] = shift(v, ns);
-    }
-  }
-  return out;
-}
 
 let sequence = 0;
 for (let k = 0; k < repeats; ++k) {
