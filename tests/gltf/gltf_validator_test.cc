@@ -112,6 +112,7 @@ TEST(GltfValidator, SyntheticScenesHaveNoErrorsAndNoWarnings) {
                  {{0.9f, 0.2f, 0.4f}, 9, 9, 9, 7}};
   full.markers = {{"door", {0, 0, 0}}, {"door", {1, 0, 0}}};
   full.trajectory = {{0, 0, 0}, {0.5, 0.1, 0}, {1, 0, 0}};
+  full.session_trajectories = {{1, {{0, 1, 0}, {1, 1, 0}}}, {2, {{0, 2, 0}, {1, 2, 0}}}};
   full.loop_closures = {{{0, 0, 0}, {1, 0, 0}}};
   full.path = {{1, 0, 0}, {0, 0, 0}};
   SceneChange appeared{1, true, 0, 1, 0.0125, {}}, gone{2, false, 0, 1, 0.125, {}};
@@ -120,7 +121,8 @@ TEST(GltfValidator, SyntheticScenesHaveNoErrorsAndNoWarnings) {
   full.changes = {appeared, gone};
   WriteGlb(dir / "full.glb", full, options);
 
-  // RGBA grid and one marker; a single-pose trajectory (not drawn).
+  // RGBA grid and one marker; a single-pose trajectory (not drawn), so a later session's
+  // trajectory goes under a trajectory group node.
   Scene rgba;
   rgba.grid.width = 3;
   rgba.grid.height = 2;
@@ -128,6 +130,7 @@ TEST(GltfValidator, SyntheticScenesHaveNoErrorsAndNoWarnings) {
   rgba.grid.rgba_or_gray.assign(3 * 2 * 4, 200);
   rgba.markers = {{"only", {1, 1, 0}}};
   rgba.trajectory = {{0, 0, 0}};
+  rgba.session_trajectories = {{1, {{0, 0, 0}, {1, 1, 0}}}};
   WriteGlb(dir / "rgba_grid.glb", rgba, options);
 
   WriteGlb(dir / "empty.glb", Scene{}, options);
