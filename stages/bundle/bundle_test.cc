@@ -21,6 +21,21 @@ namespace strata::bundle {
 namespace {
 namespace fs = std::filesystem;
 
+// The manifest of MakeStage's folder, listing its four files (and a later session's trajectory
+// when `session_trajectory`).
+void WriteStageManifest(const fs::path& dir, bool session_trajectory = false) {
+  Manifest manifest;
+  manifest.format = "strata.test_stage";
+  manifest.tool = "test";
+  for (const char* f : {"grid.pgm", "grid.yaml", "trajectory.tum", "markers.json"}) {
+    manifest.AddFile(dir, fs::path(f).stem().string(), f);
+  }
+  if (session_trajectory) {
+    manifest.AddFile(dir, "session_trajectory", "trajectory.session1.tum");
+  }
+  WriteManifest(dir, manifest);
+}
+
 // A stage folder holding a small grid, a trajectory and markers, with its manifest.
 fs::path MakeStage(const fs::path& dir) {
   fs::create_directories(dir);
@@ -47,13 +62,7 @@ fs::path MakeStage(const fs::path& dir) {
   baxter.observations = 3;
   m.markers.push_back(baxter);
   markers::WriteMarkers(dir / "markers.json", m);
-  Manifest manifest;
-  manifest.format = "strata.test_stage";
-  manifest.tool = "test";
-  for (const char* f : {"grid.pgm", "grid.yaml", "trajectory.tum", "markers.json"}) {
-    manifest.AddFile(dir, fs::path(f).stem().string(), f);
-  }
-  WriteManifest(dir, manifest);
+  WriteStageManifest(dir);
   return dir;
 }
 
@@ -369,14 +378,7 @@ TEST(Bundle, EverySessionsTrajectoryIsDrawn) {
     t.push_back({200.0 + i, pose});
   }
   trajectory::WriteTum(stage / "trajectory.session1.tum", t);
-  Manifest manifest;
-  manifest.format = "strata.test_stage";
-  manifest.tool = "test";
-  for (const char* f : {"grid.pgm", "grid.yaml", "trajectory.tum", "markers.json"}) {
-    manifest.AddFile(stage, fs::path(f).stem().string(), f);
-  }
-  manifest.AddFile(stage, "session_trajectory", "trajectory.session1.tum");
-  WriteManifest(stage, manifest);
+  WriteStageManifest(stage, true);
   options.out = root / "two";
   bundle::Run(options);
   auto scene_json = [](const fs::path& glb_path) {
