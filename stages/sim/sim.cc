@@ -52,9 +52,10 @@ std::vector<double> Stamps(double phase_s, double rate_hz, double duration_s) {
 
 std::vector<uint8_t> EncodePng(const cv::Mat& image, const fs::path& name) {
   std::vector<uint8_t> bytes;
+  // No compression level given: OpenCV then sets libpng's SUB filter and zlib's fastest level
+  // (with a level, libpng tries all five filters on every row, twice the time for 7 % less).
   if (!cv::imencode(".png", image, bytes,
-                    {cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY,
-                     cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY})) {
+                    {cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY})) {
     throw ErrorInFile(name, "PNG encoding failed");
   }
   return bytes;
