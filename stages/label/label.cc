@@ -193,6 +193,7 @@ SessionInput ReadSession(const fs::path& log_dir, const fs::path& trajectory_pat
 Summary Run(const Options& options) {
   if (options.out.empty()) throw UsageError("--out is required");
   if (options.every_n < 1) throw UsageError("--every-n must be at least 1");
+  if (options.search_every_n < 1) throw UsageError("--search-every-n must be at least 1");
   std::vector<SessionInput> sessions;
   sessions.push_back(ReadSession(options.log, options.trajectory));
   for (const auto& [log_dir, trajectory_path] : options.sessions) {
@@ -215,64 +216,98 @@ Summary Run(const Options& options) {
   }
   EnsureWritableDirectory(options.out);
 
+  // The frames searched: every `coarse` position of each session's list first, then, wave by
+  // wave, the unsearched positions within coarse - 1 of a frame with a detection (an object is
+  // in view for a run of frames: a run that holds a first-pass frame is searched whole). Which
+  // frames are searched depends on the detections alone, so not on the thread count.
+  const size_t coarse =
+      static_cast<size_t>((options.search_every_n + options.every_n - 1) / options.every_n);
   std::vector<FrameResult> results(ids.size());
-  Progress progress =
-      options.progress ? Progress(kTool, "keyframes", ids.size()) : Progress::Silent();
+  std::vector<uint8_t> searched(ids.size(), 0);
+  std::vector<size_t> wave;
+  for (size_t j = 0; j < ids.size(); ++j) {
+    if (static_cast<size_t>(ids[j].frame / options.every_n) % coarse == 0) wave.push_back(j);
+  }
+  Progress progress = options.progress ? Progress(kTool, "keyframes (first pass)", wave.size())
+                                       : Progress::Silent();
   const int threads = std::max(1, options.threads > 0 ? options.threads : cli::DefaultThreads());
   if (threads > 1) cv::setNumThreads(1);  // parallel over keyframes instead
-  ParallelFor(
-      ids.size(), threads,
-      [&](size_t j) {
-        const SessionInput& session = sessions[ids[j].session];
-        const log::RgbdFrame& frame = session.frames[ids[j].frame];
-        const Intrinsics& k = session.k;
-        FrameResult& r = results[j];
-        r.session = ids[j].session;
-        r.id = (static_cast<int64_t>(ids[j].session) << 32) + ids[j].frame;
-        r.stamp = frame.stamp;
-        Eigen::Isometry3d map_from_base;
-        r.has_pose =
-            PoseAt(session.trajectory, frame.stamp, options.max_pose_gap_s, &map_from_base);
-        if (!r.has_pose) return;
-        const cv::Mat color = session.log->LoadColor(frame);
-        const cv::Mat depth = session.log->LoadDepth(frame);
-        const Eigen::Isometry3d map_from_camera = map_from_base * session.camera.base_from_camera;
-        for (const Detection& d : DetectObjects(db, color, options.detector)) {
-          const objectdb::Object& object = db.objects[d.object];
-          FrameDetection fd;
-          fd.object = d.object;
-          fd.inliers = d.inliers;
-          fd.outline = d.outline;
-          std::string why;
-          const std::optional<Centroid> c =
-              ObjectCentroid(depth, k, d.outline, object.depth_m, options.centroid, &why);
-          if (!c) {
-            fd.rejected = "centroid: " + why;
-          } else {
-            fd.camera = c->object_camera;
-            fd.map = map_from_camera * c->object_camera;
-            if (const auto size = OutlineSizeOnPlane(d.outline, k, *c)) fd.size_m = *size;
-            const double r_max = options.max_size_ratio;
-            auto off = [&](double measured, double known) {
-              return known > 0 && r_max > 0 &&
-                     (measured > r_max * known || measured * r_max < known);
-            };
-            if (off(fd.size_m.x(), object.width_m) || off(fd.size_m.y(), object.height_m)) {
-              fd.rejected = "size: outline measures " + std::to_string(fd.size_m.x()) + " x " +
-                            std::to_string(fd.size_m.y()) + " m";
-            }
-          }
-          r.detections.push_back(std::move(fd));
+  auto search = [&](size_t j) {
+    const SessionInput& session = sessions[ids[j].session];
+    const log::RgbdFrame& frame = session.frames[ids[j].frame];
+    const Intrinsics& k = session.k;
+    FrameResult& r = results[j];
+    r.session = ids[j].session;
+    r.id = (static_cast<int64_t>(ids[j].session) << 32) + ids[j].frame;
+    r.stamp = frame.stamp;
+    Eigen::Isometry3d map_from_base;
+    r.has_pose = PoseAt(session.trajectory, frame.stamp, options.max_pose_gap_s, &map_from_base);
+    if (!r.has_pose) return;
+    const std::vector<Detection> found =
+        DetectObjects(db, session.log->LoadColor(frame), options.detector);
+    if (found.empty()) return;
+    const cv::Mat depth = session.log->LoadDepth(frame);  // only where something was found
+    const Eigen::Isometry3d map_from_camera = map_from_base * session.camera.base_from_camera;
+    for (const Detection& d : found) {
+      const objectdb::Object& object = db.objects[d.object];
+      FrameDetection fd;
+      fd.object = d.object;
+      fd.inliers = d.inliers;
+      fd.outline = d.outline;
+      std::string why;
+      const std::optional<Centroid> c =
+          ObjectCentroid(depth, k, d.outline, object.depth_m, options.centroid, &why);
+      if (!c) {
+        fd.rejected = "centroid: " + why;
+      } else {
+        fd.camera = c->object_camera;
+        fd.map = map_from_camera * c->object_camera;
+        if (const auto size = OutlineSizeOnPlane(d.outline, k, *c)) fd.size_m = *size;
+        const double r_max = options.max_size_ratio;
+        auto off = [&](double measured, double known) {
+          return known > 0 && r_max > 0 && (measured > r_max * known || measured * r_max < known);
+        };
+        if (off(fd.size_m.x(), object.width_m) || off(fd.size_m.y(), object.height_m)) {
+          fd.rejected = "size: outline measures " + std::to_string(fd.size_m.x()) + " x " +
+                        std::to_string(fd.size_m.y()) + " m";
         }
-      },
-      [&](size_t done) { progress.Update(done); });
-  progress.Finish();
+      }
+      r.detections.push_back(std::move(fd));
+    }
+  };
+  bool first_pass = true;
+  while (!wave.empty()) {
+    ParallelFor(
+        wave.size(), threads, [&](size_t w) { search(wave[w]); },
+        [&](size_t done) {
+          if (first_pass) progress.Update(done);
+        });
+    for (size_t j : wave) searched[j] = 1;
+    if (first_pass) progress.Finish();
+    first_pass = false;
+    std::vector<size_t> next;
+    for (size_t j : wave) {
+      if (results[j].detections.empty()) continue;
+      const size_t lo = j >= coarse - 1 ? j - (coarse - 1) : 0;
+      const size_t hi = std::min(ids.size() - 1, j + (coarse - 1));
+      for (size_t q = lo; q <= hi; ++q) {
+        if (ids[q].session == ids[j].session && !searched[q]) {
+          searched[q] = 2;  // queued
+          next.push_back(q);
+        }
+      }
+    }
+    std::sort(next.begin(), next.end());
+    wave = std::move(next);
+  }
 
   Summary summary;
-  summary.frames = static_cast<int>(ids.size());
+  summary.frames = static_cast<int>(std::count(searched.begin(), searched.end(), 1));
   std::vector<Observation> observations;
   Json frames_json = Json::array();
-  for (const FrameResult& r : results) {
+  for (size_t j = 0; j < results.size(); ++j) {
+    if (!searched[j]) continue;
+    const FrameResult& r = results[j];
     if (!r.has_pose) ++summary.skipped;
     Json dets = Json::array();
     for (const FrameDetection& d : r.detections) {
@@ -352,6 +387,7 @@ Summary Run(const Options& options) {
   if (grid) m.AddInput(options.out, options.grid, "grid");
   const DetectorOptions& d = options.detector;
   m.options = {{"every_n", options.every_n},
+               {"search_every_n", options.search_every_n},
                {"max_pose_gap_s", options.max_pose_gap_s},
                {"scene_features", d.scene.features},
                {"scene_upsample", d.scene.upsample},

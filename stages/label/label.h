@@ -47,8 +47,13 @@ struct Options {
   std::filesystem::path grid;        // optional occupancy grid YAML: adds grid pixels
   std::filesystem::path out;         // output folder; its manifest is written last
   int every_n = 1;                   // search every N-th RGB-D frame
-  double max_pose_gap_s = 0.5;       // frames farther than this from a trajectory pose: skipped
-  int threads = 0;                   // worker threads (0 = all cores); output never depends on it
+  // First search every `search_every_n`-th frame (rounded up to a multiple of every_n), then the
+  // frames within search_every_n - 1 of each frame with a detection, again from the new ones,
+  // until no frame is added: every run of frames seeing an object that holds a first-pass frame
+  // is searched whole, the frames with nothing near it are not. 1 = every frame.
+  int search_every_n = 4;
+  double max_pose_gap_s = 0.5;  // frames farther than this from a trajectory pose: skipped
+  int threads = 0;              // worker threads (0 = all cores); output never depends on it
   // Sessions 1, 2, ...: (log folder, its trajectory in session 0's map frame; `log` and
   // `trajectory` are session 0's).
   std::vector<std::pair<std::filesystem::path, std::filesystem::path>> sessions;

@@ -54,6 +54,9 @@ int main(int argc, char** argv) {
   app.add_option("--grid", o.grid, "Occupancy grid YAML: adds each marker's grid pixel");
   tool.AddThreadsOption(&o.threads);
   app.add_option("--every-n", o.every_n, "Search every N-th RGB-D frame");
+  app.add_option("--search-every-n", o.search_every_n,
+                 "First pass: every N-th frame, then the frames within N - 1 of a detection "
+                 "(1 = every frame)");
   app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
                  "Frames farther than this from a trajectory pose are skipped, seconds");
   app.add_option("--scene-features", d.scene.features, "ORB keypoints per keyframe");
