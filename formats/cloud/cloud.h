@@ -64,7 +64,8 @@ class OctoMapScan {
   std::unique_ptr<Cells> cells_;
 };
 
-// An occupancy map built by ray casting scans into an OcTree and a ColorOcTree.
+// An occupancy map built by ray casting scans into a ColorOcTree; the OcTree of octomap.bt is
+// an occupancy copy of it (octomap.cc says why that is the same bytes as an OcTree of its own).
 class OctoMapBuilder {
  public:
   explicit OctoMapBuilder(double resolution_m, double max_range_m = -1.0);
@@ -73,23 +74,21 @@ class OctoMapBuilder {
   OctoMapBuilder& operator=(const OctoMapBuilder&) = delete;
   // Inserts one scan (map frame) seen from `origin`: free space along each ray, occupied at the
   // end; colours (r, g, b per point, or empty) are averaged into the colour tree. The same as
-  // Cast, then ApplyOccupancy and ApplyColor.
+  // Cast, then ApplyColor.
   void InsertScan(const std::vector<Eigen::Vector3f>& points,
                   const std::vector<std::array<uint8_t, 3>>& colors, const Eigen::Vector3f& origin);
   // The ray casting of InsertScan (OctoMap's insertPointCloud with discretize: one ray per end
-  // cell), cast once for both trees. Reads only the trees' geometry, never their nodes: calls
-  // may run in parallel with each other and with the Apply* calls. The colours are kept in the
-  // result for ApplyColor.
+  // cell). Reads only the tree's geometry, never its nodes: calls may run in parallel with each
+  // other and with ApplyColor. The colours are kept in the result for ApplyColor.
   OctoMapScan Cast(const std::vector<Eigen::Vector3f>& points,
                    const std::vector<std::array<uint8_t, 3>>& colors,
                    const Eigen::Vector3f& origin) const;
-  // A cast scan into the occupancy tree, and into the colour tree (its cells, then the colour
-  // of every point), in the order insertPointCloud updates them, so scans applied in their
-  // order give InsertScan's trees, byte for byte. The two touch different trees: they may run
-  // at the same time (not two calls of the same one).
-  void ApplyOccupancy(const OctoMapScan& scan);
+  // A cast scan into the tree (its cells, then the colour of every point), in the order
+  // insertPointCloud updates them, so scans applied in their order give InsertScan's tree,
+  // byte for byte. One call at a time.
   void ApplyColor(const OctoMapScan& scan);
-  // Writes the occupancy tree (.bt, pruned, maximum likelihood) and the colour tree (.ot).
+  // Writes the occupancy tree (.bt, pruned, maximum likelihood) and the colour tree (.ot), both
+  // after the last ApplyColor; the leaf counts are the occupancy tree's.
   void WriteBt(const std::filesystem::path& path);
   void WriteOt(const std::filesystem::path& path);
   size_t leaf_count() const;

@@ -291,8 +291,8 @@ Summary Run(const Options& input) {
   const int threads = o.threads > 0 ? o.threads : cli::DefaultThreads();
   // Keyframes go through in blocks, two stages at a time on one ParallelFor: the keyframes of
   // block b are read, placed and ray cast (each alone), while block b-1, complete, is fused into
-  // the trees (one job per tree) and into the voxel map (one job per shard), every one of them
-  // in keyframe order. So every tree node and voxel sees its updates in the order of the
+  // the tree (one job) and into the voxel map (one job per shard), every one of them in
+  // keyframe order. So every tree node and voxel sees its updates in the order of the
   // single-threaded loop, and the outputs are the same bytes for any thread count.
   const size_t block = 4 * static_cast<size_t>(threads);
   std::vector<Placed> current, previous;
@@ -332,7 +332,7 @@ Summary Run(const Options& input) {
     out->colors = std::move(c.colors);
     if (octo) out->scan = octo->Cast(out->points, out->colors, out->origin);
   };
-  const size_t tree_jobs = octo ? 2 : 0;
+  const size_t tree_jobs = octo ? 1 : 0;
   for (size_t first = 0; first < node_ids.size() + block; first += block) {
     const size_t count = first < node_ids.size() ? std::min(block, node_ids.size() - first) : 0;
     current.clear();
@@ -343,12 +343,7 @@ Summary Run(const Options& input) {
         place(first + job - fuse_jobs, &current[job - fuse_jobs]);
       } else if (job < tree_jobs) {
         for (const Placed& p : previous) {
-          if (!p.placed) continue;
-          if (job == 0) {
-            octo->ApplyOccupancy(p.scan);
-          } else {
-            octo->ApplyColor(p.scan);
-          }
+          if (p.placed) octo->ApplyColor(p.scan);
         }
       } else {
         const int shard = static_cast<int>(job - tree_jobs);
