@@ -853,11 +853,16 @@ class BagImport {
                       LocateOn(depth_topic_));
       const std::vector<size_t> color_order = OrderStream(
           c.stamps, b_.unordered_stamps, b_.stamp_jump_s, "color", &streams, LocateOn(rgb_topic_));
+      // color_order is in stamp order: each depth image looks only at the colour images from
+      // 0.02 s (and a margin for rounding) before it, so the pairing is not quadratic.
       std::vector<std::tuple<double, size_t, size_t>> candidates;
       for (size_t i : depth_order) {
-        for (size_t j : color_order) {
-          const double gap = std::abs(d.stamps[i] - c.stamps[j]);
-          if (gap <= 0.02) candidates.emplace_back(gap, i, j);
+        const double stamp = d.stamps[i];
+        auto j = std::lower_bound(color_order.begin(), color_order.end(), stamp - 0.021,
+                                  [&](size_t k, double s) { return c.stamps[k] < s; });
+        for (; j != color_order.end() && c.stamps[*j] <= stamp + 0.021; ++j) {
+          const double gap = std::abs(stamp - c.stamps[*j]);
+          if (gap <= 0.02) candidates.emplace_back(gap, i, *j);
         }
       }
       std::sort(candidates.begin(), candidates.end());
