@@ -904,11 +904,15 @@ class BagImport {
       calibration["camera"] = cj;
     }
 
-    // Ground truth: the TF of --groundtruth-frame to the base at each frame (or scan) stamp.
+    // Ground truth: the TF of --groundtruth-frame to the base as the bag records it, at the
+    // stamps of the chain's moving links (a motion-capture or simulator /tf at its own rate); a
+    // chain that does not move is taken at each frame (or scan) stamp.
     trajectory::Trajectory truth;
     if (!b_.groundtruth_frame.empty()) {
-      std::vector<double> stamps;
-      for (const Pair& p : pairs) stamps.push_back(p.stamp);
+      std::vector<double> stamps = survey_.tf.DynamicStamps(b_.groundtruth_frame, base_frame_);
+      if (stamps.empty()) {
+        for (const Pair& p : pairs) stamps.push_back(p.stamp);
+      }
       if (stamps.empty()) {
         for (size_t i : scan_order) stamps.push_back(topics.at(scan_topic_).stamps[i]);
       }
@@ -919,7 +923,7 @@ class BagImport {
       }
       if (truth.empty()) {
         throw Error(file_ + ": --groundtruth-frame " + b_.groundtruth_frame + ": no transform to " +
-                    base_frame_ + " at the frame stamps (" + why + ")");
+                    base_frame_ + " at its stamps (" + why + ")");
       }
       info.has_ground_truth = true;
       report_["groundtruth"] = {{"frame", b_.groundtruth_frame}, {"poses", truth.size()}};

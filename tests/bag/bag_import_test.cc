@@ -389,21 +389,16 @@ TEST(BagImport, WardBagsOfThreeWritersImportToTheFolderLog) {
         scratch / "raw.bag/objects" / e.path().lexically_relative(folder / "objects");
     EXPECT_EQ(Sha256OfFile(e.path()), Sha256OfFile(copy)) << copy;
   }
-  // The ground truth (/tf map -> base_link at 50 Hz) at each frame: the folder's, interpolated.
+  // The ground truth (/tf map -> base_link at 50 Hz, every pose of the folder's): the folder's,
+  // pose for pose.
   const auto truth = ref.ReadGroundTruth();
-  const auto at_frames = bag.ReadGroundTruth();
-  ASSERT_EQ(at_frames.size(), 35u);
-  double worst_m = 0;
-  for (const auto& p : at_frames) {
-    const auto after = std::lower_bound(truth.begin(), truth.end(), p.stamp,
-                                        [](const auto& q, double s) { return q.stamp < s; });
-    ASSERT_TRUE(after != truth.begin() && after != truth.end());
-    const auto before = after - 1;
-    const double w = (p.stamp - before->stamp) / (after->stamp - before->stamp);
-    const Eigen::Vector3d t = (1 - w) * before->pose.translation() + w * after->pose.translation();
-    worst_m = std::max(worst_m, (t - p.pose.translation()).norm());
+  const auto imported = bag.ReadGroundTruth();
+  ASSERT_EQ(imported.size(), truth.size());
+  EXPECT_GT(imported.size(), 300u);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_EQ(imported[i].stamp, truth[i].stamp) << i;
+    EXPECT_EQ(imported[i].pose.matrix(), truth[i].pose.matrix()) << i;
   }
-  EXPECT_LT(worst_m, 1e-9);
   // --list names the RGB-D topics and the CameraInfo it would use.
   const testing::CommandResult list = Import(ShellQuoted(testing::WardBag("raw.bag")) + " --list");
   EXPECT_EQ(list.exit_code, 0) << list.output;

@@ -6,11 +6,15 @@ a log as a ROS recording carries it:
     strata_log.py ros IN_LOG OUT_LOG
 
 every stamp rounded to whole nanoseconds (ROS header stamps are integer seconds and
-nanoseconds) and the laser's angle_min, angle_increment, range_min and range_max rounded to
-float32 (sensor_msgs/LaserScan's types); nothing else changes (ranges are float32 already)."""
+nanoseconds), the laser's angle_min, angle_increment, range_min and range_max rounded to
+float32 (sensor_msgs/LaserScan's types) and each ground-truth quaternion written as the
+9-decimal one that normalising leaves unchanged (a TF carries a unit quaternion, which its
+readers normalise: a 9-decimal quaternion is a few 1e-10 off unit length, and normalised it can
+round to another last digit); nothing else changes (ranges are float32 already)."""
 import decimal
 import hashlib
 import json
+import math
 import os
 import shutil
 import struct
@@ -93,6 +97,27 @@ def _restamp_text(path):
         f.write("".join(out))
 
 
+def _unit_quaternion_text(path):
+    """Rewrites the quaternion (the last four columns) of every data line of a TUM file to the
+    fixed point of normalising and rounding to 9 decimals."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            if line.strip() and not line.startswith("#"):
+                v = line.split()
+                q = [float(x) for x in v[4:8]]
+                for _ in range(10):
+                    n = math.sqrt(sum(x * x for x in q))
+                    r = [float("%.9f" % (x / n)) for x in q]
+                    if r == q:
+                        break
+                    q = r
+                line = " ".join(v[:4] + ["%.9f" % x for x in q]) + "\n"
+            out.append(line)
+    with open(path, "w") as f:
+        f.write("".join(out))
+
+
 def write_as_ros_carries(src, dst):
     shutil.rmtree(dst, ignore_errors=True)
     shutil.copytree(src, dst)
@@ -115,6 +140,8 @@ def write_as_ros_carries(src, dst):
             open(f, "wb").write(bytes(data))
         elif e["role"] in ("odometry", "rgbd_index", "groundtruth"):
             _restamp_text(f)
+            if e["role"] == "groundtruth":
+                _unit_quaternion_text(f)
         e["sha256"] = hashlib.sha256(open(f, "rb").read()).hexdigest()
     with open(path, "w") as f:
         json.dump(m, f, indent=2)
