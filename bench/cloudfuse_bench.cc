@@ -1,10 +1,10 @@
 // strata-cloudfuse against its floor in the same run (printed, never asserted): PCL's VoxelGrid,
 // StatisticalOutlierRemoval and NormalEstimationOMP and OctoMap's insertPointCloud (one
 // OcTree, discretized, the stage's range cut) over the same placed points, against the stage's
-// Run on those keyframes at 1 thread and at every core. The stage does more than the floor: a
-// second tree (the ColorOcTree, its own updates and the colour of every point), the mean
-// viewpoint and colour per voxel, the floor and the labels, the PCD and OctoMap files; its
-// ColorOcTree application is timed apart (ApplyColor).
+// Run on those keyframes at 1 thread and at every core. The stage does more than the floor: its
+// one tree is a ColorOcTree that also averages the colour of every point (timed apart: the
+// tree with and without colours), the mean viewpoint and colour per voxel, the node clouds'
+// reading and SHA-256 checks, the floor and the labels, the PCD and OctoMap files.
 //   cloudfuse_bench [TRAJECTORY.tum EXTRACT_DIR]
 // Without arguments: the 29 TUM fr3_cabinet keyframes (STRATA_DATA) through strata-extract,
 // placed on their motion-capture trajectory.
@@ -23,6 +23,7 @@
 #include <pcl/point_types.h>
 
 #include "common/cpu_time.h"
+#include "common/file_io.h"
 #include "common/manifest.h"
 #include "formats/cloud/cloud.h"
 #include "formats/features/features.h"
@@ -146,32 +147,71 @@ int main(int argc, char** argv) {
     }
     leaves = tree.getNumLeafNodes();
   });
-  // What the stage does beyond the floor's one tree: the colour tree, timed alone.
-  const Timed color = Time([&] {
-    cloud::OctoMapBuilder b(o.octomap_resolution_m, o.octomap_max_range_m);
-    for (const Scan& s : scans) b.ApplyColor(b.Cast(s.points, s.colors, s.origin));
+  // The stage's one tree (a ColorOcTree) with and without the colour of every point: the
+  // difference is what its colours cost beyond the floor's OcTree.
+  auto our_tree = [&](bool with_colors) {
+    return Time([&] {
+      cloud::OctoMapBuilder b(o.octomap_resolution_m, o.octomap_max_range_m);
+      const std::vector<std::array<uint8_t, 3>> none;
+      for (const Scan& s : scans)
+        b.ApplyColor(b.Cast(s.points, with_colors ? s.colors : none, s.origin));
+    });
+  };
+  const Timed tree_plain = our_tree(false), tree_color = our_tree(true);
+  // What the stage reads and writes that the floor, given the placed points, does not: every
+  // node cloud read, checked against the extract manifest's SHA-256 and decoded; the fused
+  // cloud's PCD (the stage's output read back and written again) and the two OctoMap files.
+  const Timed reading = Time([&] {
+    for (const auto& f : fm.files) {
+      if (f.role != "cloud") continue;
+      std::vector<uint8_t> bytes = ReadFileBytes(extract_dir / f.path);
+      if (Sha256Hex(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size())) !=
+          f.sha256) {
+        std::fprintf(stderr, "cloudfuse_bench: %s changed\n", f.path.c_str());
+      }
+      features::DecodeNodeCloud(std::move(bytes), extract_dir / f.path);
+    }
   });
+
+  const Timed color = {tree_color.wall - tree_plain.wall, tree_color.cpu - tree_plain.cpu};
   const double floor_wall = voxel.wall + sor.wall + ne.wall + octo.wall;
   const double floor_cpu = voxel.cpu + sor.cpu + ne.cpu + octo.cpu;
   std::printf(
-      "floor: VoxelGrid %.3f s (%zu voxels), SOR %.3f s (%zu kept), NormalEstimationOMP "
-      "%.3f s wall / %.3f CPU, OctoMap insertPointCloud %.3f s (%zu leaves): %.3f s wall, "
-      "%.3f CPU s\n",
-      voxel.wall, voxels->size(), sor.wall, kept->size(), ne.wall, ne.cpu, octo.wall, leaves,
-      floor_wall, floor_cpu);
+      "floor: VoxelGrid %.3f s wall / %.3f CPU (%zu voxels), SOR %.3f / %.3f (%zu kept), "
+      "NormalEstimationOMP %.3f / %.3f, OctoMap insertPointCloud %.3f / %.3f (%zu leaves): "
+      "%.3f s wall, %.3f CPU s\n",
+      voxel.wall, voxel.cpu, voxels->size(), sor.wall, sor.cpu, kept->size(), ne.wall, ne.cpu,
+      octo.wall, octo.cpu, leaves, floor_wall, floor_cpu);
   std::printf(
-      "stage extra, alone: the ColorOcTree (cast + apply + colours) %.3f s wall, %.3f CPU\n",
-      color.wall, color.cpu);
+      "the stage's tree, 1 thread: without colours %.3f s wall / %.3f CPU, with %.3f / %.3f: "
+      "the colours %.3f / %.3f\n",
+      tree_plain.wall, tree_plain.cpu, tree_color.wall, tree_color.cpu, color.wall, color.cpu);
+  Timed writing;
   for (const int threads : {1, cores}) {
     o.threads = threads;
     o.out = scratch / ("out" + std::to_string(threads));
     cloudfuse::Summary s;
     const Timed ours = Time([&] { s = cloudfuse::Run(o); });
+    if (threads == 1) {
+      const cloud::Cloud out = cloud::ReadPcd(o.out / "cloud.pcd");
+      cloud::OctoMapBuilder b(o.octomap_resolution_m, o.octomap_max_range_m);
+      for (const Scan& sc : scans) b.ApplyColor(b.Cast(sc.points, sc.colors, sc.origin));
+      writing = Time([&] {
+        cloud::WritePcd(scratch / "again.pcd", out, "cloudfuse_bench");
+        b.WriteBt(scratch / "again.bt");
+        b.WriteOt(scratch / "again.ot");
+      });
+      std::printf(
+          "the stage's reading (node clouds, SHA-256, decoding) %.3f s wall / %.3f CPU, writing "
+          "(cloud.pcd, octomap.bt, octomap.ot) %.3f / %.3f\n",
+          reading.wall, reading.cpu, writing.wall, writing.cpu);
+    }
+    const double extra = color.cpu + reading.cpu + writing.cpu;
     std::printf(
-        "strata-cloudfuse --threads %d: %.3f s wall, %.3f CPU s (%zu points out); "
-        "ratio to the floor %.2fx wall, %.2fx wall without the colour tree\n",
-        threads, ours.wall, ours.cpu, s.points, ours.wall / floor_wall,
-        (ours.wall - color.wall / threads) / floor_wall);
+        "strata-cloudfuse --threads %d: %.3f s wall, %.3f CPU s (%zu points out); to the floor: "
+        "%.2fx wall, %.2fx CPU, %.2fx CPU without the colours, reading and writing\n",
+        threads, ours.wall, ours.cpu, s.points, ours.wall / floor_wall, ours.cpu / floor_cpu,
+        (ours.cpu - extra) / floor_cpu);
   }
   fs::remove_all(scratch);
   return 0;
