@@ -49,6 +49,7 @@ void CheckOptions(const Options& o) {
   }
   if (o.query_stride < 0) throw UsageError("--query-stride must not be negative");
   if (o.min_support < 1) throw UsageError("--min-support must be at least 1");
+  if (!(o.max_gap_m >= 0)) throw UsageError("--max-gap must not be negative");
   if (!(o.angular_step_rad >= 0)) throw UsageError("--angular-step must not be negative");
   if (!(o.local_window_m >= 0) || !(o.local_window_rad >= 0)) {
     throw UsageError("--local-window-m and --local-window-rad must not be negative");
@@ -287,6 +288,63 @@ posegraph::Edge InterSessionEdge(const std::vector<MapNode>& map_nodes, int sess
 
 }  // namespace
 
+const cli::OptionTable<Options>& OptionTable() {
+  // In the order of the manifest's "options" (and align.json's).
+  static const cli::OptionTable<Options> table = {
+      {"submap_nodes", "--submap-nodes", &Options::submap_nodes, "Keyframes per submap, at most"},
+      {"submap_length_m", "--submap-length", &Options::submap_length_m,
+       "Trajectory a submap spans, at most, m"},
+      {"max_range_m", "--max-range", &Options::max_range_m, "Beams beyond are not used, m"},
+      {"resolution_m", "--resolution", &Options::resolution_m, "Map likelihood field cell, m"},
+      {"sigma_m", "--sigma", &Options::sigma_m, "Likelihood field kernel, m"},
+      {"max_gap_m", "--max-gap", &Options::max_gap_m,
+       "Consecutive beam points closer are joined in the field, m"},
+      {"branch_and_bound_depth", "--depth", &Options::branch_and_bound_depth,
+       "Branch-and-bound levels"},
+      {"global_resolution_m", "--global-resolution", &Options::global_resolution_m,
+       "Coarse likelihood field cell of the global search, m"},
+      {"global_sigma_m", "--global-sigma", &Options::global_sigma_m,
+       "Coarse likelihood field kernel, m"},
+      {"global_voxel_m", "--global-voxel", &Options::global_voxel_m,
+       "Submap thinning for the global search, m"},
+      {"search_voxel_m", "--search-voxel", &Options::search_voxel_m,
+       "Submap thinning for the searches on the fine field, m"},
+      {"refine_voxel_m", "--refine-voxel", &Options::refine_voxel_m,
+       "Submap thinning for the refinement, m"},
+      {"angular_step_rad", "--angular-step", &Options::angular_step_rad,
+       "Heading step of the search, rad (0: one cell at the farthest point)"},
+      {"min_points", "--min-points", &Options::min_points,
+       "Submaps with fewer points are not searched"},
+      {"min_score", "--min-score", &Options::min_score, "Minimum match score"},
+      {"min_hit_ratio", "--min-hit-ratio", &Options::min_hit_ratio,
+       "Minimum fraction of points on surfaces"},
+      {"degenerate_ratio", "--degenerate-ratio", &Options::degenerate_ratio,
+       "Hessian eigenvalue ratio below which a match is degenerate (it does not vote)"},
+      {"min_support", "--min-support", &Options::min_support,
+       "Submaps that must agree on a transform (N)"},
+      {"query_stride", "--query-stride", &Options::query_stride,
+       "Once aligned, every n-th keyframe is searched near its place for more inter-session "
+       "edges (0: none)"},
+      {"consistency_m", "--consistency-m", &Options::consistency_m, "Agreement tolerance, m"},
+      {"consistency_rad", "--consistency-rad", &Options::consistency_rad,
+       "Agreement tolerance, rad"},
+      {"consistency_per_m", "--consistency-per-m", &Options::consistency_per_m,
+       "Agreement tolerance growth per metre of the session's trajectory, m/m"},
+      {"consistency_rad_per_m", "--consistency-rad-per-m", &Options::consistency_rad_per_m,
+       "Agreement tolerance growth per metre of the session's trajectory, rad/m"},
+      {"max_consistency_m", "--max-consistency-m", &Options::max_consistency_m,
+       "Agreement tolerance cap, m"},
+      {"max_consistency_rad", "--max-consistency-rad", &Options::max_consistency_rad,
+       "Agreement tolerance cap, rad"},
+      {"local_window_m", "--local-window-m", &Options::local_window_m,
+       "The other submaps are searched this near the agreed place, m"},
+      {"local_window_rad", "--local-window-rad", &Options::local_window_rad,
+       "...and within this of the agreed heading, rad"},
+      {"information_scale", "--information-scale", &Options::information_scale,
+       "Fit curvature to information"}};
+  return table;
+}
+
 Result Run(const Options& o, const std::string& tool) {
   CheckOptions(o);
   std::vector<Session> sessions;
@@ -359,7 +417,7 @@ Result Run(const Options& o, const std::string& tool) {
     manifest.AddInput(o.out, s.graph_manifest, "graph");
   }
   WriteJsonFile(o.out / kAuditFileName, AuditJson(o, result, sessions, manifest.inputs));
-  manifest.options = OptionsJson(o);
+  manifest.options = OptionTable().ToJson(o);
   manifest.AddFile(o.out, kAuditRole, kAuditFileName);
   Json aligned = Json::array();
   for (const SessionResult& r : result.sessions) aligned.push_back(r.aligned);

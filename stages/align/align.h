@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 
+#include "common/options.h"
 #include "types/pose2.h"
 
 namespace strata::align {
@@ -118,6 +119,10 @@ struct Result {
   std::vector<SessionResult> sessions;
   std::vector<Candidate> candidates;
 };
+
+// The options of the outputs, each with its flag and its key in the manifest's (and align.json's)
+// "options"; the sessions, --out and --threads are not in it.
+const cli::OptionTable<Options>& OptionTable();
 
 // Reads every session, aligns them and writes DIR. Throws Error (naming the file) on bad input
 // and UsageError on bad options, before writing anything.

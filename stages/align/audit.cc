@@ -14,43 +14,12 @@ Json MatrixJson(const Eigen::Matrix3d& m) {
 
 }  // namespace
 
-Json OptionsJson(const Options& o) {
-  return {{"submap_nodes", o.submap_nodes},
-          {"submap_length_m", o.submap_length_m},
-          {"max_range_m", o.max_range_m},
-          {"resolution_m", o.resolution_m},
-          {"sigma_m", o.sigma_m},
-          {"max_gap_m", o.max_gap_m},
-          {"branch_and_bound_depth", o.branch_and_bound_depth},
-          {"global_resolution_m", o.global_resolution_m},
-          {"global_sigma_m", o.global_sigma_m},
-          {"global_voxel_m", o.global_voxel_m},
-          {"search_voxel_m", o.search_voxel_m},
-          {"refine_voxel_m", o.refine_voxel_m},
-          {"angular_step_rad", o.angular_step_rad},
-          {"min_points", o.min_points},
-          {"min_score", o.min_score},
-          {"min_hit_ratio", o.min_hit_ratio},
-          {"degenerate_ratio", o.degenerate_ratio},
-          {"min_support", o.min_support},
-          {"query_stride", o.query_stride},
-          {"consistency_m", o.consistency_m},
-          {"consistency_rad", o.consistency_rad},
-          {"consistency_per_m", o.consistency_per_m},
-          {"consistency_rad_per_m", o.consistency_rad_per_m},
-          {"max_consistency_m", o.max_consistency_m},
-          {"max_consistency_rad", o.max_consistency_rad},
-          {"local_window_m", o.local_window_m},
-          {"local_window_rad", o.local_window_rad},
-          {"information_scale", o.information_scale}};
-}
-
 Json AuditJson(const Options& o, const Result& result, const std::vector<Session>& sessions,
                const std::vector<ManifestFile>& inputs) {
   Json out = {{"format", kAuditFormat}, {"version", kAuditVersion}};
   out["map_frame"] = "session 0's frame";
   out["node_ids"] = "session * 2^32 + local id (the local id: the scan index in the session's log)";
-  out["options"] = OptionsJson(o);
+  out["options"] = OptionTable().ToJson(o);
   Json list = Json::array();
   for (const SessionResult& r : result.sessions) {
     const ManifestFile& log = inputs[2 * r.index];

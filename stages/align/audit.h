@@ -13,6 +13,5 @@ namespace strata::align {
 // them (paths relative to the output folder, SHA-256).
 Json AuditJson(const Options& options, const Result& result, const std::vector<Session>& sessions,
                const std::vector<ManifestFile>& inputs);
-Json OptionsJson(const Options& options);
 
 }  // namespace strata::align
