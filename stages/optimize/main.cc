@@ -12,45 +12,7 @@ int main(int argc, char** argv) {
                  "Pose graph: strata.posegraph folder, .pgr, .g2o, .graph/.toro")
       ->required();
   tool.AddOutOption(&options.out);
-  app.add_option("--objective", options.objective,
-                 "chi2 (g2o maximum likelihood) or sesync (SE-Sync's isotropic chordal objective)")
-      ->check(CLI::IsMember({"chi2", "sesync"}))
-      ->capture_default_str();
-  app.add_option("--robust", options.robust,
-                 "Robust loss on loop closures: none, huber, cauchy, dcs")
-      ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
-      ->capture_default_str();
-  app.add_option(
-         "--robust-scale", options.robust_scale,
-         "Huber/Cauchy scale (sqrt chi2); DCS Phi (chi2); 0 = automatic (Phi = the chi2 gate "
-         "16.27 in 2D, 22.46 in 3D)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--init", options.init,
-                 "Initialisation: chordal (global), tree (odometry chain), random (uniform "
-                 "rotations, fixed seed), twisted (odometry chain wound one turn about z: a poor "
-                 "start, for testing the certificate), none")
-      ->check(CLI::IsMember({"chordal", "tree", "random", "twisted", "none"}))
-      ->capture_default_str();
-  app.add_option("--max-iterations", options.max_iterations,
-                 "Levenberg-Marquardt iteration cap per round")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  app.add_option("--function-tolerance", options.function_tolerance,
-                 "Relative cost decrease that ends the solve")
-      ->check(CLI::Range(1e-16, 1e-1))
-      ->capture_default_str();
-  app.add_flag("!--no-certify", options.certify,
-               "Skip SE-Sync's certificate of global optimality (certificate.json)");
-  app.add_option("--escape", options.escape,
-                 "When the certificate fails: none, chordal (restart from the chordal estimate), "
-                 "staircase (Riemannian staircase), auto (chordal, then staircase)")
-      ->check(CLI::IsMember({"none", "chordal", "staircase", "auto"}))
-      ->capture_default_str();
-  app.add_option("--certificate-eta", options.certificate_eta,
-                 "Certified when the smallest eigenvalue of the certificate matrix is >= -eta")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  strata::optimize::OptionTable().AddFlags(app, &options);
   tool.AddThreadsOption(&options.threads);
   return tool.Run(argc, argv, [&] {
     strata::Progress progress("strata-optimize", "iterations",

@@ -34,18 +34,44 @@ trajectory::Trajectory NodeTrajectory(const posegraph::Graph& graph) {
   return t;
 }
 
-Json OptionsJson(const Options& o, int threads) {
-  // `threads` is left out: outputs do not depend on it, and the manifest must not either.
-  return {{"objective", o.objective},
-          {"robust", o.robust},
-          {"robust_scale", o.robust_scale},
-          {"init", o.init},
-          {"max_iterations", o.max_iterations},
-          {"function_tolerance", o.function_tolerance},
-          {"certify", o.certify},
-          {"escape", o.escape},
-          {"certificate_eta", o.certificate_eta}};
+}  // namespace
+
+const cli::OptionTable<Options>& OptionTable() {
+  using T = cli::OptionTable<Options>;
+  static const T table = {
+      {"objective", "--objective", &Options::objective,
+       "chi2 (g2o maximum likelihood) or sesync (SE-Sync's isotropic chordal objective)",
+       cli::kValue, CLI::IsMember({"chi2", "sesync"})},
+      {"robust", "--robust", &Options::robust,
+       "Robust loss on loop closures: none, huber, cauchy, dcs", cli::kValue,
+       CLI::IsMember({"none", "huber", "cauchy", "dcs"})},
+      {"robust_scale", "--robust-scale", &Options::robust_scale,
+       "Huber/Cauchy scale (sqrt chi2); DCS Phi (chi2); 0 = automatic (Phi = the chi2 gate "
+       "16.27 in 2D, 22.46 in 3D)",
+       cli::kValue, CLI::NonNegativeNumber},
+      {"init", "--init", &Options::init,
+       "Initialisation: chordal (global), tree (odometry chain), random (uniform rotations, "
+       "fixed seed), twisted (odometry chain wound one turn about z: a poor start, for testing "
+       "the certificate), none",
+       cli::kValue, CLI::IsMember({"chordal", "tree", "random", "twisted", "none"})},
+      {"max_iterations", "--max-iterations", &Options::max_iterations,
+       "Levenberg-Marquardt iteration cap per round", cli::kValue, CLI::Range(1, 100000)},
+      {"function_tolerance", "--function-tolerance", &Options::function_tolerance,
+       "Relative cost decrease that ends the solve", cli::kValue, CLI::Range(1e-16, 1e-1)},
+      {"certify", "--certify", &Options::certify,
+       "SE-Sync's certificate of global optimality (certificate.json); --no-certify skips it",
+       cli::kOnOff},
+      {"escape", "--escape", &Options::escape,
+       "When the certificate fails: none, chordal (restart from the chordal estimate), staircase "
+       "(Riemannian staircase), auto (chordal, then staircase)",
+       cli::kValue, CLI::IsMember({"none", "chordal", "staircase", "auto"})},
+      {"certificate_eta", "--certificate-eta", &Options::certificate_eta,
+       "Certified when the smallest eigenvalue of the certificate matrix is >= -eta", cli::kValue,
+       CLI::PositiveNumber}};
+  return table;
 }
+
+namespace {
 
 // Whether SE-Sync's relaxation is exact on the problem: yes when the rank-d point is certified,
 // no when the staircase certified a higher-rank optimum below it, unknown (null) otherwise.
@@ -174,7 +200,7 @@ Result Run(const Options& options, Progress& progress) {
   manifest.AddInput(
       options.out,
       fs::is_directory(options.graph) ? options.graph / "manifest.json" : options.graph, "graph");
-  manifest.options = OptionsJson(options, solve.threads);
+  manifest.options = OptionTable().ToJson(options);
   // graph.g2o holds the problem the last solve solved: a robust solve's set-aside loops are left
   // out, so that g2o or evo users re-solving the file are not pulled by them (graph.pgr keeps
   // every edge).

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <string>
 
+#include "common/options.h"
 #include "common/progress.h"
 #include "core/posegraph_solver/solver.h"
 #include "formats/posegraph/posegraph.h"
@@ -53,6 +54,10 @@ struct Result {
   double input_chi2 = 0.0;               // χ² of the graph as read (its own initial poses)
   double input_sesync = 0.0;             // F of the graph as read
 };
+
+// Every option but --threads with its flag, help and manifest key (threads is the Tool's flag:
+// outputs do not depend on it, and the manifest must not either).
+const cli::OptionTable<Options>& OptionTable();
 
 // One line on the certificate of `report` (certified or not, λ_min, η, bounds, escape; `chi2`:
 // the objective was χ², refined from the certified F optimum) and the warning alone, for stderr
