@@ -45,6 +45,118 @@ void CheckOptions(const Options& o) {
 
 }  // namespace
 
+const cli::OptionTable<Options>& OptionTable() {
+  using T = cli::OptionTable<Options>;
+  auto pair = [](auto field) {
+    using F = std::remove_reference_t<decltype(std::declval<visual::PairOptions&>().*field)>;
+    return T::Ref<F>([field](Options& o) -> F& { return o.visual.*field; });
+  };
+  auto descriptor = [](auto field) {
+    using F = std::remove_reference_t<decltype(std::declval<visual::MatchOptions&>().*field)>;
+    return T::Ref<F>([field](Options& o) -> F& { return o.visual.descriptor.*field; });
+  };
+  static const T table = {
+      {"window", "--visual-window", pair(&visual::PairOptions::window),
+       "Keyframes each keyframe is matched with", cli::kValue, CLI::PositiveNumber},
+      {"max_distance", "--max-distance", descriptor(&visual::MatchOptions::max_distance),
+       "Descriptor matches farther than this (bits of 256) are dropped", cli::kValue,
+       CLI::Range(0, 256)},
+      {"ratio", "--ratio", descriptor(&visual::MatchOptions::ratio),
+       "Lowe's ratio: best < ratio * second best (1 disables)", cli::kValue, CLI::Range(0.0, 1.0)},
+      {"cross_check", "--cross-check", descriptor(&visual::MatchOptions::cross_check),
+       "Keep only mutual nearest neighbours"},
+      {"inlier_threshold_m", "--inlier-threshold-m", pair(&visual::PairOptions::inlier_threshold_m),
+       "RANSAC inlier distance, m", cli::kValue, CLI::PositiveNumber},
+      {"ransac_iterations", "--ransac-iterations", pair(&visual::PairOptions::ransac_iterations),
+       "RANSAC samples at most", cli::kValue, CLI::PositiveNumber},
+      {"min_inliers", "--min-inliers", pair(&visual::PairOptions::min_inliers),
+       "Fewer RANSAC inliers: pair refused"},
+      {"max_translation_m", "--max-translation-m", pair(&visual::PairOptions::max_translation_m),
+       "A pair moving farther between its keyframes is refused, m"},
+      {"max_rotation_rad", "--max-rotation-rad", pair(&visual::PairOptions::max_rotation_rad),
+       "A pair turning more between its keyframes is refused, rad"},
+      {"sigma_floor_m", "--sigma-floor-m", pair(&visual::PairOptions::sigma_floor_m),
+       "A pair's residual sigma is never taken below this, m"},
+      {"information_scale", "--pair-information-scale",
+       pair(&visual::PairOptions::information_scale),
+       "Feature correlation factor on a pair's information"},
+      {"icp", "--icp", pair(&visual::PairOptions::icp), "Refine pairs by ICP on the node clouds"},
+      {"icp_max_gap", "--icp-max-gap", pair(&visual::PairOptions::icp_max_gap),
+       "ICP only for pairs at most this many keyframes apart"},
+      {"icp_information_scale", "--icp-information-scale",
+       pair(&visual::PairOptions::icp_information_scale),
+       "Point correlation factor on an ICP pair's information"},
+      {"seed", "--seed", pair(&visual::PairOptions::seed),
+       "RANSAC seed (the outputs are a function of it)"},
+      {"max_stamp_gap_s", "--max-stamp-gap-s", &Options::max_stamp_gap_s,
+       "A keyframe farther than this from every laser node is not merged", cli::kValue,
+       CLI::NonNegativeNumber},
+      {"visual_information_scale", "--visual-information-scale", &Options::information_scale,
+       "Extra factor on the merged edges' information", cli::kValue, CLI::PositiveNumber},
+      {"icp_voxel_m", "--icp-voxel",
+       T::Ref<double>([](Options& o) -> double& { return o.visual.icp_options.voxel_m; }),
+       "GICP's voxel subsampling, m", cli::kValue, CLI::PositiveNumber},
+      {"min_inlier_ratio", "--min-inlier-ratio", pair(&visual::PairOptions::min_inlier_ratio),
+       "Inliers per correspondence below this: pair refused", cli::kValue, CLI::Range(0.0, 1.0)},
+      {"icp_max_change_m", "--icp-max-change-m", pair(&visual::PairOptions::icp_max_change_m),
+       "ICP moving RANSAC's answer farther than this is refused, m"},
+      {"icp_max_change_rad", "--icp-max-change-rad", pair(&visual::PairOptions::icp_max_change_rad),
+       "... or turning it more than this, rad"},
+      {"visual_loops", "--visual-loops", &Options::visual_loops,
+       "Visual loops: a strata-loopclose --sensor visual folder made without a front end "
+       "(EXTRACT EXTRACT), moved onto the laser keyframes",
+       cli::kGivenInManifest},
+      {"variance_components", "--variance-components", &Options::variance_components,
+       "Scale each sensor's information by its variance component (needs --loop-check)"}};
+  return table;
+}
+
+const cli::OptionTable<LoopCheckOptions>& LoopOptionTable() {
+  using L = LoopCheckOptions;
+  static const cli::OptionTable<L> table = {
+      {"check", "--loop-check", &L::enabled,
+       "Check each loop by the other sensor, solve robustly, write loops.json"},
+      {"laser_map_nodes", "--loop-laser-map-nodes", &L::laser_map_nodes,
+       "Laser check: keyframes each side of a loop's first node in its local map"},
+      {"laser_exclude_nodes", "--loop-laser-exclude-nodes", &L::laser_exclude_nodes,
+       "Laser check: ... without those this near its second node"},
+      {"max_free_share", "--loop-max-free-share", &L::max_free_share,
+       "Laser check: a larger share of the scan's points in free space contradicts"},
+      {"laser_max_range_m", "--loop-laser-max-range", &L::laser_max_range_m,
+       "Laser check: beams beyond are not used, m"},
+      {"laser_resolution_m", "--loop-laser-resolution", &L::laser_resolution_m,
+       "Laser check: cell of the local likelihood field, m"},
+      {"laser_sigma_m", "--loop-laser-sigma", &L::laser_sigma_m,
+       "Laser check: the field's sigma, m"},
+      {"laser_max_gap_m", "--loop-laser-max-gap", &L::laser_max_gap_m,
+       "Laser check: beam points closer are joined in the field, m"},
+      {"laser_voxel_m", "--loop-laser-voxel", &L::laser_voxel_m,
+       "Laser check: thinning of the matched scan, m"},
+      {"agree_hit_ratio", "--loop-hit-ratio", &L::agree_hit_ratio,
+       "Laser check: share of scan points on surfaces a fit needs"},
+      {"agree_m", "--loop-agree-m", &L::agree_m,
+       "The other sensor's fit within this: agreement, m"},
+      {"agree_rad", "--loop-agree-rad", &L::agree_rad, "... and within this, rad"},
+      {"min_view_overlap", "--loop-view-overlap", &L::min_view_overlap,
+       "Camera check: share of points the other view should see for a failed match to "
+       "contradict"},
+      {"max_view_yaw_rad", "--loop-max-view-yaw", &L::max_view_yaw_rad,
+       "Camera check: views turned farther apart may not match, rad"},
+      {"outlier_chi2", "--loop-outlier-chi2", &L::outlier_chi2,
+       "Robust solve: chi2 above which a loop is set aside"},
+      {"drift_base_m", "--loop-drift-base", &L::drift_base_m,
+       "Laser trajectory check: drift window without travel, m"},
+      {"drift_per_m", "--loop-drift-per-m", &L::drift_per_m,
+       "... its growth per metre travelled between the loop's nodes"},
+      {"drift_max_m", "--loop-drift-max", &L::drift_max_m, "... its cap, m"},
+      {"drift_base_rad", "--loop-drift-base-rad", &L::drift_base_rad,
+       "... in heading without travel, rad"},
+      {"drift_rad_per_m", "--loop-drift-rad-per-m", &L::drift_rad_per_m,
+       "... its growth per metre, rad"},
+      {"drift_max_rad", "--loop-drift-max-rad", &L::drift_max_rad, "... its cap, rad"}};
+  return table;
+}
+
 const char* EdgeModelName(EdgeModel model) {
   switch (model) {
     case kOdometry:
@@ -313,40 +425,8 @@ Result Run(const Options& options) {
   if (!options.visual_loops.empty()) {
     m.AddInput(options.out, ManifestDir(options.visual_loops) / "manifest.json", "visual_loops");
   }
-  const auto& v = options.visual;
-  m.options = {{"window", v.window},
-               {"max_distance", v.descriptor.max_distance},
-               {"ratio", v.descriptor.ratio},
-               {"cross_check", v.descriptor.cross_check},
-               {"inlier_threshold_m", v.inlier_threshold_m},
-               {"ransac_iterations", v.ransac_iterations},
-               {"min_inliers", v.min_inliers},
-               {"max_translation_m", v.max_translation_m},
-               {"max_rotation_rad", v.max_rotation_rad},
-               {"sigma_floor_m", v.sigma_floor_m},
-               {"information_scale", v.information_scale},
-               {"icp", v.icp},
-               {"icp_max_gap", v.icp_max_gap},
-               {"icp_information_scale", v.icp_information_scale},
-               {"seed", v.seed},
-               {"max_stamp_gap_s", options.max_stamp_gap_s},
-               {"visual_information_scale", options.information_scale}};
-  const LoopCheckOptions& l = options.loops;
-  m.options["loops"] = {{"check", l.enabled},
-                        {"laser_map_nodes", l.laser_map_nodes},
-                        {"laser_exclude_nodes", l.laser_exclude_nodes},
-                        {"max_free_share", l.max_free_share},
-                        {"laser_max_range_m", l.laser_max_range_m},
-                        {"laser_resolution_m", l.laser_resolution_m},
-                        {"laser_sigma_m", l.laser_sigma_m},
-                        {"laser_max_gap_m", l.laser_max_gap_m},
-                        {"laser_voxel_m", l.laser_voxel_m},
-                        {"agree_hit_ratio", l.agree_hit_ratio},
-                        {"agree_m", l.agree_m},
-                        {"agree_rad", l.agree_rad},
-                        {"min_view_overlap", l.min_view_overlap},
-                        {"max_view_yaw_rad", l.max_view_yaw_rad},
-                        {"outlier_chi2", l.outlier_chi2}};
+  m.options = OptionTable().ToJson(options);
+  m.options["loops"] = LoopOptionTable().ToJson(options.loops);
   m.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   m.frames = {{"nodes", "map_from_base"}, {"edges", "from_from_to (base frames)"}};
   m.extra = {{"laser_edges", laser_edges},

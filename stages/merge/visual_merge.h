@@ -34,6 +34,7 @@
 #include <Eigen/Geometry>
 
 #include "common/manifest.h"
+#include "common/options.h"
 #include "core/visual/pair.h"
 #include "formats/features/features.h"
 #include "formats/log/log.h"
@@ -153,6 +154,11 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
 // loops.json, when the folders have one) with the sensor of each and, for the loops, the fusion's
 // checks and outcome; loops found in no audit (added to a graph by other means) are listed too.
 Json LoopAuditJson(const Options& options, const Result& result);
+
+// Every option but --threads with its flag, help and key in the manifest's "options" (the
+// loop check's under "loops").
+const cli::OptionTable<Options>& OptionTable();
+const cli::OptionTable<LoopCheckOptions>& LoopOptionTable();
 
 Result Run(const Options& options);
 
