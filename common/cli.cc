@@ -19,11 +19,11 @@ Tool::Tool(std::string name, std::string description)
   app_.option_defaults()->always_capture_default();
 }
 
-void Tool::AddOutOption(std::filesystem::path* out) {
+void Tool::AddOutOption(std::filesystem::path* out, bool required) {
   out_ = out;
   app_.add_option("--out", *out,
                   "Folder to write (created if missing); its manifest is written last")
-      ->required();
+      ->required(required);
 }
 
 void Tool::AddThreadsOption(int* threads) {

@@ -39,7 +39,8 @@ class Tool {
   // leaves no manifest (after the run for a tool that writes no manifest in DIR). Before the run,
   // temporaries that atomic writes of a killed earlier run left under DIR are removed
   // (RemoveStaleTemporaries).
-  void AddOutOption(std::filesystem::path* out);
+  // `required` false: a tool whose subcommands need no --out checks it itself.
+  void AddOutOption(std::filesystem::path* out, bool required = true);
   // For a tool that writes DIR/resources.json itself (strata-bundle gathers every stage's into
   // one summary): the tool's own figures are then not written over that file.
   void KeepOwnResourcesFile() { keep_own_resources_ = true; }

@@ -275,6 +275,20 @@ Json ReadLeftOut(const fs::path& path) {
 
 }  // namespace
 
+const cli::OptionTable<Options>& OptionTable() {
+  static const cli::OptionTable<Options> table = {
+      {"max_scene_points", "--max-scene-points", &Options::max_scene_points,
+       "Points kept in map.glb (the PCD keeps all)"},
+      {"", "--name", &Options::name, "Name of the map shown in the report", cli::kNotInManifest},
+      {"", "--left-out", &Options::left_out,
+       "strata-fleet's left-out rows (strata.fleet-left-out JSON): the logs of the building that "
+       "were not mapped, listed in the manifest",
+       cli::kNotInManifest},
+      {"", "--align", &Options::align,
+       "Joint graph folder with align.json: the manifest lists the sessions", cli::kNotInManifest}};
+  return table;
+}
+
 void Run(const Options& options) {
   if (options.stages.empty()) throw UsageError("no stage folders given");
   if (!options.sessions.empty() && options.align.empty()) {
@@ -317,7 +331,7 @@ void Run(const Options& options) {
   manifest.version = kVersion;
   manifest.tool = "strata-bundle";
   manifest.tool_version = strata::kVersion;
-  manifest.options = {{"max_scene_points", options.max_scene_points}};
+  manifest.options = OptionTable().ToJson(options);
   manifest.units = {{"length", "m"}, {"angle", "rad"}, {"time", "s"}};
   manifest.frames = {{"map", "right-handed, z up, metres; the optimised trajectory's frame"},
                      {"gltf", "map.glb is y up: glTF (x, y, z) = map (x, z, -y)"}};

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/manifest.h"
+#include "common/options.h"
 #include "stages/bundle/sessions.h"
 
 namespace strata::bundle {
@@ -41,6 +42,10 @@ struct LayerSpec {
 };
 // Every file a bundle can hold, in the order they are listed in the manifest.
 const std::vector<LayerSpec>& Layers();
+
+// The flags of Options with their help; the manifest's "options" holds max_scene_points (the name
+// is the manifest's own "name"; the sessions, the joint graph and the left-out rows are inputs).
+const cli::OptionTable<Options>& OptionTable();
 
 void Run(const Options& options);
 
