@@ -192,11 +192,13 @@ fleet=$scratch/fleet-fault.tsv
 printf '# strata.fleet 1\neast\tlogs/east-long\n' > "$fleet"
 out=$scratch/fault
 fleet_make "$out" fleet ENGINE=slurm >"$scratch/fault.log" 2>&1 || fail "fault submit"
+# The row's record by its own name (a glob would also catch an atomic write's temporary file,
+# renamed away before it is read).
 running=""
 for i in $(seq 1 150); do
-  running=$(grep -l '"state": "running"' "$out"/.fleet/rows/*/*.json 2>/dev/null | head -1 || true)
-  [ -n "$running" ] && pgrep -f "OUT=$out/" >/dev/null && break
-  running=""
+  record=$out/.fleet/rows/east/east-long.json
+  grep -q '"state": "running"' "$record" 2>/dev/null && pgrep -f "OUT=$out/" >/dev/null &&
+    running=$record && break
   sleep 0.2
 done
 [ -n "$running" ] || fail "no task started"
