@@ -217,11 +217,16 @@ Summary Run(const Options& options) {
   EnsureWritableDirectory(options.out);
 
   // The frames searched: every `coarse` position of each session's list first, then, wave by
-  // wave, the unsearched positions within coarse - 1 of a frame with a detection (an object is
-  // in view for a run of frames: a run that holds a first-pass frame is searched whole). Which
+  // wave, the unsearched positions within `reach` (search_every_n frames) of a frame with a
+  // detection (an object is in view for a run of frames: a run that holds a first-pass frame
+  // is searched whole, across up to search_every_n - 1 frames where it was missed). Which
   // frames are searched depends on the detections alone, so not on the thread count.
   const size_t coarse =
       static_cast<size_t>((options.search_every_n + options.every_n - 1) / options.every_n);
+  const size_t reach =
+      options.search_every_n == 1
+          ? 0
+          : std::max<size_t>(1, static_cast<size_t>(options.search_every_n / options.every_n));
   std::vector<FrameResult> results(ids.size());
   std::vector<uint8_t> searched(ids.size(), 0);
   std::vector<size_t> wave;
@@ -288,8 +293,8 @@ Summary Run(const Options& options) {
     std::vector<size_t> next;
     for (size_t j : wave) {
       if (results[j].detections.empty()) continue;
-      const size_t lo = j >= coarse - 1 ? j - (coarse - 1) : 0;
-      const size_t hi = std::min(ids.size() - 1, j + (coarse - 1));
+      const size_t lo = j >= reach ? j - reach : 0;
+      const size_t hi = std::min(ids.size() - 1, j + reach);
       for (size_t q = lo; q <= hi; ++q) {
         if (ids[q].session == ids[j].session && !searched[q]) {
           searched[q] = 2;  // queued

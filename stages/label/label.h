@@ -48,9 +48,10 @@ struct Options {
   std::filesystem::path out;         // output folder; its manifest is written last
   int every_n = 1;                   // search every N-th RGB-D frame
   // First search every `search_every_n`-th frame (rounded up to a multiple of every_n), then the
-  // frames within search_every_n - 1 of each frame with a detection, again from the new ones,
-  // until no frame is added: every run of frames seeing an object that holds a first-pass frame
-  // is searched whole, the frames with nothing near it are not. 1 = every frame.
+  // frames within search_every_n frames of each frame with a detection, again from the new
+  // ones, until no frame is added: every run of frames seeing an object that holds a first-pass
+  // frame is searched whole (across up to search_every_n - 1 frames where the object was
+  // missed), the frames with nothing near it are not. 1 = every frame.
   int search_every_n = 4;
   double max_pose_gap_s = 0.5;  // frames farther than this from a trajectory pose: skipped
   int threads = 0;              // worker threads (0 = all cores); output never depends on it

@@ -208,6 +208,16 @@ TEST(LabelWard, ObjectsSeenInWard1AreOneMarkerEachWithin10cmOthersNone) {
   }
   for (const std::string& name : in_view) EXPECT_EQ(count[name], 1) << name;
   EXPECT_EQ(count.size(), in_view.size());
+
+  // The first pass (every 4th frame) and its neighbours searched less than every frame, for the
+  // same markers, byte for byte.
+  options.search_every_n = 1;
+  options.out = dir / "labels_every_frame";
+  const Summary every = label::Run(options);
+  EXPECT_LT(s.frames, every.frames);
+  EXPECT_EQ(every.frames, 75);  // 150 frames, every 2nd
+  EXPECT_EQ(ReadFileBytes(dir / "labels" / "markers.json"),
+            ReadFileBytes(dir / "labels_every_frame" / "markers.json"));
 }
 
 TEST(LabelCentroid, PlaneInFrontOfTheCameraWithBackground) {

@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   tool.AddThreadsOption(&o.threads);
   app.add_option("--every-n", o.every_n, "Search every N-th RGB-D frame");
   app.add_option("--search-every-n", o.search_every_n,
-                 "First pass: every N-th frame, then the frames within N - 1 of a detection "
+                 "First pass: every N-th frame, then the frames within N of a detection "
                  "(1 = every frame)");
   app.add_option("--max-pose-gap-s", o.max_pose_gap_s,
                  "Frames farther than this from a trajectory pose are skipped, seconds");
