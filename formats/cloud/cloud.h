@@ -87,8 +87,9 @@ class OctoMapBuilder {
   // insertPointCloud updates them, so scans applied in their order give InsertScan's tree,
   // byte for byte. One call at a time.
   void ApplyColor(const OctoMapScan& scan);
-  // Writes the occupancy tree (.bt, pruned, maximum likelihood) and the colour tree (.ot), both
-  // after the last ApplyColor; the leaf counts are the occupancy tree's.
+  // Writes the occupancy tree (.bt, pruned, maximum likelihood) and the colour tree (.ot); the
+  // leaf counts are the occupancy tree's (an occupancy copy of the colour tree, made when first
+  // asked for after the last ApplyColor).
   void WriteBt(const std::filesystem::path& path);
   void WriteOt(const std::filesystem::path& path);
   size_t leaf_count() const;

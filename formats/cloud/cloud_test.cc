@@ -1,6 +1,7 @@
 #include "formats/cloud/cloud.h"
 
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
 #include <cmath>
 #include <cstring>
@@ -169,6 +170,53 @@ TEST(OctoMap, BtAndOtOpenInOctomapTools) {
   EXPECT_EQ(from_bt.exit_code, 0) << from_bt.output;
   EXPECT_NE(from_bt.output.find("Reading binary octree type OcTree"), std::string::npos)
       << from_bt.output;
+}
+
+// octomap.bt holds the bytes of OctoMap's own OcTree fed the same scans by insertPointCloud
+// (discretized), written as the stage writes it (maximum likelihood, pruned): the occupancy copy
+// of the one ColorOcTree and the key order of a scan's updates change nothing. A leaf count
+// asked for between scans does not leave the copy behind the later ones.
+TEST(OctoMap, BtIsTheBytesOfOctoMapsOwnOcTree) {
+  const fs::path dir = testing::ScratchDir();
+  OctoMapBuilder builder(0.05);
+  octomap::OcTree reference(0.05);
+  struct Scan {
+    Eigen::Vector3f origin;
+    std::vector<Eigen::Vector3f> points;
+  };
+  std::vector<Scan> scans(3);
+  scans[0].origin = {0, 0, 0.5f};
+  scans[1].origin = {0.5f, 0.3f, 1.0f};
+  scans[2].origin = {1.0f, 0.8f, 0.6f};
+  for (int s = 0; s < 3; ++s) {
+    for (float a = -0.6f; a <= 0.6f; a += 0.013f) {
+      for (float b = 0.0f; b <= 1.2f; b += 0.017f) {
+        scans[s].points.emplace_back(2.02f + 0.01f * s, a, b);         // a wall
+        scans[s].points.emplace_back(0.2f + b, a + 0.1f * s, 0.004f);  // the floor
+      }
+    }
+  }
+  size_t first_count = 0;
+  for (const Scan& scan : scans) {
+    const std::vector<std::array<uint8_t, 3>> colors(scan.points.size(), {90, 120, 200});
+    builder.InsertScan(scan.points, colors, scan.origin);
+    if (first_count == 0) first_count = builder.occupied_leaf_count();
+    octomap::Pointcloud cloud;
+    for (const auto& p : scan.points) cloud.push_back(p.x(), p.y(), p.z());
+    reference.insertPointCloud(cloud,
+                               octomap::point3d(scan.origin.x(), scan.origin.y(), scan.origin.z()),
+                               -1, false, true);
+  }
+  EXPECT_GT(builder.occupied_leaf_count(), first_count);
+  builder.WriteBt(dir / "ours.bt");
+  reference.updateInnerOccupancy();
+  reference.toMaxLikelihood();
+  reference.prune();
+  ASSERT_TRUE(reference.writeBinaryConst((dir / "theirs.bt").string()));
+  const std::vector<uint8_t> ours = ReadFileBytes(dir / "ours.bt");
+  EXPECT_GT(ours.size(), 1000u);
+  EXPECT_EQ(ours, ReadFileBytes(dir / "theirs.bt"));
+  EXPECT_EQ(builder.leaf_count(), reference.getNumLeafNodes());
 }
 
 }  // namespace

@@ -222,6 +222,7 @@ OctoMapScan OctoMapBuilder::Cast(const std::vector<Eigen::Vector3f>& points,
 }
 
 void OctoMapBuilder::ApplyColor(const OctoMapScan& scan) {
+  trees_->occupancy.reset();  // a copy made before this update is out of date
   octomap::ColorOcTree& tree = trees_->color;
   const OctoMapScan::Cells& c = *scan.cells_;
   for (uint64_t key : c.free) tree.updateNode(Unpack(key), false, false);
