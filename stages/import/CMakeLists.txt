@@ -1,6 +1,6 @@
 find_package(ZLIB REQUIRED)
 strata_library(strata_import
-  SOURCES import.cc carmen.cc rgbd.cc graph.cc bag.cc tf_tree.cc cut.cc spill.cc
+  SOURCES import.cc carmen.cc rgbd.cc graph.cc bag.cc tf_tree.cc cut.cc spill.cc options.cc
   DEPS strata_common strata_geometry strata_format_log strata_format_trajectory strata_format_posegraph strata_format_bag
        strata_format_rosmsg ZLIB::ZLIB
        opencv_core opencv_imgcodecs)

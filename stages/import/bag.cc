@@ -1056,21 +1056,19 @@ class BagImport {
     }
   }
 
+  // The options as used: the topics and frames chosen, not the ones given.
   Json EffectiveOptions() const {
-    return {{"source", "bag"},
-            {"scan_topic", scan_topic_},
-            {"odom_topic", odom_topic_.empty() && !odometry_source_.empty() ? "/tf" : odom_topic_},
-            {"rgb_topic", rgb_topic_},
-            {"depth_topic", depth_topic_},
-            {"camera_info_topic", camera_info_topic_},
-            {"base_frame", base_frame_},
-            {"odom_frame", odom_frame_},
-            {"unordered_stamps", b_.unordered_stamps},
-            {"stamp_jump_s", b_.stamp_jump_s},
-            {"depth_scale", b_.depth_scale},
-            {"groundtruth_frame", b_.groundtruth_frame},
-            {"depth_max_m", b_.depth_max_m},
-            {"object_database", !b_.object_database.empty()}};
+    BagOptions used = b_;
+    used.scan_topic = scan_topic_;
+    used.odom_topic = odom_topic_.empty() && !odometry_source_.empty() ? "/tf" : odom_topic_;
+    used.rgb_topic = rgb_topic_;
+    used.depth_topic = depth_topic_;
+    used.camera_info_topic = camera_info_topic_;
+    used.base_frame = base_frame_;
+    used.odom_frame = odom_frame_;
+    Json out = {{"source", "bag"}};
+    out.update(BagOptionTable().ToJson(used));
+    return out;
   }
 
   Json Report(const Json& streams, const Json& calibration) const {

@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "common/options.h"
+
 namespace strata::import {
 
 struct OdometryNoise {
@@ -99,6 +101,9 @@ struct Options {
   BagOptions bag;
   CutOptions cut;
 };
+
+// The flags of `strata-import bag` and the manifest's options of a bag's log (options.cc).
+const cli::OptionTable<BagOptions>& BagOptionTable();
 
 // Converts options.input into a log in options.out. Throws Error (bad data: file and line) or
 // UsageError (bad options). `tool` names the producer in the manifest.

@@ -103,39 +103,7 @@ int main(int argc, char** argv) {
   bag->add_flag("--list", b.list,
                 "Print the topics, types, counts, stamps and compression, and which topics the "
                 "import would use (no --out needed)");
-  bag->add_option("--scan-topic", b.scan_topic,
-                  "sensor_msgs/LaserScan topic (default: the only one)");
-  bag->add_option("--odom-topic", b.odom_topic,
-                  "nav_msgs/Odometry topic, or /tf for the odom -> base transform (default: the "
-                  "only Odometry topic, else /tf)");
-  bag->add_option("--rgb-topic", b.rgb_topic, "Colour Image or CompressedImage topic");
-  bag->add_option("--depth-topic", b.depth_topic, "Depth Image or CompressedImage topic");
-  bag->add_option("--camera-info-topic", b.camera_info_topic,
-                  "sensor_msgs/CameraInfo topic (default: the one of the images' frame)");
-  bag->add_option("--base-frame", b.base_frame,
-                  "Robot base frame (default: the odometry's child frame, else base_link or "
-                  "base_footprint in the TF tree)");
-  bag->add_option("--odom-frame", b.odom_frame,
-                  "Odometry frame (default: the odometry's frame, else odom)");
-  bag->add_option("--unordered-stamps", b.unordered_stamps,
-                  "error|drop: a header stamp that jumps (see --stamp-jump) or repeats is an "
-                  "error, or the message is dropped; messages merely out of order are sorted");
-  bag->add_option("--stamp-jump", b.stamp_jump_s,
-                  "Seconds: a header stamp this far before or after the previous message of its "
-                  "topic is a jump");
-  bag->add_option("--depth-scale", b.depth_scale,
-                  "Units per metre of 16UC1 depth images (ROS: millimetres, 1000; a TUM "
-                  "recording's own PNGs: 5000)");
-  bag->add_option("--groundtruth-frame", b.groundtruth_frame,
-                  "A TF frame (e.g. a motion-capture 'world') whose transform to the base at each "
-                  "scan or RGB-D frame is written as the log's ground truth");
-  bag->add_option("--depth-max", b.depth_max_m,
-                  "Depths beyond this many metres are not trusted (0 = no limit; a bag's "
-                  "CameraInfo does not say)");
-  bag->add_option("--object-database", b.object_database,
-                  "A folder of object folders (formats/objectdb/README.md, 'Source folder'), "
-                  "copied into the log for strata-label's markers (a bag holds none)")
-      ->check(CLI::ExistingDirectory);
+  strata::import::BagOptionTable().AddFlags(*bag, &b);
   strata::import::CutOptions& cut = options.cut;
   CLI::App* cut_app = app.add_subcommand(
       "cut", "A strata log cut to a time window, its odometry re-based (start pose withheld)");
