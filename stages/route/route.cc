@@ -365,6 +365,11 @@ const cli::OptionTable<Options>& OptionTable() {
        T::Member(&Options::speech, &VoiceOptions::min_margin_per_frame),
        "Refuse (as ambiguous) when the best marker beats the second by less than this (log "
        "units per frame; default chosen on the development set)"},
+      {"frequency_warp", "--voice-frequency-warp",
+       T::Member(&Options::speech, &VoiceOptions::frequency_warp),
+       "Frequency warp of the speech front end (pocketsphinx inverse_linear; 1 = none, the "
+       "default)",
+       cli::kValue, CLI::Range(0.5, 2.0)},
       {"", "--voice-max-seconds", T::Member(&Options::speech, &VoiceOptions::max_seconds),
        "Longest recording accepted, s (longer ones are refused from the WAV header)",
        cli::kNotInManifest, CLI::PositiveNumber},

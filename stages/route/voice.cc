@@ -393,6 +393,10 @@ Recognizer::Recognizer(const std::vector<NamedPlace>& places, const VoiceOptions
                   decoder_->dictionary.c_str(), "-dither", "no", "-beam", "1e-80", "-wbeam",
                   "1e-60", "-pbeam", "1e-80", "-logfn", "/dev/null", nullptr);
   if (config == nullptr) throw Error("pocketsphinx: cannot create the configuration");
+  if (options.frequency_warp != 1.0) {
+    cmd_ln_set_str_r(config, "-warp_type", "inverse_linear");
+    cmd_ln_set_str_r(config, "-warp_params", Number(options.frequency_warp, 4).c_str());
+  }
   decoder_->ps = ps_init(config);
   cmd_ln_free_r(config);
   if (decoder_->ps == nullptr) {
@@ -530,6 +534,7 @@ Json RecognitionJson(const Recognition& r, const std::vector<NamedPlace>& places
               {"margin_per_frame", std::min(r.margin(), 1e6)},
               {"max_gap_per_frame", options.max_gap_per_frame},
               {"min_margin_per_frame", options.min_margin_per_frame},
+              {"frequency_warp", options.frequency_warp},
               {"verdict", VerdictName(Judge(r, options))}};
 }
 

@@ -44,6 +44,9 @@ struct VoiceOptions {
   // Language weight of the phone loop: low, so that its path follows the audio (the markers'
   // grammars keep the model's 6.5).
   double garbage_language_weight = 0.2;
+  // Frequency warp of the front end (pocketsphinx -warp_type inverse_linear -warp_params); 1 is
+  // none. bench/results.voice.txt has the development set's figures for other warps.
+  double frequency_warp = 1.0;
   double min_speech_rms = 100.0;  // below this RMS amplitude the file is silence
   double max_seconds = 30.0;      // longer recordings are refused from the WAV header
 };

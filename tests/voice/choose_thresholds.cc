@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
     if (const char* lw = std::getenv("STRATA_VOICE_GARBAGE_LW")) {
       defaults.garbage_language_weight = std::stod(lw);  // for trying others
     }
+    if (const char* warp = std::getenv("STRATA_VOICE_WARP")) {
+      defaults.frequency_warp = std::stod(warp);
+    }
     const auto decoded = DecodeAll(wavs, places, defaults, threads);
     std::vector<Item> items;
     for (size_t i = 0; i < corpus.size(); ++i) {

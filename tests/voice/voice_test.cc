@@ -47,7 +47,8 @@ class VoiceWard : public ::testing::Test {
 TEST(VoiceCorpus, BothSetsCoverPhrasingsVoicesSpeedsRatesAndNoise) {
   const auto places = WardPlaces(testing::SourceDir());
   ASSERT_EQ(places.size(), 5u);
-  std::set<std::string> dev_phrasings, dev_texts;
+  std::set<std::string> dev_phrasings, dev_texts, dev_voices;
+  std::set<int> dev_speeds;
   for (Set set : {Set::kDevelopment, Set::kTest}) {
     const auto corpus = MakeCorpus(set, places);
     std::map<std::string, std::set<std::string>> phrasings;
@@ -69,7 +70,13 @@ TEST(VoiceCorpus, BothSetsCoverPhrasingsVoicesSpeedsRatesAndNoise) {
       if (set == Set::kDevelopment) {
         dev_phrasings.insert(u.phrasing);
         dev_texts.insert(u.text);
+        dev_voices.insert(u.voice);
+        dev_speeds.insert(u.speed_wpm);
       } else {
+        // No test recording shares its voice or speed with a development one, so no phrasing x
+        // voice x speed x noise combination is in both sets.
+        EXPECT_EQ(dev_voices.count(u.voice), 0u) << "voice in both sets: " << u.voice;
+        EXPECT_EQ(dev_speeds.count(u.speed_wpm), 0u) << "speed in both sets: " << u.speed_wpm;
         EXPECT_EQ(dev_texts.count(u.text), 0u) << "in both sets: " << u.text;
         if (!u.marker.empty()) {
           EXPECT_EQ(dev_phrasings.count(u.phrasing), 0u) << u.phrasing;
