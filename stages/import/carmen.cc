@@ -406,14 +406,6 @@ Pose2 NoisyIncrement(const Pose2& d, const OdometryNoise& noise, Gaussian& gauss
   return out;
 }
 
-Json NoiseJson(const OdometryNoise& n) {
-  return {{"trans_per_m", n.trans_per_m},
-          {"rot_per_rad", n.rot_per_rad},
-          {"rot_per_m", n.rot_per_m},
-          {"scale_bias", n.scale_bias},
-          {"yaw_bias_per_m", n.yaw_bias_per_m}};
-}
-
 void CheckCarmenOptions(const CarmenOptions& o) {
   CheckChoice(o.corrected, {"auto", "yes", "no"}, "--corrected");
   CheckChoice(o.odometry, {"auto", "odom", "laser-pose", "increments", "synthetic"}, "--odometry");
@@ -687,17 +679,18 @@ void ImportCarmen(const Options& options, const std::string& tool) {
   }
   writer.AddInput(file, "carmen");
 
-  Json effective = {{"source", "carmen"},
-                    {"laser", laser},
-                    {"corrected", corrected},
-                    {"odometry", mode},
-                    {"time_offset_s", o.time_offset_s},
-                    {"restamp_period_s", o.restamp_period_s},
-                    {"unordered_stamps", o.unordered_stamps},
-                    {"max_range_m", no_return.max_range}};
+  // The options as used: the laser, odometry and maximum range chosen, whether it is corrected.
+  CarmenOptions used = o;
+  used.laser = laser;
+  used.odometry = mode;
+  used.max_range_m = no_return.max_range;
+  Json effective = {{"source", "carmen"}};
+  effective.update(CarmenOptionTable().ToJson(used));
+  effective["corrected"] = corrected;
   if (mode == "synthetic") {
-    effective["seed"] = o.seed;
-    effective["odometry_noise"] = NoiseJson(o.noise);
+    effective["odometry_noise"] = OdometryNoiseTable().ToJson(o.noise);
+  } else {
+    effective.erase("seed");  // only the synthetic odometry draws from it
   }
   writer.SetProvenance(tool, effective);
 

@@ -102,6 +102,9 @@ struct Options {
   CutOptions cut;
 };
 
+// The flags of `strata-import carmen` and the manifest's options of a CARMEN log (options.cc).
+const cli::OptionTable<CarmenOptions>& CarmenOptionTable();
+const cli::OptionTable<OdometryNoise>& OdometryNoiseTable();
 // The flags of `strata-import bag` and the manifest's options of a bag's log (options.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable();
 

@@ -18,37 +18,8 @@ int main(int argc, char** argv) {
   CLI::App* carmen = app.add_subcommand("carmen", "CARMEN log (.clf, .log, gzip or plain)");
   carmen->fallthrough();
   carmen->add_option("log", options.input, "CARMEN log file")->required();
-  carmen->add_option("--corrected", c.corrected,
-                     "auto|yes|no: a corrected (GMapping) log's FLASER poses become the ground "
-                     "truth; auto detects NEFF lines and re-anchoring ODOM lines");
-  carmen->add_option("--odometry", c.odometry,
-                     "auto|odom|laser-pose|increments|synthetic: ODOM lines, the laser messages' "
-                     "odometry pose, a corrected log's ODOM increments, or true increments with "
-                     "seeded noise");
-  carmen->add_option("--laser", c.laser,
-                     "auto|FLASER|ROBOTLASER1|RAWLASER1..4: the scan message to import");
-  carmen->add_option("--time-offset", c.time_offset_s,
-                     "Seconds added to every stamp (Intel corrected log: 976052857.337)");
-  carmen->add_option("--restamp", c.restamp_period_s,
-                     "> 0: replace the stamps by scan index x PERIOD seconds (for logs whose "
-                     "stamps lost their precision)");
-  carmen->add_option("--unordered-stamps", c.unordered_stamps,
-                     "error|drop: a scan whose stamp does not increase is an error, or dropped "
-                     "(the longest increasing run of scans is kept)");
-  carmen->add_option("--max-range", c.max_range_m,
-                     "Readings at or beyond are no return, metres (0 = the message's maximum "
-                     "range; for FLASER the largest repeated reading)");
-  carmen->add_option("--seed", c.seed, "Seed of the synthetic odometry noise");
-  carmen->add_option("--noise-trans", c.noise.trans_per_m,
-                     "Synthetic odometry: translation sigma per metre travelled");
-  carmen->add_option("--noise-rot", c.noise.rot_per_rad,
-                     "Synthetic odometry: rotation sigma per radian turned");
-  carmen->add_option("--noise-rot-per-m", c.noise.rot_per_m,
-                     "Synthetic odometry: rotation sigma per metre travelled, rad/m");
-  carmen->add_option("--noise-scale-bias", c.noise.scale_bias,
-                     "Synthetic odometry: systematic distance scale error (0.01 = +1 %)");
-  carmen->add_option("--noise-yaw-bias", c.noise.yaw_bias_per_m,
-                     "Synthetic odometry: systematic heading drift, rad per metre");
+  strata::import::CarmenOptionTable().AddFlags(*carmen, &c);
+  strata::import::OdometryNoiseTable().AddFlags(*carmen, &c.noise);
 
   strata::import::RgbdOptions& r = options.rgbd;
   auto add_rgbd_options = [&r](CLI::App* sub) {

@@ -6,6 +6,52 @@
 
 namespace strata::import {
 
+// In the manifest's order (so --laser comes first in --help); the manifest records the laser,
+// odometry and maximum range as chosen and --corrected as whether the log is corrected
+// (carmen.cc); the seed only for the synthetic odometry, with the noise (OdometryNoiseTable()).
+const cli::OptionTable<CarmenOptions>& CarmenOptionTable() {
+  using C = CarmenOptions;
+  static const cli::OptionTable<C> table = {
+      {"laser", "--laser", &C::laser,
+       "auto|FLASER|ROBOTLASER1|RAWLASER1..4: the scan message to import"},
+      {"corrected", "--corrected", &C::corrected,
+       "auto|yes|no: a corrected (GMapping) log's FLASER poses become the ground truth; auto "
+       "detects NEFF lines and re-anchoring ODOM lines"},
+      {"odometry", "--odometry", &C::odometry,
+       "auto|odom|laser-pose|increments|synthetic: ODOM lines, the laser messages' odometry pose, "
+       "a corrected log's ODOM increments, or true increments with seeded noise"},
+      {"time_offset_s", "--time-offset", &C::time_offset_s,
+       "Seconds added to every stamp (Intel corrected log: 976052857.337)"},
+      {"restamp_period_s", "--restamp", &C::restamp_period_s,
+       "> 0: replace the stamps by scan index x PERIOD seconds (for logs whose stamps lost their "
+       "precision)"},
+      {"unordered_stamps", "--unordered-stamps", &C::unordered_stamps,
+       "error|drop: a scan whose stamp does not increase is an error, or dropped (the longest "
+       "increasing run of scans is kept)"},
+      {"max_range_m", "--max-range", &C::max_range_m,
+       "Readings at or beyond are no return, metres (0 = the message's maximum range; for FLASER "
+       "the largest repeated reading)"},
+      {"seed", "--seed", &C::seed, "Seed of the synthetic odometry noise"}};
+  return table;
+}
+
+// The manifest's "odometry_noise" of a synthetic odometry.
+const cli::OptionTable<OdometryNoise>& OdometryNoiseTable() {
+  using N = OdometryNoise;
+  static const cli::OptionTable<N> table = {
+      {"trans_per_m", "--noise-trans", &N::trans_per_m,
+       "Synthetic odometry: translation sigma per metre travelled"},
+      {"rot_per_rad", "--noise-rot", &N::rot_per_rad,
+       "Synthetic odometry: rotation sigma per radian turned"},
+      {"rot_per_m", "--noise-rot-per-m", &N::rot_per_m,
+       "Synthetic odometry: rotation sigma per metre travelled, rad/m"},
+      {"scale_bias", "--noise-scale-bias", &N::scale_bias,
+       "Synthetic odometry: systematic distance scale error (0.01 = +1 %)"},
+      {"yaw_bias_per_m", "--noise-yaw-bias", &N::yaw_bias_per_m,
+       "Synthetic odometry: systematic heading drift, rad per metre"}};
+  return table;
+}
+
 // In the manifest's order; a bag's topics and frames are recorded as chosen (bag.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable() {
   using B = BagOptions;
