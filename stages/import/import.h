@@ -105,6 +105,11 @@ struct Options {
 // The flags of `strata-import carmen` and the manifest's options of a CARMEN log (options.cc).
 const cli::OptionTable<CarmenOptions>& CarmenOptionTable();
 const cli::OptionTable<OdometryNoise>& OdometryNoiseTable();
+// The flags of tum and icl (RgbdOptionTable() and the subcommand's own) and their manifest's
+// options (options.cc).
+const cli::OptionTable<RgbdOptions>& RgbdOptionTable();
+const cli::OptionTable<RgbdOptions>& TumOptionTable();
+const cli::OptionTable<RgbdOptions>& IclOptionTable();
 // The flags of `strata-import bag` and the manifest's options of a bag's log (options.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable();
 

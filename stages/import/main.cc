@@ -24,39 +24,18 @@ int main(int argc, char** argv) {
   strata::import::RgbdOptions& r = options.rgbd;
   auto add_rgbd_options = [&r](CLI::App* sub) {
     sub->fallthrough();
-    sub->add_option("--preset", r.preset,
-                    "fr1|fr2|fr3 (TUM Kinect intrinsics, depth 5000/m) or icl (525/525/319.5/"
-                    "239.5, depth 1000/m); default: intrinsics.txt in the folder");
-    sub->add_option("--width", r.width, "Image width (0 = preset, intrinsics.txt or images)");
-    sub->add_option("--height", r.height, "Image height");
-    sub->add_option("--fx", r.fx, "Focal length x, pixels (overrides the preset)");
-    sub->add_option("--fy", r.fy, "Focal length y, pixels");
-    sub->add_option("--cx", r.cx, "Principal point x, pixels");
-    sub->add_option("--cy", r.cy, "Principal point y, pixels");
-    sub->add_option("--depth-scale", r.depth_scale, "Depth units per metre (TUM 5000, mm 1000)");
-    sub->add_option("--depth-max", r.depth_max_m, "Depths beyond are not trusted (0 = no limit)");
-    sub->add_option("--associations", r.associations,
-                    "Associations file 'stamp_rgb rgb stamp_depth depth' (default: rgb.txt + "
-                    "depth.txt, else associations.txt)");
-    sub->add_option("--groundtruth-mode", r.groundtruth_mode,
-                    "interpolate|nearest: ground truth at each frame stamp");
-    sub->add_option("--groundtruth-tolerance", r.groundtruth_tolerance_s,
-                    "Max gap in seconds to the ground-truth poses used for a frame");
+    strata::import::RgbdOptionTable().AddFlags(*sub, &r);
   };
   CLI::App* tum =
       app.add_subcommand("tum", "TUM RGB-D folder (rgb.txt, depth.txt, groundtruth.txt)");
   tum->add_option("folder", options.input, "Dataset folder")->required();
   add_rgbd_options(tum);
-  tum->add_option("--tolerance", r.tolerance_s, "Max rgb-depth stamp difference, seconds");
-  tum->add_option("--groundtruth", r.groundtruth, "Ground truth (default: groundtruth.txt)");
+  strata::import::TumOptionTable().AddFlags(*tum, &r);
   CLI::App* icl = app.add_subcommand(
       "icl", "ICL-NUIM / Redwood folder (associations.txt or rgbd.match, mm depth, poses)");
   icl->add_option("folder", options.input, "Dataset folder")->required();
   add_rgbd_options(icl);
-  icl->add_option("--poses", r.poses,
-                  "Poses: a Redwood .log trajectory or a TUM file (default: trajectory.log or "
-                  "groundtruth*.txt in the folder)");
-  icl->add_option("--fps", r.fps, "Frame rate for stamps when the index has none");
+  strata::import::IclOptionTable().AddFlags(*icl, &r);
 
   CLI::App* g2o = app.add_subcommand(
       "g2o", "g2o pose graph (VERTEX_SE2/EDGE_SE2, VERTEX_SE3:QUAT/EDGE_SE3:QUAT)");

@@ -52,6 +52,55 @@ const cli::OptionTable<OdometryNoise>& OdometryNoiseTable() {
   return table;
 }
 
+// The options of tum and icl, in the manifest's order (the intrinsics as used, rgbd.cc); the
+// files given are inputs, not options.
+const cli::OptionTable<RgbdOptions>& RgbdOptionTable() {
+  using R = RgbdOptions;
+  static const cli::OptionTable<R> table = {
+      {"preset", "--preset", &R::preset,
+       "fr1|fr2|fr3 (TUM Kinect intrinsics, depth 5000/m) or icl (525/525/319.5/239.5, depth "
+       "1000/m); default: intrinsics.txt in the folder"},
+      {"width", "--width", &R::width, "Image width (0 = preset, intrinsics.txt or images)"},
+      {"height", "--height", &R::height, "Image height"},
+      {"fx", "--fx", &R::fx, "Focal length x, pixels (overrides the preset)"},
+      {"fy", "--fy", &R::fy, "Focal length y, pixels"},
+      {"cx", "--cx", &R::cx, "Principal point x, pixels"},
+      {"cy", "--cy", &R::cy, "Principal point y, pixels"},
+      {"depth_scale", "--depth-scale", &R::depth_scale,
+       "Depth units per metre (TUM 5000, mm 1000)"},
+      {"depth_max_m", "--depth-max", &R::depth_max_m,
+       "Depths beyond are not trusted (0 = no limit)"},
+      {"", "--associations", &R::associations,
+       "Associations file 'stamp_rgb rgb stamp_depth depth' (default: rgb.txt + depth.txt, else "
+       "associations.txt)",
+       cli::kNotInManifest},
+      {"groundtruth_mode", "--groundtruth-mode", &R::groundtruth_mode,
+       "interpolate|nearest: ground truth at each frame stamp"},
+      {"groundtruth_tolerance_s", "--groundtruth-tolerance", &R::groundtruth_tolerance_s,
+       "Max gap in seconds to the ground-truth poses used for a frame"}};
+  return table;
+}
+
+const cli::OptionTable<RgbdOptions>& TumOptionTable() {
+  using R = RgbdOptions;
+  static const cli::OptionTable<R> table = {
+      {"tolerance_s", "--tolerance", &R::tolerance_s, "Max rgb-depth stamp difference, seconds"},
+      {"", "--groundtruth", &R::groundtruth, "Ground truth (default: groundtruth.txt)",
+       cli::kNotInManifest}};
+  return table;
+}
+
+const cli::OptionTable<RgbdOptions>& IclOptionTable() {
+  using R = RgbdOptions;
+  static const cli::OptionTable<R> table = {
+      {"", "--poses", &R::poses,
+       "Poses: a Redwood .log trajectory or a TUM file (default: trajectory.log or "
+       "groundtruth*.txt in the folder)",
+       cli::kNotInManifest},
+      {"fps", "--fps", &R::fps, "Frame rate for stamps when the index has none"}};
+  return table;
+}
+
 // In the manifest's order; a bag's topics and frames are recorded as chosen (bag.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable() {
   using B = BagOptions;

@@ -435,17 +435,17 @@ void WriteRgbdLog(const Options& options, const std::string& tool, const std::st
   writer.Finish();
 }
 
+// The options shared by tum and icl as used: the intrinsics found.
 Json CommonOptions(const RgbdOptions& o, const Intrinsics& in) {
-  return {{"width", in.width},
-          {"height", in.height},
-          {"fx", in.fx},
-          {"fy", in.fy},
-          {"cx", in.cx},
-          {"cy", in.cy},
-          {"depth_scale", in.depth_scale},
-          {"depth_max_m", o.depth_max_m},
-          {"groundtruth_mode", o.groundtruth_mode},
-          {"groundtruth_tolerance_s", o.groundtruth_tolerance_s}};
+  RgbdOptions used = o;
+  used.width = in.width;
+  used.height = in.height;
+  used.fx = in.fx;
+  used.fy = in.fy;
+  used.cx = in.cx;
+  used.cy = in.cy;
+  used.depth_scale = in.depth_scale;
+  return RgbdOptionTable().ToJson(used);
 }
 
 void CheckDir(const fs::path& dir) {
@@ -512,10 +512,8 @@ void ImportTum(const Options& options, const std::string& tool) {
     inputs.push_back(gt_file);
     report["groundtruth_poses_read"] = gt.size();
   }
-  Json effective = {{"source", "tum"},
-                    {"association", association},
-                    {"tolerance_s", o.tolerance_s},
-                    {"preset", o.preset}};
+  Json effective = {{"source", "tum"}, {"association", association}};
+  effective.update(TumOptionTable().ToJson(o));
   effective.update(CommonOptions(o, in));
   report["groundtruth_interpolated"] = interpolated;
   WriteRgbdLog(options, tool, "tum", dir, frames, in, truth, inputs, effective, report);
@@ -589,7 +587,8 @@ void ImportIcl(const Options& options, const std::string& tool) {
       report["poses_read"] = gt.size();
     }
   }
-  Json effective = {{"source", "icl"}, {"index", index}, {"fps", o.fps}, {"preset", o.preset}};
+  Json effective = {{"source", "icl"}, {"index", index}};
+  effective.update(IclOptionTable().ToJson(o));
   effective.update(CommonOptions(o, in));
   report["groundtruth_interpolated"] = interpolated;
   WriteRgbdLog(options, tool, "icl", dir, frames, in, truth, inputs, effective, report);
