@@ -102,12 +102,9 @@ void CutLog(const Options& options, const std::string& tool) {
     fs::copy(reader.dir() / db, options.out / db,
              fs::copy_options::recursive | fs::copy_options::overwrite_existing);
   }
-  Json options_json = {{"from_s", o.from_s}, {"to_s", o.to_s}};
+  Json options_json = CutWindowTable().ToJson(o);
   if (!o.rebase.empty()) options_json["rebase"] = o.rebase;
-  if (o.rebase_seed != 0) {
-    options_json["rebase_seed"] = o.rebase_seed;
-    options_json["rebase_extent_m"] = o.rebase_extent_m;
-  }
+  if (o.rebase_seed != 0) options_json.update(CutRandomRebaseTable().ToJson(o));
   writer.SetProvenance(tool, {{"source", "cut"}, {"cut", options_json}});
   writer.AddInput(reader.manifest_path(), "log");
   writer.SetReport({{"cut",

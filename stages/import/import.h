@@ -110,6 +110,9 @@ const cli::OptionTable<OdometryNoise>& OdometryNoiseTable();
 const cli::OptionTable<RgbdOptions>& RgbdOptionTable();
 const cli::OptionTable<RgbdOptions>& TumOptionTable();
 const cli::OptionTable<RgbdOptions>& IclOptionTable();
+// The flags of `strata-import cut` but --rebase, and its manifest's "cut" (options.cc).
+const cli::OptionTable<CutOptions>& CutWindowTable();
+const cli::OptionTable<CutOptions>& CutRandomRebaseTable();
 // The flags of `strata-import bag` and the manifest's options of a bag's log (options.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable();
 

@@ -59,21 +59,12 @@ int main(int argc, char** argv) {
       "cut", "A strata log cut to a time window, its odometry re-based (start pose withheld)");
   cut_app->fallthrough();
   cut_app->add_option("log", options.input, "Strata log folder")->required();
-  cut_app->add_option("--from", cut.from_s, "First stamp kept, s (the log's own stamps)");
-  cut_app->add_option("--to", cut.to_s, "Last stamp kept, s");
+  strata::import::CutWindowTable().AddFlags(*cut_app, &cut);
   cut_app
       ->add_option("--rebase", cut.rebase,
                    "x y yaw (m, m, rad): the window's first odometry pose becomes this")
       ->expected(3);
-  cut_app
-      ->add_option("--rebase-seed", cut.rebase_seed,
-                   "Re-base to a pose drawn from this seed (x, y within --rebase-extent, any "
-                   "yaw); 0: no random re-basing")
-      ->capture_default_str();
-  cut_app
-      ->add_option("--rebase-extent", cut.rebase_extent_m,
-                   "Random re-basing: |x|, |y| at most this, m")
-      ->capture_default_str();
+  strata::import::CutRandomRebaseTable().AddFlags(*cut_app, &cut);
   app.get_option("--out")->required(false);
 
   return tool.Run(argc, argv, [&] {

@@ -101,6 +101,27 @@ const cli::OptionTable<RgbdOptions>& IclOptionTable() {
   return table;
 }
 
+// strata-import cut's window and its random re-basing (recorded only when a seed is given, cut.cc);
+// --rebase x y yaw, three values, is registered and recorded by hand between the two.
+const cli::OptionTable<CutOptions>& CutWindowTable() {
+  using C = CutOptions;
+  static const cli::OptionTable<C> table = {
+      {"from_s", "--from", &C::from_s, "First stamp kept, s (the log's own stamps)"},
+      {"to_s", "--to", &C::to_s, "Last stamp kept, s"}};
+  return table;
+}
+
+const cli::OptionTable<CutOptions>& CutRandomRebaseTable() {
+  using C = CutOptions;
+  static const cli::OptionTable<C> table = {
+      {"rebase_seed", "--rebase-seed", &C::rebase_seed,
+       "Re-base to a pose drawn from this seed (x, y within --rebase-extent, any yaw); 0: no "
+       "random re-basing"},
+      {"rebase_extent_m", "--rebase-extent", &C::rebase_extent_m,
+       "Random re-basing: |x|, |y| at most this, m"}};
+  return table;
+}
+
 // In the manifest's order; a bag's topics and frames are recorded as chosen (bag.cc).
 const cli::OptionTable<BagOptions>& BagOptionTable() {
   using B = BagOptions;
