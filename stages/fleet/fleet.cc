@@ -411,6 +411,57 @@ std::vector<size_t> RowsToRun(const std::vector<RowStatus>& status, bool retry_f
   return rows;
 }
 
+namespace {
+
+// How a `make map` of a row or a building's merge ended.
+struct MakeMapRun {
+  int exit_code = 0;  // 0: OUT holds a manifest; else the failed recipe's code
+  std::string error;  // the first error line of its log
+};
+
+// `make map DATA=data OUT=tmp` with the given make options, its output in `log`. The inner make
+// is a fresh one: no jobserver of an outer `make fleet` leaks into it. On failure `tmp` is
+// removed.
+MakeMapRun RunMakeMap(const Context& context, const std::string& data, const fs::path& tmp,
+                      const std::vector<std::pair<std::string, std::string>>& options,
+                      const fs::path& log) {
+  fs::remove(log);
+  unsetenv("MAKEFLAGS");
+  unsetenv("MFLAGS");
+  unsetenv("MAKELEVEL");
+  std::vector<std::string> argv = {"make",
+                                   "-C",
+                                   context.repo.string(),
+                                   "--no-print-directory",
+                                   "map",
+                                   "MAP_BUILD=",
+                                   "BIN=" + context.bin.string(),
+                                   "DATA=" + data,
+                                   "OUT=" + tmp.string()};
+  for (const auto& [k, v] : options) argv.push_back(k + "=" + v);
+  const ProcessResult result = RunLogged(argv, log);
+  if (result.exit_code == 0 && fs::exists(tmp / "manifest.json")) return {};
+  std::string output;
+  try {
+    output = ReadFileText(log, uint64_t{64} << 20);
+  } catch (const Error&) {
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  return {FailedRecipeCode(output, result.exit_code == 0 ? 1 : result.exit_code),
+          FirstErrorLine(output)};
+}
+
+// `tmp` renamed into place as `dir`; the earlier `dir` goes aside to `old` first and is removed.
+void MoveIntoPlace(const fs::path& tmp, const fs::path& dir, const fs::path& old) {
+  if (fs::exists(dir)) fs::rename(dir, old);
+  fs::rename(tmp, dir);
+  std::error_code ec;
+  fs::remove_all(old, ec);
+}
+
+}  // namespace
+
 int RunRow(const Context& context, size_t index, const std::string& engine) {
   if (index >= context.fleet.rows.size()) {
     throw UsageError("--row " + std::to_string(index) + ": the fleet has " +
@@ -457,35 +508,13 @@ int RunRow(const Context& context, size_t index, const std::string& engine) {
 
   const fs::path tmp =
       bundle.parent_path() / ("." + row.name + ".tmp." + key.substr(0, 12) + "." + attempt);
-  const fs::path log = RowLogFile(context, row);
-  fs::remove(log);
-  // The inner make is a fresh one: no jobserver of an outer `make fleet` leaks into it.
-  unsetenv("MAKEFLAGS");
-  unsetenv("MFLAGS");
-  unsetenv("MAKELEVEL");
-  std::vector<std::string> argv = {"make",
-                                   "-C",
-                                   context.repo.string(),
-                                   "--no-print-directory",
-                                   "map",
-                                   "MAP_BUILD=",
-                                   "BIN=" + context.bin.string(),
-                                   "DATA=" + row.log.string(),
-                                   "OUT=" + tmp.string()};
-  for (const auto& [k, v] : MakeOptions(row)) argv.push_back(k + "=" + v);
-  const ProcessResult result = RunLogged(argv, log);
+  const MakeMapRun run =
+      RunMakeMap(context, row.log.string(), tmp, MakeOptions(row), RowLogFile(context, row));
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::string output;
-  try {
-    output = ReadFileText(log, uint64_t{64} << 20);
-  } catch (const Error&) {
-  }
-  if (result.exit_code != 0 || !fs::exists(tmp / "manifest.json")) {
-    const int code = FailedRecipeCode(output, result.exit_code == 0 ? 1 : result.exit_code);
-    const std::string error = FirstErrorLine(output);
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
+  if (run.exit_code != 0) {
+    const int code = run.exit_code;
+    const std::string& error = run.error;
     WriteRecord(context, row,
                 {{"key", key},
                  {"state", "failed"},
@@ -502,11 +531,7 @@ int RunRow(const Context& context, size_t index, const std::string& engine) {
   // Into place: the old stamp goes first, so a crash between the renames leaves a row that
   // is not current (and is run again), never a stamp that vouches for another bundle.
   fs::remove(StampFile(context, row));
-  const fs::path old = bundle.parent_path() / ("." + row.name + ".old." + attempt);
-  if (fs::exists(bundle)) fs::rename(bundle, old);
-  fs::rename(tmp, bundle);
-  std::error_code ec;
-  fs::remove_all(old, ec);
+  MoveIntoPlace(tmp, bundle, bundle.parent_path() / ("." + row.name + ".old." + attempt));
   Json stamp = Json::object();
   stamp["format"] = kStampFormat;
   stamp["version"] = kStampVersion;
@@ -900,48 +925,27 @@ int RunMerge(const Context& context, const std::string& building, const std::str
                     {"pid", static_cast<long long>(getpid())}});
   const auto started = std::chrono::steady_clock::now();
   const fs::path tmp = dir / (tmp_prefix + plan.key.substr(0, 12) + "." + attempt);
-  const fs::path log = MergeLogFile(context, building);
-  fs::remove(log);
-  unsetenv("MAKEFLAGS");
-  unsetenv("MFLAGS");
-  unsetenv("MAKELEVEL");
   std::string data;
   for (size_t i : plan.sessions) {
     data += (data.empty() ? "" : " ") + context.fleet.rows[i].log.string();
   }
   std::vector<std::string> dropped;
-  const auto shared = SharedOptions(context, plan.sessions, &dropped);
+  std::vector<std::pair<std::string, std::string>> options;
   std::string bundle_opts = "--left-out " + LeftOutFile(context, building).string();
-  std::vector<std::string> argv = {"make",
-                                   "-C",
-                                   context.repo.string(),
-                                   "--no-print-directory",
-                                   "map",
-                                   "MAP_BUILD=",
-                                   "BIN=" + context.bin.string(),
-                                   "DATA=" + data,
-                                   "OUT=" + tmp.string()};
-  for (const auto& [k, v] : shared) {
+  for (const auto& [k, v] : SharedOptions(context, plan.sessions, &dropped)) {
     if (k == "BUNDLE_OPTS") {
       bundle_opts += " " + v;
     } else {
-      argv.push_back(k + "=" + v);
+      options.emplace_back(k, v);
     }
   }
-  argv.push_back("BUNDLE_OPTS=" + bundle_opts);
-  const ProcessResult result = RunLogged(argv, log);
+  options.emplace_back("BUNDLE_OPTS", bundle_opts);
+  const MakeMapRun run = RunMakeMap(context, data, tmp, options, MergeLogFile(context, building));
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::string output;
-  try {
-    output = ReadFileText(log, uint64_t{64} << 20);
-  } catch (const Error&) {
-  }
-  if (result.exit_code != 0 || !fs::exists(tmp / "manifest.json")) {
-    const int code = FailedRecipeCode(output, result.exit_code == 0 ? 1 : result.exit_code);
-    const std::string error = FirstErrorLine(output);
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
+  if (run.exit_code != 0) {
+    const int code = run.exit_code;
+    const std::string& error = run.error;
     WriteMergeRecord(context, building,
                      {{"key", plan.key},
                       {"state", "failed"},
@@ -957,11 +961,7 @@ int RunMerge(const Context& context, const std::string& building, const std::str
   }
   fs::remove(MergeStampFile(context, building));
   const fs::path final_dir = MergeDir(context, building);
-  const fs::path old = dir / (old_prefix + attempt);
-  if (fs::exists(final_dir)) fs::rename(final_dir, old);
-  fs::rename(tmp, final_dir);
-  std::error_code ec;
-  fs::remove_all(old, ec);
+  MoveIntoPlace(tmp, final_dir, dir / (old_prefix + attempt));
   WriteJsonFile(MergeStampFile(context, building), {{"format", kMergeStampFormat},
                                                     {"version", kMergeVersion},
                                                     {"key", plan.key},
