@@ -47,16 +47,12 @@ void CheckOptions(const Options& o) {
 
 const cli::OptionTable<Options>& OptionTable() {
   using T = cli::OptionTable<Options>;
-  auto pair = [](auto field) {
-    using F = std::remove_reference_t<decltype(std::declval<visual::PairOptions&>().*field)>;
-    return T::Ref<F>([field](Options& o) -> F& { return o.visual.*field; });
-  };
   auto descriptor = [](auto field) {
     using F = std::remove_reference_t<decltype(std::declval<visual::MatchOptions&>().*field)>;
     return T::Ref<F>([field](Options& o) -> F& { return o.visual.descriptor.*field; });
   };
   static const T table = {
-      {"window", "--visual-window", pair(&visual::PairOptions::window),
+      {"window", "--visual-window", T::Member(&Options::visual, &visual::PairOptions::window),
        "Keyframes each keyframe is matched with", cli::kValue, CLI::PositiveNumber},
       {"max_distance", "--max-distance", descriptor(&visual::MatchOptions::max_distance),
        "Descriptor matches farther than this (bits of 256) are dropped", cli::kValue,
@@ -65,28 +61,36 @@ const cli::OptionTable<Options>& OptionTable() {
        "Lowe's ratio: best < ratio * second best (1 disables)", cli::kValue, CLI::Range(0.0, 1.0)},
       {"cross_check", "--cross-check", descriptor(&visual::MatchOptions::cross_check),
        "Keep only mutual nearest neighbours"},
-      {"inlier_threshold_m", "--inlier-threshold-m", pair(&visual::PairOptions::inlier_threshold_m),
+      {"inlier_threshold_m", "--inlier-threshold-m",
+       T::Member(&Options::visual, &visual::PairOptions::inlier_threshold_m),
        "RANSAC inlier distance, m", cli::kValue, CLI::PositiveNumber},
-      {"ransac_iterations", "--ransac-iterations", pair(&visual::PairOptions::ransac_iterations),
+      {"ransac_iterations", "--ransac-iterations",
+       T::Member(&Options::visual, &visual::PairOptions::ransac_iterations),
        "RANSAC samples at most", cli::kValue, CLI::PositiveNumber},
-      {"min_inliers", "--min-inliers", pair(&visual::PairOptions::min_inliers),
+      {"min_inliers", "--min-inliers",
+       T::Member(&Options::visual, &visual::PairOptions::min_inliers),
        "Fewer RANSAC inliers: pair refused"},
-      {"max_translation_m", "--max-translation-m", pair(&visual::PairOptions::max_translation_m),
+      {"max_translation_m", "--max-translation-m",
+       T::Member(&Options::visual, &visual::PairOptions::max_translation_m),
        "A pair moving farther between its keyframes is refused, m"},
-      {"max_rotation_rad", "--max-rotation-rad", pair(&visual::PairOptions::max_rotation_rad),
+      {"max_rotation_rad", "--max-rotation-rad",
+       T::Member(&Options::visual, &visual::PairOptions::max_rotation_rad),
        "A pair turning more between its keyframes is refused, rad"},
-      {"sigma_floor_m", "--sigma-floor-m", pair(&visual::PairOptions::sigma_floor_m),
+      {"sigma_floor_m", "--sigma-floor-m",
+       T::Member(&Options::visual, &visual::PairOptions::sigma_floor_m),
        "A pair's residual sigma is never taken below this, m"},
       {"information_scale", "--pair-information-scale",
-       pair(&visual::PairOptions::information_scale),
+       T::Member(&Options::visual, &visual::PairOptions::information_scale),
        "Feature correlation factor on a pair's information"},
-      {"icp", "--icp", pair(&visual::PairOptions::icp), "Refine pairs by ICP on the node clouds"},
-      {"icp_max_gap", "--icp-max-gap", pair(&visual::PairOptions::icp_max_gap),
+      {"icp", "--icp", T::Member(&Options::visual, &visual::PairOptions::icp),
+       "Refine pairs by ICP on the node clouds"},
+      {"icp_max_gap", "--icp-max-gap",
+       T::Member(&Options::visual, &visual::PairOptions::icp_max_gap),
        "ICP only for pairs at most this many keyframes apart"},
       {"icp_information_scale", "--icp-information-scale",
-       pair(&visual::PairOptions::icp_information_scale),
+       T::Member(&Options::visual, &visual::PairOptions::icp_information_scale),
        "Point correlation factor on an ICP pair's information"},
-      {"seed", "--seed", pair(&visual::PairOptions::seed),
+      {"seed", "--seed", T::Member(&Options::visual, &visual::PairOptions::seed),
        "RANSAC seed (the outputs are a function of it)"},
       {"max_stamp_gap_s", "--max-stamp-gap-s", &Options::max_stamp_gap_s,
        "A keyframe farther than this from every laser node is not merged", cli::kValue,
@@ -96,11 +100,14 @@ const cli::OptionTable<Options>& OptionTable() {
       {"icp_voxel_m", "--icp-voxel",
        T::Ref<double>([](Options& o) -> double& { return o.visual.icp_options.voxel_m; }),
        "GICP's voxel subsampling, m", cli::kValue, CLI::PositiveNumber},
-      {"min_inlier_ratio", "--min-inlier-ratio", pair(&visual::PairOptions::min_inlier_ratio),
+      {"min_inlier_ratio", "--min-inlier-ratio",
+       T::Member(&Options::visual, &visual::PairOptions::min_inlier_ratio),
        "Inliers per correspondence below this: pair refused", cli::kValue, CLI::Range(0.0, 1.0)},
-      {"icp_max_change_m", "--icp-max-change-m", pair(&visual::PairOptions::icp_max_change_m),
+      {"icp_max_change_m", "--icp-max-change-m",
+       T::Member(&Options::visual, &visual::PairOptions::icp_max_change_m),
        "ICP moving RANSAC's answer farther than this is refused, m"},
-      {"icp_max_change_rad", "--icp-max-change-rad", pair(&visual::PairOptions::icp_max_change_rad),
+      {"icp_max_change_rad", "--icp-max-change-rad",
+       T::Member(&Options::visual, &visual::PairOptions::icp_max_change_rad),
        "... or turning it more than this, rad"},
       {"visual_loops", "--visual-loops", &Options::visual_loops,
        "Visual loops: a strata-loopclose --sensor visual folder made without a front end "
