@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "stages/sim/motion.h"
+#include "stages/sim/png.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/sensors.h"
 #include "stages/sim/sim.h"
@@ -70,7 +71,7 @@ void BM_RgbdFrame(benchmark::State& state) {
     Rng rng(i);
     const RgbdImages img = SimulateRgbd(WardScene(), Ward().camera, poses[i++ % poses.size()], rng);
     if (encode) {
-      benchmark::DoNotOptimize(EncodePng(img.color, "color").data());
+      benchmark::DoNotOptimize(EncodeStoredColorPng(img.color, "color").data());
       benchmark::DoNotOptimize(EncodePng(img.depth, "depth").data());
     }
     benchmark::DoNotOptimize(img.depth.data);

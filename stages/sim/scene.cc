@@ -265,14 +265,14 @@ Hit Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max
   return best;
 }
 
-void Scene::Shade(const Hit& hit, const Eigen::Vector3d& dir, double footprint_m,
+void Scene::Shade(const Hit& hit, const Eigen::Vector3d& dir, double dir_norm, double footprint_m,
                   float bgr[3]) const {
   if (!hit.hit() || hit.texture < 0) {
     bgr[0] = bgr[1] = bgr[2] = 0.0f;
     return;
   }
   const Texture& tex = textures_[hit.texture];
-  const double cos_inc = std::abs(hit.normal.dot(dir)) / dir.norm();
+  const double cos_inc = std::abs(hit.normal.dot(dir)) / dir_norm;
   double col, row, footprint;
   if (tex.stretched()) {
     const double tpm = tex.image().cols / hit.face_w_m;

@@ -46,8 +46,10 @@ class Scene {
   // Nearest surface along origin + t * dir for t in (0, t_max]; dir need not be unit length
   // (a camera passes z = 1 rays so that t is the depth).
   Hit Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_max) const;
-  // Colour of a hit (BGR, 0..255 floats) for a pixel footprint of `footprint_m` metres.
-  void Shade(const Hit& hit, const Eigen::Vector3d& dir, double footprint_m, float bgr[3]) const;
+  // Colour of a hit (BGR, 0..255 floats) for a pixel footprint of `footprint_m` metres, for a
+  // ray of direction `dir` and length `dir_norm` = |dir|.
+  void Shade(const Hit& hit, const Eigen::Vector3d& dir, double dir_norm, double footprint_m,
+             float bgr[3]) const;
 
   const std::vector<Prism>& prisms() const { return prisms_; }
   const std::vector<Texture>& textures() const { return textures_; }

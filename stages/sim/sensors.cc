@@ -107,7 +107,7 @@ RgbdImages SimulateRgbd(const Scene& scene, const CameraSpec& spec, const Pose2&
             [&](int v, int u, const Eigen::Vector3d& d, const Hit& hit) {
               const double ray_norm = d.norm();
               float bgr[3];
-              scene.Shade(hit, d, hit.t * ray_norm / spec.fx, bgr);
+              scene.Shade(hit, d, ray_norm, hit.t * ray_norm / spec.fx, bgr);
               uint8_t* c = out.color.ptr<uint8_t>(v) + 3 * u;
               for (int k = 0; k < 3; ++k) {
                 c[k] = cv::saturate_cast<uint8_t>(bgr[k] + spec.color_noise_sigma * FastNoise(rng));

@@ -7,8 +7,6 @@
 #include <mutex>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "common/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
@@ -21,6 +19,7 @@
 #include "formats/markers/markers.h"
 #include "formats/trajectory/tum.h"
 #include "stages/sim/motion.h"
+#include "stages/sim/png.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/sensors.h"
 #include "stages/sim/truth.h"
@@ -47,21 +46,6 @@ std::vector<double> Stamps(double phase_s, double rate_hz, double duration_s) {
   }
   return stamps;
 }
-
-}  // namespace
-
-std::vector<uint8_t> EncodePng(const cv::Mat& image, const fs::path& name) {
-  std::vector<uint8_t> bytes;
-  // No compression level given: OpenCV then sets libpng's SUB filter and zlib's fastest level
-  // (with a level, libpng tries all five filters on every row, twice the time for 7 % less).
-  if (!cv::imencode(".png", image, bytes,
-                    {cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY})) {
-    throw ErrorInFile(name, "PNG encoding failed");
-  }
-  return bytes;
-}
-
-namespace {
 
 void WriteBytes(const fs::path& path, const std::vector<uint8_t>& bytes) {
   WriteFileAtomic(path,
@@ -328,7 +312,7 @@ void Run(const Options& options, const std::string& progress_tool) {
         frames[i] = {frame_stamps[i], std::string("rgbd/") + name + "-color.png",
                      std::string("rgbd/") + name + "-depth.png"};
         WriteBytes(options.out / frames[i].color_path,
-                   EncodePng(images.color, options.out / frames[i].color_path));
+                   EncodeStoredColorPng(images.color, options.out / frames[i].color_path));
         WriteBytes(options.out / frames[i].depth_path,
                    EncodePng(images.depth, options.out / frames[i].depth_path));
       },

@@ -44,11 +44,6 @@ void Run(const Options& options, const std::string& progress_tool = "");
 void ExportObjects(const World& world, const std::filesystem::path& world_file,
                    const std::filesystem::path& dir);
 
-// PNG bytes of a sensor image as the simulator writes them: Huffman-only deflate, which on noisy
-// sensor images is 30 % faster than zlib level 1 and 5 % smaller (ward frames: 16 ms and 0.60 MB
-// per colour image). `name` is for the error message.
-std::vector<uint8_t> EncodePng(const cv::Mat& image, const std::filesystem::path& name);
-
 // "Fox robot" -> "fox_robot".
 std::string Slug(const std::string& name);
 

@@ -73,9 +73,16 @@ void Texture::Sample(double col, double row, double footprint, float out[3]) con
     x1 = std::clamp(x0 + 1, 0, w - 1), x0 = std::clamp(x0, 0, w - 1);
     y1 = std::clamp(y0 + 1, 0, h - 1), y0 = std::clamp(y0, 0, h - 1);
   } else {
-    x0 %= w, y0 %= h;
-    if (x0 < 0) x0 += w;
-    if (y0 < 0) y0 += h;
+    // Wrapped into [0, w) x [0, h); the division only off the first period (it costs more
+    // than the bilinear sample itself).
+    if (static_cast<unsigned>(x0) >= static_cast<unsigned>(w)) {
+      x0 %= w;
+      if (x0 < 0) x0 += w;
+    }
+    if (static_cast<unsigned>(y0) >= static_cast<unsigned>(h)) {
+      y0 %= h;
+      if (y0 < 0) y0 += h;
+    }
     x1 = x0 + 1 == w ? 0 : x0 + 1;
     y1 = y0 + 1 == h ? 0 : y0 + 1;
   }
