@@ -64,7 +64,7 @@ PointNeighbours::PointNeighbours(const std::vector<Eigen::Vector3f>& points)
 
 PointNeighbours::~PointNeighbours() = default;
 
-std::vector<uint8_t> PointNeighbours::StatisticalInliers(int k, double std_mul, int threads) const {
+std::vector<uint8_t> PointNeighbours::StatisticalInliers(int k, double std_mul, int threads) {
   const size_t n = tree_->cloud->size();
   std::vector<uint8_t> keep(n, 1);
   if (n <= static_cast<size_t>(k)) return keep;
@@ -72,6 +72,8 @@ std::vector<uint8_t> PointNeighbours::StatisticalInliers(int k, double std_mul, 
   // distance to the k neighbours after the point itself, in float; then the mean and standard
   // deviation of those in double, summed in point order.
   std::vector<float> distances(n, 0.0f);
+  nearest_k_ = static_cast<size_t>(k) + 1;
+  nearest_.assign(n * nearest_k_, 0);
   const size_t chunks = (n + kChunk - 1) / kChunk;
   ParallelFor(chunks, threads, [&](size_t c) {
     std::vector<size_t> nn;
@@ -82,6 +84,9 @@ std::vector<uint8_t> PointNeighbours::StatisticalInliers(int k, double std_mul, 
       double sum = 0.0;
       for (int j = 1; j < k + 1; ++j) sum += std::sqrt(d2[r * (k + 1) + j]);
       distances[first + r] = static_cast<float>(sum / k);
+      for (int j = 0; j < k + 1; ++j) {
+        nearest_[(first + r) * (k + 1) + j] = static_cast<uint32_t>(nn[r * (k + 1) + j]);
+      }
     }
   });
   double sum = 0, sq_sum = 0;
@@ -111,41 +116,28 @@ std::vector<Eigen::Vector3f> PointNeighbours::KeptNormals(
   }
   std::vector<Eigen::Vector3f> out(kept.size(), Eigen::Vector3f(nan, nan, nan));
   if (kept.size() < 3) return out;
-  // The k nearest kept points among the nearest of all: a few more are asked for than the
-  // removed share needs, and more again for the rare point with many removed neighbours.
-  const int removed = static_cast<int>(all.size() - kept.size());
-  const int first_ask = std::min<int>(
-      k + 4 +
-          static_cast<int>(static_cast<int64_t>(k) * removed / static_cast<int64_t>(all.size())),
-      static_cast<int>(all.size()));
+  // The k nearest kept points: those of the outlier removal's nearest of all that were kept,
+  // when k of them were (all but a few points); else asked of the tree again, for more.
+  const size_t asked_first = std::min<size_t>(2 * static_cast<size_t>(k) + 8, all.size());
   const size_t chunks = (kept.size() + kChunk - 1) / kChunk;
   ParallelFor(chunks, threads, [&](size_t c) {
-    std::vector<size_t> nn;
-    std::vector<float> d2;
     pcl::Indices neighbours;
     const size_t first = c * kChunk, count = std::min(kept.size(), first + kChunk) - first;
-    // Queries are by point, and the kept points of a chunk lie between its first and last.
-    const size_t lo = kept[first], hi = kept[first + count - 1] + 1;
-    const size_t ask = static_cast<size_t>(first_ask);
-    tree_->Knn(lo, hi - lo, ask, &nn, &d2);
-    const size_t asked = std::min(ask, all.size());
     for (size_t j = first; j < first + count; ++j) {
       const int i = kept[j];
       neighbours.clear();
-      for (size_t m = 0; m < asked; ++m) {
-        const int q = static_cast<int>(nn[(i - lo) * asked + m]);
-        if (slot[q] < 0) continue;
-        neighbours.push_back(q);
-        if (static_cast<int>(neighbours.size()) == k) break;
+      if (nearest_k_ > 0) {
+        const uint32_t* row = &nearest_[static_cast<size_t>(i) * nearest_k_];
+        for (size_t m = 0; m < nearest_k_ && static_cast<int>(neighbours.size()) < k; ++m) {
+          if (slot[row[m]] >= 0) neighbours.push_back(static_cast<int>(row[m]));
+        }
       }
-      // The rare point with more removed neighbours than asked for: ask again, for more.
-      for (size_t more = 2 * asked; static_cast<int>(neighbours.size()) < k && asked < all.size();
-           more *= 2) {
-        std::vector<size_t> nn2;
-        std::vector<float> d22;
-        tree_->Knn(i, 1, more, &nn2, &d22);
+      for (size_t more = asked_first; static_cast<int>(neighbours.size()) < k; more *= 2) {
+        std::vector<size_t> nn;
+        std::vector<float> d2;
+        tree_->Knn(i, 1, more, &nn, &d2);
         neighbours.clear();
-        for (const size_t q : nn2) {
+        for (const size_t q : nn) {
           if (slot[q] < 0) continue;
           neighbours.push_back(static_cast<int>(q));
           if (static_cast<int>(neighbours.size()) == k) break;

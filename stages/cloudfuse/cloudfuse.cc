@@ -391,7 +391,7 @@ Summary Run(const Options& input) {
     std::vector<std::array<uint8_t, 3>> colors;
     map.TakeCentroids(&points, &views, &colors);
     ReleaseFreedMemory();
-    const PointNeighbours neighbours(points);
+    PointNeighbours neighbours(points);
     const auto keep = neighbours.StatisticalInliers(o.outlier_k, o.outlier_std, threads);
     const size_t n_kept = static_cast<size_t>(std::count(keep.begin(), keep.end(), 1));
     kept.reserve(n_kept);
