@@ -6,8 +6,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -458,6 +460,59 @@ TEST(OptionTable, NestedFieldsBytesPathsAndChecks) {
   EXPECT_NE(help.find("=128"), std::string::npos) << help;  // the default as a number
   EXPECT_THROW(parse({"--radius", "6"}), CLI::ValidationError);
   EXPECT_THROW(parse({"--cost", "300"}), CLI::ValidationError);
+}
+
+enum class Estimator { kRansac, kMagsac };
+struct ListOptions {
+  bool no_rgbd = false;
+  bool export_objects = false;
+  std::vector<double> scales = {2.0, 1.0};
+  std::array<double, 3> up = {0.0, 0.0, 1.0};
+  double floor_m = std::numeric_limits<double>::quiet_NaN();
+  Estimator method = Estimator::kMagsac;
+};
+
+// A plain flag (no --no- form), a list of any length, a list of fixed length, a value found by
+// the stage unless given ("auto"), an enum by its names.
+TEST(OptionTable, FlagsListsAutoAndNames) {
+  using Table = cli::OptionTable<ListOptions>;
+  const Table table = {
+      {"no_rgbd", "--no-rgbd", &ListOptions::no_rgbd, "No RGB-D", cli::kFlag},
+      {"", "--export", &ListOptions::export_objects, "Export", cli::kFlag | cli::kNotInManifest},
+      {"scales", "--scales", &ListOptions::scales, "Scales"},
+      {"up", "--up", Table::Values(&ListOptions::up), "Up"},
+      {"floor_m", "--floor", &ListOptions::floor_m, "Floor", cli::kAutoWhenNaN},
+      {"method", "--method",
+       Table::Names(&ListOptions::method,
+                    {{"ransac", Estimator::kRansac}, {"magsac", Estimator::kMagsac}}),
+       "Method"}};
+  ListOptions o;
+  EXPECT_EQ(table.ToJson(o).dump(),
+            R"({"no_rgbd":false,"scales":[2.0,1.0],"up":[0.0,0.0,1.0],"floor_m":"auto",)"
+            R"("method":"magsac"})");
+  auto parse = [&](std::vector<const char*> args) {
+    o = ListOptions();
+    CLI::App app;
+    table.AddFlags(app, &o);
+    args.insert(args.begin(), "tool");
+    app.parse(static_cast<int>(args.size()), const_cast<char**>(args.data()));
+    return app.help();
+  };
+  const std::string help = parse({"--no-rgbd", "--export", "--scales", "3,1.5,1", "--up", "0", "-1",
+                                  "0", "--floor", "0.25", "--method", "ransac"});
+  EXPECT_EQ(table.ToJson(o).dump(),
+            R"({"no_rgbd":true,"scales":[3.0,1.5,1.0],"up":[0.0,-1.0,0.0],"floor_m":0.25,)"
+            R"("method":"ransac"})");
+  EXPECT_TRUE(o.export_objects);
+  EXPECT_EQ(help.find("--no-no-rgbd"), std::string::npos) << help;
+  EXPECT_EQ(help.find("--no-export"), std::string::npos) << help;
+  EXPECT_NE(help.find("auto"), std::string::npos) << help;
+  EXPECT_NE(help.find("magsac"), std::string::npos) << help;
+  parse({"--up", "1,0,0"});
+  EXPECT_EQ(o.up[0], 1.0);
+  EXPECT_EQ(o.up[2], 0.0);
+  EXPECT_THROW(parse({"--up", "0", "1"}), CLI::ParseError);     // three values
+  EXPECT_THROW(parse({"--method", "lmeds"}), CLI::ParseError);  // not a name
 }
 
 }  // namespace

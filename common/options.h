@@ -10,9 +10,15 @@
 //         {"floor", "--floor", &Options::floor, "Floor detection", cli::kOnOff},
 //         {"radius_m", "--radius", T::Member(&Options::costmap, &CostmapOptions::radius_m),
 //          "Footprint radius, m", cli::kValue, CLI::Range(0.0, 5.0)},
-//         {"", "--threads", &Options::threads, "Worker threads", cli::kNotInManifest}};
+//         {"", "--threads", &Options::threads, "Worker threads", cli::kNotInManifest},
+//         {"scales", "--scales", &Options::scales, "Pyramid factors"},  // std::vector<double>
+//         {"up", "--up", T::Values(&Options::up), "Up direction"},  // e.g. an Eigen::Vector3d
+//         {"method", "--method", T::Names(&Options::method, {{"ransac", kRansac}, ...}),
+//          "Estimator"}};
 //     return table;
 //   }
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -20,6 +26,7 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -36,6 +43,9 @@ enum OptionKind {
   kNotInManifest = 2,    // not in the manifest (threads, progress, files: no option of the outputs)
   kGivenInManifest = 4,  // a path or text; the manifest says whether it was given (true/false),
                          // not its value (a file given is one of the inputs)
+  kFlag = 8,             // a bool as a plain --flag, true when given (no --no- form)
+  kAutoWhenNaN = 16,     // a double left NaN (its default) is found by the stage: "auto" in
+                         // --help and in the manifest
 };
 
 template <typename Options>
@@ -44,8 +54,20 @@ class OptionTable {
   // A field of Options: a member (&Options::x) or a member of one (Member(&Options::a, &A::x)).
   template <typename T>
   using Ref = std::function<T&(Options&)>;
+  // A field of an enum type, offered and recorded by the names of its values.
+  struct Choice {
+    std::function<std::string(const Options&)> get;
+    std::function<void(Options&, const std::string&)> set;
+    std::vector<std::string> names;
+  };
+  // A fixed number of doubles held one after the other (an Eigen vector, a std::array).
+  struct Doubles {
+    std::function<double*(Options&)> data;
+    size_t size = 0;
+  };
   using Field = std::variant<Ref<int>, Ref<int64_t>, Ref<uint64_t>, Ref<uint8_t>, Ref<double>,
-                             Ref<bool>, Ref<std::string>, Ref<std::filesystem::path>>;
+                             Ref<bool>, Ref<std::string>, Ref<std::filesystem::path>,
+                             Ref<std::vector<double>>, Choice, Doubles>;
   struct Entry {
     std::string key;   // manifest key (empty when not in the manifest)
     std::string flag;  // "--name"
@@ -60,6 +82,41 @@ class OptionTable {
   static Ref<T> Member(Outer Options::*outer, T Outer::*inner) {
     return [outer, inner](Options& o) -> T& { return (o.*outer).*inner; };
   }
+  template <typename Outer, typename Middle, typename T>
+  static Ref<T> Member(Outer Options::*outer, Middle Outer::*middle, T Middle::*inner) {
+    return [outer, middle, inner](Options& o) -> T& { return ((o.*outer).*middle).*inner; };
+  }
+
+  // A list of doubles whose length is fixed by its type; given as that many values (separate or
+  // comma-separated), recorded as an array.
+  template <typename V>
+  static Doubles Values(V Options::*member) {
+    return {[member](Options& o) { return (o.*member).data(); }, static_cast<size_t>(V().size())};
+  }
+
+  // An enum field by the names of its values (each value named once).
+  template <typename E>
+  static Choice Names(Ref<E> ref, std::vector<std::pair<std::string, E>> names) {
+    Choice c;
+    c.get = [ref, names](const Options& o) {
+      const E value = ref(const_cast<Options&>(o));  // only read
+      for (const auto& [name, v] : names) {
+        if (v == value) return name;
+      }
+      return std::string("?");
+    };
+    c.set = [ref, names](Options& o, const std::string& text) {
+      for (const auto& [name, v] : names) {
+        if (name == text) ref(o) = v;
+      }
+    };
+    for (const auto& [name, v] : names) c.names.push_back(name);
+    return c;
+  }
+  template <typename E>
+  static Choice Names(E Options::*member, std::vector<std::pair<std::string, E>> names) {
+    return Names(Ref<E>(member), std::move(names));
+  }
 
   OptionTable(std::initializer_list<Entry> entries) : entries_(entries) {}
 
@@ -68,25 +125,56 @@ class OptionTable {
     for (const Entry& e : entries_) {
       std::visit(
           [&](const auto& ref) {
-            auto& value = ref(*options);
-            using T = std::decay_t<decltype(value)>;
             CLI::Option* option = nullptr;
-            if constexpr (std::is_same_v<T, bool>) {
-              if (e.kind & kOnOff) {
-                option = app.add_flag(e.flag + ",!--no-" + e.flag.substr(2), value, e.help)
-                             ->capture_default_str();
+            if constexpr (std::is_same_v<std::decay_t<decltype(ref)>, Choice>) {
+              option =
+                  app.add_option_function<std::string>(
+                         e.flag, [&ref, options](const std::string& v) { ref.set(*options, v); },
+                         e.help)
+                      ->default_str(ref.get(*options))
+                      ->check(CLI::IsMember(ref.names));
+            } else if constexpr (std::is_same_v<std::decay_t<decltype(ref)>, Doubles>) {
+              const double* values = ref.data(*options);
+              option =
+                  app.add_option_function<std::vector<double>>(
+                         e.flag,
+                         [&ref, options](const std::vector<double>& v) {
+                           std::copy(v.begin(), v.end(), ref.data(*options));
+                         },
+                         e.help)
+                      ->expected(static_cast<int>(ref.size))
+                      ->delimiter(',')
+                      ->default_str(Json(std::vector<double>(values, values + ref.size)).dump());
+            } else {
+              auto& value = ref(*options);
+              using T = std::decay_t<decltype(value)>;
+              if constexpr (std::is_same_v<T, bool>) {
+                if (e.kind & kOnOff) {
+                  option = app.add_flag(e.flag + ",!--no-" + e.flag.substr(2), value, e.help)
+                               ->capture_default_str();
+                } else if (e.kind & kFlag) {
+                  option = app.add_flag(e.flag, value, e.help);
+                }
               }
+              if constexpr (std::is_same_v<T, uint8_t>) {
+                // CLI11 reads a uint8_t as a character and prints its default as one: an int.
+                option = app.add_option_function<int>(
+                                e.flag, [&value](const int& v) { value = static_cast<uint8_t>(v); },
+                                e.help)
+                             ->default_str(std::to_string(value))
+                             ->check(CLI::Range(0, 255));
+              }
+              if constexpr (std::is_same_v<T, std::vector<double>>) {
+                option =
+                    app.add_option(e.flag, value, e.help)->delimiter(',')->capture_default_str();
+              }
+              if constexpr (std::is_same_v<T, double>) {
+                if (e.kind & kAutoWhenNaN)
+                  option = app.add_option(e.flag, value, e.help)->default_str("auto");
+              }
+              if (option == nullptr)
+                option = app.add_option(e.flag, value, e.help)->capture_default_str();
             }
-            if constexpr (std::is_same_v<T, uint8_t>) {
-              // CLI11 reads a uint8_t as a character and prints its default as one: an int.
-              option = app.add_option_function<int>(
-                              e.flag, [&value](const int& v) { value = static_cast<uint8_t>(v); },
-                              e.help)
-                           ->default_str(std::to_string(value))
-                           ->check(CLI::Range(0, 255));
-            }
-            if (option == nullptr)
-              option = app.add_option(e.flag, value, e.help)->capture_default_str();
             if (e.check) option->check(*e.check);
           },
           e.field);
@@ -102,19 +190,32 @@ class OptionTable {
       if (e.kind & kNotInManifest) continue;
       std::visit(
           [&](const auto& ref) {
-            const auto& value = ref(fields);
-            using T = std::decay_t<decltype(value)>;
-            if constexpr (std::is_same_v<T, std::string> ||
-                          std::is_same_v<T, std::filesystem::path>) {
-              if (e.kind & kGivenInManifest) {
-                out[e.key] = !value.empty();
-                return;
-              }
-            }
-            if constexpr (std::is_same_v<T, std::filesystem::path>) {
-              out[e.key] = value.string();
+            if constexpr (std::is_same_v<std::decay_t<decltype(ref)>, Choice>) {
+              out[e.key] = ref.get(options);
+            } else if constexpr (std::is_same_v<std::decay_t<decltype(ref)>, Doubles>) {
+              const double* values = ref.data(fields);
+              out[e.key] = std::vector<double>(values, values + ref.size);
             } else {
-              out[e.key] = value;
+              const auto& value = ref(fields);
+              using T = std::decay_t<decltype(value)>;
+              if constexpr (std::is_same_v<T, std::string> ||
+                            std::is_same_v<T, std::filesystem::path>) {
+                if (e.kind & kGivenInManifest) {
+                  out[e.key] = !value.empty();
+                  return;
+                }
+              }
+              if constexpr (std::is_same_v<T, double>) {
+                if ((e.kind & kAutoWhenNaN) && std::isnan(value)) {
+                  out[e.key] = "auto";
+                  return;
+                }
+              }
+              if constexpr (std::is_same_v<T, std::filesystem::path>) {
+                out[e.key] = value.string();
+              } else {
+                out[e.key] = value;
+              }
             }
           },
           e.field);

@@ -1,7 +1,7 @@
 # PCL is confined to cloud_ops.cc.
 strata_library(strata_cloudfuse_ops SOURCES cloud_ops.cc DEPS strata_common Eigen3::Eigen ${PCL_LIBRARIES})
 target_include_directories(strata_cloudfuse_ops SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-strata_library(strata_cloudfuse SOURCES cloudfuse.cc
+strata_library(strata_cloudfuse SOURCES cloudfuse.cc options.cc
   DEPS strata_common strata_cloudfuse_ops strata_visual strata_format_cloud strata_format_features
        strata_format_posegraph strata_format_trajectory)
 strata_tool(cloudfuse SOURCES main.cc DEPS strata_cloudfuse)

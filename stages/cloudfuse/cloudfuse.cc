@@ -519,21 +519,9 @@ Summary Run(const Options& input) {
     m.AddFile(o.out, "octomap", "octomap.bt");
     m.AddFile(o.out, "octomap_color", "octomap.ot");
   }
-  m.options = {
-      {"voxel_m", o.voxel_m},
-      {"octomap", o.octomap},
-      {"octomap_resolution_m", o.octomap_resolution_m},
-      {"octomap_max_range_m", o.octomap_max_range_m},
-      {"outlier_k", o.outlier_k},
-      {"outlier_std", o.outlier_std},
-      {"normal_k", o.normal_k},
-      {"up", {o.up.x(), o.up.y(), o.up.z()}},
-      {"ground_normal_deg", o.ground_normal_deg},
-      {"ground_band_m", o.ground_band_m},
-      {"floor_height_m", std::isfinite(o.floor_height_m) ? Json(o.floor_height_m) : Json("auto")},
-      {"floor_plane", o.floor_plane},
-      {"poses", from_trajectory ? "trajectory" : "graph"}};
-  if (from_trajectory) m.options["max_pose_gap_s"] = o.max_pose_gap_s;
+  m.options = OptionTable().ToJson(o);
+  m.options["poses"] = from_trajectory ? "trajectory" : "graph";
+  if (from_trajectory) m.options.update(TrajectoryOptionTable().ToJson(o));
   m.units = {{"length", "m"}};
   m.frames = Json::object({{"cloud", "map"}});
   m.extra = {{"nodes", s.nodes},

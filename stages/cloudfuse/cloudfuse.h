@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "common/options.h"
 #include "formats/trajectory/tum.h"
 
 namespace strata::cloudfuse {
@@ -72,6 +73,11 @@ struct Options {
   // folder). Needs `graph` to be a trajectory too.
   std::vector<std::pair<std::filesystem::path, std::filesystem::path>> sessions;
 };
+
+// The flags and the manifest's "options" (stages/cloudfuse/options.cc): OptionTable()'s always,
+// TrajectoryOptionTable()'s when the poses are a trajectory.
+const cli::OptionTable<Options>& OptionTable();
+const cli::OptionTable<Options>& TrajectoryOptionTable();
 
 struct Summary {
   size_t nodes = 0;

@@ -119,10 +119,8 @@ objectdb::Database RunBuildDb(const BuildDbOptions& options) {
   m.version = objectdb::kManifestVersion;
   m.tool = std::string(kTool) + " build-db";
   m.tool_version = ::strata::kVersion;
-  m.options = {{"levels", LevelsJson(db.settings.levels)},
-               {"features_per_level", options.features.features_per_level},
-               {"fast_threshold", options.features.fast_threshold},
-               {"min_level_side", options.features.min_level_side}};
+  m.options = {{"levels", LevelsJson(db.settings.levels)}};
+  m.options.update(BuildDbOptionTable().ToJson(options));
   m.units = {{"length", "m"}, {"image", "px"}};
   for (const fs::path& input : inputs) {
     m.AddInput(options.out, input, input.extension() == ".json" ? "metadata" : "image");
@@ -390,27 +388,7 @@ Summary Run(const Options& options) {
              fs::is_regular_file(options.db) ? options.db : options.db / "manifest.json",
              "objects");
   if (grid) m.AddInput(options.out, options.grid, "grid");
-  const DetectorOptions& d = options.detector;
-  m.options = {{"every_n", options.every_n},
-               {"search_every_n", options.search_every_n},
-               {"max_pose_gap_s", options.max_pose_gap_s},
-               {"scene_features", d.scene.features},
-               {"scene_upsample", d.scene.upsample},
-               {"scene_extra_upsample", d.extra_upsample},
-               {"scene_fast_threshold", d.scene.fast_threshold},
-               {"ratio", d.ratio},
-               {"max_distance", d.max_distance},
-               {"cross_check", d.cross_check},
-               {"method", d.method == HomographyMethod::kMagsac ? "magsac" : "ransac"},
-               {"ransac_threshold_px", d.ransac_threshold_px},
-               {"min_inliers", d.min_inliers},
-               {"min_inlier_spread", d.min_inlier_spread},
-               {"min_scale", d.min_scale},
-               {"max_scale", d.max_scale},
-               {"centroid_shrink", options.centroid.shrink},
-               {"fusion_radius_m", options.fusion.radius_m},
-               {"min_observations", options.fusion.min_observations},
-               {"max_size_ratio", options.max_size_ratio}};
+  m.options = OptionTable().ToJson(options);
   m.units = {{"length", "m"}, {"image", "px"}, {"time", "s"}};
   m.frames = {{"markers", "map"}, {"camera", "optical: z forward, x right, y down"}};
   m.AddFile(options.out, "markers", "markers.json");

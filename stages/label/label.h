@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/options.h"
 #include "common/progress.h"
 #include "stages/label/detector.h"
 #include "stages/label/features.h"
@@ -33,6 +34,9 @@ struct BuildDbOptions {
   std::filesystem::path out;     // output folder: objects.odb, then manifest.json
   ReferenceFeatureOptions features;
 };
+
+// The flags of `build-db` and its manifest's "options" after the levels (stages/label/options.cc).
+const cli::OptionTable<BuildDbOptions>& BuildDbOptionTable();
 
 // Builds the feature file and its manifest; returns the database written.
 objectdb::Database RunBuildDb(const BuildDbOptions& options);
@@ -72,6 +76,9 @@ struct Options {
   double max_size_ratio = 1.5;
   bool progress = true;  // progress lines on stderr
 };
+
+// The flags and the manifest's "options" (stages/label/options.cc).
+const cli::OptionTable<Options>& OptionTable();
 
 struct Summary {
   int frames = 0;      // frames searched

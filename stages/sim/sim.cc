@@ -79,9 +79,11 @@ Json ObjectsJson(const World& world) {
   return objects;
 }
 
-void WriteTruth(const World& world, const std::vector<Move>& moves, const Scene& scene,
-                const Trajectory& trajectory, const std::vector<double>& odometry_stamps,
-                const Options& options, const fs::path& dir) {
+// Writes DIR (the truth folder) and returns the true trajectory it holds, at the odometry stamps.
+trajectory::Trajectory WriteTruth(const World& world, const std::vector<Move>& moves,
+                                  const Scene& scene, const Trajectory& trajectory,
+                                  const std::vector<double>& odometry_stamps,
+                                  const Options& options, const fs::path& dir) {
   EnsureWritableDirectory(dir);
   Manifest m;
   m.format = "strata.sim_truth";
@@ -151,6 +153,7 @@ void WriteTruth(const World& world, const std::vector<Move>& moves, const Scene&
                {"obstacle_band_m", {kObstacleBandLoM, kObstacleBandHiM}}}},
              {"duration_s", trajectory.duration()}};
   WriteManifest(dir, m);
+  return poses;
 }
 
 }  // namespace
@@ -265,7 +268,8 @@ void Run(const Options& options, const std::string& progress_tool) {
   if (!world.objects.empty()) info.object_database = "objects";
 
   // Truth and the object database first: the log's manifest comes last.
-  WriteTruth(world, moves, scene, trajectory, odo_stamps, options, options.out / "truth");
+  const trajectory::Trajectory truth =
+      WriteTruth(world, moves, scene, trajectory, odo_stamps, options, options.out / "truth");
   if (!world.objects.empty()) ExportObjects(world, options.world, options.out / "objects");
 
   log::LogWriter writer(options.out, info);
@@ -320,16 +324,13 @@ void Run(const Options& options, const std::string& progress_tool) {
   for (const auto& f : frames) writer.AddRgbdFrameFiles(f);
   p.Update(total);
 
-  writer.SetGroundTruthFile(options.out / "truth" / "trajectory.tum");
+  writer.SetGroundTruth(truth);
   writer.AddInput(options.world, "world");
   if (!options.route.empty()) writer.AddInput(options.route, "route");
   if (!options.moves.empty()) writer.AddInput(options.moves, "moves");
-  Json opts = {{"seed", options.seed},
-               {"max_duration_s", options.max_duration_s},
-               {"camera_rate_hz", world.camera.rate_hz},
-               {"no_rgbd", options.no_rgbd},
-               {"grid_resolution_m", options.grid_resolution_m}};
-  writer.SetProvenance(kTool, opts);
+  Options used = options;
+  used.camera_rate_hz = world.camera.rate_hz;  // the rate the frames have
+  writer.SetProvenance(kTool, OptionTable().ToJson(used));
   writer.Finish();
   p.Finish();
 }

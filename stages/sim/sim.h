@@ -10,12 +10,12 @@
 // Same world, seed and options give the same bytes for any --threads.
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
-#include <string>
-
+#include "common/options.h"
 #include "stages/sim/world.h"
 
 namespace strata::sim {
@@ -33,6 +33,9 @@ struct Options {
   bool export_objects = false;  // write the object database to `out` instead of a log
   double grid_resolution_m = 0.05;  // resolution of the true occupancy grids
 };
+
+// The flags and the log manifest's "options" (stages/sim/options.cc).
+const cli::OptionTable<Options>& OptionTable();
 
 // Simulates the log and its ground truth into options.out (the log's manifest is written last).
 // Progress lines go to stderr prefixed by `progress_tool`; empty = silent.
