@@ -370,6 +370,11 @@ const cli::OptionTable<Options>& OptionTable() {
        "Frequency warp of the speech front end (pocketsphinx inverse_linear; 1 = none, the "
        "default)",
        cli::kValue, CLI::Range(0.5, 2.0)},
+      {"second_frequency_warp", "--voice-second-warp",
+       T::Member(&Options::speech, &VoiceOptions::second_frequency_warp),
+       "A second front end's frequency warp: accepted only when both hear the same marker (0 = "
+       "one front end; default chosen on the development set)",
+       cli::kValue, CLI::Range(0.0, 2.0)},
       {"", "--voice-max-seconds", T::Member(&Options::speech, &VoiceOptions::max_seconds),
        "Longest recording accepted, s (longer ones are refused from the WAV header)",
        cli::kNotInManifest, CLI::PositiveNumber},

@@ -116,21 +116,85 @@ int SetJsgfString(ps_decoder_t* ps, const char* name, const std::string& grammar
   return result;
 }
 
-// cmudict is American. A marker's words also get the British readings of their vowels, so that
-// an en-gb speaker's "baxter" (B AE K S T AH, no r) or "fox" (F AO K S) is not a worse fit than
-// another marker's word: a final ER also as AH (non-rhotic), AA also as AO (the LOT vowel).
-std::vector<std::string> WithBritishVariants(const std::vector<std::string>& prons) {
-  std::vector<std::string> out = prons;
-  for (const std::string& p : prons) {
-    std::string v = " ";
-    v.append(p, p.find_first_not_of(" \t")).append(" ");
-    for (size_t at; (at = v.find(" AA ")) != std::string::npos;) v.replace(at, 4, " AO ");
-    if (v.size() >= 4 && v.compare(v.size() - 4, 4, " ER ") == 0)
-      v.replace(v.size() - 4, 4, " AH ");
-    v = v.substr(0, v.size() - 1);
+// cmudict is American, and one accent's. A marker's words also get the other readings of their
+// vowels that English speakers use, so that one speaker's "baxter" or "dog" is not a worse fit
+// than another marker's word: a final ER also as AH (non-rhotic "baxter", B AE K S T AH), AA
+// and AO for each other (the LOT vowel, and the cot-caught merger: cmudict's "dog" is D AO G,
+// many say D AA G), AE also as AA (the open TRAP vowel of southern British speech). On the
+// development set these keep more utterances right than AA as AO alone (bench/results.voice.txt).
+std::vector<std::string> WithAccentVariants(const std::vector<std::string>& prons) {
+  std::vector<std::string> out;
+  auto add = [&](const std::string& v) {
     if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+  };
+  // Every combination of the substitutions, the dictionary's own reading first.
+  for (const std::string& p : prons) {
+    std::vector<std::string> phones;
+    std::istringstream in(p);
+    for (std::string ph; in >> ph;) phones.push_back(ph);
+    std::vector<std::vector<std::string>> choices;
+    for (size_t i = 0; i < phones.size(); ++i) {
+      const std::string& ph = phones[i];
+      if (ph == "AA") {
+        choices.push_back({"AA", "AO"});
+      } else if (ph == "AO") {
+        choices.push_back({"AO", "AA"});
+      } else if (ph == "AE") {
+        choices.push_back({"AE", "AA"});
+      } else if (ph == "ER" && i + 1 == phones.size()) {
+        choices.push_back({"ER", "AH"});
+      } else {
+        choices.push_back({ph});
+      }
+    }
+    std::vector<size_t> pick(choices.size(), 0);
+    while (true) {
+      std::string v;
+      for (size_t i = 0; i < choices.size(); ++i) v += " " + choices[i][pick[i]];
+      add(v);
+      size_t i = 0;
+      while (i < pick.size() && ++pick[i] == choices[i].size()) pick[i++] = 0;
+      if (i == pick.size()) break;
+    }
   }
   return out;
+}
+
+// The readings of a term: every combination of its words' readings (accent variants included).
+std::vector<std::vector<std::string>> TermReadings(
+    const std::vector<std::string>& words,
+    const std::map<std::string, std::vector<std::string>>& known) {
+  std::vector<std::vector<std::string>> readings{{}};
+  for (const std::string& w : words) {
+    std::vector<std::vector<std::string>> next;
+    for (const std::string& p : WithAccentVariants(known.at(w))) {
+      std::vector<std::string> phones;
+      std::istringstream in(p);
+      for (std::string ph; in >> ph;) phones.push_back(ph);
+      for (const auto& r : readings) {
+        next.push_back(r);
+        next.back().insert(next.back().end(), phones.begin(), phones.end());
+      }
+    }
+    readings = std::move(next);
+  }
+  return readings;
+}
+
+// Levenshtein distance between two phone strings.
+size_t PhoneDistance(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
 }
 
 struct Pass {
@@ -178,8 +242,9 @@ std::string Number(double v, int digits = 2) {
 }  // namespace
 
 struct Recognizer::Decoder {
-  fs::path dictionary;  // the small dictionary file, removed with the decoder
+  fs::path dictionary;  // the small dictionary file (the first decoder's), removed with it
   ps_decoder_t* ps = nullptr;
+  double frequency_warp = 1.0;
   ~Decoder() {
     if (ps != nullptr) ps_free(ps);
     std::error_code ec;
@@ -187,7 +252,10 @@ struct Recognizer::Decoder {
   }
 
   Pass Decode(const std::string& search, const std::vector<int16_t>& samples) {
-    if (ps_set_search(ps, search.c_str()) < 0 || ps_start_utt(ps) < 0 ||
+    // ps_start_stream resets the front end's noise estimate (-remove_noise), which ps_start_utt
+    // keeps: without it each decode would start from the noise the previous one ended with, and
+    // the markers' scores would depend on the order of the decodes and on earlier utterances.
+    if (ps_set_search(ps, search.c_str()) < 0 || ps_start_stream(ps) < 0 || ps_start_utt(ps) < 0 ||
         ps_process_raw(ps, samples.data(), samples.size(), FALSE, TRUE) < 0 || ps_end_utt(ps) < 0) {
       throw Error("pocketsphinx failed to decode with the " + search + " search");
     }
@@ -233,16 +301,51 @@ struct Recognizer::Decoder {
   }
 };
 
+namespace {
+
+double OwnGap(const Recognition& r) { return r.nbest.empty() ? 1e9 : r.nbest[0].gap_per_frame; }
+
+double OwnMargin(const Recognition& r) {
+  if (r.nbest.size() < 2 || !r.nbest[1].decoded) return 1e9;
+  return (r.nbest[0].score - r.nbest[1].score) / std::max(1, r.destination_frames);
+}
+
+bool Understood(const Recognition& r) {
+  return !r.nbest.empty() && r.nbest[0].decoded && r.garbage_decoded;
+}
+
+}  // namespace
+
+double Recognition::gap() const {
+  double g = OwnGap(*this);
+  for (const Recognition& o : other_warps) g = std::max(g, OwnGap(o));
+  return g;
+}
+
 double Recognition::margin() const {
-  if (nbest.size() < 2 || !nbest[1].decoded) return 1e9;
-  return (nbest[0].score - nbest[1].score) / std::max(1, destination_frames);
+  if (!warps_agree()) return -1e9;
+  double m = OwnMargin(*this);
+  for (const Recognition& o : other_warps) m = std::min(m, OwnMargin(o));
+  return m;
+}
+
+bool Recognition::warps_agree() const {
+  for (const Recognition& o : other_warps) {
+    if (nbest.empty() || o.nbest.empty() || o.nbest[0].place != nbest[0].place) return false;
+  }
+  return true;
 }
 
 Verdict Judge(const Recognition& r, const VoiceOptions& options) {
   if (r.rms < options.min_speech_rms) return Verdict::kNoSpeech;
-  if (r.nbest.empty() || !r.nbest[0].decoded || !r.garbage_decoded) return Verdict::kNotUnderstood;
+  if (!Understood(r) || !std::all_of(r.other_warps.begin(), r.other_warps.end(), Understood)) {
+    return Verdict::kNotUnderstood;
+  }
   if (r.gap() > options.max_gap_per_frame) return Verdict::kNotOnMap;
-  if (r.margin() < options.min_margin_per_frame) return Verdict::kAmbiguous;
+  if (!r.warps_agree() || r.margin() < options.min_margin_per_frame ||
+      r.nbest[0].sounds_like >= 0) {
+    return Verdict::kAmbiguous;
+  }
   return Verdict::kAccepted;
 }
 
@@ -336,11 +439,33 @@ Recognizer::Recognizer(const std::vector<NamedPlace>& places, const VoiceOptions
       }
     }
   }
+  // A term one phone away from another place's term ("fish" and "dish", "fox" and "box") is
+  // not told apart reliably: when it is heard, the tool asks for the full name instead.
+  sounds_like_.assign(places.size(), {});
+  for (size_t i = 0; i < places.size(); ++i) {
+    for (const std::string& t : chosen[i]) {
+      const auto readings = TermReadings(SpokenWords(t), known);
+      for (size_t j = 0; j < places.size() && sounds_like_[i].count(t) == 0; ++j) {
+        if (j == i) continue;
+        for (const std::string& u : chosen[j]) {
+          const auto others = TermReadings(SpokenWords(u), known);
+          const bool near = std::any_of(readings.begin(), readings.end(), [&](const auto& a) {
+            return std::any_of(others.begin(), others.end(),
+                               [&](const auto& b) { return PhoneDistance(a, b) <= 1; });
+          });
+          if (near) {
+            sounds_like_[i][t] = j;
+            break;
+          }
+        }
+      }
+    }
+  }
   std::set<std::string> used(lead_words.begin(), lead_words.end());
   std::string dictionary_text;
-  auto add_word = [&](const std::string& token, const std::string& word, bool british = false) {
+  auto add_word = [&](const std::string& token, const std::string& word, bool accents = false) {
     std::vector<std::string> prons = known.at(word);
-    if (british) prons = WithBritishVariants(prons);
+    if (accents) prons = WithAccentVariants(prons);
     for (size_t p = 0; p < prons.size(); ++p) {
       dictionary_text += token;
       if (p > 0) dictionary_text.append("(").append(std::to_string(p + 1)).append(")");
@@ -378,50 +503,61 @@ Recognizer::Recognizer(const std::vector<NamedPlace>& places, const VoiceOptions
                 " (and is not shared by two markers)");
   }
 
-  decoder_ = std::make_unique<Decoder>();
   static std::atomic<int> counter{0};
-  decoder_->dictionary = fs::temp_directory_path() / ("strata-route-" + std::to_string(::getpid()) +
-                                                      "-" + std::to_string(counter++) + ".dict");
   dictionary_ = dictionary_text;
-  WriteFileAtomic(decoder_->dictionary, dictionary_);
   // -dither no: the samples get a deterministic dither of our own in Recognize (sphinxbase's
   // dither draws from one process-wide generator, so its noise would depend on what was decoded
   // before and race between threads). The model's feat.params sets batch CMN: the whole
   // utterance's mean, nothing carried over from the previous utterance.
-  cmd_ln_t* config =
-      cmd_ln_init(nullptr, ps_args(), TRUE, "-hmm", hmm.c_str(), "-dict",
-                  decoder_->dictionary.c_str(), "-dither", "no", "-beam", "1e-80", "-wbeam",
-                  "1e-60", "-pbeam", "1e-80", "-logfn", "/dev/null", nullptr);
-  if (config == nullptr) throw Error("pocketsphinx: cannot create the configuration");
-  if (options.frequency_warp != 1.0) {
-    cmd_ln_set_str_r(config, "-warp_type", "inverse_linear");
-    cmd_ln_set_str_r(config, "-warp_params", Number(options.frequency_warp, 4).c_str());
-  }
-  decoder_->ps = ps_init(config);
-  cmd_ln_free_r(config);
-  if (decoder_->ps == nullptr) {
-    throw Error("pocketsphinx: cannot load the model in " + options.model_dir.string());
-  }
-  for (size_t i = 0; i < grammars_.size(); ++i) {
-    if (i < places.size() && !speakable_[i]) continue;
-    const bool garbage = i == places.size();
-    const float lw =
-        static_cast<float>(garbage ? options.garbage_language_weight
-                                   : cmd_ln_float_r(ps_get_config(decoder_->ps), "-lw"));
-    if (SetJsgfString(decoder_->ps, SearchName(i).c_str(), grammars_[i], lw) < 0) {
-      throw Error("pocketsphinx refused the grammar:\n" + grammars_[i]);
+  std::vector<double> warps{options.frequency_warp};
+  if (options.second_frequency_warp > 0.0) warps.push_back(options.second_frequency_warp);
+  for (double frequency_warp : warps) {
+    auto decoder = std::make_unique<Decoder>();
+    decoder->frequency_warp = frequency_warp;
+    if (decoders_.empty()) {
+      decoder->dictionary =
+          fs::temp_directory_path() / ("strata-route-" + std::to_string(::getpid()) + "-" +
+                                       std::to_string(counter++) + ".dict");
+      WriteFileAtomic(decoder->dictionary, dictionary_);
     }
+    const fs::path& dictionary_file =
+        decoders_.empty() ? decoder->dictionary : decoders_.front()->dictionary;
+    const std::string warp = Number(frequency_warp, 4);
+    cmd_ln_t* config = cmd_ln_init(
+        nullptr, ps_args(), TRUE, "-hmm", hmm.c_str(), "-dict", dictionary_file.c_str(), "-dither",
+        "no", "-beam", "1e-80", "-wbeam", "1e-60", "-pbeam", "1e-80", "-warp_type",
+        "inverse_linear", "-warp_params", warp.c_str(), "-logfn", "/dev/null", nullptr);
+    if (config == nullptr) throw Error("pocketsphinx: cannot create the configuration");
+    decoder->ps = ps_init(config);
+    cmd_ln_free_r(config);
+    if (decoder->ps == nullptr) {
+      throw Error("pocketsphinx: cannot load the model in " + options.model_dir.string());
+    }
+    for (size_t i = 0; i < grammars_.size(); ++i) {
+      if (i < places.size() && !speakable_[i]) continue;
+      const bool garbage = i == places.size();
+      const float lw =
+          static_cast<float>(garbage ? options.garbage_language_weight
+                                     : cmd_ln_float_r(ps_get_config(decoder->ps), "-lw"));
+      if (SetJsgfString(decoder->ps, SearchName(i).c_str(), grammars_[i], lw) < 0) {
+        throw Error("pocketsphinx refused the grammar:\n" + grammars_[i]);
+      }
+    }
+    decoders_.push_back(std::move(decoder));
   }
 }
 
 Recognizer::~Recognizer() = default;
 
 Recognition Recognizer::Recognize(const Pcm16& audio) {
-  Recognition r;
   double sum_sq = 0.0;
   for (int16_t s : audio.samples) sum_sq += double(s) * s;
-  r.rms = audio.samples.empty() ? 0.0 : std::sqrt(sum_sq / audio.samples.size());
-  if (r.rms < options_.min_speech_rms) return r;
+  const double rms = audio.samples.empty() ? 0.0 : std::sqrt(sum_sq / audio.samples.size());
+  if (rms < options_.min_speech_rms) {
+    Recognition r;
+    r.rms = rms;
+    return r;
+  }
   // One least significant bit of dither from a generator restarted for every utterance: exact
   // digital silence (synthesised or trimmed files) has zero energy, whose log derails the features.
   std::vector<int16_t> samples = audio.samples;
@@ -430,12 +566,24 @@ Recognition Recognizer::Recognize(const Pcm16& audio) {
     state = state * 1664525u + 1013904223u;
     if ((state >> 16) & 1u && s < 32767) ++s;
   }
+  Recognition r = Hear(*decoders_.front(), samples);
+  r.rms = rms;
+  for (size_t k = 1; k < decoders_.size(); ++k) {
+    r.other_warps.push_back(Hear(*decoders_[k], samples));
+    r.other_warps.back().rms = rms;
+  }
+  return r;
+}
+
+Recognition Recognizer::Hear(Decoder& decoder, const std::vector<int16_t>& samples) const {
+  Recognition r;
+  r.frequency_warp = decoder.frequency_warp;
   const size_t n = speakable_.size();
   std::vector<Pass> passes(n);
   for (size_t i = 0; i < n; ++i) {
-    if (speakable_[i]) passes[i] = decoder_->Decode(SearchName(i), samples);
+    if (speakable_[i]) passes[i] = decoder.Decode(SearchName(i), samples);
   }
-  const Pass garbage = decoder_->Decode(SearchName(n), samples);
+  const Pass garbage = decoder.Decode(SearchName(n), samples);
   r.garbage_decoded = garbage.decoded;
   r.garbage_score = garbage.score;
   r.garbage_acoustic = garbage.acoustic;
@@ -458,6 +606,9 @@ Recognition Recognizer::Recognize(const Pcm16& audio) {
     c.score = passes[i].score;
     c.acoustic = passes[i].acoustic;
     c.destination_frames = passes[i].destination_frames;
+    if (const auto at = sounds_like_[i].find(c.term); at != sounds_like_[i].end()) {
+      c.sounds_like = static_cast<int>(at->second);
+    }
     // The phone loop against the destination words over the frames they span: the lead is
     // left out of the comparison (a misheard "navigate to" says nothing about the place).
     const Pass& p = passes[i];
@@ -500,7 +651,25 @@ const VoiceCandidate& AcceptedCandidate(const Recognition& r, const std::vector<
                                     Number(options.max_gap_per_frame) +
                                     "); best guesses: " + guesses(3) + "; nothing was routed");
     case Verdict::kAmbiguous: {
-      const std::string a = places[r.nbest[0].place].name, b = places[r.nbest[1].place].name;
+      const VoiceCandidate& best = r.nbest[0];
+      const std::string a = places[best.place].name;
+      if (!r.warps_agree()) {
+        const std::string b = places[r.other_warps.front().nbest[0].place].name;
+        throw ErrorInFile(source, Quoted(a) + " or " + Quoted(b) +
+                                      "? the two front ends (frequency warps " +
+                                      Number(r.frequency_warp) + " and " +
+                                      Number(r.other_warps.front().frequency_warp) +
+                                      ") heard different places: say the full name, \"" + a +
+                                      "\" or \"" + b + "\"; best guesses: " + guesses(2));
+      }
+      if (best.sounds_like >= 0) {
+        const std::string b = places[best.sounds_like].name;
+        throw ErrorInFile(source, Quoted(a) + " or " + Quoted(b) + "? \"" + best.term +
+                                      "\" is one sound away from a name of " + Quoted(b) +
+                                      ": say the full name, \"" + a + "\" or \"" + b +
+                                      "\"; best guesses: " + guesses(2));
+      }
+      const std::string b = places[r.nbest[1].place].name;
       throw ErrorInFile(source, Quoted(a) + " or " + Quoted(b) +
                                     "? they sound alike here (margin " + Number(r.margin()) +
                                     " per frame < " + Number(options.min_margin_per_frame) +
@@ -522,8 +691,21 @@ Json RecognitionJson(const Recognition& r, const std::vector<NamedPlace>& places
       item["score"] = c.score;
       item["acoustic_score"] = c.acoustic;
       item["gap_per_frame"] = c.gap_per_frame;
+      if (c.sounds_like >= 0) item["sounds_like"] = places[c.sounds_like].name;
     }
     nbest.push_back(item);
+  }
+  Json others = Json::array();
+  for (const Recognition& o : r.other_warps) {
+    Json item = {{"frequency_warp", o.frequency_warp}};
+    if (!o.nbest.empty() && o.nbest[0].decoded) {
+      item["marker"] = places[o.nbest[0].place].name;
+      item["text"] = o.nbest[0].text;
+      item["score"] = o.nbest[0].score;
+    }
+    item["gap_per_frame"] = std::min(OwnGap(o), 1e9);
+    item["margin_per_frame"] = std::min(OwnMargin(o), 1e6);
+    others.push_back(item);
   }
   return Json{{"nbest", nbest},
               {"garbage_score", r.garbage_score},
@@ -531,10 +713,13 @@ Json RecognitionJson(const Recognition& r, const std::vector<NamedPlace>& places
               {"frames", r.frames},
               {"destination_frames", r.destination_frames},
               {"gap_per_frame", r.gap()},
-              {"margin_per_frame", std::min(r.margin(), 1e6)},
+              {"margin_per_frame", std::clamp(r.margin(), -1e6, 1e6)},
+              {"other_warps", others},
+              {"warps_agree", r.warps_agree()},
               {"max_gap_per_frame", options.max_gap_per_frame},
               {"min_margin_per_frame", options.min_margin_per_frame},
               {"frequency_warp", options.frequency_warp},
+              {"second_frequency_warp", options.second_frequency_warp},
               {"verdict", VerdictName(Judge(r, options))}};
 }
 

@@ -19,10 +19,15 @@
 //            out, a misheard lead says nothing about the place.
 //   margin = (best path score - second marker's path score) / destination frames: how clearly
 //            the best marker beats the runner-up. Small for names that sound alike.
-// The thresholds on both are chosen on the development set by tests/voice/choose_thresholds
+// Two front ends hear the utterance, one without and one with a frequency warp (the speaker's
+// vocal tract length): it is accepted only when both hear the same marker, under the greater of
+// their gaps and the lesser of their margins. A term one phone away from another marker's term
+// ("fish" and "dish") is never taken: the tool asks for the full name.
+// The thresholds are chosen on the development set by tests/voice/choose_thresholds
 // (tests/voice/README.md) and are the defaults below.
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,14 +44,19 @@ struct VoiceOptions {
   // Accept only when gap <= max_gap_per_frame and margin >= min_margin_per_frame (pocketsphinx
   // log units per 10 ms frame). Chosen on the development set by voice_choose_thresholds
   // (tests/voice/README.md; bench/results.voice.txt has its run).
-  double max_gap_per_frame = 8.51;
-  double min_margin_per_frame = 9.20;
+  double max_gap_per_frame = 12.13;
+  double min_margin_per_frame = 1.79;
   // Language weight of the phone loop: low, so that its path follows the audio (the markers'
   // grammars keep the model's 6.5).
   double garbage_language_weight = 0.2;
   // Frequency warp of the front end (pocketsphinx -warp_type inverse_linear -warp_params); 1 is
   // none. bench/results.voice.txt has the development set's figures for other warps.
   double frequency_warp = 1.0;
+  // A second front end with this warp decodes the utterance too (0: none). It is accepted only
+  // when both hear the same marker, under the worse of their two gaps and margins: one warp's
+  // confident error is rarely the other's (bench/results.voice.txt: chosen on the development
+  // set against single warps and sums of the two).
+  double second_frequency_warp = 1.3;
   double min_speech_rms = 100.0;  // below this RMS amplitude the file is silence
   double max_seconds = 30.0;      // longer recordings are refused from the WAV header
 };
@@ -61,6 +71,9 @@ struct VoiceCandidate {
   double acoustic = 0.0;       // its acoustic part
   double gap_per_frame = 0;    // (garbage score - score) / destination frames of the best
   int destination_frames = 0;  // frames of the destination words in this hypothesis
+  // Another place with a term one phone away from `term` (the tool then asks for the full
+  // name), or -1.
+  int sounds_like = -1;
 };
 
 // What the recogniser heard; `nbest` holds every marker, best first.
@@ -69,12 +82,19 @@ struct Recognition {
   double garbage_score = 0.0;     // the phone loop's path score
   double garbage_acoustic = 0.0;  // and its acoustic part
   bool garbage_decoded = false;
-  int frames = 0;              // 10 ms frames decoded
-  int destination_frames = 0;  // of the best candidate (the normaliser of gap and margin)
-  double rms = 0.0;            // RMS amplitude of the samples
-  double gap() const { return nbest.empty() ? 1e9 : nbest[0].gap_per_frame; }
-  // (best - second) / destination frames; large when there is no second candidate.
+  int frames = 0;               // 10 ms frames decoded
+  int destination_frames = 0;   // of the best candidate (the normaliser of gap and margin)
+  double rms = 0.0;             // RMS amplitude of the samples
+  double frequency_warp = 1.0;  // of the front end that heard this
+  // The same utterance heard by the second front end (VoiceOptions::second_frequency_warp).
+  std::vector<Recognition> other_warps;
+  // The best candidate's gap_per_frame; the greatest over the front ends.
+  double gap() const;
+  // (best - second) / destination frames, large when there is no second candidate; the least
+  // over the front ends, and -1e9 when they do not hear the same best marker.
   double margin() const;
+  // Every front end heard the same best marker.
+  bool warps_agree() const;
 };
 
 // Why an utterance is refused, or kAccepted.
@@ -109,11 +129,13 @@ class Recognizer {
 
  private:
   struct Decoder;
-  std::unique_ptr<Decoder> decoder_;
+  Recognition Hear(Decoder& decoder, const std::vector<int16_t>& samples) const;
+  std::vector<std::unique_ptr<Decoder>> decoders_;  // one per frequency warp
   std::vector<std::string> grammars_;
   std::vector<std::string> skipped_;
   std::string dictionary_;
-  std::vector<bool> speakable_;  // per place: has a term in its grammar
+  std::vector<bool> speakable_;                             // per place: has a term in its grammar
+  std::vector<std::map<std::string, size_t>> sounds_like_;  // per place: term -> other place
   VoiceOptions options_;
 };
 

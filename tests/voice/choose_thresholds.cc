@@ -10,6 +10,8 @@
 #include <string>
 
 #include "common/error.h"
+#include "common/file_io.h"
+#include "common/manifest.h"
 #include "tests/support/testing.h"
 #include "tests/voice/corpus.h"
 #include "tests/voice/evaluate.h"
@@ -20,13 +22,15 @@ int main(int argc, char** argv) {
   using namespace strata::voice_test;
   std::filesystem::path dir = std::filesystem::temp_directory_path() / "strata-voice-dev";
   int threads = 2;
-  bool reuse = false;     // --reuse: decode the WAVs already in DIR (after a first run)
-  bool test_set = false;  // --test-set: score the test set with the defaults, choose nothing
+  bool reuse = false;          // --reuse: decode the WAVs already in DIR (after a first run)
+  bool test_set = false;       // --test-set: score the test set with the defaults, choose nothing
+  std::filesystem::path dump;  // --dump FILE: every utterance's recognition, one JSON per line
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--reuse") == 0) reuse = true;
     if (std::strcmp(argv[i], "--test-set") == 0) test_set = true;
     if (i + 1 < argc && std::strcmp(argv[i], "--dir") == 0) dir = argv[i + 1];
     if (i + 1 < argc && std::strcmp(argv[i], "--threads") == 0) threads = std::stoi(argv[i + 1]);
+    if (i + 1 < argc && std::strcmp(argv[i], "--dump") == 0) dump = argv[i + 1];
   }
   try {
     const auto places = WardPlaces(strata::testing::SourceDir());
@@ -41,7 +45,27 @@ int main(int argc, char** argv) {
     if (const char* warp = std::getenv("STRATA_VOICE_WARP")) {
       defaults.frequency_warp = std::stod(warp);
     }
+    if (const char* warp = std::getenv("STRATA_VOICE_SECOND_WARP")) {
+      defaults.second_frequency_warp = std::stod(warp);
+    }
     const auto decoded = DecodeAll(wavs, places, defaults, threads);
+    if (!dump.empty()) {
+      std::string lines;
+      for (size_t i = 0; i < corpus.size(); ++i) {
+        Json j = route::RecognitionJson(decoded[i].heard, places, defaults);
+        j["id"] = corpus[i].id;
+        j["said"] = corpus[i].marker;
+        j["text"] = corpus[i].text;
+        j["voice"] = corpus[i].voice;
+        j["speed"] = corpus[i].speed_wpm;
+        j["noise"] = corpus[i].noise;
+        for (size_t k = 0; k < decoded[i].heard.nbest.size(); ++k) {
+          j["nbest"][k]["destination_frames"] = decoded[i].heard.nbest[k].destination_frames;
+        }
+        lines += j.dump() + "\n";
+      }
+      WriteFileAtomic(dump, lines);
+    }
     std::vector<Item> items;
     for (size_t i = 0; i < corpus.size(); ++i) {
       const auto& h = decoded[i].heard;

@@ -73,8 +73,8 @@ TEST(VoiceCorpus, BothSetsCoverPhrasingsVoicesSpeedsRatesAndNoise) {
         dev_voices.insert(u.voice);
         dev_speeds.insert(u.speed_wpm);
       } else {
-        // No test recording shares its voice or speed with a development one, so no phrasing x
-        // voice x speed x noise combination is in both sets.
+        // No test recording shares its sentence, voice or speed with a development one, so no
+        // phrasing x voice x speed x noise combination is in both sets.
         EXPECT_EQ(dev_voices.count(u.voice), 0u) << "voice in both sets: " << u.voice;
         EXPECT_EQ(dev_speeds.count(u.speed_wpm), 0u) << "speed in both sets: " << u.speed_wpm;
         EXPECT_EQ(dev_texts.count(u.text), 0u) << "in both sets: " << u.text;
@@ -100,6 +100,51 @@ TEST(VoiceCorpus, BothSetsCoverPhrasingsVoicesSpeedsRatesAndNoise) {
     EXPECT_EQ(noises.count("none"), 1u);
     EXPECT_GE(noises.size(), 2u);
   }
+}
+
+// The scores of an utterance do not depend on what the decoder heard before: each decode starts
+// the front end's noise estimate afresh (a noisy recording first, then a clean one, then the
+// noisy one again, against a Recognizer that heard nothing).
+TEST(VoiceRecognizer, ScoresDoNotDependOnWhatWasDecodedBefore) {
+  if (!HaveSpeechTools()) GTEST_SKIP() << "espeak-ng or sox missing (tools/install-deps.sh)";
+  const fs::path dir = testing::ScratchDir();
+  const auto places = WardPlaces(testing::SourceDir());
+  const route::VoiceOptions options;
+  const route::Pcm16 noisy = route::ReadCommandWav(
+      Speak(dir / "noisy.wav", "take me to the fox robot", "en-gb+m1", 48000, "brownnoise"),
+      options.max_seconds);
+  const route::Pcm16 clean = route::ReadCommandWav(
+      Speak(dir / "clean.wav", "go to the robot fish please", "en-us+f4"), options.max_seconds);
+  route::Recognizer fresh(places, options), used(places, options);
+  const route::Recognition first = fresh.Recognize(noisy);
+  used.Recognize(noisy);
+  used.Recognize(clean);
+  const route::Recognition again = used.Recognize(noisy);
+  ASSERT_EQ(first.nbest.size(), again.nbest.size());
+  for (size_t i = 0; i < first.nbest.size(); ++i) {
+    EXPECT_EQ(first.nbest[i].place, again.nbest[i].place) << i;
+    EXPECT_EQ(first.nbest[i].score, again.nbest[i].score) << i;
+    EXPECT_EQ(first.nbest[i].text, again.nbest[i].text) << i;
+  }
+  EXPECT_EQ(first.garbage_score, again.garbage_score);
+  EXPECT_EQ(first.gap(), again.gap());
+}
+
+// cmudict is American: a marker's words also get the vowels of other accents (every
+// combination), the lead's words keep cmudict's readings.
+TEST(VoiceGrammar, MarkerWordsGetTheVowelsOfOtherAccents) {
+  const route::Recognizer recognizer({{"Baxter", {}}, {"Robot dog", {"dog"}}}, {});
+  const std::string& d = recognizer.dictionary();
+  for (const char* line :
+       {"d_baxter B AE K S T ER\n", "d_baxter(2) B AA K S T ER\n", "d_baxter(3) B AE K S T AH\n",
+        "d_baxter(4) B AA K S T AH\n", "d_dog D AO G\n", "d_dog(2) D AA G\n",
+        "d_robot R OW B AA T\n", "d_robot(2) R OW B AO T\n", "d_robot(3) R OW B AH T\n"}) {
+    EXPECT_NE(d.find(line), std::string::npos) << line << " not in\n" << d;
+  }
+  EXPECT_EQ(d.find("d_baxter(5)"), std::string::npos) << d;
+  EXPECT_EQ(d.find("d_robot(4)"), std::string::npos) << d;
+  EXPECT_NE(d.find("\ngo G OW\n"), std::string::npos) << d;
+  EXPECT_EQ(d.find("\ngo(2)"), std::string::npos) << d;
 }
 
 // The commands of the report that opened issue 20, in espeak-ng's default voice: "go to the
@@ -318,9 +363,10 @@ TEST(VoiceSimilarNames, EachPairToldApartOrTheFullNameAskedFor) {
   for (size_t i = 0; i < corpus.size(); ++i) {
     scored.push_back(Score(corpus[i], decoded[i].heard, places, options));
     const auto& h = decoded[i].heard;
-    std::printf("%-30s %-9s -> %-14s (%s; second %s)\n", corpus[i].text.c_str(),
-                corpus[i].voice.c_str(), scored.back().outcome.c_str(),
-                route::VerdictName(scored.back().verdict),
+    std::printf("%-30s %-9s -> %-14s (%s, gap %.2f margin %.2f, heard \"%s\"; second %s)\n",
+                corpus[i].text.c_str(), corpus[i].voice.c_str(), scored.back().outcome.c_str(),
+                route::VerdictName(scored.back().verdict), h.gap(), std::min(h.margin(), 999.0),
+                h.nbest.empty() ? "" : h.nbest[0].text.c_str(),
                 h.nbest.size() > 1 ? places[h.nbest[1].place].name.c_str() : "-");
     if (scored.back().verdict == route::Verdict::kAmbiguous) {
       const std::string message =
