@@ -88,7 +88,8 @@ foreach(target IN LISTS strata_all_targets)
     add_dependencies(strata_asan_targets ${target})
   endif()
 endforeach()
-# What `make map` builds: every strata-* tool and nothing else (no test, no benchmark).
+# Every strata-* tool (no test, no benchmark); `make map` builds those its run calls (MAP_TOOLS in
+# pipelines/map.mk).
 add_custom_target(strata_tools)
 foreach(target IN LISTS strata_all_targets)
   if(target MATCHES "^strata-")

@@ -42,9 +42,9 @@ configure: deps $(BUILD)/build.ninja
 
 configure-map: deps-map $(BUILD)/build.ninja
 
-# The strata-* executables only (target strata_tools): what `make map` runs.
+# The strata-* executables this `make map` runs (MAP_TOOLS, pipelines/map.mk), nothing else.
 tools: configure-map
-	cmake --build $(BUILD) -j $(JOBS) --target strata_tools
+	cmake --build $(BUILD) -j $(JOBS) --target $(MAP_TOOLS)
 
 # Everything: the tools, the tests, the benchmarks.
 build: configure

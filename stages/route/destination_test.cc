@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/error.h"
+#include "tests/support/testing.h"
 
 namespace strata::route {
 namespace {
@@ -14,12 +14,7 @@ const std::vector<NamedPlace> kPlaces = {
 };
 
 std::string ErrorOf(const std::string& query) {
-  try {
-    MatchDestination(query, kPlaces);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return testing::ErrorMessage([&] { MatchDestination(query, kPlaces); });
 }
 
 TEST(NormalizeName, CaseArticlesPluralsCommands) {
