@@ -41,9 +41,9 @@ uint64_t Key(double x, double y, double z, double voxel) {
   return (axis(x) << 42) | (axis(y) << 21) | axis(z);
 }
 
-// Gives the pages of freed heap memory back to the system: the voxel map's cells are many small
-// blocks that glibc keeps in the process after they are freed, so the point steps that follow
-// would otherwise add their peak on top of the fused map's.
+// Gives the pages of freed heap memory back to the system: the OctoMap's nodes and the node
+// clouds' buffers are many small blocks that glibc keeps in the process after they are freed,
+// so the point steps that follow would otherwise add their peak on top of the fused map's.
 void ReleaseFreedMemory() {
 #if defined(__GLIBC__)
   malloc_trim(0);
@@ -124,6 +124,46 @@ void VoxelMap::InsertShard(int shard, const std::vector<Eigen::Vector3f>& points
   }
 }
 
+VoxelMap::Cell& VoxelMap::Shard::operator[](uint64_t key) {
+  if (4 * (size_ + 1) > 3 * slot_keys_.size()) Grow();
+  const size_t mask = slot_keys_.size() - 1;
+  for (size_t i = Slot(key, mask);; i = (i + 1) & mask) {
+    if (slot_keys_[i] == key) return const_cast<Cell&>(cell(slot_cells_[i]));
+    if (slot_keys_[i] == kEmpty) {
+      if ((size_ >> kBlockBits) == blocks_.size()) {
+        blocks_.push_back(std::make_unique<Cell[]>(size_t{1} << kBlockBits));
+      }
+      slot_keys_[i] = key;
+      slot_cells_[i] = static_cast<uint32_t>(size_++);
+      return const_cast<Cell&>(cell(slot_cells_[i]));
+    }
+  }
+}
+
+void VoxelMap::Shard::Grow() {
+  if (size_ >= (size_t{1} << 31)) throw Error("cloudfuse: too many voxels in one shard");
+  std::vector<uint64_t> old_keys = std::move(slot_keys_);
+  std::vector<uint32_t> old_cells = std::move(slot_cells_);
+  const size_t slots = std::max<size_t>(1 << 10, 2 * old_keys.size());
+  slot_keys_.assign(slots, kEmpty);
+  slot_cells_.assign(slots, 0);
+  const size_t mask = slots - 1;
+  for (size_t k = 0; k < old_keys.size(); ++k) {
+    if (old_keys[k] == kEmpty) continue;
+    size_t i = Slot(old_keys[k], mask);
+    while (slot_keys_[i] != kEmpty) i = (i + 1) & mask;
+    slot_keys_[i] = old_keys[k];
+    slot_cells_[i] = old_cells[k];
+  }
+}
+
+void VoxelMap::Shard::Release() {
+  slot_keys_ = {};
+  slot_cells_ = {};
+  blocks_ = std::vector<std::unique_ptr<Cell[]>>();
+  size_ = 0;
+}
+
 size_t VoxelMap::size() const {
   size_t n = 0;
   for (const auto& cells : shards_) n += cells.size();
@@ -135,8 +175,8 @@ void VoxelMap::TakeCentroids(std::vector<Eigen::Vector3f>* points,
                              std::vector<std::array<uint8_t, 3>>* colors) {
   std::vector<std::pair<uint64_t, const Cell*>> order;
   order.reserve(size());
-  for (const auto& cells : shards_) {
-    for (const auto& [key, cell] : cells) order.emplace_back(key, &cell);
+  for (const Shard& shard : shards_) {
+    shard.ForEach([&](uint64_t key, const Cell& cell) { order.emplace_back(key, &cell); });
   }
   std::sort(order.begin(), order.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -156,12 +196,14 @@ void VoxelMap::TakeCentroids(std::vector<Eigen::Vector3f>* points,
                        static_cast<uint8_t>((c->b + c->n / 2) / c->n)});
   }
   order = {};
-  for (auto& cells : shards_) std::unordered_map<uint64_t, Cell>().swap(cells);  // memory back
+  for (Shard& shard : shards_) shard.Release();
 }
 
 std::vector<std::pair<uint64_t, VoxelMap::Cell>> VoxelMap::Sorted() const {
   std::vector<std::pair<uint64_t, Cell>> out;
-  for (const auto& cells : shards_) out.insert(out.end(), cells.begin(), cells.end());
+  for (const Shard& shard : shards_) {
+    shard.ForEach([&](uint64_t key, const Cell& cell) { out.emplace_back(key, cell); });
+  }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;
 }

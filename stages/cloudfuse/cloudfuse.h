@@ -23,7 +23,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
-#include <unordered_map>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -131,8 +131,39 @@ class VoxelMap {
  private:
   static void Accumulate(Cell& c, const Eigen::Vector3f& p, const std::array<uint8_t, 3>& rgb,
                          const Eigen::Vector3f& viewpoint);
+  // One shard's cells: open addressing (linear probing) over the keys, the cells in blocks in
+  // the order they were made (no cell moves). A node-based std::unordered_map cost an
+  // allocation per voxel and a cache miss per lookup (4-5 % of the stage's CPU on the ward).
+  class Shard {
+   public:
+    Cell& operator[](uint64_t key);
+    size_t size() const { return size_; }
+    // f(key, cell) for every cell, in no particular order.
+    template <typename F>
+    void ForEach(F&& f) const {
+      for (size_t i = 0; i < slot_keys_.size(); ++i) {
+        if (slot_keys_[i] != kEmpty) f(slot_keys_[i], cell(slot_cells_[i]));
+      }
+    }
+    void Release();  // empties the shard and gives its memory back
+
+   private:
+    static constexpr uint64_t kEmpty = ~uint64_t{0};  // keys use 63 bits
+    static constexpr int kBlockBits = 12;
+    static size_t Slot(uint64_t key, size_t mask) {
+      return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+    }
+    const Cell& cell(uint32_t i) const {
+      return blocks_[i >> kBlockBits][i & ((1u << kBlockBits) - 1)];
+    }
+    void Grow();
+    std::vector<uint64_t> slot_keys_;  // a power of two of slots, at most 3/4 full
+    std::vector<uint32_t> slot_cells_;
+    std::vector<std::unique_ptr<Cell[]>> blocks_;
+    size_t size_ = 0;
+  };
   double voxel_m_;
-  std::array<std::unordered_map<uint64_t, Cell>, kShards> shards_;
+  std::array<Shard, kShards> shards_;
 };
 
 // map_from_base at `stamp` from a trajectory sorted by stamp: linear in position, slerp in
