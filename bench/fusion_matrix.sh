@@ -8,7 +8,10 @@
 # machine, same run, same make -j), so the cost is a ratio between peers.
 #
 #   bench/fusion_matrix.sh BIN WORK [BASE_BIN BASE_SRC] > bench/results.fusion.txt
-# Environment: ROUTES (default "bundled reversed rooms"), SEEDS ("1 2 3"), JOBS (make -j, 2).
+# Environment: ROUTES (default "bundled reversed rooms"), SEEDS ("1 2 3"), JOBS (make -j, 2),
+# KEEP_FULL (set: the full pipeline's folder is kept, so make re-runs only the stages whose tool
+# or inputs changed; its wall time then says nothing).
+# The RGB-D-only pipeline starts from the full pipeline's extract folder (the same keyframes).
 set -euo pipefail
 bin=$(realpath "$1")
 work=$(realpath -m "$2")
@@ -45,11 +48,16 @@ for route in ${ROUTES:-bundled reversed rooms}; do
         --out "$d/log" >"$d/sim.log" 2>&1
     truth="$d/log/truth/trajectory.tum"
     run_make "$src" "$bin" "$d/laser" laser "$d/log" laser
-    run_make "$src" "$bin" "$d/rgbd" rgbd "$d/log" "$d/rgbd/work/voptimize/manifest.json"
-    rm -rf "$d/full"
+    [ -n "${KEEP_FULL:-}" ] || rm -rf "$d/full"
     t0=$(seconds)
     run_make "$src" "$bin" "$d/full" full "$d/log" bundle
     t1=$(seconds)
+    # The RGB-D-only pipeline from the same keyframes (extract's options are the same in both).
+    if [ ! -f "$d/rgbd/work/extract/manifest.json" ]; then
+      mkdir -p "$d/rgbd/work"
+      cp -a "$d/full/work/extract" "$d/full/work/extract.opts" "$d/rgbd/work/"
+    fi
+    run_make "$src" "$bin" "$d/rgbd" rgbd "$d/log" "$d/rgbd/work/voptimize/manifest.json"
     base_ate=- base_s=- ratio=-
     if [ -n "$base_bin" ]; then
       rm -rf "$d/base"

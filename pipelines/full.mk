@@ -36,7 +36,9 @@ OPTS_merge := $(MERGE_OPTS)
 OPTS_cloudfuse := $(CLOUDFUSE_OPTS)
 
 ifeq ($(VISUAL_LOOPS),1)
-OPTS_vloopclose := $(VISUAL_LOOPCLOSE_OPTS)
+# Candidates within merge's pair window (--visual-window, 3) are pairs, which merge skips as
+# loops: not verified.
+OPTS_vloopclose := --joined-window 3 $(VISUAL_LOOPCLOSE_OPTS)
 MERGE_LOOPS := $(W)/vloopclose
 $(W)/vloopclose/manifest.json: $(W)/extract/manifest.json $(BIN)/strata-loopclose \
                                $(W)/vloopclose.opts

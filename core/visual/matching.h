@@ -32,10 +32,16 @@ struct MatchOptions {
   bool cross_check = true;  // keep only mutual nearest neighbours
 };
 
+// kScalar forces the portable loop (tests); kAuto takes AVX-512 VPOPCNTDQ where the processor
+// has it. Both give the same matches (integer distances).
+enum class MatchKernel { kAuto, kScalar };
+bool HasVectorMatching();  // kAuto runs the AVX-512 kernel on this processor
+
 // For each query descriptor, its nearest train descriptor, filtered as `options` says. The
 // result is ordered by query index; ties are broken by the lower train index (deterministic).
 std::vector<Match> MatchDescriptors(const std::vector<Descriptor>& query,
                                     const std::vector<Descriptor>& train,
-                                    const MatchOptions& options);
+                                    const MatchOptions& options,
+                                    MatchKernel kernel = MatchKernel::kAuto);
 
 }  // namespace strata::visual

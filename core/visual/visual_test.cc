@@ -129,6 +129,47 @@ TEST(MatchDescriptors, RatioAndCrossCheck) {
   EXPECT_TRUE(MatchDescriptors({train[0]}, dup, options).empty());
 }
 
+// The AVX-512 kernel (where the processor has it) gives the portable loop's matches exactly:
+// ties to the lower index, the second distance for the ratio test, the cross check, for set sizes
+// that fill no block and sets with duplicates.
+TEST(MatchDescriptors, VectorKernelEqualsScalar) {
+  std::printf("vector matching: %s\n", HasVectorMatching() ? "AVX-512" : "none");
+  SplitMix64 rng(41);
+  std::vector<MatchOptions> settings = {{}, {256, 1.0, false}, {60, 0.8, true}, {256, 0.95, false}};
+  int compared = 0;
+  for (size_t n_q : {1, 5, 8, 9, 64, 301}) {
+    for (size_t n_t : {1, 2, 7, 8, 9, 17, 250, 1001}) {
+      std::vector<Descriptor> train;
+      for (size_t i = 0; i < n_t; ++i) {
+        // Every third a near copy of an earlier one, some exact duplicates: ties and close
+        // seconds.
+        if (i > 0 && i % 3 == 0) {
+          train.push_back(Flip(train[rng.Below(i)], static_cast<int>(rng.Below(3)), rng));
+        } else {
+          train.push_back(RandomDescriptor(rng));
+        }
+      }
+      std::vector<Descriptor> query;
+      for (size_t i = 0; i < n_q; ++i) {
+        query.push_back(i % 2 ? RandomDescriptor(rng)
+                              : Flip(train[rng.Below(n_t)], static_cast<int>(rng.Below(30)), rng));
+      }
+      for (const MatchOptions& o : settings) {
+        const auto want = MatchDescriptors(query, train, o, MatchKernel::kScalar);
+        const auto got = MatchDescriptors(query, train, o, MatchKernel::kAuto);
+        ASSERT_EQ(got.size(), want.size()) << n_q << " x " << n_t;
+        for (size_t k = 0; k < want.size(); ++k) {
+          ASSERT_EQ(got[k].query, want[k].query);
+          ASSERT_EQ(got[k].train, want[k].train) << n_q << " x " << n_t << " match " << k;
+          ASSERT_EQ(got[k].distance, want[k].distance);
+        }
+        compared += static_cast<int>(want.size());
+      }
+    }
+  }
+  EXPECT_GT(compared, 2000);
+}
+
 TEST(Vocabulary, CreatesWordsAndScores) {
   SplitMix64 rng(21);
   std::vector<Descriptor> scene_a, scene_b;

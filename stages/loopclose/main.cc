@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--recent", v.recent, "Visual: keyframes before the query that are no hypotheses")
       ->capture_default_str();
+  app.add_option("--joined-window", v.joined_window,
+                 "Visual: candidates at most this many keyframes before the query are not "
+                 "verified (the full pipeline: strata-merge's pair window joins them)")
+      ->capture_default_str();
   app.add_option("--min-inliers", v.min_inliers, "Visual: RANSAC inliers a loop needs (I)")
       ->capture_default_str();
   app.add_option("--word-tree-min-words", v.vocabulary.tree_min_words,

@@ -36,6 +36,7 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
 
 void CheckOptions(const Options& o) {
   if (o.recent < 0) throw UsageError("--recent must be >= 0");
+  if (o.joined_window < 0) throw UsageError("--joined-window must be >= 0");
   if (!(o.threshold_h > 0) || o.threshold_h >= 1)
     throw UsageError("--threshold-h must be in (0, 1)");
   if (!(o.virtual_place_prior > 0) || o.virtual_place_prior >= 1)
@@ -358,6 +359,10 @@ Result DetectLoops(const features::FeatureFile& file, posegraph::Graph graph,
       } else if (joined.count({c.match, c.query})) {
         c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
                    " >= H, but the front end already joins these keyframes";
+      } else if (static_cast<int>(t) - best <= o.joined_window) {
+        c.reason = "no candidate: loop probability " + Format("%.3f", c.loop_probability) +
+                   " >= H, but the keyframes are " + std::to_string(static_cast<int>(t) - best) +
+                   " apart, joined by the pair window (" + std::to_string(o.joined_window) + ")";
       } else {
         checks.push_back({result.candidates.size(), t, static_cast<size_t>(best)});
       }
@@ -409,7 +414,8 @@ Result Run(const Options& o) {
   const features::FeatureFile file = features::ReadExtractFolder(o.features, &in);
   const Eigen::Isometry3d base_from_camera =
       features::BaseFromCamera(in, o.features / "manifest.json");
-  posegraph::Graph graph = o.graph.empty() ? KeyframeNodes(file) : posegraph::ReadGraphFolder(o.graph);
+  posegraph::Graph graph =
+      o.graph.empty() ? KeyframeNodes(file) : posegraph::ReadGraphFolder(o.graph);
   if (graph.is_se2()) {
     throw ErrorInFile(o.graph,
                       "the visual loop closer needs an SE(3) graph (strata-match --sensor visual)");
@@ -453,6 +459,7 @@ Result Run(const Options& o) {
                {"word_tree_leaf_words", o.vocabulary.tree_leaf_words},
                {"word_tree_checks", o.vocabulary.tree_checks},
                {"recent", o.recent},
+               {"joined_window", o.joined_window},
                {"threshold_h", o.threshold_h},
                {"virtual_place_prior", o.virtual_place_prior},
                {"prediction_lc", o.prediction_lc},

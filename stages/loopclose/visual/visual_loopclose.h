@@ -56,7 +56,11 @@ struct Options {
   // Word radius and ratio; the nearest words by the exact scan up to 2^16 words (where the two
   // cost the same here), by the vocabulary tree beyond (README: the growth with the log).
   strata::visual::VocabularyOptions vocabulary = {.tree_min_words = 65536};
-  int recent = 2;             // keyframes just before the query that are not hypotheses
+  int recent = 2;  // keyframes just before the query that are not hypotheses
+  // A candidate at most this many keyframes before its query is not verified (0: every one is):
+  // the full pipeline joins such keyframes by strata-merge's pairs (its --visual-window), which
+  // skips loops that close. Not a filter change: those keyframes stay hypotheses.
+  int joined_window = 0;
   double threshold_h = 0.11;  // H: loop probability a hypothesis needs (Rtabmap/LoopThr)
   // p(no loop | no loop), RTAB-Map's Bayes/VirtualPlacePriorThr.
   double virtual_place_prior = 0.9;

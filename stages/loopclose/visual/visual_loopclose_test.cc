@@ -169,6 +169,39 @@ TEST(VisualLoopClose, Fr2DeskLoopTenRevisitsOne) {
   EXPECT_GE(files, 3);
 }
 
+// --joined-window (the full pipeline: keyframes within strata-merge's pair window): a candidate
+// that close to its query is not verified, and nothing else changes (the filter keeps it as a
+// hypothesis). The loop 10 -> 1 is 9 keyframes apart: verified with a window of 8, not with 9.
+TEST(VisualLoopClose, JoinedWindowSkipsOnlyTheCheckOfCloseCandidates) {
+  STRATA_DATA_OR_SKIP(data, "tum_fr2_desk_slambook2");
+  const fs::path dir = testing::ScratchDir();
+  const features::FeatureFile f = ExtractFr2Loop(data, dir);
+  ASSERT_EQ(f.keyframes.size(), 10u);
+  Options o;
+  o.progress = false;
+  const Result all = DetectLoops(f, KeyframeNodes(f), Eigen::Isometry3d::Identity(), o);
+  ASSERT_EQ(all.accepted, 1);
+  for (int window : {8, 9}) {
+    Options w = o;
+    w.joined_window = window;
+    const Result r = DetectLoops(f, KeyframeNodes(f), Eigen::Isometry3d::Identity(), w);
+    ASSERT_EQ(r.candidates.size(), all.candidates.size());
+    for (size_t i = 0; i < r.candidates.size(); ++i) {
+      const Candidate& c = r.candidates[i];
+      const Candidate& a = all.candidates[i];
+      EXPECT_EQ(c.match, a.match);
+      EXPECT_EQ(c.loop_probability, a.loop_probability);
+      const bool close = a.match >= 0 && a.query - a.match <= window;
+      EXPECT_EQ(c.verified, a.verified && !close) << i;
+      EXPECT_EQ(c.accepted, a.accepted && !close) << i;
+      if (close && a.verified) {
+        EXPECT_NE(c.reason.find("joined by the pair window"), std::string::npos) << c.reason;
+      }
+    }
+    EXPECT_EQ(r.accepted, window == 8 ? 1 : 0);
+  }
+}
+
 // The stage's vocabulary takes the exact scan below 2^16 words, so these ten views (16 391
 // words) give exactly the scan's result: the loop 10 -> 1 over H. With the tree from the first
 // word the search is approximate: a few descriptors miss their nearest word and become words of
