@@ -420,6 +420,28 @@ TEST(WordTree, ExhaustiveSearchEqualsLinearScanAndBudgetedSearchFindsMost) {
       }
     }
   }
+  // Searched one at a time in LocalityOrder (a permutation), each query gets what the batch gave.
+  const std::vector<uint32_t> order = budget.LocalityOrder(queries.data(), queries.size());
+  ASSERT_EQ(order.size(), queries.size());
+  std::vector<bool> seen(queries.size(), false);
+  for (uint32_t q : order) {
+    ASSERT_LT(q, queries.size());
+    ASSERT_FALSE(seen[q]);
+    seen[q] = true;
+  }
+  EXPECT_NE(order, [&] {
+    std::vector<uint32_t> identity(queries.size());
+    for (size_t q = 0; q < identity.size(); ++q) identity[q] = static_cast<uint32_t>(q);
+    return identity;
+  }());
+  std::vector<NearestTwo> batch(queries.size());
+  budget.Search(queries.data(), queries.size(), 44, batch.data());
+  for (uint32_t q : order) {
+    NearestTwo one;
+    budget.Search(&queries[q], 1, 44, &one);
+    ASSERT_EQ(one.best, batch[q].best);
+    ASSERT_EQ(one.second, batch[q].second);
+  }
   std::printf("budgeted tree: exact nearest word for %zu of %zu queries\n", found, with_word);
   EXPECT_GT(with_word, 380u);
   EXPECT_GE(found, with_word * 9 / 10);

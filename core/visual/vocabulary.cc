@@ -39,16 +39,26 @@ std::vector<int> Vocabulary::Quantize(const std::vector<Descriptor>& descriptors
   // In chunks of 64 descriptors, handed out one at a time to the workers.
   constexpr size_t kChunk = 64;
   std::vector<NearestTwo> near(n);
-  ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
-    const size_t begin = c * kChunk;
-    if (tree_) {
-      tree_->Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
-                    near.data() + begin);
-    } else {
+  if (tree_) {
+    // The tree is searched in an order that keeps its leaves in the cache from one descriptor
+    // to the next (LocalityOrder; the searches are independent, so the results are the same).
+    const std::vector<uint32_t> order = tree_->LocalityOrder(descriptors.data(), n);
+    std::vector<Descriptor> sorted(n);
+    for (size_t i = 0; i < n; ++i) sorted[i] = descriptors[order[i]];
+    std::vector<NearestTwo> found(n);
+    ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
+      const size_t begin = c * kChunk;
+      tree_->Search(sorted.data() + begin, std::min(kChunk, n - begin), search_radius_,
+                    found.data() + begin);
+    });
+    for (size_t i = 0; i < n; ++i) near[order[i]] = found[i];
+  } else {
+    ParallelFor((n + kChunk - 1) / kChunk, threads, [&](size_t c) {
+      const size_t begin = c * kChunk;
       scan_.Search(descriptors.data() + begin, std::min(kChunk, n - begin), search_radius_,
                    near.data() + begin);
-    }
-  });
+    });
+  }
   // 2. In input order: the words this call has made so far, then the decision.
   const int first_new = static_cast<int>(centres_.size());
   std::vector<int> words;

@@ -307,6 +307,36 @@ STRATA_POPCNT_CLONES void WordTree::Insert(const Descriptor& code, int id) {
   if (static_cast<int>(nodes_[n].ids.size()) > 2 * options_.leaf_words) Split(n);
 }
 
+STRATA_POPCNT_CLONES std::vector<uint32_t> WordTree::LocalityOrder(const Descriptor* queries,
+                                                                   size_t n, int levels) const {
+  std::vector<std::pair<uint64_t, uint32_t>> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t key = 0;
+    int node = 0;
+    for (int level = 0; level < levels; ++level) {
+      int best = 0;  // the child index (0 when past a leaf)
+      const Node& inner = nodes_[node];
+      if (inner.children > 0) {
+        int best_d = Hamming(queries[i], nodes_[inner.first_child].centre);
+        for (int c = 1; c < inner.children; ++c) {
+          const int d = Hamming(queries[i], nodes_[inner.first_child + c].centre);
+          if (d < best_d) {
+            best_d = d;
+            best = c;
+          }
+        }
+        node = inner.first_child + best;
+      }
+      key = (key << 16) | static_cast<uint64_t>(best);
+    }
+    keys[i] = {key, static_cast<uint32_t>(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = keys[i].second;
+  return order;
+}
+
 STRATA_POPCNT_CLONES void WordTree::Search(const Descriptor* queries, size_t n, int radius,
                                            NearestTwo* near) const {
   // Branches not taken: (distance of the query to their centre, node), the smallest first. A

@@ -102,6 +102,11 @@ class WordTree {
   // near[i] = the two nearest words within `radius` bits of queries[i] among those the search
   // compares (NearestTwo's tie order), i < n. Safe for concurrent calls while nothing is added.
   void Search(const Descriptor* queries, size_t n, int radius, NearestTwo* near) const;
+  // An order of queries[0 .. n) in which consecutive ones descend the tree alike (sorted by the
+  // nodes of their greedy descent's first `levels` steps, stable): searched in that order they
+  // read the same leaves while those are still in the cache. Each search is independent of the
+  // others, so the order changes no result.
+  std::vector<uint32_t> LocalityOrder(const Descriptor* queries, size_t n, int levels = 3) const;
   size_t size() const { return size_; }              // words indexed
   size_t built_size() const { return built_size_; }  // words at the last Build
   size_t node_count() const { return nodes_.size(); }
