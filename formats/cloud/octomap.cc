@@ -143,7 +143,7 @@ class FlatKeySet {
 // The colours are not quite: a ColorOcTree prunes on occupancy alone and keeps the children's
 // mean colour, so a node pruned and expanded again within a scan depends on the order of the
 // updates, which for insertPointCloud is its hash set's and here the keys' (a few colour bytes
-// of the ward's 5.5 MB octomap.ot differ).
+// of octomap.ot differ).
 struct OctoMapScan::Cells {
   std::vector<uint64_t> free, occupied;
   std::vector<octomap::OcTreeKey> point_keys;  // the points in the tree, for their colours

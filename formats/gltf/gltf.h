@@ -7,8 +7,8 @@
 // position to glTF's Y-up frame with GltfFromMap: map (x, y, z) -> glTF (x, z, -y).
 //
 // The GLB container is written here, not through tinygltf: tinygltf 2.7 writes an empty `scenes`
-// as `[null]` (rejected by Khronos' validator), orders JSON keys by its own maps and costs 14 s of
-// compile per translation unit. Our own writer gives byte-identical files for identical scenes and
+// as `[null]` (rejected by Khronos' validator), orders JSON keys by its own maps and is among the
+// slowest headers to compile. Our own writer gives byte-identical files for identical scenes and
 // puts every key exactly where the spec says. tinygltf is used in the tests as an independent
 // reader.
 #include <cstddef>
