@@ -33,5 +33,23 @@ TEST(Odometry, InformationGrowsInverselyWithTheMotionAboveTheFloors) {
   EXPECT_NEAR(still(2, 2), 1.0 / (0.002 * 0.002), 1e-6);
 }
 
+TEST(Odometry, ScaleIsTheLeastSquaresRatioWithItsPriorAndClamp) {
+  OdometryScale none;
+  EXPECT_EQ(none.Scale(), 1.0);  // the prior alone
+  OdometryScale s(0.0);
+  // Scans measure 2 % less than the odometry, in any direction.
+  s.Add({0.98, 0.0, 0.1}, {1.0, 0.0, 0.0});
+  s.Add({0.0, -1.96, 0.0}, {0.0, -2.0, 0.0});
+  EXPECT_NEAR(s.Scale(), 0.98, 1e-12);
+  EXPECT_NEAR(s.EvidenceM(), 3.0, 1e-12);
+  OdometryScale wild(0.0);
+  wild.Add({3.0, 0.0, 0.0}, {1.0, 0.0, 0.0});
+  EXPECT_EQ(wild.Scale(), OdometryScale::kMax);
+  const Pose2 scaled = ScaledTranslation({1.0, -2.0, 0.3}, 0.5);
+  EXPECT_EQ(scaled.x, 0.5);
+  EXPECT_EQ(scaled.y, -1.0);
+  EXPECT_EQ(scaled.yaw, 0.3);
+}
+
 }  // namespace
 }  // namespace strata::geometry

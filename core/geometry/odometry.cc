@@ -33,4 +33,18 @@ Eigen::Matrix3d OdometryInformation(const Pose2& delta, const OdometryNoise& noi
   return info;
 }
 
+void OdometryScale::Add(const Pose2& scan_step, const Pose2& odom_step) {
+  cross_ += scan_step.x * odom_step.x + scan_step.y * odom_step.y;
+  squared_ += odom_step.x * odom_step.x + odom_step.y * odom_step.y;
+  evidence_m_ += std::hypot(odom_step.x, odom_step.y);
+}
+
+double OdometryScale::Scale() const {
+  return std::clamp((cross_ + prior_m2_) / (squared_ + prior_m2_), kMin, kMax);
+}
+
+Pose2 ScaledTranslation(const Pose2& delta, double scale) {
+  return {delta.x * scale, delta.y * scale, delta.yaw};
+}
+
 }  // namespace strata::geometry

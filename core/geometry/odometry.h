@@ -26,4 +26,31 @@ Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp)
 // Information (x, y, yaw) of the odometry increment `delta` under `noise`.
 Eigen::Matrix3d OdometryInformation(const Pose2& delta, const OdometryNoise& noise);
 
+// The odometry's distance scale (wheel radius error: a distance that reads 1 % long on every
+// step), estimated from the steps a scan match measured as well: the least-squares s of
+// d_scan ≈ s d_odom over their translations, with a prior of s = 1 worth `prior_m2` of squared
+// step length. Summed over consecutive steps, the scan poses' own errors telescope (each pose's
+// error enters two steps with opposite signs), so the estimate does not drift with the log's
+// length. Used where a scan says nothing along an axis (a corridor), so that the odometry there
+// is not biased by the scale the rest of the log reveals.
+class OdometryScale {
+ public:
+  explicit OdometryScale(double prior_m2 = 0.05) : prior_m2_(prior_m2) {}
+  void Add(const Pose2& scan_step, const Pose2& odom_step);
+  // The estimate, clamped to [kMin, kMax] (beyond: odometry too wrong to be rescaled).
+  double Scale() const;
+  // Travel (metres) of the odometry steps the estimate rests on.
+  double EvidenceM() const { return evidence_m_; }
+  static constexpr double kMin = 0.8, kMax = 1.25;
+
+ private:
+  double prior_m2_;
+  double cross_ = 0.0;    // Σ d_scan · d_odom
+  double squared_ = 0.0;  // Σ |d_odom|²
+  double evidence_m_ = 0.0;
+};
+
+// `delta` with its translation multiplied by `scale`.
+Pose2 ScaledTranslation(const Pose2& delta, double scale);
+
 }  // namespace strata::geometry

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -81,9 +82,18 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
     add_keyframe(0, first);
   }
   Pose2 last_increment{};  // constant-velocity prediction when there is no odometry
+  const bool calibrate = have_odometry && o.calibrate_odometry_scale;
+  geometry::OdometryScale odometry_scale;
+  // The current run of 2D fits: its first scan (kNoSegment: none).
+  constexpr size_t kNoSegment = std::numeric_limits<size_t>::max();
+  size_t segment_start = kNoSegment;
+  constexpr double kScaleSegmentM = 1.0;
   for (size_t i = 1; i < n; ++i) {
     if (on_progress && i % 50 == 0) on_progress(i);
-    const Pose2 delta = have_odometry ? Between(odom[i - 1], odom[i]) : last_increment;
+    const Pose2 odom_step = have_odometry ? Between(odom[i - 1], odom[i]) : Pose2{};
+    const Pose2 delta = !have_odometry ? last_increment
+                        : calibrate ? geometry::ScaledTranslation(odom_step, odometry_scale.Scale())
+                                    : odom_step;
     const Pose2 predicted = result.scan_poses[i - 1] * delta;
     const sm::Points beam_points = sm::ScanToPoints(scans[i].ranges, geometry, o.max_range_m);
     const sm::Points points = sm::VoxelFilter(beam_points, o.voxel_m);
@@ -122,6 +132,23 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
     }
     result.scan_poses[i] = pose;
     last_increment = Between(result.scan_poses[i - 1], pose);
+    // A run of scans the matches fixed in 2D measures the odometry's scale, segment by segment:
+    // over a segment of kScaleSegmentM the odometry's noise is small against its length (on
+    // single steps it would bias the least-squares scale low).
+    const bool constrained = accepted && !degeneracy.degenerate;
+    if (have_odometry) {
+      if (!constrained) {
+        segment_start = kNoSegment;
+      } else if (segment_start == kNoSegment) {
+        segment_start = i;
+      } else {
+        const Pose2 odom_segment = Between(odom[segment_start], odom[i]);
+        if (std::hypot(odom_segment.x, odom_segment.y) >= kScaleSegmentM) {
+          odometry_scale.Add(Between(result.scan_poses[segment_start], pose), odom_segment);
+          segment_start = i;
+        }
+      }
+    }
     travelled += std::hypot(last_increment.x, last_increment.y);
 
     const Pose2 since_kf = Between(result.scan_poses[last_kf], pose);
@@ -161,6 +188,20 @@ LaserResult RunLaserFrontEnd(const log::LaserCalibration& calibration,
     last_info_valid = false;
   }
   result.stats.keyframes = static_cast<int>(result.graph.nodes.size());
+  if (have_odometry) {
+    const double scale = odometry_scale.Scale();
+    if (calibrate) {
+      // The odometry edges in the scale the whole log measured (the predictions above could
+      // only use the scale measured so far).
+      for (posegraph::Edge& e : result.graph.edges) {
+        if (e.kind != posegraph::EdgeKind::kOdometry) continue;
+        e.measurement2 = geometry::ScaledTranslation(e.measurement2, scale);
+        e.information2 = strata::geometry::OdometryInformation(e.measurement2, o.odometry);
+      }
+    }
+    result.stats.odometry_scale = scale;
+    result.stats.odometry_scale_evidence_m = odometry_scale.EvidenceM();
+  }
   result.stats.mean_score = result.stats.matched > 0 ? score_sum / result.stats.matched : 0.0;
   return result;
 }
@@ -195,6 +236,12 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
                                  {"keyframes", s.keyframes},   {"matched", s.matched},
                                  {"rejected", s.rejected},     {"skipped", s.skipped},
                                  {"degenerate", s.degenerate}, {"mean_score", s.mean_score}};
+  if (!odometry.empty()) {
+    manifest.extra["front_end"]["odometry_scale"] = {
+        {"scale", s.odometry_scale},
+        {"evidence_m", s.odometry_scale_evidence_m},
+        {"applied", options.laser.calibrate_odometry_scale}};
+  }
   // Only a log without odometry records the prior (the manifests of the others stay as they are).
   if (odometry.empty()) {
     manifest.extra["front_end"]["odometry_prior"] = {
@@ -248,6 +295,11 @@ const cli::OptionTable<LaserOptions>& LaserOptionTable() {
        "Hessian eigenvalue ratio below which a match is degenerate"},
       {"information_scale", "--information-scale", &LaserOptions::information_scale,
        "Fit curvature to information factor (accounts for correlated beams)"},
+      {"calibrate_odometry_scale", "--calibrate-odometry-scale",
+       &LaserOptions::calibrate_odometry_scale,
+       "Estimate the odometry's distance scale from the scan matches and correct the odometry by "
+       "it",
+       cli::kOnOff},
       {"odom_trans_per_m", "--odom-trans-per-m",
        T::Member(&LaserOptions::odometry, &OdometryNoise::trans_per_m), "Odometry sigma per metre"},
       {"odom_rot_per_rad", "--odom-rot-per-rad",

@@ -47,6 +47,12 @@ struct LaserOptions {
   double degenerate_ratio = 0.05;      // Hessian eigenvalue ratio (x, y) below: degenerate
   double information_scale = 0.05;     // fit curvature -> information (beam correlation)
   geometry::OdometryNoise odometry;    // noise model of the odometry edges
+  // The odometry's distance scale is always estimated from the runs of scans the matches fixed
+  // in 2D (geometry::OdometryScale; the manifest's front_end.odometry_scale). When this is on
+  // it is also applied: to the odometry's predictions, to the pose along a degenerate match's
+  // weak axis and to the odometry edges. Off by default: bench/results.laserloops.txt has what
+  // it does on each log (the simulated ward gains; mit-csail's loop closure does not yet hold).
+  bool calibrate_odometry_scale = false;
   // A log without odometry: each scan is seeded by the previous scan's motion (constant
   // velocity) and searched over these wider half-widths instead of the window above.
   double no_odometry_window_linear_m = 0.3;
@@ -67,11 +73,13 @@ struct Options {
 struct LaserStats {
   int scans = 0;
   int keyframes = 0;
-  int matched = 0;          // scans whose match was accepted
-  int rejected = 0;         // scans matched with a score below min_score (odometry used)
-  int skipped = 0;          // scans with too few points
-  int degenerate = 0;       // accepted matches that were degenerate
-  double mean_score = 0.0;  // over accepted matches
+  int matched = 0;              // scans whose match was accepted
+  int rejected = 0;             // scans matched with a score below min_score (odometry used)
+  int skipped = 0;              // scans with too few points
+  int degenerate = 0;           // accepted matches that were degenerate
+  double mean_score = 0.0;      // over accepted matches
+  double odometry_scale = 1.0;  // the odometry's estimated distance scale
+  double odometry_scale_evidence_m = 0.0;  // odometry travel the estimate rests on
 };
 
 struct LaserResult {

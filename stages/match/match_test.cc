@@ -57,6 +57,41 @@ TEST(MatchLaser, FrontEndDriftsFarLessThanOdometry) {
   }
 }
 
+// The odometry reads 3 % long. The front end measures the scale from the runs of scans it
+// fixes in 2D (reported whether or not applied); applied, the odometry edges lose the bias.
+TEST(MatchLaser, MeasuresTheOdometryScaleAndCorrectsItWhenAsked) {
+  const std::vector<Pose2> truth = tw::LoopTrajectory(1.0, 0.1);
+  const std::vector<Pose2> odom = tw::NoisyOdometry(truth, 11, 0.03, 0.03, 0.03, 0.0);
+  const Sim s = tw::SimulateLaserLog(tw::LoopWorld(), tw::Laser(), truth, odom, 100.0, 11, 0.01);
+  const LaserResult off = RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, {});
+  EXPECT_NEAR(off.stats.odometry_scale, 1.0 / 1.03, 0.003);
+  EXPECT_GT(off.stats.odometry_scale_evidence_m, 40.0);  // of the 52 m lap
+  LaserOptions o;
+  o.calibrate_odometry_scale = true;
+  const LaserResult on = RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, o);
+  EXPECT_NEAR(on.stats.odometry_scale, 1.0 / 1.03, 0.003);
+  // Odometry edges against the true increments between the same keyframes: the length's bias.
+  auto length_bias = [&](const LaserResult& r) {
+    double measured = 0.0, true_length = 0.0;
+    for (const auto& e : r.graph.edges) {
+      if (e.kind != posegraph::EdgeKind::kOdometry) continue;
+      const Pose2 t = Between(truth[static_cast<size_t>(e.from)], truth[static_cast<size_t>(e.to)]);
+      measured += std::hypot(e.measurement2.x, e.measurement2.y);
+      true_length += std::hypot(t.x, t.y);
+    }
+    return measured / true_length - 1.0;
+  };
+  EXPECT_NEAR(length_bias(off), 0.03, 0.003);
+  EXPECT_NEAR(length_bias(on), 0.0, 0.003);
+  // The scans fix the poses either way: the front end's drift does not grow with the correction.
+  double max_off = 0.0, max_on = 0.0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    max_off = std::max(max_off, TranslationError(s, off.scan_poses[i], i));
+    max_on = std::max(max_on, TranslationError(s, on.scan_poses[i], i));
+  }
+  EXPECT_LT(max_on, std::max(max_off, 0.25));
+}
+
 TEST(MatchLaser, CorridorFallsBackToOdometryAlongTheAxis) {
   // A featureless 60 m corridor, 2 m wide; the laser sees 8 m; the odometry overestimates the
   // distance by 5 %. Along the corridor the matcher must keep odometry (it cannot do better),
