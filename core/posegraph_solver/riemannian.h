@@ -25,8 +25,8 @@ class Preconditioner {
   Eigen::MatrixXd Apply(const Eigen::MatrixXd& z) const;  // (Q + λI)⁻¹ z
   // The factorisation itself, lent to another factorisation of K (the certificate's, which then
   // starts from its symbolic analysis, its factor's memory and CHOLMOD's workspace instead of
-  // allocating them again: on this machine the first touch of fresh memory costs as much as the
-  // arithmetic, torus3D's certificate 0.21 s CPU in a fresh factor against 0.10 s in this one).
+  // allocating them again: the first touch of fresh memory costs about as much as the
+  // arithmetic; bench/results.certify.txt).
   // The next Apply factorises Q + λI again, which only an escape's solve after a failed
   // certificate asks for.
   SparseCholesky& Lend();

@@ -50,12 +50,9 @@ namespace strata::posegraph_solver {
 class SparseCholesky {
  public:
   // Supernodal when the factor's flops per entry (fill-reducing ordering, CHOLMOD's own
-  // criterion) reach this, simplicial below. Measured on the augmented K here (2 cores, ATLAS
-  // BLAS; numeric factorisation CPU s simplicial vs supernodal): parking-garage (37 flops per
-  // entry) 0.004 vs 0.0125, city10000 (89) 0.039 vs 0.084, cubicle (160) 0.079 vs 0.098,
-  // sphere2500 (170) 0.038 vs 0.040, sphere_bignoise (197) 0.060 vs 0.052, torus3D (291) 0.132
-  // vs 0.093. CHOLMOD's default switch (40) would take the supernodal factorisation for the
-  // first five.
+  // criterion) reach this, simplicial below: on the augmented K the simplicial factorisation is
+  // the faster one up to about this (CHOLMOD's default switch, 40, would take the slower
+  // supernodal one on most of the benchmark graphs; measurements: bench/results.certify.txt).
   static constexpr double kSupernodalSwitch = 180.0;
   SparseCholesky();
   // A factorisation that starts from `analysed`'s symbolic analysis (its numeric values, if

@@ -163,11 +163,9 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 // factorisation (CXSparse) to beat a supernodal one (SuiteSparse with this machine's ATLAS BLAS):
 // the node graph's factor under AMD, Σ_j c_j² / Σ_j c_j (c_j its column counts: the flops per
 // factor entry, CHOLMOD's own simplicial/supernodal criterion, at the level of pose blocks) below
-// 40. Measured (CPU s, SuiteSparse vs CXSparse): parking-garage (9.0) chi2 0.27 vs 0.17,
-// city10000 (28.4) sesync 0.67 vs 0.29; cubicle (38.8) 1.44 vs 1.51 (even); sphere2500 (50.1)
-// 0.50 vs 0.56, torus3D (67.1) 1.25 vs 1.91 (intel 5.9, CSAIL 3.9, manhattan 12.0). The column
+// 40 (the per-graph measurements behind the switch: bench/results.certify.txt). The column
 // counts come from the symbolic analysis alone (elimination tree, Eigen's own SimplicialCholesky
-// column count loop, the same AMD ordering): a numeric factorisation cost intel 0.3 ms of its 12.
+// column count loop, the same AMD ordering), far cheaper than a numeric factorisation.
 bool FactorIsSparse(const Graph& graph, const std::vector<std::pair<size_t, size_t>>& ends,
                     const std::vector<bool>& mask) {
   constexpr double kSupernodalSwitch = 40.0;
@@ -255,8 +253,8 @@ LocalResult SolveLocalWithEnds(Graph& graph, const std::vector<std::pair<size_t,
     }
   }
   // The costs are owned here, the analytic SE(2) ones in one array (declared before the problem,
-  // so they outlive it): the problem then keeps no per-cost ownership table, and intel's 2512
-  // costs are one allocation instead of 2512 (0.3 ms of its 11 ms solve).
+  // so they outlive it): the problem then keeps no per-cost ownership table, and the costs are
+  // one allocation instead of one each.
   const bool analytic = se2 && objective == Objective::kChi2;
   const std::unique_ptr<Se2Chi2Analytic[]> se2_costs(
       analytic ? new Se2Chi2Analytic[graph.edges.size()] : nullptr);

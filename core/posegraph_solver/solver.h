@@ -53,7 +53,7 @@ struct SolveOptions {
   // Accepted for the stages' --threads, but every solve runs on one thread: Ceres' parallel
   // evaluation sums costs and gradients in a thread-dependent order, which changed robust SE(3)
   // results in the last bits between 1 and 2 threads (parking-garage, sphere2500 --robust dcs),
-  // and the gain measured was none (0.96x on the 10-minute ward log).
+  // for no gain on the pipeline's graphs (bench/results.certify.txt).
   int threads = 1;
   bool verbose = false;  // print Ceres' per-iteration lines
   // SE-Sync's certificate of the last solve (sesync.h). F is always minimised by the Riemannian
