@@ -54,7 +54,7 @@ STRATA_POPCNT_CLONES void NearestScalar(const std::vector<Descriptor>& query,
 #if defined(__x86_64__)
 #define STRATA_VECTOR_MATCH 1
 // The same minima, 8 train descriptors per AVX-512 VPOPCNTQ: the train set transposed in blocks
-// of 8 (part p of lane l at [32 b + 8 p + l], as WordScan keeps its words); per query, each lane
+// of 8 (StoreInBlocks, as WordScan keeps its words); per query, each lane
 // keeps its own best (distance, index) and second distance over the train descriptors it sees
 // (indices increase within a lane, so a strict comparison keeps the lower one), and the lanes
 // are merged at the end; per train descriptor, the running best query (queries in order).
@@ -64,13 +64,9 @@ __attribute__((target("avx512f,avx512vpopcntdq"))) void NearestAvx512(
   constexpr int kLanes = 8, kParts = kDescriptorBytes / 8;
   const size_t n_t = train.size();
   const size_t n_blocks = (n_t + kLanes - 1) / kLanes;
-  std::vector<uint64_t> blocks(n_blocks * kLanes * kParts, 0);
-  for (size_t t = 0; t < n_t; ++t) {
-    uint64_t parts[kParts];
-    std::memcpy(parts, train[t].data(), kDescriptorBytes);
-    for (int p = 0; p < kParts; ++p)
-      blocks[(t / kLanes) * kLanes * kParts + p * kLanes + t % kLanes] = parts[p];
-  }
+  std::vector<uint64_t> blocks;
+  blocks.reserve(n_blocks * kLanes * kParts);
+  for (size_t t = 0; t < n_t; ++t) StoreInBlocks(train[t], t, &blocks);
   // Lanes past n_t see kFar, farther than any real distance, and never win a comparison.
   constexpr int64_t kFar = 1 << 20;
   const __mmask8 last_valid =

@@ -109,12 +109,17 @@ STRATA_POPCNT_CLONES void OfferLinear(const Descriptor& query, const std::vector
   }
 }
 
-void WordScan::Add(const Descriptor& code) {
-  if (size_ % kLanes == 0) blocks_.resize(blocks_.size() + kBlockWords, 0);
+void StoreInBlocks(const Descriptor& code, size_t index, std::vector<uint64_t>* blocks) {
+  const size_t block = index / kLanes;
+  if (blocks->size() < (block + 1) * kBlockWords) blocks->resize((block + 1) * kBlockWords, 0);
   uint64_t parts[kParts];
   LoadParts(code, parts);
-  uint64_t* blk = blocks_.data() + (size_ / kLanes) * kBlockWords;
-  for (int p = 0; p < kParts; ++p) blk[p * kLanes + size_ % kLanes] = parts[p];
+  uint64_t* blk = blocks->data() + block * kBlockWords;
+  for (int p = 0; p < kParts; ++p) blk[p * kLanes + index % kLanes] = parts[p];
+}
+
+void WordScan::Add(const Descriptor& code) {
+  StoreInBlocks(code, size_, &blocks_);
   ++size_;
 }
 

@@ -44,6 +44,11 @@ struct NearestTwo {
   }
 };
 
+// The block layout of WordScan's words (and of MatchDescriptors' train set on AVX-512): block b
+// holds codes 8b .. 8b+7, part p (bytes 8p .. 8p+7) of lane l at [32 b + 8 p + l]; lanes past
+// the last code are zero. Stores code number `index`, growing `blocks` by a block when needed.
+void StoreInBlocks(const Descriptor& code, size_t index, std::vector<uint64_t>* blocks);
+
 // Offers words[from .. end) within `radius` bits of `query` to `near` (a plain scan).
 void OfferLinear(const Descriptor& query, const std::vector<Descriptor>& words, int from,
                  int radius, NearestTwo* near);
@@ -63,8 +68,7 @@ class WordScan {
 
  private:
   size_t size_ = 0;
-  // Block b holds words 8b .. 8b+7: part p (bytes 8p .. 8p+7) of lane l at [32 b + 8 p + l];
-  // the lanes past size_ are zero and never offered.
+  // The words in StoreInBlocks' layout; the lanes past size_ are never offered.
   std::vector<uint64_t> blocks_;
 };
 
