@@ -23,16 +23,21 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The whitespace-separated tokens of `text` (a name's words, a pronunciation's phones).
+std::vector<std::string> Tokens(const std::string& text) {
+  std::vector<std::string> tokens;
+  std::istringstream in(text);
+  for (std::string token; in >> token;) tokens.push_back(token);
+  return tokens;
+}
+
 // Lower-case words of a name, as the dictionary spells them.
 std::vector<std::string> SpokenWords(const std::string& text) {
   std::string cleaned;
   for (unsigned char c : text) {
     cleaned.push_back(std::isalnum(c) || c == '\'' ? static_cast<char>(std::tolower(c)) : ' ');
   }
-  std::vector<std::string> words;
-  std::istringstream in(cleaned);
-  for (std::string w; in >> w;) words.push_back(w);
-  return words;
+  return Tokens(cleaned);
 }
 
 std::string Join(const std::vector<std::string>& words, const std::string& prefix = "") {
@@ -129,9 +134,7 @@ std::vector<std::string> WithAccentVariants(const std::vector<std::string>& pron
   };
   // Every combination of the substitutions, the dictionary's own reading first.
   for (const std::string& p : prons) {
-    std::vector<std::string> phones;
-    std::istringstream in(p);
-    for (std::string ph; in >> ph;) phones.push_back(ph);
+    const std::vector<std::string> phones = Tokens(p);
     std::vector<std::vector<std::string>> choices;
     for (size_t i = 0; i < phones.size(); ++i) {
       const std::string& ph = phones[i];
@@ -168,9 +171,7 @@ std::vector<std::vector<std::string>> TermReadings(
   for (const std::string& w : words) {
     std::vector<std::vector<std::string>> next;
     for (const std::string& p : WithAccentVariants(known.at(w))) {
-      std::vector<std::string> phones;
-      std::istringstream in(p);
-      for (std::string ph; in >> ph;) phones.push_back(ph);
+      const std::vector<std::string> phones = Tokens(p);
       for (const auto& r : readings) {
         next.push_back(r);
         next.back().insert(next.back().end(), phones.begin(), phones.end());
@@ -441,14 +442,18 @@ Recognizer::Recognizer(const std::vector<NamedPlace>& places, const VoiceOptions
   }
   // A term one phone away from another place's term ("fish" and "dish", "fox" and "box") is
   // not told apart reliably: when it is heard, the tool asks for the full name instead.
+  // Each term's readings, once.
+  std::vector<std::map<std::string, std::vector<std::vector<std::string>>>> readings_of(
+      places.size());
+  for (size_t i = 0; i < places.size(); ++i) {
+    for (const std::string& t : chosen[i]) readings_of[i][t] = TermReadings(SpokenWords(t), known);
+  }
   sounds_like_.assign(places.size(), {});
   for (size_t i = 0; i < places.size(); ++i) {
-    for (const std::string& t : chosen[i]) {
-      const auto readings = TermReadings(SpokenWords(t), known);
+    for (const auto& [t, readings] : readings_of[i]) {
       for (size_t j = 0; j < places.size() && sounds_like_[i].count(t) == 0; ++j) {
         if (j == i) continue;
-        for (const std::string& u : chosen[j]) {
-          const auto others = TermReadings(SpokenWords(u), known);
+        for (const auto& [u, others] : readings_of[j]) {
           const bool near = std::any_of(readings.begin(), readings.end(), [&](const auto& a) {
             return std::any_of(others.begin(), others.end(),
                                [&](const auto& b) { return PhoneDistance(a, b) <= 1; });
