@@ -27,12 +27,10 @@ Pose2 OdometryAt(const std::vector<log::OdometrySample>& odometry, double stamp)
 Eigen::Matrix3d OdometryInformation(const Pose2& delta, const OdometryNoise& noise);
 
 // The odometry's distance scale (wheel radius error: a distance that reads 1 % long on every
-// step), estimated from the steps a scan match measured as well: the least-squares s of
+// step), estimated from displacements the scan matches measured as well: the least-squares s of
 // d_scan ≈ s d_odom over their translations, with a prior of s = 1 worth `prior_m2` of squared
-// step length. Summed over consecutive steps, the scan poses' own errors telescope (each pose's
-// error enters two steps with opposite signs), so the estimate does not drift with the log's
-// length. Used where a scan says nothing along an axis (a corridor), so that the odometry there
-// is not biased by the scale the rest of the log reveals.
+// length. The displacements should be long against the odometry's noise (noise in d_odom biases
+// s low); strata-match gives it 1 m segments of runs of scans fixed in 2D.
 class OdometryScale {
  public:
   explicit OdometryScale(double prior_m2 = 0.05) : prior_m2_(prior_m2) {}

@@ -241,9 +241,8 @@ void RunLaser(const Options& options, const log::LogReader& reader, const std::s
         {"scale", s.odometry_scale},
         {"evidence_m", s.odometry_scale_evidence_m},
         {"applied", options.laser.calibrate_odometry_scale}};
-  }
-  // Only a log without odometry records the prior (the manifests of the others stay as they are).
-  if (odometry.empty()) {
+  } else {
+    // A log without odometry records the prior instead.
     manifest.extra["front_end"]["odometry_prior"] = {
         {"prior",
          "none: the log has no odometry; each scan seeded by the previous motion "
@@ -297,8 +296,8 @@ const cli::OptionTable<LaserOptions>& LaserOptionTable() {
        "Fit curvature to information factor (accounts for correlated beams)"},
       {"calibrate_odometry_scale", "--calibrate-odometry-scale",
        &LaserOptions::calibrate_odometry_scale,
-       "Estimate the odometry's distance scale from the scan matches and correct the odometry by "
-       "it",
+       "Correct the odometry by its distance scale (measured from the scan matches either way, "
+       "in the manifest's front_end)",
        cli::kOnOff},
       {"odom_trans_per_m", "--odom-trans-per-m",
        T::Member(&LaserOptions::odometry, &OdometryNoise::trans_per_m), "Odometry sigma per metre"},
