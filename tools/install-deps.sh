@@ -65,8 +65,10 @@ fi
 # playwright-core; viewer/package-lock.json), and of the bag tests' MCAP/CDR fixture writers
 # (@mcap/core, @foxglove/rosmsg2-serialization; tests/bag/package-lock.json): `npm ci` when a
 # node_modules is missing or was installed from another lock file. No browser is downloaded
-# (Debian's chromium is used).
-for folder in viewer tests/bag; do
+# (Debian's chromium is used). `map` and `docs` need only the viewer's.
+npm_folders=(viewer)
+[ "$set_name" = all ] && npm_folders+=(tests/bag)
+for folder in "${npm_folders[@]}"; do
   dir="$(cd "$(dirname "$0")/../$folder" && pwd)"
   lock_sum="$(sha256sum "$dir/package-lock.json" | cut -d' ' -f1)"
   stamp="$dir/node_modules/.strata-lock.sha256"
