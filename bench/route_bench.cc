@@ -7,7 +7,7 @@
 //   BM_BundleRoute      the whole query on the bundle in $STRATA_ROUTE_BUNDLE to each of its
 //                       markers in turn (skipped when the variable is not set); the `make map`
 //                       bundle of the simulated ward is the e2e suite's fixture:
-//                       STRATA_ROUTE_BUNDLE=BUILD/tests/e2e/bundles/ward-j1
+//                       STRATA_ROUTE_BUNDLE=BUILD/tests/e2e/bundles/ward
 // The 2000 x 2000 building: 10 m x 10 m rooms in a 10 x 10 block, 1 m doors in every wall at
 // seeded positions, one seeded 0.6 m box per room.
 #include <benchmark/benchmark.h>

@@ -49,10 +49,21 @@ function(strata_test name)
     PROPERTIES TIMEOUT ${ARG_TIMEOUT}
     ENVIRONMENT "STRATA_BIN=${PROJECT_BINARY_DIR}/bin")
   if(ARG_LABELS)
+    # Slow and end-to-end tests start before the quick ones (COST: CTest runs the costliest
+    # ready test first when it has no timings of its own, as in CI's fresh build folder), so
+    # that a run does not end on one long test while the other core idles.
+    set(cost 1)
+    if("slow" IN_LIST ARG_LABELS)
+      set(cost 100)
+    elseif("e2e" IN_LIST ARG_LABELS)
+      set(cost 50)
+    elseif("realdata" IN_LIST ARG_LABELS)
+      set(cost 20)
+    endif()
     set(labels_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
     file(WRITE "${labels_script}"
       "foreach(test IN LISTS ${name}_TESTS)\n"
-      "  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+      "  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${ARG_LABELS}\" COST ${cost})\n"
       "endforeach()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_script}")
   endif()

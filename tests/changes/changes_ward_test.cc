@@ -181,7 +181,7 @@ Eigen::Isometry2d SharedStart() {
 }
 
 TEST(ChangeLayer, WardOnEachSessionsOwnGraphFindsEveryOldAndNewFootprintAndNothingElse) {
-  ASSERT_TRUE(fs::exists(kWard / "rasterize/manifest.json")) << kWard << ": fixture e2e_ward_j1";
+  ASSERT_TRUE(fs::exists(kWard / "rasterize/manifest.json")) << kWard << ": fixture e2e_ward";
   const fs::path b_graph = kRoot / "bundle/sessions/1/work/optimize";
   ASSERT_TRUE(fs::exists(b_graph / "manifest.json")) << b_graph << ": fixture changes_bundle";
   const fs::path bin = testing::ToolPath("changes").parent_path();

@@ -4,12 +4,14 @@
 # strata-route on the ward bundle.
 #
 # Each bundle is made once per `ctest` run by a fixture (make_map.sh) and read by every test that
-# needs it: the ward twice (-j1 and -j2, compared byte for byte), mit-csail and the TUM cabinet
-# once each. Nothing else in the suite runs the ward pipeline.
+# needs it: the ward twice (compared byte for byte: `ward`, make -j2 with every stage at 2 threads,
+# which the other tests read; `ward-serial`, make -j1 with every stage at 1), mit-csail and the
+# TUM cabinet once each. Nothing else in the suite runs the ward pipeline.
 set(e2e_bundles ${CMAKE_CURRENT_BINARY_DIR}/bundles)
 set(e2e_script ${CMAKE_CURRENT_SOURCE_DIR}/make_map.sh)
-# fixture name, bundle folder, make -j, data under STRATA_DATA (empty: the simulated ward)
-foreach(spec IN ITEMS "ward_j1|ward-j1|1|" "ward_j2|ward-j2|2|"
+# fixture name, bundle folder, make -j and threads per stage, data under STRATA_DATA (empty: the
+# simulated ward)
+foreach(spec IN ITEMS "ward|ward|2|" "ward_serial|ward-serial|1|"
                       "mit_csail|mit-csail|2|carmen/mit-csail/mit-csail.clf"
                       "cabinet|cabinet|2|tum_fr3_cabinet_kf")
   string(REPLACE "|" ";" spec "${spec}")
@@ -20,8 +22,11 @@ foreach(spec IN ITEMS "ward_j1|ward-j1|1|" "ward_j2|ward-j2|2|"
   add_test(NAME e2e_make_map_${fixture}
     COMMAND ${e2e_script} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${e2e_bundles}/${folder} ${jobs} ${data})
   set_tests_properties(e2e_make_map_${fixture} PROPERTIES
-    FIXTURES_SETUP e2e_${fixture} LABELS "e2e;slow" TIMEOUT 1200 PROCESSORS ${jobs})
+    FIXTURES_SETUP e2e_${fixture} LABELS "e2e;slow" TIMEOUT 1200 PROCESSORS ${jobs} COST 500)
 endforeach()
+# The ward's bundle heads the suite's longest chain (ward -> changes_make_bundle -> the change
+# tests): CTest starts the costliest ready test first (COST, when it has no timings of its own).
+set_tests_properties(e2e_make_map_ward PROPERTIES COST 1000)
 
 strata_test(e2e_test SOURCES e2e_test.cc
   DEPS strata_eval strata_route strata_format_grid strata_format_markers strata_format_trajectory
@@ -29,16 +34,16 @@ strata_test(e2e_test SOURCES e2e_test.cc
   LABELS e2e TIMEOUT 600)
 target_compile_definitions(e2e_test PRIVATE STRATA_E2E_BUNDLES="${e2e_bundles}"
   STRATA_VIEWER_OUT="${STRATA_VIEWER_OUT}")
-# The discovered tests require the fixture of the bundle their name starts with (E2E.Ward*: the -j1
-# ward, and the -j2 one for the determinism test; E2E.MitCsail*; E2E.Cabinet*). This script runs
+# The discovered tests require the fixture of the bundle their name starts with (E2E.Ward*: the
+# ward, and the serial one too for the determinism test; E2E.MitCsail*; E2E.Cabinet*). This script runs
 # after the discovered tests are defined (as strata_test's labels script does).
 set(e2e_fixtures_script "${CMAKE_CURRENT_BINARY_DIR}/e2e_test_fixtures.cmake")
 file(WRITE "${e2e_fixtures_script}"
   "foreach(test IN LISTS e2e_test_TESTS)\n"
   "  if(test MATCHES \"^E2E[.]Ward.*Determin\")\n"
-  "    set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED \"e2e_ward_j1;e2e_ward_j2\")\n"
+  "    set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED \"e2e_ward;e2e_ward_serial\")\n"
   "  elseif(test MATCHES \"^E2E[.]Ward\")\n"
-  "    set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED e2e_ward_j1)\n"
+  "    set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED e2e_ward)\n"
   "  elseif(test MATCHES \"^E2E[.]MitCsail\")\n"
   "    set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED e2e_mit_csail)\n"
   "  elseif(test MATCHES \"^E2E[.]Cabinet\")\n"

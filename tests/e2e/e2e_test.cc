@@ -1,8 +1,8 @@
 // The regression suite (issues 7 and 8) on real `make map` bundles. Each bundle is made once per
 // ctest run by a fixture (tests/e2e/make_map.sh, tests/e2e/CMakeLists.txt) into
-// STRATA_E2E_BUNDLES/<name>: the simulated ward twice (ward-j1 with make -j1, ward-j2 with -j2),
-// the real MIT CSAIL CARMEN log (laser only) and the real TUM fr3_cabinet keyframes (RGB-D only).
-// The tests read those folders only:
+// STRATA_E2E_BUNDLES/<name>: the simulated ward twice (ward: make -j2, every stage at 2 threads;
+// ward-serial: make -j1, every stage at 1 thread), the real MIT CSAIL CARMEN log (laser only) and
+// the real TUM fr3_cabinet keyframes (RGB-D only). The tests read those folders only:
 //   - accuracy figures against tests/e2e/thresholds.json (the only place thresholds live);
 //   - every layer in the manifest present with its SHA-256, the viewer page in the bundle;
 //   - the exports opened by their users' tools: nav2 map_server's loader rules, evo's and the TUM
@@ -11,7 +11,7 @@
 //     tools themselves);
 //   - the bundle's own viewer in headless Chromium (view_bundle.mjs);
 //   - strata-route to every marker of the ward bundle, checked on the simulator's true grid;
-//   - -j1 and -j2 ward bundles byte-identical but for resources.json and report.html.
+//   - the two ward bundles byte-identical but for resources.json and report.html.
 // Each test prints its figures and writes them to e2e_<test>_figures.json in its working folder.
 #include <gtest/gtest.h>
 #include <limits>
@@ -123,8 +123,9 @@ std::set<std::string> CheckBundleManifest(const fs::path& out) {
     const fs::path file = out / l.at("file").get<std::string>();
     layers.insert(l.at("layer").get<std::string>());
     EXPECT_TRUE(fs::is_regular_file(file)) << file;
-    if (fs::is_regular_file(file))
+    if (fs::is_regular_file(file)) {
       EXPECT_EQ(strata::Sha256OfFile(file), l.at("sha256").get<std::string>()) << file;
+    }
     for (const char* key : {"format", "frame", "units", "description"})
       EXPECT_TRUE(l.contains(key)) << file << " layer entry lacks " << key;
   }
@@ -133,8 +134,9 @@ std::set<std::string> CheckBundleManifest(const fs::path& out) {
     const fs::path file = out / f.at("path").get<std::string>();
     listed.insert(f.at("path").get<std::string>());
     EXPECT_TRUE(fs::is_regular_file(file)) << file;
-    if (fs::is_regular_file(file))
+    if (fs::is_regular_file(file)) {
       EXPECT_EQ(strata::Sha256OfFile(file), f.at("sha256").get<std::string>()) << file;
+    }
   }
   for (const auto& [name, hash] : HashFiles(out)) {
     if (name == "manifest.json" || name == "resources.json" || name == "report.html") continue;
@@ -147,8 +149,9 @@ std::set<std::string> CheckBundleManifest(const fs::path& out) {
   for (const char* f : kViewerFiles) {
     EXPECT_TRUE(listed.count(f)) << f << " not in the manifest";
     const fs::path built = fs::path(STRATA_VIEWER_OUT) / f;
-    if (fs::exists(built) && fs::exists(out / f))
+    if (fs::exists(built) && fs::exists(out / f)) {
       EXPECT_EQ(strata::Sha256OfFile(out / f), strata::Sha256OfFile(built)) << f;
+    }
   }
   // Every stage of the pipeline is in the provenance, each with its producer: every folder of
   // work/ that holds a manifest (merge, extract and the log included, which give no layer).
@@ -489,7 +492,7 @@ strata::eval::AteResult AlignToTruth(const fs::path& bundle) {
 // The simulated ward (examples/ward.json, seed 1, the default duration) through `make map`
 // (the full pipeline): ATE, occupancy agreement, loops and markers against the log's truth.
 TEST(E2E, WardBundleAccurate) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(a, "ward");
   const Json th = Thresholds().at("sim");
   const fs::path truth = a / "work/log/truth";
   const std::set<std::string> layers = CheckBundleManifest(a);
@@ -566,7 +569,7 @@ TEST(E2E, WardBundleAccurate) {
 }
 
 TEST(E2E, WardBundleExportsOpenInTheirTools) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(a, "ward");
   Json fig;
   CheckExports(a, CheckBundleManifest(a), fig);
   WriteFigures("ward_exports", fig);
@@ -577,7 +580,7 @@ TEST(E2E, WardBundleExportsOpenInTheirTools) {
 // of 66010 lethal cells). strata.costmap 2 holds the OccupancyGrid values nav2's
 // Costmap2DPublisher publishes: every lethal cell loads as 100, free as 0.
 TEST(E2E, WardCostmapLethalCellsLoadAsOccupiedUnderNav2) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(a, "ward");
   Json fig;
   CheckExports(a, {"costmap"}, fig);
   WriteFigures("ward_costmap_nav2", fig);
@@ -587,19 +590,21 @@ TEST(E2E, WardCostmapLethalCellsLoadAsOccupiedUnderNav2) {
   EXPECT_GT(fig["nav2_costmap"]["free"].get<size_t>(), 1000u) << fig.dump(1);  // 3784
 }
 
-// Two runs of `make map` on the same log, -j1 and -j2: every file of the bundle but
-// resources.json and report.html is byte-identical, the viewer page and every stage's manifest
-// (which holds the SHA-256 of each file the stage wrote) included.
-TEST(E2E, WardBundlesDeterministicAcrossRunsAndJobs) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
-  BUNDLE_OR_FAIL(b, "ward-j2");
+// Two runs of `make map` on the same log, make -j2 with every stage at 2 threads and make -j1
+// with every stage at 1 (STRATA_THREADS): every file of the bundle but resources.json and
+// report.html is byte-identical, the viewer page and every stage's manifest (which holds the
+// SHA-256 of each file the stage wrote) included. Loop closure has candidates to share out
+// between its threads.
+TEST(E2E, WardBundlesDeterministicAcrossRunsJobsAndThreads) {
+  BUNDLE_OR_FAIL(a, "ward");
+  BUNDLE_OR_FAIL(b, "ward-serial");
   auto ha = HashFiles(a), hb = HashFiles(b);
   for (const char* skip : {"resources.json", "report.html"}) {
     EXPECT_TRUE(ha.count(skip)) << skip;
     ha.erase(skip);
     hb.erase(skip);
   }
-  EXPECT_EQ(ha, hb) << "-j1 and -j2 bundles differ";
+  EXPECT_EQ(ha, hb) << "the two ward bundles differ";
   const Json m = strata::ReadJsonFile(a / "manifest.json");
   for (const Json& f : m.at("files")) EXPECT_TRUE(ha.count(f.at("path").get<std::string>()));
   for (const char* f : kViewerFiles) EXPECT_TRUE(ha.count(f)) << f;
@@ -609,10 +614,11 @@ TEST(E2E, WardBundlesDeterministicAcrossRunsAndJobs) {
     const fs::path other = b / "work" / e.path().filename() / "manifest.json";
     ASSERT_TRUE(fs::exists(other)) << other;
     EXPECT_EQ(strata::Sha256OfFile(e.path() / "manifest.json"), strata::Sha256OfFile(other))
-        << e.path().filename() << "'s manifest differs between -j1 and -j2";
+        << e.path().filename() << "'s manifest differs between the two runs";
     ++stages;
   }
   EXPECT_GE(stages, 5u);
+  EXPECT_GT(strata::ReadJsonFile(a / "work/loopclose/loops.json")["candidates"].size(), 0u);
   WriteFigures("ward_determinism", {{"bundle_files_compared", ha.size()},
                                     {"stage_manifests_compared", stages},
                                     {"identical", ha == hb}});
@@ -622,7 +628,7 @@ TEST(E2E, WardBundlesDeterministicAcrossRunsAndJobs) {
 // fetches nothing but the bundle's files, offers a checkbox per layer of the scene, each of which
 // changes the picture, and clicking them back restores it exactly.
 TEST(E2E, WardBundleViewerOpensItsOwnMap) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(a, "ward");
   TOOL_OR_SKIP(fs::path(kChromium), "chromium");
   TOOL_OR_SKIP(strata::testing::SourceDir() / "viewer/node_modules/playwright-core", "npm ci");
   const fs::path shots = strata::testing::ScratchDir();
@@ -700,7 +706,7 @@ TEST(E2E, WardBundleViewerOpensItsOwnMap) {
 // the truth frame by the ATE alignment) and within 5 % of the shortest footprint-safe path on
 // that true grid between the same start and goal; the store room (no door) unreachable.
 TEST(E2E, WardBundleRouteToEveryMarker) {
-  BUNDLE_OR_FAIL(a, "ward-j1");
+  BUNDLE_OR_FAIL(a, "ward");
   const fs::path truth = a / "work/log/truth";
   const auto obstacles = strata::grid::ReadMap(truth / "obstacles.yaml");
   const Rigid2 t2 = Planar(AlignToTruth(a).reference_from_estimate);

@@ -146,39 +146,5 @@ TEST_F(Determinism, Optimize) {
   ExpectSameForThreads("optimize", Q(graph), testing::ScratchDir());
 }
 
-// `make map` on a short simulated ward log (the full pipeline: sim, extract, match, loopclose,
-// merge, optimize, rasterize, cloudfuse, label, bundle) with every stage at 1 and at 2 threads
-// (STRATA_THREADS, which every --threads defaults to): the bundle and every stage folder are the
-// same bytes, but the wall times (resources.json, report.html). Small submaps and a short minimum
-// travel give loopclose candidates to share out. Not a Determinism.* test: make test-tsan builds
-// only the stages those run.
-TEST(BundleDeterminism, WardBundleAtOneAndTwoThreads) {
-  const fs::path scratch = testing::ScratchDir();
-  const fs::path build = testing::ToolPath("bundle").parent_path().parent_path();
-  std::map<std::string, std::string> trees[2];
-  for (int threads = 1; threads <= 2; ++threads) {
-    const fs::path out = scratch / ("ward-t" + std::to_string(threads));
-    const testing::CommandResult r = testing::RunCommand(
-        "cd " + Q(testing::SourceDir()) + " && env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL " +
-        "STRATA_THREADS=" + std::to_string(threads) + " make --no-print-directory -o tools map" +
-        " BUILD=" + Q(build) + " OUT=" + Q(out) + " SIM_OPTS='--max-duration 12'" +
-        " LASER_LOOPCLOSE_OPTS='--min-travel 1 --query-stride 1 --submap-nodes 4 --base-radius 2'" +
-        " 2>&1");
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    for (const auto& [name, sha] : HashTree(out)) {
-      const std::string file = fs::path(name).filename().string();
-      if (file != "resources.json" && file != "report.html") trees[threads - 1][name] = sha;
-    }
-  }
-  for (const char* f : {"manifest.json", "map.glb", "cloud.pcd", "markers.json", "loops.json",
-                        "grid.pgm", "trajectory.tum", "work/extract/features.feat"}) {
-    EXPECT_TRUE(trees[0].count(f)) << f;
-  }
-  EXPECT_GT(ReadJsonFile(scratch / "ward-t1/work/loopclose/loops.json")["candidates"].size(), 0u);
-  const std::vector<std::string> diff = TreeDifferences(trees[0], trees[1]);
-  EXPECT_TRUE(diff.empty()) << "1 and 2 threads differ in " << diff.size() << " files, first "
-                            << (diff.empty() ? "" : diff.front());
-}
-
 }  // namespace
 }  // namespace strata::reliability

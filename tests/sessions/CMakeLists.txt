@@ -6,12 +6,12 @@ set(sessions_script ${CMAKE_CURRENT_SOURCE_DIR}/make_sessions.sh)
 add_test(NAME sessions_make_logs
   COMMAND ${sessions_script} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${sessions_root} logs)
 set_tests_properties(sessions_make_logs PROPERTIES
-  FIXTURES_SETUP sessions_logs LABELS "e2e;slow" TIMEOUT 1200)
+  FIXTURES_SETUP sessions_logs LABELS "e2e;slow" TIMEOUT 1200 COST 900)
 foreach(case IN ITEMS ward2 base rgbd apart)
   add_test(NAME sessions_make_${case}
     COMMAND ${sessions_script} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${sessions_root} ${case})
   set_tests_properties(sessions_make_${case} PROPERTIES FIXTURES_SETUP sessions_${case}
-    FIXTURES_REQUIRED sessions_logs LABELS "e2e;slow" TIMEOUT 1800 PROCESSORS 2)
+    FIXTURES_REQUIRED sessions_logs LABELS "e2e;slow" TIMEOUT 1800 PROCESSORS 2 COST 600)
 endforeach()
 
 strata_test(sessions_test SOURCES sessions_test.cc
