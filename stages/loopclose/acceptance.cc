@@ -109,10 +109,15 @@ int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
       c.accepted = true;
       c.reason = "accepted: score " + Fixed(c.score) + ", hit ratio " + Fixed(c.hit_ratio) +
                  ", consistent with " + std::to_string(c.consistent_partners) + " other loop(s)";
-    } else if (c.score >= o.strong_score) {
+    } else if (c.score >= o.strong_score &&
+               (o.strong_max_radius_m <= 0 || c.radius_m <= o.strong_max_radius_m)) {
       c.accepted = true;
       c.reason = "accepted: strong score " + Fixed(c.score) + " >= " + Fixed(o.strong_score, 2) +
                  " (no consistent partner)";
+    } else if (c.score >= o.strong_score) {
+      c.reason = "rejected: strong score " + Fixed(c.score) + " from a search radius of " +
+                 Fixed(c.radius_m, 2) + " m > " + Fixed(o.strong_max_radius_m, 2) +
+                 " m and no consistent partner";
     } else {
       c.reason = "rejected: score " + Fixed(c.score) + " < strong " + Fixed(o.strong_score, 2) +
                  " and no consistent partner";

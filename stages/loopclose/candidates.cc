@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <numbers>
 #include <tuple>
 #include <unordered_map>
 
@@ -68,7 +69,7 @@ std::vector<Candidate> FindCandidates(const Keyframes& keyframes,
   for (size_t k = 0; k < n; k += stride) {
     const Eigen::Vector2d q = nodes[k]->pose2.translation();
     const std::vector<int> near = index.Near(q, o.max_radius_m + max_extent);
-    std::vector<std::tuple<double, double, int>> chosen;  // (radius, distance, submap)
+    std::vector<std::tuple<double, double, int>> chosen;  // (rank, distance, submap)
     for (int j : near) {
       const Submap& m = submaps[j];
       if (m.s_last > s[k] - o.min_travel_m) continue;  // earlier submaps only, far enough back
@@ -82,12 +83,28 @@ std::vector<Candidate> FindCandidates(const Keyframes& keyframes,
           std::max(0.0, o.base_radius_m + o.radius_per_m * travel - o.max_radius_m);
       chosen.emplace_back(distance + o.uncovered_drift_weight * uncovered, distance, j);
     }
+    // One visit of the place is a run of consecutive submaps: each visit within the radius keeps
+    // its `submaps_per_visit` best ranked, so every pass the drift allows is searched (not only
+    // the nearest few, which may all come from one pass) without searching one pass many times.
+    if (o.submaps_per_visit > 0) {
+      std::vector<std::tuple<double, double, int>> kept;
+      for (size_t a = 0; a < chosen.size();) {  // `chosen` is in submap order (near is sorted)
+        size_t b = a + 1;
+        while (b < chosen.size() && std::get<2>(chosen[b]) == std::get<2>(chosen[b - 1]) + 1) ++b;
+        std::sort(chosen.begin() + a, chosen.begin() + b);
+        const size_t keep = std::min(b - a, static_cast<size_t>(o.submaps_per_visit));
+        kept.insert(kept.end(), chosen.begin() + a, chosen.begin() + a + keep);
+        a = b;
+      }
+      chosen = std::move(kept);
+    }
     // The nearest submaps, those whose drift outgrows the caps ranked as if farther: ranking by
     // distance alone picks passes from anywhere in the log, whose windows, share of failed
     // searches and branch-and-bound cost per query grow with the length of the log.
     std::sort(chosen.begin(), chosen.end());
-    if (static_cast<int>(chosen.size()) > o.max_candidates_per_query) {
-      chosen.resize(std::max(0, o.max_candidates_per_query));
+    if (o.max_candidates_per_query > 0 &&
+        static_cast<int>(chosen.size()) > o.max_candidates_per_query) {
+      chosen.resize(o.max_candidates_per_query);
     }
     std::sort(chosen.begin(), chosen.end(),
               [](const auto& a, const auto& b) { return std::get<2>(a) < std::get<2>(b); });
@@ -103,7 +120,10 @@ std::vector<Candidate> FindCandidates(const Keyframes& keyframes,
       c.last = nodes[m.nodes.back()]->id;
       c.initial = Between(nodes[m.anchor]->pose2, nodes[k]->pose2);
       c.radius_m = radius;
-      c.angle_rad = std::min(o.max_angle_rad, o.base_angle_rad + o.angle_per_m * travel);
+      // Up to the full turn where the drift demands it (the window's headings then cover every
+      // direction once).
+      c.angle_rad =
+          std::min({o.max_angle_rad, std::numbers::pi, o.base_angle_rad + o.angle_per_m * travel});
       candidates.push_back(c);
       query_index->push_back(k);
     }

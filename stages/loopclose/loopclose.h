@@ -33,33 +33,39 @@ inline constexpr const char* kAuditFormat = "strata.loop_audit";
 inline constexpr int kAuditVersion = 1;
 
 struct LaserOptions {
-  int submap_nodes = 20;             // keyframes per submap, at most...
-  double submap_length_m = 0.0;      // ...and at most this much trajectory (0: no limit)
-  double max_range_m = 20.0;         // beams beyond are not used, metres
-  double resolution_m = 0.05;        // likelihood field cell size, metres
-  double sigma_m = 0.05;             // likelihood field kernel, metres
-  double max_gap_m = 0.5;            // consecutive beam points closer are joined in the field
-  int branch_and_bound_depth = 7;    // levels of the multi-resolution stack
-  double search_voxel_m = 0.1;       // thinning of the query scan for the search, metres
-  double refine_voxel_m = 0.05;      // thinning of the query scan for the refinement, metres
-  int query_stride = 3;              // every n-th keyframe is a query
-  double min_travel_m = 10.0;        // submaps less than this trajectory length away are skipped
-  double base_radius_m = 1.0;        // search radius without drift, metres
-  double radius_per_m = 0.02;        // radius growth per metre of trajectory between the two
-  double max_radius_m = 5.0;         // search radius cap, metres
-  double base_angle_rad = 0.1;       // yaw window without drift, radians
-  double angle_per_m = 0.002;        // yaw window growth per metre of trajectory, rad/m
-  double max_angle_rad = 0.5;        // yaw window cap, radians
-  double angular_step_rad = 0.004;   // search step (0: one cell at the farthest point)
-  int max_candidates_per_query = 3;  // the nearest submaps (by centre) are searched, ranked by
+  int submap_nodes = 20;            // keyframes per submap, at most...
+  double submap_length_m = 0.0;     // ...and at most this much trajectory (0: no limit)
+  double max_range_m = 20.0;        // beams beyond are not used, metres
+  double resolution_m = 0.05;       // likelihood field cell size, metres
+  double sigma_m = 0.05;            // likelihood field kernel, metres
+  double max_gap_m = 0.5;           // consecutive beam points closer are joined in the field
+  int branch_and_bound_depth = 7;   // levels of the multi-resolution stack
+  double search_voxel_m = 0.1;      // thinning of the query scan for the search, metres
+  double refine_voxel_m = 0.05;     // thinning of the query scan for the refinement, metres
+  int query_stride = 3;             // every n-th keyframe is a query
+  double min_travel_m = 10.0;       // submaps less than this trajectory length away are skipped
+  double base_radius_m = 1.0;       // search radius without drift, metres
+  double radius_per_m = 0.02;       // radius growth per metre of trajectory between the two
+  double max_radius_m = 5.0;        // search radius cap, metres
+  double base_angle_rad = 0.1;      // yaw window without drift, radians
+  double angle_per_m = 0.002;       // yaw window growth per metre of trajectory, rad/m
+  double max_angle_rad = 0.5;       // yaw window cap, radians
+  double angular_step_rad = 0.004;  // search step (0: one cell at the farthest point)
+  // Per visit of the place (a run of consecutive submaps within the radius), this many best
+  // ranked are searched (0: every one): every pass the drift allows, none searched many times.
+  int submaps_per_visit = 0;
+  int max_candidates_per_query = 3;  // (0: every one) the best ranked are searched, ranked by
   // distance + this x the part of the drift radius (base + growth x travel) beyond max_radius_m:
   // the log's far past (the true pose ever more often outside the capped window: the costliest
   // searches, and the most failing) gives way to nearly as near later passes, so the cost per
   // query does not grow with the length of the log (0: by distance alone)
   double uncovered_drift_weight = 1.0;
-  double min_score = 0.55;           // candidates scoring below are rejected
-  double min_hit_ratio = 0.5;        // fraction of points within ~1.2 sigma of a surface
-  double strong_score = 0.70;        // accepted without a consistent partner
+  double min_score = 0.55;     // candidates scoring below are rejected
+  double min_hit_ratio = 0.5;  // fraction of points within ~1.2 sigma of a surface
+  double strong_score = 0.70;  // accepted without a consistent partner...
+  // ...when its search radius is at most this, metres (0: any): a wide window offers more
+  // look-alike places, so a loop found in one needs a consistent partner
+  double strong_max_radius_m = 0.0;
   int consistency_nodes = 30;        // partners: both ends within this many keyframes...
   bool independent_partners = true;  // ...and another query and another submap
   double consistency_m = 0.3;        // cycle translation tolerance, metres

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <iostream>
 #include <unordered_map>
+#include <vector>
 
 #include "common/error.h"
 #include "common/file_io.h"
@@ -28,12 +30,38 @@ Sim Simulate(double laps, uint32_t seed) {
                               0.01);
 }
 
-TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
-  const Sim s = Simulate(1.3, 5);
+// The front end's graph of a simulated log (scan edges weighted as strata-match's 0.05).
+posegraph::Graph FrontEnd(const Sim& s) {
   match::LaserOptions mo;
   mo.information_scale = 0.05;
-  const match::LaserResult fe = match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, mo);
-  const LaserResult r = CloseLoops(fe.graph, tw::Laser(), s.scans, {});
+  return match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, mo).graph;
+}
+
+// Windows capped at 1.5 m and 0.15 rad, reached within one lap of the loop world.
+LaserOptions Narrow() {
+  LaserOptions o;
+  o.max_radius_m = 1.5;
+  o.max_angle_rad = 0.15;
+  return o;
+}
+
+// Accepted loops off the truth by more than 0.2 m (across a weak axis) or 0.02 rad.
+int WrongLoops(const Sim& s, const LaserResult& r) {
+  int n = 0;
+  for (const Candidate& c : r.candidates) {
+    if (!c.accepted) continue;
+    const Pose2 t = Between(s.truth[c.anchor], s.truth[c.query]);
+    Eigen::Vector2d error(c.measured.x - t.x, c.measured.y - t.y);
+    if (c.degenerate) error -= error.dot(c.weak_axis) * c.weak_axis;
+    n += error.norm() > 0.2 || std::abs(NormalizeAngle(c.measured.yaw - t.yaw)) > 0.02;
+  }
+  return n;
+}
+
+TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
+  const Sim s = Simulate(1.3, 5);
+  const posegraph::Graph fe = FrontEnd(s);
+  const LaserResult r = CloseLoops(fe, tw::Laser(), s.scans, {});
   ASSERT_GT(r.candidates.size(), 5u);
   EXPECT_GE(r.accepted, 3);
   int loop_edges = 0, degenerate = 0;
@@ -73,15 +101,12 @@ TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
   }
   // A second lap displaced by 3 m and 0.25 rad (beyond the search windows): whatever the
   // search finds there is aliasing, and nothing wrong may be accepted.
-  posegraph::Graph displaced = fe.graph;
+  posegraph::Graph displaced = fe;
   const Pose2 shift{3.0, 0.0, 0.25};
   for (auto& node : displaced.nodes) {
     if (node.id > 330) node.pose2 = shift * node.pose2;
   }
-  LaserOptions narrow;
-  narrow.max_radius_m = 1.5;
-  narrow.max_angle_rad = 0.15;
-  const LaserResult bad = CloseLoops(displaced, tw::Laser(), s.scans, narrow);
+  const LaserResult bad = CloseLoops(displaced, tw::Laser(), s.scans, Narrow());
   int wrong_accepted = 0;
   for (const Candidate& c : bad.candidates) {
     if (!c.accepted) continue;
@@ -100,32 +125,17 @@ TEST(LoopcloseLaser, AcceptedLoopsAreTrueAndWrongOnesRejected) {
 // window) behind the second lap's, for at least as many loops, none wrong.
 TEST(LoopcloseLaser, LaterPassesRankBeforeDriftBeyondTheCaps) {
   const Sim s = Simulate(2.75, 7);
-  match::LaserOptions mo;
-  mo.information_scale = 0.05;
-  const match::LaserResult fe = match::RunLaserFrontEnd(tw::Laser(), s.scans, s.odometry, mo);
-  LaserOptions o;
-  o.max_radius_m = 1.5;
-  o.max_angle_rad = 0.15;
+  const posegraph::Graph fe = FrontEnd(s);
+  LaserOptions o = Narrow();
   o.max_candidates_per_query = 1;
   LaserOptions by_distance = o;
   by_distance.uncovered_drift_weight = 0.0;
-  const LaserResult ranked = CloseLoops(fe.graph, tw::Laser(), s.scans, o);
-  const LaserResult nearest = CloseLoops(fe.graph, tw::Laser(), s.scans, by_distance);
+  const LaserResult ranked = CloseLoops(fe, tw::Laser(), s.scans, o);
+  const LaserResult nearest = CloseLoops(fe, tw::Laser(), s.scans, by_distance);
   const auto lap = static_cast<int64_t>(s.truth.size() / 2.75);
   auto first_lap_for_third = [&](const LaserResult& r) {
     int n = 0;
     for (const Candidate& c : r.candidates) n += c.query >= 2 * lap && c.last < lap;
-    return n;
-  };
-  auto wrong = [&](const LaserResult& r) {
-    int n = 0;
-    for (const Candidate& c : r.candidates) {
-      if (!c.accepted) continue;
-      const Pose2 t = Between(s.truth[c.anchor], s.truth[c.query]);
-      Eigen::Vector2d error(c.measured.x - t.x, c.measured.y - t.y);
-      if (c.degenerate) error -= error.dot(c.weak_axis) * c.weak_axis;
-      n += error.norm() > 0.2 || std::abs(NormalizeAngle(c.measured.yaw - t.yaw)) > 0.02;
-    }
     return n;
   };
   int64_t scored_ranked = 0, scored_nearest = 0;
@@ -140,7 +150,50 @@ TEST(LoopcloseLaser, LaterPassesRankBeforeDriftBeyondTheCaps) {
   EXPECT_GT(first_lap_for_third(nearest), 10);
   EXPECT_EQ(first_lap_for_third(ranked), 0);
   EXPECT_GE(ranked.accepted, nearest.accepted);
-  EXPECT_EQ(wrong(ranked), 0);
+  EXPECT_EQ(WrongLoops(s, ranked), 0);
+}
+
+// Every visit within the drift radius searched: nearly three laps, each query against the best
+// submap of every earlier pass of its place (not the nearest few, which may all come from one
+// pass); a strong score from a window wider than --strong-max-radius needs a partner.
+TEST(LoopcloseLaser, EveryVisitWithinTheRadiusIsSearchedOnce) {
+  const Sim s = Simulate(2.75, 7);
+  const posegraph::Graph fe = FrontEnd(s);
+  LaserOptions o = Narrow();
+  o.max_candidates_per_query = 0;
+  o.submaps_per_visit = 1;
+  const LaserResult r = CloseLoops(fe, tw::Laser(), s.scans, o);
+  const auto lap = static_cast<int64_t>(s.truth.size() / 2.75);
+  std::unordered_map<int64_t, std::vector<const Candidate*>> by_query;
+  for (const Candidate& c : r.candidates) {
+    if (c.pass == 1) by_query[c.query].push_back(&c);
+  }
+  int both_laps = 0;
+  for (const auto& [query, cs] : by_query) {
+    bool first = false, second = false;
+    for (const Candidate* a : cs) {
+      first |= a->last < lap;
+      second |= a->first >= lap && a->last < 2 * lap;
+      for (const Candidate* b : cs) {
+        if (a != b) EXPECT_GT(std::abs(a->submap - b->submap), 1) << "query " << query;
+      }
+    }
+    both_laps += query >= 2 * lap && first && second;
+  }
+  std::cout << r.accepted << " of " << r.candidates.size() << " accepted, " << both_laps
+            << " third-lap queries searched on both earlier laps\n";
+  EXPECT_GT(both_laps, 20);
+  EXPECT_GE(r.accepted, 20);
+  EXPECT_EQ(WrongLoops(s, r), 0);
+  // Strong scores alone accepted only from windows up to 1 m (none here): every loop then has a
+  // consistent partner.
+  LaserOptions strict = o;
+  strict.strong_max_radius_m = 1.0;
+  const LaserResult p = CloseLoops(fe, tw::Laser(), s.scans, strict);
+  int alone = 0;
+  for (const Candidate& c : p.candidates) alone += c.accepted && c.consistent_partners == 0;
+  EXPECT_EQ(alone, 0);
+  EXPECT_GT(p.accepted, 0);
 }
 
 // The audit against the truth: the 0.3 lap past the start revisits the first lap; each revisit

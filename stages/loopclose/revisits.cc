@@ -58,8 +58,9 @@ std::string WhyMissed(const Keyframes& kf, const std::vector<Submap>& submaps,
   }
   return "no candidate: submap " + std::to_string(m) + " is within the search radius of query " +
          std::to_string(kf.nodes[q]->id) + " but not among its " +
-         std::to_string(o.max_candidates_per_query) + " best ranked (" +
-         std::to_string(near_queries) + " candidates of nearby queries)";
+         std::to_string(o.max_candidates_per_query) + " best ranked (or its visit's " +
+         std::to_string(o.submaps_per_visit) + ", 0: all) (" + std::to_string(near_queries) +
+         " candidates of nearby queries)";
 }
 
 }  // namespace
