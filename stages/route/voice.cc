@@ -207,19 +207,15 @@ struct Pass {
   int frames = 0;
   int destination_frames = 0;
   int destination_start = 0, destination_end = -1;  // first and last frame of the destination
-  int checked_end = -1;               // last frame of the destination and the words after it
-  double destination_acoustic = 0.0;  // acoustic score of the destination words
-  struct Segment {
-    int start, end;
-    double acoustic;
-  };
-  std::vector<Segment> segments;  // every word (phone) of the path
+  int checked_end = -1;                // last frame of the destination and the words after it
+  double destination_acoustic = 0.0;   // acoustic score of the destination words
+  std::vector<VoiceSegment> segments;  // every word (phone) of the path
 };
 
 // Acoustic score of the segments of `p` centred within [start, end].
 double AcousticWithin(const Pass& p, int start, int end) {
   double sum = 0.0;
-  for (const Pass::Segment& s : p.segments) {
+  for (const VoiceSegment& s : p.segments) {
     const int middle = (s.start + s.end) / 2;
     if (middle >= start && middle <= end) sum += s.acoustic;
   }
@@ -285,8 +281,8 @@ struct Recognizer::Decoder {
       pass.acoustic += ascr;
       int sf = 0, ef = 0;
       ps_seg_frames(seg, &sf, &ef);
-      pass.segments.push_back({sf, ef, static_cast<double>(ascr)});
       const std::string w = ps_seg_word(seg);
+      pass.segments.push_back({w, sf, ef, static_cast<double>(ascr)});
       // Words after the destination ("please", "thank you") are checked with it: a tail can
       // otherwise swallow the rest of a place that is not on the map ("the dog thank you" for
       // "the cafeteria").
@@ -592,6 +588,7 @@ Recognition Recognizer::Hear(Decoder& decoder, const std::vector<int16_t>& sampl
   r.garbage_decoded = garbage.decoded;
   r.garbage_score = garbage.score;
   r.garbage_acoustic = garbage.acoustic;
+  r.garbage_segments = garbage.segments;
   r.frames = garbage.frames;
   std::vector<size_t> order;
   for (size_t i = 0; i < n; ++i) {
@@ -611,6 +608,7 @@ Recognition Recognizer::Hear(Decoder& decoder, const std::vector<int16_t>& sampl
     c.score = passes[i].score;
     c.acoustic = passes[i].acoustic;
     c.destination_frames = passes[i].destination_frames;
+    c.segments = passes[i].segments;
     if (const auto at = sounds_like_[i].find(c.term); at != sounds_like_[i].end()) {
       c.sounds_like = static_cast<int>(at->second);
     }

@@ -61,6 +61,13 @@ struct VoiceOptions {
   double max_seconds = 30.0;      // longer recordings are refused from the WAV header
 };
 
+// One word (or phone, or silence) of a decoded path: its frames and acoustic score.
+struct VoiceSegment {
+  std::string word;
+  int start = 0, end = 0;  // first and last 10 ms frame
+  double acoustic = 0.0;
+};
+
 // One marker's reading of the utterance.
 struct VoiceCandidate {
   size_t place = 0;            // index into the places given to the Recognizer
@@ -74,6 +81,7 @@ struct VoiceCandidate {
   // Another place with a term one phone away from `term` (the tool then asks for the full
   // name), or -1.
   int sounds_like = -1;
+  std::vector<VoiceSegment> segments;  // the path, word by word
 };
 
 // What the recogniser heard; `nbest` holds every marker, best first.
@@ -82,7 +90,8 @@ struct Recognition {
   double garbage_score = 0.0;     // the phone loop's path score
   double garbage_acoustic = 0.0;  // and its acoustic part
   bool garbage_decoded = false;
-  int frames = 0;               // 10 ms frames decoded
+  std::vector<VoiceSegment> garbage_segments;  // the phone loop's path
+  int frames = 0;                              // 10 ms frames decoded
   int destination_frames = 0;   // of the best candidate (the normaliser of gap and margin)
   double rms = 0.0;             // RMS amplitude of the samples
   double frequency_warp = 1.0;  // of the front end that heard this

@@ -17,6 +17,44 @@
 #include "tests/voice/evaluate.h"
 #include "tests/voice/thresholds.h"
 
+namespace {
+
+strata::Json SegmentsJson(const std::vector<strata::route::VoiceSegment>& segments) {
+  strata::Json out = strata::Json::array();
+  for (const auto& s : segments) out.push_back({s.word, s.start, s.end, s.acoustic});
+  return out;
+}
+
+// Every front end's recognition with the paths word by word, for trying measures offline.
+strata::Json PathsJson(const strata::route::Recognition& r,
+                       const std::vector<strata::route::NamedPlace>& places) {
+  strata::Json warps = strata::Json::array();
+  std::vector<const strata::route::Recognition*> all{&r};
+  for (const auto& o : r.other_warps) all.push_back(&o);
+  for (const auto* w : all) {
+    strata::Json nbest = strata::Json::array();
+    for (const auto& c : w->nbest) {
+      nbest.push_back({{"marker", places[c.place].name},
+                       {"decoded", c.decoded},
+                       {"text", c.text},
+                       {"term", c.term},
+                       {"score", c.score},
+                       {"acoustic", c.acoustic},
+                       {"sounds_like", c.sounds_like},
+                       {"segments", SegmentsJson(c.segments)}});
+    }
+    warps.push_back({{"frequency_warp", w->frequency_warp},
+                     {"frames", w->frames},
+                     {"garbage_score", w->garbage_score},
+                     {"garbage_acoustic", w->garbage_acoustic},
+                     {"garbage_segments", SegmentsJson(w->garbage_segments)},
+                     {"nbest", nbest}});
+  }
+  return warps;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace strata;
   using namespace strata::voice_test;
@@ -59,6 +97,8 @@ int main(int argc, char** argv) {
         j["voice"] = corpus[i].voice;
         j["speed"] = corpus[i].speed_wpm;
         j["noise"] = corpus[i].noise;
+        j["rate"] = corpus[i].source_rate_hz;
+        j["paths"] = PathsJson(decoded[i].heard, places);
         for (size_t k = 0; k < decoded[i].heard.nbest.size(); ++k) {
           j["nbest"][k]["destination_frames"] = decoded[i].heard.nbest[k].destination_frames;
         }
