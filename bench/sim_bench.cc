@@ -2,6 +2,7 @@
 //   BM_LaserScan      scans per second (682 beams) in the ward's corridor
 //   BM_RgbdFrame      640x480 colour + depth frames per second (render only, one thread)
 //   BM_RgbdFramePng   the same plus the PNG encoding of both images
+//   BM_TrueDepth      the frame's rays cast alone (no shading, no noise), one thread
 //   BM_TwoMinuteLog   wall time of the whole default log (examples/ward.json, seed 1) on
 //                     STRATA_BENCH_THREADS threads (default 2)
 // The ward is examples/ward.json under STRATA_SOURCE_DIR (default: the current folder).
@@ -72,7 +73,7 @@ void BM_RgbdFrame(benchmark::State& state) {
     const RgbdImages img = SimulateRgbd(WardScene(), Ward().camera, poses[i++ % poses.size()], rng);
     if (encode) {
       benchmark::DoNotOptimize(EncodeStoredColorPng(img.color, "color").data());
-      benchmark::DoNotOptimize(EncodePng(img.depth, "depth").data());
+      benchmark::DoNotOptimize(EncodeDepthPng(img.depth, "depth").data());
     }
     benchmark::DoNotOptimize(img.depth.data);
   }
@@ -84,6 +85,18 @@ void BM_RgbdFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_RgbdFrame)->Arg(0)->Unit(benchmark::kMillisecond)->Name("BM_RgbdFrame");
 BENCHMARK(BM_RgbdFrame)->Arg(1)->Unit(benchmark::kMillisecond)->Name("BM_RgbdFramePng");
+
+void BM_TrueDepth(benchmark::State& state) {
+  const auto poses = RoutePoses(16);
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(TrueDepth(WardScene(), Ward().camera, poses[i++ % poses.size()]).data);
+  }
+  state.counters["rays_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * Ward().camera.width * Ward().camera.height,
+      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TrueDepth)->Unit(benchmark::kMillisecond);
 
 void BM_TwoMinuteLog(benchmark::State& state) {
   const char* env = std::getenv("STRATA_BENCH_THREADS");

@@ -17,8 +17,8 @@ packages=(
   libpocketsphinx-dev libsphinxbase-dev
   # robot recordings (formats/bag): compression, rosbag2's sqlite3 and metadata.yaml
   libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev libyaml-cpp-dev
-  # the simulator writes its colour frames through libpng
-  libpng-dev
+  # the simulator writes its colour frames through libpng, its depth frames through libdeflate
+  libpng-dev libdeflate-dev
   # the viewer page compiled into strata-bundle (esbuild, three)
   nodejs npm
 )

@@ -1,6 +1,9 @@
 #include "stages/sim/png.h"
 
+#include <libdeflate.h>
 #include <png.h>
+
+#include <memory>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -28,7 +31,62 @@ void Append(png_structp png, png_bytep data, png_size_t size) {
 
 void NoFlush(png_structp) {}
 
+void PutU32(std::vector<uint8_t>* out, uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) out->push_back(static_cast<uint8_t>(v >> shift));
+}
+
+// Appends a PNG chunk: length, type, data, CRC-32 of type and data (PNG spec, section 5.3).
+void PutChunk(std::vector<uint8_t>* out, const char type[4], const uint8_t* data, size_t size) {
+  PutU32(out, static_cast<uint32_t>(size));
+  const size_t type_at = out->size();
+  out->insert(out->end(), type, type + 4);
+  out->insert(out->end(), data, data + size);
+  PutU32(out,
+         static_cast<uint32_t>(libdeflate_crc32(0, out->data() + type_at, out->size() - type_at)));
+}
+
 }  // namespace
+
+std::vector<uint8_t> EncodeDepthPng(const cv::Mat& depth, const std::filesystem::path& name) {
+  if (depth.type() != CV_16UC1 || depth.empty()) {
+    throw ErrorInFile(name, "not a 16-bit single-channel image");
+  }
+  // Filtered scanlines: filter type 1 (SUB) then each byte less the byte 2 before it (one
+  // sample); the first sample's bytes stand alone.
+  const size_t row_bytes = 2 * static_cast<size_t>(depth.cols);
+  std::vector<uint8_t> filtered(static_cast<size_t>(depth.rows) * (row_bytes + 1));
+  uint8_t* f = filtered.data();
+  for (int r = 0; r < depth.rows; ++r) {
+    const uint16_t* row = depth.ptr<uint16_t>(r);
+    *f++ = 1;
+    uint8_t prev_hi = 0, prev_lo = 0;
+    for (int c = 0; c < depth.cols; ++c) {
+      const uint8_t hi = static_cast<uint8_t>(row[c] >> 8), lo = static_cast<uint8_t>(row[c]);
+      *f++ = static_cast<uint8_t>(hi - prev_hi);
+      *f++ = static_cast<uint8_t>(lo - prev_lo);
+      prev_hi = hi, prev_lo = lo;
+    }
+  }
+  const std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)> compressor(
+      libdeflate_alloc_compressor(1), libdeflate_free_compressor);
+  if (compressor == nullptr) throw ErrorInFile(name, "PNG encoding failed (libdeflate)");
+  std::vector<uint8_t> zlib(libdeflate_zlib_compress_bound(compressor.get(), filtered.size()));
+  const size_t zlib_size = libdeflate_zlib_compress(compressor.get(), filtered.data(),
+                                                    filtered.size(), zlib.data(), zlib.size());
+  if (zlib_size == 0) throw ErrorInFile(name, "PNG encoding failed (libdeflate)");
+
+  std::vector<uint8_t> bytes = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  bytes.reserve(zlib_size + 64);
+  std::vector<uint8_t> ihdr;
+  PutU32(&ihdr, static_cast<uint32_t>(depth.cols));
+  PutU32(&ihdr, static_cast<uint32_t>(depth.rows));
+  // Bit depth 16, colour type 0 (grayscale), deflate, adaptive filtering, no interlace.
+  ihdr.insert(ihdr.end(), {16, 0, 0, 0, 0});
+  PutChunk(&bytes, "IHDR", ihdr.data(), ihdr.size());
+  PutChunk(&bytes, "IDAT", zlib.data(), zlib_size);
+  PutChunk(&bytes, "IEND", nullptr, 0);
+  return bytes;
+}
 
 std::vector<uint8_t> EncodeStoredColorPng(const cv::Mat& bgr, const std::filesystem::path& name) {
   if (bgr.type() != CV_8UC3 || bgr.empty()) throw ErrorInFile(name, "not an 8-bit BGR image");

@@ -14,8 +14,13 @@ namespace strata::sim {
 // readers then inflate a copy. OpenCV's encoder cannot store without trying every row filter.
 std::vector<uint8_t> EncodeStoredColorPng(const cv::Mat& bgr, const std::filesystem::path& name);
 
-// PNG bytes of a depth image or an object face: libpng's SUB filter and Huffman-only deflate
-// through OpenCV (16-bit depth compresses about 3x that way: 0.61 -> 0.19 MB, 4 ms).
+// PNG bytes of a 16-bit depth frame (grayscale, big-endian samples), every row SUB-filtered and
+// the whole image deflated by libdeflate at level 1: a ward frame 0.61 -> 0.14 MB in about 2 ms,
+// where libpng's SUB filter with zlib's Huffman-only coding (OpenCV's fastest) gives 0.19 MB in
+// 4. libpng compresses through zlib only, so the PNG chunks are written here.
+std::vector<uint8_t> EncodeDepthPng(const cv::Mat& depth, const std::filesystem::path& name);
+
+// PNG bytes of an object face: libpng's SUB filter and Huffman-only deflate through OpenCV.
 std::vector<uint8_t> EncodePng(const cv::Mat& image, const std::filesystem::path& name);
 
 }  // namespace strata::sim

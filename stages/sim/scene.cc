@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+
+#include "common/parallel.h"
 
 namespace strata::sim {
 
@@ -56,13 +59,28 @@ void AddWallSegment(const World& world, const Wall& wall, const Eigen::Vector2d&
 
 }  // namespace
 
-Scene::Scene(const World& world, double cell_m) : cell_m_(cell_m) {
+Scene::Scene(const World& world, double cell_m, int threads) : cell_m_(cell_m) {
+  // The textures first, each with its mip pyramid, drawn on every thread: the surfaces' in the
+  // order of their names, then the objects' faces.
+  std::vector<std::function<Texture()>> draw;
   std::map<std::string, int> texture_index;
   for (const auto& [name, spec] : world.textures) {
-    texture_index[name] = static_cast<int>(textures_.size());
-    textures_.emplace_back(DrawSurfaceTexture(spec, NameSeed("texture:" + name)), spec.texels_per_m,
-                           false);
+    texture_index[name] = static_cast<int>(draw.size());
+    draw.push_back([&spec = spec, &name = name] {
+      return Texture(DrawSurfaceTexture(spec, NameSeed("texture:" + name)), spec.texels_per_m,
+                     false);
+    });
   }
+  for (const Object& o : world.objects) {
+    object_textures_.push_back(static_cast<int>(draw.size()));
+    draw.push_back([&o] {
+      const cv::Size size = ObjectTextureSize(o);
+      return Texture(DrawObjectTexture(o, NameSeed("object:" + o.name), size.width, size.height),
+                     size.width / o.size_m.y(), true);
+    });
+  }
+  textures_.resize(draw.size());
+  ParallelFor(draw.size(), threads, [&](size_t i) { textures_[i] = draw[i](); });
   floor_texture_ = texture_index.at(world.floor_texture);
   ceiling_m_ = world.ceiling_height_m;
   if (!world.ceiling_texture.empty()) ceiling_texture_ = texture_index.at(world.ceiling_texture);
@@ -110,20 +128,22 @@ Scene::Scene(const World& world, double cell_m) : cell_m_(cell_m) {
   }
   for (size_t i = 0; i < world.objects.size(); ++i) {
     const Object& o = world.objects[i];
-    const cv::Size size = ObjectTextureSize(o);
-    object_textures_.push_back(static_cast<int>(textures_.size()));
-    textures_.emplace_back(
-        DrawObjectTexture(o, NameSeed("object:" + o.name), size.width, size.height),
-        size.width / o.size_m.y(), true);
     Prism p;
     p.cx = o.center.x(), p.cy = o.center.y();
     p.cos_yaw = std::cos(o.yaw_rad), p.sin_yaw = std::sin(o.yaw_rad);
     p.hx = 0.5 * o.size_m.x(), p.hy = 0.5 * o.size_m.y();
     p.z0 = o.base_z_m, p.z1 = o.base_z_m + o.size_m.z();
-    p.texture = object_textures_.back();
+    p.texture = object_textures_[i];
     p.kind = SolidKind::kObject;
     p.object = static_cast<int>(i);
     prisms_.push_back(p);
+  }
+
+  for (Prism& p : prisms_) {
+    if (p.cos_yaw == 1.0 && p.sin_yaw == 0.0) p.axes = Prism::kAlongX;
+    if (p.cos_yaw == -1.0 && p.sin_yaw == 0.0) p.axes = Prism::kAgainstX;
+    if (p.cos_yaw == 0.0 && p.sin_yaw == 1.0) p.axes = Prism::kAlongY;
+    if (p.cos_yaw == 0.0 && p.sin_yaw == -1.0) p.axes = Prism::kAgainstY;
   }
 
   // The acceleration grid over the floor plan.
@@ -157,136 +177,6 @@ Scene::Scene(const World& world, double cell_m) : cell_m_(cell_m) {
     cell_items_.insert(cell_items_.end(), c.begin(), c.end());
     cell_start_.push_back(static_cast<uint32_t>(cell_items_.size()));
   }
-}
-
-bool Scene::IntersectPrism(const Prism& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                           double t_best, Hit* hit) const {
-  const double rx = o.x() - p.cx, ry = o.y() - p.cy;
-  const double lx = p.cos_yaw * rx + p.sin_yaw * ry, ly = -p.sin_yaw * rx + p.cos_yaw * ry;
-  const double dx = p.cos_yaw * d.x() + p.sin_yaw * d.y();
-  const double dy = -p.sin_yaw * d.x() + p.cos_yaw * d.y();
-  double t0 = 0.0, t1 = t_best;
-  int axis = -1;
-  double sign = 0;
-  auto slab = [&](double origin, double dir, double lo, double hi, int a) {
-    if (std::abs(dir) < 1e-12) return origin >= lo && origin <= hi;
-    const double inv = 1.0 / dir;
-    double ta = (lo - origin) * inv, tb = (hi - origin) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    if (ta > t0) t0 = ta, axis = a, sign = dir > 0 ? -1.0 : 1.0;
-    t1 = std::min(t1, tb);
-    return t0 <= t1;
-  };
-  if (!slab(lx, dx, -p.hx, p.hx, 0) || !slab(ly, dy, -p.hy, p.hy, 1) ||
-      !slab(o.z(), d.z(), p.z0, p.z1, 2)) {
-    return false;
-  }
-  if (axis < 0 || t0 >= t_best) return false;  // origin inside the prism, or farther than best
-  const double px = lx + t0 * dx, py = ly + t0 * dy, pz = o.z() + t0 * d.z();
-  double u, v, w, h;
-  if (axis == 0) {
-    hit->normal = {p.cos_yaw * sign, p.sin_yaw * sign, 0};
-    u = sign > 0 ? py + p.hy : p.hy - py;
-    v = pz - p.z0, w = 2 * p.hy, h = p.z1 - p.z0;
-  } else if (axis == 1) {
-    hit->normal = {-p.sin_yaw * sign, p.cos_yaw * sign, 0};
-    u = sign > 0 ? p.hx - px : px + p.hx;
-    v = pz - p.z0, w = 2 * p.hx, h = p.z1 - p.z0;
-  } else {
-    hit->normal = {0, 0, sign};
-    u = px + p.hx, v = py + p.hy, w = 2 * p.hx, h = 2 * p.hy;
-  }
-  const Texture& tex = textures_[p.texture];
-  if (tex.stretched()) {
-    hit->u = u / w, hit->v = v / h;
-  } else {
-    hit->u = u + p.u_offset_m, hit->v = v;
-  }
-  hit->face_w_m = w;
-  hit->t = t0;
-  hit->texture = p.texture;
-  return true;
-}
-
-Hit Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) const {
-  Hit best;
-  best.prism = -3;
-  best.t = t_max;
-  if (d.z() < 0 && o.z() > 0) {
-    const double t = -o.z() / d.z();
-    if (t < best.t) {
-      best.t = t, best.prism = -1, best.normal = {0, 0, 1}, best.texture = floor_texture_;
-    }
-  } else if (d.z() > 0 && ceiling_m_ > 0 && o.z() < ceiling_m_) {
-    const double t = (ceiling_m_ - o.z()) / d.z();
-    if (t < best.t) {
-      best.t = t, best.prism = -2, best.normal = {0, 0, -1}, best.texture = ceiling_texture_;
-    }
-  }
-  const double t_end = best.t;
-  auto test = [&](uint32_t i) {
-    if (IntersectPrism(prisms_[i], o, d, best.t, &best)) best.prism = static_cast<int>(i);
-  };
-  const double gx = (o.x() - min_.x()) / cell_m_, gy = (o.y() - min_.y()) / cell_m_;
-  int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
-  if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) {
-    for (uint32_t i = 0; i < prisms_.size(); ++i) test(i);
-  } else {
-    const double dx = d.x(), dy = d.y();
-    const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
-    double next_x = kInf, next_y = kInf, delta_x = kInf, delta_y = kInf;
-    if (std::abs(dx) > 1e-15) {
-      next_x = ((ix + (dx > 0 ? 1 : 0)) * cell_m_ + min_.x() - o.x()) / dx;
-      delta_x = cell_m_ / std::abs(dx);
-    }
-    if (std::abs(dy) > 1e-15) {
-      next_y = ((iy + (dy > 0 ? 1 : 0)) * cell_m_ + min_.y() - o.y()) / dy;
-      delta_y = cell_m_ / std::abs(dy);
-    }
-    while (true) {
-      const size_t cell = static_cast<size_t>(iy) * nx_ + ix;
-      for (uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) test(cell_items_[k]);
-      const double t_exit = std::min(next_x, next_y);
-      if (best.t <= t_exit || t_exit > t_end) break;
-      if (next_x < next_y) {
-        ix += step_x, next_x += delta_x;
-        if (ix < 0 || ix >= nx_) break;
-      } else {
-        iy += step_y, next_y += delta_y;
-        if (iy < 0 || iy >= ny_) break;
-      }
-    }
-  }
-  if (best.prism == -1 || best.prism == -2) {
-    const Eigen::Vector3d p = o + best.t * d;
-    best.u = p.x(), best.v = p.y(), best.face_w_m = 1.0;
-  }
-  if (best.prism == -3) best.t = kInf;
-  return best;
-}
-
-void Scene::Shade(const Hit& hit, const Eigen::Vector3d& dir, double dir_norm, double footprint_m,
-                  float bgr[3]) const {
-  if (!hit.hit() || hit.texture < 0) {
-    bgr[0] = bgr[1] = bgr[2] = 0.0f;
-    return;
-  }
-  const Texture& tex = textures_[hit.texture];
-  const double cos_inc = std::abs(hit.normal.dot(dir)) / dir_norm;
-  double col, row, footprint;
-  if (tex.stretched()) {
-    const double tpm = tex.image().cols / hit.face_w_m;
-    col = hit.u * tex.image().cols, row = (1.0 - hit.v) * tex.image().rows;
-    footprint = footprint_m * tpm / std::sqrt(std::max(cos_inc, 0.05));
-  } else {
-    col = hit.u * tex.texels_per_m(), row = -hit.v * tex.texels_per_m();
-    footprint = footprint_m * tex.texels_per_m() / std::sqrt(std::max(cos_inc, 0.05));
-  }
-  tex.Sample(col, row, footprint, bgr);
-  // A fixed light from above and the side: faces of different orientation differ in brightness.
-  static const Eigen::Vector3d kLight = Eigen::Vector3d(0.35, 0.25, 0.9).normalized();
-  const float shade = static_cast<float>(0.62 + 0.38 * std::abs(hit.normal.dot(kLight)));
-  for (int c = 0; c < 3; ++c) bgr[c] *= shade;
 }
 
 bool Scene::Occupied(double x, double y, double z_lo, double z_hi) const {

@@ -25,7 +25,8 @@ inline double FastNoise(Rng& rng) {
 std::vector<double> TrueLaserRanges(const Scene& scene, const LaserSpec& spec,
                                     const Pose2& map_from_laser) {
   std::vector<double> ranges(spec.beam_count);
-  const Eigen::Vector3d origin(map_from_laser.x, map_from_laser.y, spec.height_m);
+  const Scene::Origin origin =
+      scene.RaysFrom(Eigen::Vector3d(map_from_laser.x, map_from_laser.y, spec.height_m));
   for (int i = 0; i < spec.beam_count; ++i) {
     const double a = map_from_laser.yaw + spec.angle_min_rad + i * spec.angle_increment_rad;
     const Hit hit =
@@ -74,12 +75,14 @@ void CastFrame(const Scene& scene, const CameraSpec& spec, const Pose2& map_from
                F&& per_pixel) {
   const Eigen::Isometry3d map_from_camera = MapFromCamera(spec, map_from_base);
   const Eigen::Matrix3d r = map_from_camera.linear();
-  const Eigen::Vector3d o = map_from_camera.translation();
+  const Scene::Origin origin = scene.RaysFrom(map_from_camera.translation());
+  std::vector<double> column(spec.width);  // (u - cx) / fx, the same for every row
+  for (int u = 0; u < spec.width; ++u) column[u] = (u - spec.cx) / spec.fx;
   for (int v = 0; v < spec.height; ++v) {
     const Eigen::Vector3d row_dir = r.col(1) * ((v - spec.cy) / spec.fy) + r.col(2);
     for (int u = 0; u < spec.width; ++u) {
-      const Eigen::Vector3d d = row_dir + r.col(0) * ((u - spec.cx) / spec.fx);
-      per_pixel(v, u, d, scene.Cast(o, d, t_max));
+      const Eigen::Vector3d d = row_dir + r.col(0) * column[u];
+      per_pixel(v, u, d, scene.Cast(origin, d, t_max));
     }
   }
 }

@@ -229,7 +229,7 @@ void Run(const Options& options, const std::string& progress_tool) {
   EnsureWritableDirectory(options.out);
   std::error_code ec;
   fs::remove(options.out / "manifest.json", ec);  // never a stale "complete" log
-  const Scene scene(world);
+  const Scene scene(world, Scene::kCellM, threads);
   const Trajectory trajectory(world, options.max_duration_s > 0 ? options.max_duration_s : 1e9);
   const double duration = trajectory.duration();
 
@@ -318,7 +318,7 @@ void Run(const Options& options, const std::string& progress_tool) {
         WriteBytes(options.out / frames[i].color_path,
                    EncodeStoredColorPng(images.color, options.out / frames[i].color_path));
         WriteBytes(options.out / frames[i].depth_path,
-                   EncodePng(images.depth, options.out / frames[i].depth_path));
+                   EncodeDepthPng(images.depth, options.out / frames[i].depth_path));
       },
       [&](size_t done) { p.Update(scan_stamps.size() + done); });
   for (const auto& f : frames) writer.AddRgbdFrameFiles(f);

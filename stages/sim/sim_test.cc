@@ -18,6 +18,7 @@
 #include "formats/log/log.h"
 #include "formats/markers/markers.h"
 #include "stages/sim/motion.h"
+#include "stages/sim/png.h"
 #include "stages/sim/scene.h"
 #include "stages/sim/sensors.h"
 #include "stages/sim/truth.h"
@@ -355,6 +356,28 @@ TEST(Rgbd, ColourShowsTheObjectTextureWhereTheObjectIs) {
 }
 
 // ---- Odometry ----------------------------------------------------------------------------------
+
+TEST(Rgbd, DepthPngDecodesWithLibpngToTheSameSamples) {
+  // Every byte pattern the SUB filter meets: 0, 65535, carries between the bytes, noise.
+  cv::Mat depth(37, 53, CV_16UC1);
+  Rng rng(7);
+  for (int r = 0; r < depth.rows; ++r) {
+    for (int c = 0; c < depth.cols; ++c) {
+      const int pick = rng.Int(0, 3);
+      depth.at<uint16_t>(r, c) = pick == 0   ? 0
+                                 : pick == 1 ? 65535
+                                 : pick == 2 ? static_cast<uint16_t>(255 + r + c)
+                                             : static_cast<uint16_t>(rng.Int(0, 65535));
+    }
+  }
+  const std::vector<uint8_t> png = EncodeDepthPng(depth, "depth.png");
+  // OpenCV decodes through libpng, which checks every chunk's CRC and the zlib stream's Adler-32.
+  const cv::Mat back = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_16UC1);
+  ASSERT_EQ(back.size(), depth.size());
+  EXPECT_EQ(cv::countNonZero(back != depth), 0);
+  EXPECT_THROW(EncodeDepthPng(cv::Mat(4, 4, CV_8UC1, cv::Scalar(0)), "x.png"), Error);
+}
 
 TEST(Odometry, DriftStatisticsMatchTheConfiguredNoise) {
   OdometrySpec spec;  // defaults: 0.02 m/sqrt(m), 0.01 rad/sqrt(m), 0.03 rad/sqrt(rad), biases

@@ -3,6 +3,8 @@
 // with edges, so ORB finds corners everywhere. A texture is a deterministic function of its spec
 // and a 64-bit seed (the simulator derives it from the texture's or object's name, never from
 // the noise seed, so every run and the object database see the same surfaces).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -69,5 +71,53 @@ cv::Mat DrawSurfaceTexture(const TextureSpec& spec, uint64_t seed);
 cv::Mat DrawObjectTexture(const Object& object, uint64_t seed, int width, int height);
 // The face image size used for an object (about 800 texels per metre, at most 1024 a side).
 cv::Size ObjectTextureSize(const Object& object);
+
+// std::floor(x) without a call into libm (the x86-64 baseline has no rounding instruction):
+// the truncation, one less below zero; the same value but for -0 (+0 here).
+inline double FloorOf(double x) {
+  if (!(std::abs(x) < 0x1p52)) return std::floor(x);
+  const double t = static_cast<double>(static_cast<int64_t>(x));
+  return t > x ? t - 1.0 : t;
+}
+
+// Inline: run once per pixel from the renderer.
+inline void Texture::Sample(double col, double row, double footprint, float out[3]) const {
+  // The mip level whose texels are about the pixel's footprint (level k: 2^k level-0 texels).
+  int level = 0;
+  const int last = static_cast<int>(levels_.size()) - 1;
+  for (double f = footprint; f > 1.5 && level < last; f *= 0.5) ++level;
+  const cv::Mat& img = levels_[level];
+  const int w = img.cols, h = img.rows;
+  const double x = col * scales_[level].first - 0.5, y = row * scales_[level].second - 0.5;
+  const double xf = FloorOf(x), yf = FloorOf(y);
+  const float fx = static_cast<float>(x - xf), fy = static_cast<float>(y - yf);
+  int x0 = static_cast<int>(xf), y0 = static_cast<int>(yf), x1, y1;
+  if (stretched_) {
+    x1 = std::clamp(x0 + 1, 0, w - 1), x0 = std::clamp(x0, 0, w - 1);
+    y1 = std::clamp(y0 + 1, 0, h - 1), y0 = std::clamp(y0, 0, h - 1);
+  } else {
+    // Wrapped into [0, w) x [0, h); the division only off the first period (it costs more
+    // than the bilinear sample itself).
+    if (static_cast<unsigned>(x0) >= static_cast<unsigned>(w)) {
+      x0 %= w;
+      if (x0 < 0) x0 += w;
+    }
+    if (static_cast<unsigned>(y0) >= static_cast<unsigned>(h)) {
+      y0 %= h;
+      if (y0 < 0) y0 += h;
+    }
+    x1 = x0 + 1 == w ? 0 : x0 + 1;
+    y1 = y0 + 1 == h ? 0 : y0 + 1;
+  }
+  const uint8_t* a0 = img.ptr<uint8_t>(y0) + 3 * x0;
+  const uint8_t* a1 = img.ptr<uint8_t>(y0) + 3 * x1;
+  const uint8_t* b0 = img.ptr<uint8_t>(y1) + 3 * x0;
+  const uint8_t* b1 = img.ptr<uint8_t>(y1) + 3 * x1;
+  for (int c = 0; c < 3; ++c) {
+    const float a = a0[c] + fx * (a1[c] - a0[c]);
+    const float b = b0[c] + fx * (b1[c] - b0[c]);
+    out[c] = a + fy * (b - a);
+  }
+}
 
 }  // namespace strata::sim
