@@ -414,26 +414,32 @@ Summary Run(const Options& input) {
   }
   progress.Finish();
   s.voxels = map.size();
-  // Memory past this point grows with the map only. The OctoMap is complete: written now and
-  // freed before the point steps (its files are listed in the manifest after the cloud's).
+  // The OctoMap is complete: written (its files are listed in the manifest after the cloud's)
+  // while the other thread takes the voxels' centroids (the voxel map is freed) and builds the
+  // k-d tree over them, both single-threaded work; then freed before the point steps, so the
+  // memory past this point grows with the map only.
   EnsureWritableDirectory(o.out);
-  if (octo) {
-    octo->WriteBt(o.out / "octomap.bt");
-    octo->WriteOt(o.out / "octomap.ot");
-    s.octomap_leaves = octo->leaf_count();
-    octo.reset();
-  }
-  ReleaseFreedMemory();
-  // Centroids (the voxel map is freed), then outlier removal and normals over one k-d tree,
-  // labels.
   std::vector<Eigen::Vector3f> kept, kept_views, normals;
   std::vector<std::array<uint8_t, 3>> kept_colors;
   {
     std::vector<Eigen::Vector3f> points, views;
     std::vector<std::array<uint8_t, 3>> colors;
-    map.TakeCentroids(&points, &views, &colors);
+    std::unique_ptr<PointNeighbours> tree;
+    ParallelFor(2, threads, [&](size_t job) {
+      if (job == 0) {
+        if (!octo) return;
+        octo->WriteBt(o.out / "octomap.bt");
+        octo->WriteOt(o.out / "octomap.ot");
+        s.octomap_leaves = octo->leaf_count();
+      } else {
+        map.TakeCentroids(&points, &views, &colors);
+        tree = std::make_unique<PointNeighbours>(points);
+      }
+    });
+    octo.reset();
     ReleaseFreedMemory();
-    PointNeighbours neighbours(points);
+    // Outlier removal and normals over the one k-d tree, then the labels.
+    PointNeighbours& neighbours = *tree;
     const auto keep = neighbours.StatisticalInliers(o.outlier_k, o.outlier_std, threads);
     const size_t n_kept = static_cast<size_t>(std::count(keep.begin(), keep.end(), 1));
     kept.reserve(n_kept);
