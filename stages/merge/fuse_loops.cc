@@ -43,26 +43,36 @@ long NearestKeyframe(const std::vector<features::Keyframe>& kfs, double stamp, d
 // The robust solve of the whole graph; each loop in it gets its χ² at the solution and is kept
 // when that passes the solver's gate (the χ² quantile, or 50 times the loops' median χ² when
 // lower: core/posegraph_solver/solver.cc).
-// Returns the solved graph.
+// Returns the solved graph; *set_aside (when given) marks every switchable edge (loops and
+// visual pairs) above the gate.
 posegraph::Graph ScoreLoops(const posegraph::Graph& graph, const std::vector<size_t>& edge_of,
-                            const LoopCheckOptions& options, std::vector<LoopRecord>* loops) {
+                            const LoopCheckOptions& options, std::vector<LoopRecord>* loops,
+                            std::vector<bool>* set_aside = nullptr) {
   posegraph::Graph solved = graph;
   posegraph_solver::SolveOptions solve;
   solve.robust = posegraph_solver::Robust::kDcs;
   solve.outlier_chi2 = options.outlier_chi2;
   Progress silent = Progress::Silent();
   posegraph_solver::Solve(solved, solve, silent);
-  std::vector<double> switchable;
-  for (const posegraph::Edge& e : solved.edges) {
+  std::vector<double> chi2(solved.edges.size(), 0.0), switchable;
+  for (size_t k = 0; k < solved.edges.size(); ++k) {
+    const posegraph::Edge& e = solved.edges[k];
     if (!e.switchable) continue;
-    switchable.push_back(posegraph_solver::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
-                                                    solved.nodes[solved.IndexOf(e.to)]));
+    chi2[k] = posegraph_solver::EdgeChi2(solved, e, solved.nodes[solved.IndexOf(e.from)],
+                                         solved.nodes[solved.IndexOf(e.to)]);
+    switchable.push_back(chi2[k]);
   }
   double gate = options.outlier_chi2;
   if (!switchable.empty()) {
     std::nth_element(switchable.begin(), switchable.begin() + switchable.size() / 2,
                      switchable.end());
     gate = std::min(gate, 50.0 * switchable[switchable.size() / 2]);
+  }
+  if (set_aside != nullptr) {
+    set_aside->assign(solved.edges.size(), false);
+    for (size_t k = 0; k < solved.edges.size(); ++k) {
+      (*set_aside)[k] = solved.edges[k].switchable && chi2[k] > gate;
+    }
   }
   for (size_t k = 0; k < loops->size(); ++k) {
     LoopRecord& r = (*loops)[k];
@@ -87,16 +97,15 @@ posegraph::Graph ScoreLoops(const posegraph::Graph& graph, const std::vector<siz
 // The variance components of the fused graph's noise models (variance_components.h), estimated
 // over the edges the robust solve kept and applied to every edge of each model.
 VarianceResult WeighSensors(posegraph::Graph solved, const std::vector<EdgeModel>& model,
-                            const std::vector<LoopRecord>& loops,
-                            const std::vector<size_t>& edge_of, const VarianceOptions& options,
+                            const std::vector<bool>& set_aside, const VarianceOptions& options,
                             posegraph::Graph* graph) {
   std::vector<std::string> names;
   for (int m = 0; m < kEdgeModels; ++m) names.push_back(EdgeModelName(static_cast<EdgeModel>(m)));
   std::vector<int> group_of(graph->edges.size());
   std::vector<bool> use(graph->edges.size(), true);
-  for (size_t k = 0; k < graph->edges.size(); ++k) group_of[k] = model[k];
-  for (size_t k = 0; k < loops.size(); ++k) {
-    if (loops[k].in_graph) use[edge_of[k]] = loops[k].outcome == "kept";
+  for (size_t k = 0; k < graph->edges.size(); ++k) {
+    group_of[k] = model[k];
+    use[k] = !set_aside[k];
   }
   const VarianceResult result = EstimateVarianceComponents(solved, group_of, use, names, options);
   for (size_t k = 0; k < graph->edges.size(); ++k) {
@@ -259,12 +268,15 @@ void FuseLoops(const Options& options, const LoopContext& context, Result* resul
       loops.push_back(r);
     }
   }
-  posegraph::Graph solved = ScoreLoops(g, edge_of, options.loops, &loops);
+  std::vector<bool> set_aside;
+  posegraph::Graph solved = ScoreLoops(g, edge_of, options.loops, &loops, &set_aside);
   if (options.variance_components) {
     result->variance =
-        WeighSensors(std::move(solved), result->edge_model, loops, edge_of, options.variance, &g);
-    ScoreLoops(g, edge_of, options.loops, &loops);  // the loops' outcomes under the new weights
+        WeighSensors(std::move(solved), result->edge_model, set_aside, options.variance, &g);
+    // The loops' and pairs' outcomes under the new weights.
+    ScoreLoops(g, edge_of, options.loops, &loops, &set_aside);
   }
+  result->set_aside = std::move(set_aside);
 }
 
 Json LoopAuditJson(const Options& options, const Result& result) {

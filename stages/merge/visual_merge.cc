@@ -381,6 +381,11 @@ Result Run(const Options& options) {
         if (attach(kfs[i].stamp, kfs[j].stamp, base_i_from_base_j, p.information, base_from_camera,
                    &rec.from_node, &rec.to_node, &e, &rec.reason)) {
           e.kind = posegraph::EdgeKind::kVisual;
+          // Switchable, as a loop is: a pair can be wrong and still agree with its neighbours
+          // (a RANSAC fit aliased by a repeating texture puts every pair of one keyframe off by
+          // the same shift), and only the laser and the odometry then say so. The robust back
+          // end sets such a pair aside; a pair consistent with the graph keeps its full weight.
+          e.switchable = true;
           g.edges.push_back(e);
           result.edge_model.push_back(p.icp_refined ? kVisualPairIcp : kVisualPair);
           rec.merged = true;
@@ -405,6 +410,18 @@ Result Run(const Options& options) {
     };
     context.attach = attach;
     FuseLoops(options, context, &result);
+    // The pairs the robust solve set aside (the fused graph keeps the pairs' edges in order).
+    size_t merged = 0;
+    for (size_t k = 0; k < g.edges.size(); ++k) {
+      if (g.edges[k].kind != posegraph::EdgeKind::kVisual) continue;
+      while (!result.pairs[merged].merged) ++merged;
+      PairRecord& rec = result.pairs[merged++];
+      if (result.set_aside[k]) {
+        rec.set_aside = true;
+        rec.reason += "; set aside by the robust solve of the fused graph";
+        ++result.visual_edges_set_aside;
+      }
+    }
   }
   posegraph::Validate(g, options.out / posegraph::kGraphFileName);
 
@@ -416,6 +433,7 @@ Result Run(const Options& options) {
                      {"from_node", r.from_node},
                      {"to_node", r.to_node},
                      {"merged", r.merged},
+                     {"set_aside", r.set_aside},
                      {"reason", r.reason}});
   }
   WriteJsonFile(options.out / "merge.json",
@@ -439,6 +457,7 @@ Result Run(const Options& options) {
   m.extra = {{"laser_edges", laser_edges},
              {"visual_pairs", result.pairs.size()},
              {"visual_edges", result.visual_edges}};
+  if (options.loops.enabled) m.extra["visual_edges_set_aside"] = result.visual_edges_set_aside;
   m.files.push_back({"report", "merge.json", Sha256OfFile(options.out / "merge.json")});
   if (options.loops.enabled) {
     auto count = [&](const std::string& outcome) {

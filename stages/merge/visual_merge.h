@@ -18,9 +18,10 @@
 //    odometry noise model of the laser front end (core/geometry/odometry.h). Pairs whose keyframes
 //    fall on the same laser node, or farther than max_stamp_gap_s from any, are left out and
 //    counted.
-// 5. The loops of both sensors, checked by the other sensor and scored by one robust solve
-//    (loop_fusion.h); each noise model's information then scaled by its variance components
-//    (variance_components.h) and the loops scored again.
+// 5. The loops of both sensors, checked by the other sensor and scored with the pairs by one
+//    robust solve (loop_fusion.h; pairs and loops are switchable edges, so a wrong pair is set
+//    aside as a false loop is); each noise model's information then scaled by its variance
+//    components (variance_components.h) over the edges kept, and the edges scored again.
 // 6. The laser graph with these edges (kind "visual") added after its own: a strata.posegraph
 //    folder for strata-optimize, plus merge.json ("strata.visual_merge" v1: every pair, its
 //    laser nodes and why it was merged or not) and loops.json.
@@ -88,6 +89,7 @@ struct PairRecord {
   int64_t from_keyframe = 0, to_keyframe = 0;  // extract node ids
   int64_t from_node = -1, to_node = -1;        // laser nodes (-1: none)
   bool merged = false;
+  bool set_aside = false;  // merged, then set aside by the robust solve (chi2 above its gate)
   std::string reason;
 };
 
@@ -123,8 +125,12 @@ struct Result {
   std::vector<EdgeModel> edge_model;  // per edge of graph
   std::vector<PairRecord> pairs;
   int visual_edges = 0;
-  std::vector<LoopRecord> loops;  // the laser graph's loops, then the visual loops
-  VarianceResult variance;        // the sensors' scales (variance_components)
+  int visual_edges_set_aside = 0;  // of those, set aside by the robust solve
+  std::vector<LoopRecord> loops;   // the laser graph's loops, then the visual loops
+  VarianceResult variance;         // the sensors' scales (variance_components)
+  // Per edge of graph: a switchable edge (loop or visual pair) the last robust solve set aside
+  // (empty without the loop check).
+  std::vector<bool> set_aside;
 };
 
 // What the loop fusion needs from Run: the inputs read and how keyframe stamps are attached to

@@ -101,6 +101,48 @@ TEST(FusionFalseLoops, InjectedLoopsOfBothSensorsAreSetAside) {
   const double clean = Ate(out / "clean/optimize", truth);
   std::printf("clean: ATE %.5f m\n", clean);
 
+  {
+    // Wrong visual pairs (as a RANSAC fit aliased by a repeating texture at a doorway gives: every
+    // pair from one keyframe off by the same 0.2-0.4 m, so they agree with each other): merge
+    // writes the pairs as switchable edges, and optimize sets these aside.
+    SCOPED_TRACE("wrong visual pairs");
+    posegraph::Graph fused = posegraph::ReadGraphFolder(out / "clean/merge");
+    std::map<int64_t, std::vector<size_t>> pairs_from;
+    for (size_t k = 0; k < fused.edges.size(); ++k) {
+      const posegraph::Edge& e = fused.edges[k];
+      if (e.kind != posegraph::EdgeKind::kVisual) continue;
+      EXPECT_TRUE(e.switchable) << e.from << " -> " << e.to;
+      pairs_from[e.from].push_back(k);
+    }
+    ASSERT_GT(pairs_from.size(), 40u);
+    std::mt19937_64 random(22);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    int wrong = 0;
+    for (size_t n = 1; n <= 4; ++n) {
+      auto it = pairs_from.begin();
+      std::advance(it, n * pairs_from.size() / 5);
+      const double length = 0.2 + 0.2 * unit(random), direction = 2 * M_PI * unit(random);
+      const Pose2 off{length * std::cos(direction), length * std::sin(direction), 0.05};
+      for (size_t k : it->second) {
+        fused.edges[k].measurement2 = off * fused.edges[k].measurement2;
+        ++wrong;
+      }
+    }
+    Manifest m =
+        ReadManifest(out / "clean/merge/manifest.json", posegraph::kFormat, {posegraph::kVersion});
+    const fs::path run = out / "wrong_pairs";
+    fs::create_directories(run / "merge");
+    posegraph::WriteGraphFolder(run / "merge", fused, m);
+    RunTool("optimize",
+            ShellQuoted(run / "merge") + " --robust dcs --out " + ShellQuoted(run / "optimize"));
+    if (HasFatalFailure()) return;
+    const double ate = Ate(run / "optimize", truth);
+    std::printf("%d wrong visual pairs (from 4 keyframes): ATE %.5f m (clean %.5f m, %+.2f %%)\n",
+                wrong, ate, clean, 100 * (ate / clean - 1));
+    // Setting the wrong pairs aside may also leave out a good one: no worse than the clean run.
+    EXPECT_LE(ate, 1.01 * clean);
+  }
+
   const posegraph::Graph laser = posegraph::ReadGraphFolder(w / "loopclose");
   const posegraph::Graph visual = posegraph::ReadGraphFolder(w / "vloopclose");
   std::vector<Eigen::Matrix3d> laser_information;
