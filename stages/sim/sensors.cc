@@ -14,10 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // centred and scaled; close to Gaussian for image noise and one generator call per draw.
 inline double FastNoise(Rng& rng) {
   const uint64_t r = rng.Next();
-  // The sum is below 2^18: converted as a signed integer (the same value, a single instruction).
-  const int64_t parts =
-      static_cast<int64_t>((r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48));
-  const double sum = static_cast<double>(parts) / 65536.0;
+  const double sum =
+      static_cast<double>((r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48)) /
+      65536.0;
   return (sum - 2.0) * 1.7320508075688772;
 }
 

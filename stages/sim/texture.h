@@ -27,9 +27,8 @@ class Rng {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     return z ^ (z >> 31);
   }
-  // Uniform in [0, 1). (The 53 bits converted as a signed integer: the same value, without
-  // the fix-up an unsigned 64-bit conversion takes on x86-64.)
-  double Uniform() { return static_cast<double>(static_cast<int64_t>(Next() >> 11)) * 0x1.0p-53; }
+  // Uniform in [0, 1).
+  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   int Int(int lo, int hi) { return lo + static_cast<int>(Uniform() * (hi - lo + 1)); }
   // Standard normal (Marsaglia polar method, both values used).
