@@ -251,11 +251,20 @@ IcpCloud::IcpCloud(const std::vector<Eigen::Vector3f>& points, const IcpOptions&
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const auto& [d2, id] : near) mean += m.points[id].cast<double>();
     mean /= static_cast<double>(near.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    // The six distinct sums of d dᵀ (the same products and additions as the full outer
+    // product, without its temporaries).
+    double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
     for (const auto& [d2, id] : near) {
       const Eigen::Vector3d d = m.points[id].cast<double>() - mean;
-      cov += d * d.transpose();
+      xx += d.x() * d.x();
+      xy += d.x() * d.y();
+      xz += d.x() * d.z();
+      yy += d.y() * d.y();
+      yz += d.y() * d.z();
+      zz += d.z() * d.z();
     }
+    Eigen::Matrix3d cov;
+    cov << xx, xy, xz, xy, yy, yz, xz, yz, zz;
     cov /= static_cast<double>(near.size());
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
     eig.computeDirect(cov);
@@ -282,6 +291,9 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
   const IcpCloud::Impl& a = *a_cloud.impl_;
   const IcpCloud::Impl& b = *b_cloud.impl_;
   if (a.points.size() < 50 || b.points.size() < 50) return result;
+  if (options.source_stride < 1) throw Error("ICP: the source stride must be at least 1");
+  const size_t stride = static_cast<size_t>(options.source_stride);
+  const size_t sources = (b.points.size() + stride - 1) / stride;
   const double max_m = options.max_correspondence_m, max_sq = max_m * max_m;
   // Gauss-Newton on the GICP cost Σ eᵢᵀ (Cₐ + R C_b Rᵀ)⁻¹ eᵢ, eᵢ = aⱼ − T bᵢ, with the nearest
   // target point aⱼ re-found by projection every iteration; T ← exp(δ) T (left perturbation:
@@ -304,7 +316,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
     // sums in double.
     const Eigen::Matrix3f r = t.linear().cast<float>();
     const Eigen::Isometry3f tf = t.cast<float>();
-    for (size_t i = 0; i < b.points.size(); ++i) {
+    for (size_t i = 0; i < b.points.size(); i += stride) {
       const Eigen::Vector3f p = tf * b.points[i];
       const int j = match[i] = Nearest(a, p, max_m, max_sq);
       if (j < 0) continue;
@@ -365,7 +377,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
   Matrix6d h = Matrix6d::Zero();
   double sum_sq = 0;
   int n = 0;
-  for (size_t i = 0; i < b.points.size(); ++i) {
+  for (size_t i = 0; i < b.points.size(); i += stride) {
     const Eigen::Vector3d pb = b.points[i].cast<double>();
     const Eigen::Vector3d pa = t * pb;
     const int j = best_match[i];
@@ -381,7 +393,7 @@ IcpResult RefineIcp(const IcpCloud& a_cloud, const IcpCloud& b_cloud,
     ++n;
   }
   result.correspondences = n;
-  result.overlap = static_cast<double>(n) / static_cast<double>(b.points.size());
+  result.overlap = static_cast<double>(n) / static_cast<double>(sources);
   if (n < 50) return result;
   result.rmse_m = std::sqrt(sum_sq / n);
   const double sigma = std::max(result.rmse_m, options.sigma_floor_m);

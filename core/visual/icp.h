@@ -37,6 +37,11 @@ struct IcpOptions {
   double min_cost_decrease = 0.01;
   double sigma_floor_m = 0.005;  // information: residual sigma never below this
   double min_overlap = 0.3;      // share of source points with a correspondence
+  // Every n-th point of the subsampled source (in the voxel grid's order, so spread over the
+  // cloud) takes part in the cost and the information; the target keeps every point (its
+  // correspondences, covariances and normals). Each GICP evaluation costs one lookup per source
+  // point; fewer residuals also mean less information (stages/merge/README.md: why merge keeps 1).
+  int source_stride = 1;
 };
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;

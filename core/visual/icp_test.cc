@@ -139,5 +139,24 @@ TEST(RefineIcp, RefusesCloudsThatDoNotOverlap) {
   EXPECT_THROW(IcpCloud(s.a, s.options), Error);
 }
 
+TEST(RefineIcp, EveryFourthSourcePointRecoversTheMotionAsWell) {
+  Scene s;
+  const IcpResult all = RefineIcp(s.a, s.b, s.guess, s.options);
+  s.options.source_stride = 4;
+  const IcpResult r = RefineIcp(s.a, s.b, s.guess, s.options);
+  ASSERT_TRUE(r.success);
+  const Eigen::Isometry3d error = s.a_from_b.inverse() * r.a_from_b;
+  EXPECT_LT(error.translation().norm(), 0.002) << error.translation().transpose();
+  EXPECT_LT(RotationDeg(error), 0.1) << RotationDeg(error);
+  EXPECT_GT(r.overlap, 0.8) << r.overlap;  // a share of the source points taken
+  // A quarter of the residuals: about a quarter of the information.
+  const double ratio = r.information.trace() / all.information.trace();
+  EXPECT_GT(ratio, 0.2) << ratio;
+  EXPECT_LT(ratio, 0.3) << ratio;
+  EXPECT_NEAR(r.correspondences, all.correspondences / 4.0, 0.02 * all.correspondences);
+  s.options.source_stride = 0;
+  EXPECT_THROW(RefineIcp(s.a, s.b, s.guess, s.options), Error);
+}
+
 }  // namespace
 }  // namespace strata::visual
