@@ -32,9 +32,14 @@ int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
   for (size_t k = 0; k < n; ++k) node_index[nodes[k]->id] = k;
   const bool reject_degenerate = o.degenerate == "reject";
   const bool weak_axis_only = o.degenerate == "weak-axis";
+  // The window is a square: a correction beyond its inscribed disc (towards a corner) is beyond
+  // the drift the radius models, and most often a look-alike place.
+  auto correction_m = [](const Candidate& c) {
+    return std::hypot(c.measured.x - c.initial.x, c.measured.y - c.initial.y);
+  };
   auto passes = [&](const Candidate& c) {
     return c.found && c.score >= o.min_score && c.hit_ratio >= o.min_hit_ratio &&
-           !(reject_degenerate && c.degenerate);
+           correction_m(c) <= c.radius_m && !(reject_degenerate && c.degenerate);
   };
   // Partners have both ends within consistency_nodes keyframes: the passing candidates sorted
   // by query index, each compared with those whose query lies within that many (not all pairs:
@@ -98,6 +103,9 @@ int AcceptLoops(const Keyframes& keyframes, const LaserOptions& o,
       c.reason = "rejected: refined score " + Fixed(c.score) + " < " + Fixed(o.min_score, 2);
     } else if (c.hit_ratio < o.min_hit_ratio) {
       c.reason = "rejected: hit ratio " + Fixed(c.hit_ratio) + " < " + Fixed(o.min_hit_ratio, 2);
+    } else if (correction_m(c) > c.radius_m) {
+      c.reason = "rejected: correction " + Fixed(correction_m(c)) + " m beyond the search radius " +
+                 Fixed(c.radius_m) + " m";
     } else if (c.degenerate && reject_degenerate) {
       c.reason = "rejected: degenerate fit (corridor), ambiguous along its axis";
     } else if (c.degenerate && weak_axis_only &&
