@@ -127,8 +127,8 @@ TEST(LaserPipelineRealData, MitCsailRawLog) {
             << score.ate.translation_m.rmse << " m, grid agreement " << score.grid->agreement
             << "\n";
   EXPECT_EQ(score.scored, 406u);
-  // Issue 21's bars (0.05 m, 0.97) are NOT reached: 1.010 m measured (1.363 m with one search
-  // pass, before the independent partners), agreement 0.9376 (0.9367).
+  // Issue 21's bars (0.05 m, 0.97) are NOT reached: 0.917 m measured, agreement 0.9415
+  // (bench/results.laserloops.txt has the matrix of configurations).
   EXPECT_LT(score.ate.translation_m.rmse, 1.05);
   EXPECT_GT(score.grid->agreement, 0.935);
 }
