@@ -43,14 +43,16 @@ Thresholds ChooseThresholds(const std::vector<Item>& items) {
   const double inf = std::numeric_limits<double>::infinity();
   double next_gap = inf;
   for (const Item& i : items) {
-    if (!i.good && i.margin >= best.min_margin_per_frame && i.gap > best.max_gap_per_frame) {
+    if (!i.good && i.margin >= best.min_margin_per_frame && i.gap > best.max_gap_per_frame &&
+        i.gap < kStandIn) {
       next_gap = std::min(next_gap, i.gap);
     }
   }
   if (next_gap < inf) best.max_gap_per_frame = 0.5 * (best.max_gap_per_frame + next_gap);
   double next_margin = -inf;
   for (const Item& i : items) {
-    if (!i.good && i.gap <= best.max_gap_per_frame && i.margin < best.min_margin_per_frame) {
+    if (!i.good && i.gap <= best.max_gap_per_frame && i.margin < best.min_margin_per_frame &&
+        i.margin > -kStandIn) {
       next_margin = std::max(next_margin, i.margin);
     }
   }

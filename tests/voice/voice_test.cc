@@ -14,6 +14,7 @@
 #include "tests/support/testing.h"
 #include "tests/voice/corpus.h"
 #include "tests/voice/evaluate.h"
+#include "tests/voice/thresholds.h"
 
 namespace strata::voice_test {
 namespace {
@@ -128,6 +129,27 @@ TEST(VoiceRecognizer, ScoresDoNotDependOnWhatWasDecodedBefore) {
   }
   EXPECT_EQ(first.garbage_score, again.garbage_score);
   EXPECT_EQ(first.gap(), again.gap());
+}
+
+// The threshold chooser on hand-made items: every bad item refused, the most good ones
+// accepted, each threshold halfway to the nearest bad item it keeps out; a bad item whose front
+// ends disagree (margin -1e9) or that heard no candidate (gap 1e9) is kept out by any threshold
+// and pulls neither halfway to itself.
+TEST(VoiceThresholds, HalfwayToTheNearestBadItemNeverToAStandIn) {
+  using voice_test::Item;
+  const std::vector<Item> measured = {
+      {5.0, 3.0, true}, {8.0, 2.0, true}, {20.0, 4.0, false}, {6.0, 1.0, false}};
+  const voice_test::Thresholds t = voice_test::ChooseThresholds(measured);
+  EXPECT_EQ(t.accepted_good, 2);
+  EXPECT_DOUBLE_EQ(t.max_gap_per_frame, 14.0);    // halfway from 8 to the bad 20
+  EXPECT_DOUBLE_EQ(t.min_margin_per_frame, 1.5);  // halfway from 2 to the bad 1
+
+  const std::vector<Item> stand_ins = {
+      {5.0, 3.0, true}, {8.0, 2.0, true}, {1e9, 4.0, false}, {6.0, -1e9, false}};
+  const voice_test::Thresholds u = voice_test::ChooseThresholds(stand_ins);
+  EXPECT_EQ(u.accepted_good, 2);
+  EXPECT_DOUBLE_EQ(u.max_gap_per_frame, 8.0);     // no measured bad gap beyond: stays
+  EXPECT_DOUBLE_EQ(u.min_margin_per_frame, 1.0);  // no measured bad margin below: half of 2
 }
 
 // cmudict is American: a marker's words also get the vowels of other accents (every
