@@ -300,10 +300,12 @@ struct Recognizer::Decoder {
 
 namespace {
 
-double OwnGap(const Recognition& r) { return r.nbest.empty() ? 1e9 : r.nbest[0].gap_per_frame; }
+double OwnGap(const Recognition& r) {
+  return r.nbest.empty() ? kNotMeasured : r.nbest[0].gap_per_frame;
+}
 
 double OwnMargin(const Recognition& r) {
-  if (r.nbest.size() < 2 || !r.nbest[1].decoded) return 1e9;
+  if (r.nbest.size() < 2 || !r.nbest[1].decoded) return kNotMeasured;
   return (r.nbest[0].score - r.nbest[1].score) / std::max(1, r.destination_frames);
 }
 
@@ -320,7 +322,7 @@ double Recognition::gap() const {
 }
 
 double Recognition::margin() const {
-  if (!warps_agree()) return -1e9;
+  if (!warps_agree()) return -kNotMeasured;
   double m = OwnMargin(*this);
   for (const Recognition& o : other_warps) m = std::min(m, OwnMargin(o));
   return m;
@@ -619,7 +621,7 @@ Recognition Recognizer::Hear(Decoder& decoder, const std::vector<int16_t>& sampl
                           ? (AcousticWithin(garbage, p.destination_start, p.checked_end) -
                              AcousticWithin(p, p.destination_start, p.checked_end)) /
                                 std::max(1, p.checked_end - p.destination_start + 1)
-                          : 1e9;
+                          : kNotMeasured;
     r.nbest.push_back(c);
   }
   return r;
@@ -706,7 +708,7 @@ Json RecognitionJson(const Recognition& r, const std::vector<NamedPlace>& places
       item["text"] = o.nbest[0].text;
       item["score"] = o.nbest[0].score;
     }
-    item["gap_per_frame"] = std::min(OwnGap(o), 1e9);
+    item["gap_per_frame"] = std::min(OwnGap(o), kNotMeasured);
     item["margin_per_frame"] = std::min(OwnMargin(o), 1e6);
     others.push_back(item);
   }

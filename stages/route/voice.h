@@ -84,6 +84,11 @@ struct VoiceCandidate {
   std::vector<VoiceSegment> segments;  // the path, word by word
 };
 
+// A gap or margin that was not measured: kNotMeasured for a candidate not decoded (its gap) or
+// with no second candidate (the margin), -kNotMeasured for front ends that do not hear the same
+// best marker (the margin). Any threshold keeps the first and the last out.
+inline constexpr double kNotMeasured = 1e9;
+
 // What the recogniser heard; `nbest` holds every marker, best first.
 struct Recognition {
   std::vector<VoiceCandidate> nbest;
@@ -99,8 +104,8 @@ struct Recognition {
   std::vector<Recognition> other_warps;
   // The best candidate's gap_per_frame; the greatest over the front ends.
   double gap() const;
-  // (best - second) / destination frames, large when there is no second candidate; the least
-  // over the front ends, and -1e9 when they do not hear the same best marker.
+  // (best - second) / destination frames, kNotMeasured when there is no second candidate; the
+  // least over the front ends, and -kNotMeasured when they do not hear the same best marker.
   double margin() const;
   // Every front end heard the same best marker.
   bool warps_agree() const;

@@ -44,7 +44,7 @@ Thresholds ChooseThresholds(const std::vector<Item>& items) {
   double next_gap = inf;
   for (const Item& i : items) {
     if (!i.good && i.margin >= best.min_margin_per_frame && i.gap > best.max_gap_per_frame &&
-        i.gap < kStandIn) {
+        i.gap < route::kNotMeasured) {
       next_gap = std::min(next_gap, i.gap);
     }
   }
@@ -52,7 +52,7 @@ Thresholds ChooseThresholds(const std::vector<Item>& items) {
   double next_margin = -inf;
   for (const Item& i : items) {
     if (!i.good && i.gap <= best.max_gap_per_frame && i.margin < best.min_margin_per_frame &&
-        i.margin > -kStandIn) {
+        i.margin > -route::kNotMeasured) {
       next_margin = std::max(next_margin, i.margin);
     }
   }

@@ -3,6 +3,8 @@
 #include <string>
 #include <vector>
 
+#include "stages/route/voice.h"
+
 namespace strata::voice_test {
 
 struct Item {
@@ -23,12 +25,9 @@ struct Thresholds {
 // the good items' own values that refuse every bad item and accept the most good ones, the most
 // cautious (least max_gap, then greatest min_margin) is taken; then each threshold is loosened
 // halfway towards the nearest bad item it keeps out (max_gap first), so neither sits on a sample.
-// Recognition's stand-ins (a gap or margin of ±1e9: no candidate, no second candidate, front
-// ends that disagree) are kept out by any threshold and are not samples to move halfway to: the
-// margin then loosens to half its value, the gap stays.
+// A gap or margin of ±route::kNotMeasured (no candidate, no second candidate, front ends that
+// disagree) is kept out by any threshold and is not a sample to move halfway to: the margin
+// then loosens to half its value, the gap stays.
 Thresholds ChooseThresholds(const std::vector<Item>& items);
-
-// |value| at or beyond this is one of Recognition's stand-ins, not a measured gap or margin.
-inline constexpr double kStandIn = 1e8;
 
 }  // namespace strata::voice_test

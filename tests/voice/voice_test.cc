@@ -133,8 +133,8 @@ TEST(VoiceRecognizer, ScoresDoNotDependOnWhatWasDecodedBefore) {
 
 // The threshold chooser on hand-made items: every bad item refused, the most good ones
 // accepted, each threshold halfway to the nearest bad item it keeps out; a bad item whose front
-// ends disagree (margin -1e9) or that heard no candidate (gap 1e9) is kept out by any threshold
-// and pulls neither halfway to itself.
+// ends disagree (margin -kNotMeasured) or that heard no candidate (gap kNotMeasured) is kept
+// out by any threshold and pulls neither halfway to itself.
 TEST(VoiceThresholds, HalfwayToTheNearestBadItemNeverToAStandIn) {
   using voice_test::Item;
   const std::vector<Item> measured = {
@@ -144,8 +144,10 @@ TEST(VoiceThresholds, HalfwayToTheNearestBadItemNeverToAStandIn) {
   EXPECT_DOUBLE_EQ(t.max_gap_per_frame, 14.0);    // halfway from 8 to the bad 20
   EXPECT_DOUBLE_EQ(t.min_margin_per_frame, 1.5);  // halfway from 2 to the bad 1
 
-  const std::vector<Item> stand_ins = {
-      {5.0, 3.0, true}, {8.0, 2.0, true}, {1e9, 4.0, false}, {6.0, -1e9, false}};
+  const std::vector<Item> stand_ins = {{5.0, 3.0, true},
+                                       {8.0, 2.0, true},
+                                       {route::kNotMeasured, 4.0, false},
+                                       {6.0, -route::kNotMeasured, false}};
   const voice_test::Thresholds u = voice_test::ChooseThresholds(stand_ins);
   EXPECT_EQ(u.accepted_good, 2);
   EXPECT_DOUBLE_EQ(u.max_gap_per_frame, 8.0);     // no measured bad gap beyond: stays
